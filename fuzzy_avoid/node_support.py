@@ -1,0 +1,281 @@
+"""What every executable of the package shares: parameters, `--help`, start-up and shutdown.
+
+``ros2 run fuzzy_avoid EXE --ros-args -p name:=value`` reaches ``run(spec, factory)``:
+
+* ``-h``/``--help`` (before ``--ros-args``) prints the node's purpose, topics and parameters
+  and exits 0 without starting ROS;
+* any other argument before ``--ros-args`` is a usage error (exit 2);
+* parameters are declared with dynamic typing and then checked here, so a wrong type or
+  value gives one clear line naming the parameter and exit code 1 -- not a traceback;
+* SIGINT and SIGTERM stop the spin loop while the context is still valid, so the node's
+  ``close()`` can still publish (a zero Twist) and flush files before ROS shuts down.
+
+rclpy is imported only inside :func:`run` and :func:`declare_parameters`, so `--help` and
+the ROS-free parts of the package never load it.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+import textwrap
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from types import FrameType
+from typing import TYPE_CHECKING, Any, Protocol
+
+if TYPE_CHECKING:
+    from rclpy.context import Context
+    from rclpy.node import Node
+
+
+class ParameterError(ValueError):
+    """A parameter has a wrong type or value; the message names the parameter."""
+
+
+class StartupError(RuntimeError):
+    """The node cannot start (bad world, bad rule base, unreadable bag...): one clear line."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One ROS parameter: name, default (its type is the parameter's type), description.
+
+    ``check`` returns an error text for a bad value (or None); ``choices`` restricts strings.
+    A default of ``[]`` means a list of strings.
+    """
+
+    name: str
+    default: bool | int | float | str | list[str]
+    description: str
+    check: Callable[[Any], str | None] | None = None
+    choices: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """The user-facing description of an executable: what `--help` prints."""
+
+    executable: str
+    node_name: str
+    summary: str
+    description: str = ""
+    params: tuple[Param, ...] = ()
+    interfaces: tuple[str, ...] = field(default=())  # lines like "pub  cmd_vel  Twist"
+
+    def param(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+
+def help_text(spec: NodeSpec) -> str:
+    """The `--help` page: purpose, usage, interfaces and parameters with defaults."""
+    lines = [f"{spec.executable} -- {spec.summary}", ""]
+    lines.append(
+        f"usage: ros2 run fuzzy_avoid {spec.executable} [--ros-args -p NAME:=VALUE ...]"
+    )
+    if spec.description:
+        lines += ["", *textwrap.wrap(textwrap.dedent(spec.description).strip(), 88)]
+    if spec.interfaces:
+        lines += ["", "interfaces:", *(f"  {line}" for line in spec.interfaces)]
+    if spec.params:
+        lines += ["", "parameters (default):"]
+        for p in spec.params:
+            default = _format_value(p.default)
+            kind = _type_name(p.default)
+            lines.append(f"  {p.name} ({kind}, default {default})")
+            text = p.description + (f" One of: {', '.join(p.choices)}." if p.choices else "")
+            lines += [f"      {t}" for t in textwrap.wrap(text, 80)]
+    return "\n".join(lines) + "\n"
+
+
+def _type_name(value: object) -> str:
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, int):
+        return "int"
+    if isinstance(value, float):
+        return "double"
+    if isinstance(value, list):
+        return "string list"
+    return "string"
+
+
+def _format_value(value: object) -> str:
+    if isinstance(value, str):
+        return repr(value) if value else "''"
+    if isinstance(value, list):
+        return "[" + ", ".join(value) + "]"
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
+def coerce(param: Param, value: Any) -> Any:
+    """Check ``value`` against ``param``'s type (int is accepted for a double)."""
+    default = param.default
+    name = param.name
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ParameterError(f"parameter '{name}' must be true or false, got {value!r}")
+    elif isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParameterError(f"parameter '{name}' must be an integer, got {value!r}")
+    elif isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"parameter '{name}' must be a number, got {value!r}")
+        value = float(value)
+    elif isinstance(default, list):
+        if isinstance(value, str):
+            value = [value] if value else []
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise ParameterError(f"parameter '{name}' must be a list of strings, got {value!r}")
+        value = list(value)
+    elif not isinstance(value, str):
+        raise ParameterError(f"parameter '{name}' must be a string, got {value!r}")
+    if param.choices and value not in param.choices:
+        raise ParameterError(
+            f"parameter '{name}' must be one of {', '.join(param.choices)}, got {value!r}"
+        )
+    if param.check is not None:
+        problem = param.check(value)
+        if problem:
+            raise ParameterError(f"parameter '{name}' {problem} (got {value!r})")
+    return value
+
+
+def declare_parameters(node: Node, spec: NodeSpec) -> dict[str, Any]:
+    """Declare ``spec``'s parameters on ``node`` and return their checked values."""
+    from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.parameter import Parameter
+
+    values: dict[str, Any] = {}
+    for p in spec.params:
+        descriptor = ParameterDescriptor(description=p.description, dynamic_typing=True)
+        if isinstance(p.default, list) and not p.default:
+            node.declare_parameter(p.name, Parameter.Type.STRING_ARRAY, descriptor)
+            raw = node.get_parameter_or(p.name, Parameter(p.name, value=[])).value
+            raw = [] if raw is None else raw
+        else:
+            raw = node.declare_parameter(p.name, p.default, descriptor).value
+        values[p.name] = coerce(p, raw)
+    return values
+
+
+def positive(value: float) -> str | None:
+    """A ``check`` for strictly positive numbers."""
+    return None if value > 0 else "must be > 0"
+
+
+def non_negative(value: float) -> str | None:
+    """A ``check`` for numbers >= 0."""
+    return None if value >= 0 else "must be >= 0"
+
+
+class ManagedNode(Protocol):
+    """What :func:`run` needs of a node object built by the factory."""
+
+    node: Node
+
+    def close(self) -> None:
+        """Stop actuators, flush files; called with the context still valid."""
+
+    def done(self) -> bool:
+        """True when the node has finished its job and wants to exit."""
+
+
+def _split_argv(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    args = list(argv)
+    if "--ros-args" in args:
+        i = args.index("--ros-args")
+        return args[:i], args[i:]
+    return args, []
+
+
+def run(
+    spec: NodeSpec,
+    factory: Callable[[Context, list[str]], ManagedNode],
+    argv: Sequence[str] | None = None,
+) -> int:
+    """Start, spin and stop one node; returns the exit code (see module docstring)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    own, ros_args = _split_argv(argv)
+    if any(a in ("-h", "--help") for a in own):
+        sys.stdout.write(help_text(spec))
+        return 0
+    if own:
+        sys.stderr.write(
+            f"usage: ros2 run fuzzy_avoid {spec.executable} [--ros-args ...]\n"
+            f"{spec.executable}: error: unrecognized arguments: {' '.join(own)} "
+            f"(try --help)\n"
+        )
+        return 2
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    context = rclpy.Context()
+    try:
+        rclpy.init(
+            args=[spec.executable, *ros_args],
+            context=context,
+            signal_handler_options=SignalHandlerOptions.NO,
+        )
+    except Exception as exc:  # noqa: BLE001 -- rcl rejects malformed --ros-args here
+        sys.stderr.write(f"{spec.executable}: error: bad ROS arguments: {exc}\n")
+        return 2
+
+    stop = {"signal": 0}
+
+    def _on_signal(signum: int, _frame: FrameType | None) -> None:
+        stop["signal"] = signum
+
+    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    managed: ManagedNode | None = None
+    code = 0
+    try:
+        managed = factory(context, ros_args)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(managed.node)
+        while not stop["signal"] and not managed.done() and context.ok():
+            executor.spin_once(timeout_sec=0.05)
+    except (ParameterError, StartupError) as exc:
+        sys.stderr.write(f"{spec.executable}: error: {exc}\n")
+        code = 1
+    except ExternalShutdownException:
+        pass
+    except Exception as exc:
+        if os.environ.get("FUZZY_AVOID_DEBUG"):
+            raise
+        sys.stderr.write(
+            f"{spec.executable}: error: {type(exc).__name__}: {exc} "
+            f"(set FUZZY_AVOID_DEBUG=1 for a traceback)\n"
+        )
+        code = 1
+    finally:
+        if managed is not None:
+            try:
+                managed.close()
+            except Exception as exc:  # noqa: BLE001 -- report, keep shutting down
+                sys.stderr.write(f"{spec.executable}: error while closing: {exc}\n")
+                code = code or 1
+            managed.node.destroy_node()
+        if context.ok():
+            rclpy.shutdown(context=context)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if code == 0 and managed is not None and hasattr(managed, "exit_code"):
+        code = int(managed.exit_code)
+    return code
+
+
+def not_built_yet(spec: NodeSpec, argv: Sequence[str] | None = None) -> int:
+    """Entry point of an executable whose node is not written yet: `--help` works, else 1."""
+    own, _ = _split_argv(list(sys.argv[1:] if argv is None else argv))
+    if any(a in ("-h", "--help") for a in own):
+        sys.stdout.write(help_text(spec))
+        return 0
+    sys.stderr.write(f"{spec.executable}: not built yet (see --help for what it will do)\n")
+    return 1

@@ -1,0 +1,1 @@
+"""Keyboard teleoperation, MCAP demonstration recording and the scripted demonstrator."""

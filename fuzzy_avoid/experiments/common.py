@@ -1,0 +1,80 @@
+"""What every experiment writes: JSON + Markdown + PNG in one directory, with provenance.
+
+"Every number states how it was produced": :func:`provenance` records the command line,
+package version, git commit (when run from a checkout), time, host CPU count and the
+parameters; :func:`write_results` puts it into the JSON and, as a short paragraph, under
+the Markdown table.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import subprocess
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from fuzzy_avoid import __version__
+from fuzzy_avoid.fileio import atomic_write_text
+
+
+def git_commit() -> str | None:
+    """The commit of the source tree this package runs from, if it is a git checkout."""
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(here), "rev-parse", "--short", "HEAD"],
+            capture_output=True, text=True, timeout=5,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if out.returncode != 0:
+        return None
+    dirty = subprocess.run(
+        ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+        capture_output=True, text=True, timeout=5,
+    ).stdout.strip()
+    return out.stdout.strip() + ("-dirty" if dirty else "")
+
+
+def provenance(parameters: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """How a result was produced: command, version, commit, time, machine, parameters."""
+    return {
+        "command": " ".join(["fuzzy-avoid", *sys.argv[1:]]) if sys.argv else "",
+        "fuzzy_avoid_version": __version__,
+        "git_commit": git_commit(),
+        "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "python": platform.python_version(),
+        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
+        "parameters": dict(parameters or {}),
+    }
+
+
+def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """A GitHub-flavoured Markdown table; floats keep the precision they were given as text."""
+    def cell(v: Any) -> str:
+        return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_results(out_dir: Path, name: str, data: Mapping[str, Any], markdown: str,
+                  parameters: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
+    """Write ``DIR/NAME.json`` (data + provenance) and ``DIR/NAME.md`` (text + provenance)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    prov = provenance(parameters)
+    payload = {"experiment": name, **data, "provenance": prov}
+    json_path = atomic_write_text(out_dir / f"{name}.json", json.dumps(payload, indent=2) + "\n")
+    how = (
+        f"\n_Produced by `{prov['command']}` (fuzzy_avoid {prov['fuzzy_avoid_version']}, "
+        f"commit {prov['git_commit'] or 'unknown'}) on {prov['date']}, {prov['machine']}; "
+        f"parameters: {json.dumps(prov['parameters'])}._\n"
+    )
+    md_path = atomic_write_text(out_dir / f"{name}.md", markdown.rstrip() + "\n" + how)
+    return json_path, md_path

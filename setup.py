@@ -101,6 +101,7 @@ setup(
             "mypy>=1.10,<3",
             "types-PyYAML>=6.0,<7",
             "ros-jazzy-domain-coordinator>=0.12,<1",
+            "pyfuzzylite>=8,<9",  # checks that FLL exports compute what infer() does
             "colcon-core>=0.17,<1",
             "colcon-ros>=0.5,<1",
             "colcon-python-setup-py>=0.2.8,<1",

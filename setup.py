@@ -93,6 +93,8 @@ setup(
         "rosbags>=0.10,<0.12",
         "PyYAML>=6.0,<7",
         "matplotlib>=3.8,<4",
+        # the demo and benchmarks pick a free ROS_DOMAIN_ID with it
+        "ros-jazzy-domain-coordinator>=0.12,<1",
     ],
     extras_require={
         "dev": [
@@ -100,7 +102,6 @@ setup(
             "ruff>=0.6,<1",
             "mypy>=1.10,<3",
             "types-PyYAML>=6.0,<7",
-            "ros-jazzy-domain-coordinator>=0.12,<1",
             "pyfuzzylite>=8,<9",  # checks that FLL exports compute what infer() does
             "colcon-core>=0.17,<1",
             "colcon-ros>=0.5,<1",

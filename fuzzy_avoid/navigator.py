@@ -1,0 +1,201 @@
+"""Goal seeking fused with the learned obstacle avoidance (paper §VI; ROS-free, vectorised).
+
+The paper evaluates its rule base inside "the fuzzy navigator proposed in [18]" with the
+behaviour fusion of [27]; neither is in the text.  This module is our version, the one
+DESIGN.md fixes in outline.  Everything works on N robots at once (arrays with a leading
+axis N), so the batch evaluation and the ``avoidance`` node run the same code (the node
+with N = 1).
+
+The rule, per robot and decision step (all angles in ``base_link``, radians):
+
+1. **Goal bearing and distance.**  phi = wrap(atan2(g_y - y, g_x - x) - theta) in
+   (-pi, pi], D = |g - p|.
+2. **Goal seeking** steers straight at the goal: y2_goal = clip(phi, -30°, +30°).  With
+   eq. (19) (turn first, then move) the robot heads exactly at the goal whenever
+   |phi| <= 30°.
+3. **Dynamic sensor group** along the goal direction: the sonar whose 15° cone contains phi
+   and its two neighbours -- three sonars, 45° of the ring, like the fixed groups of eq. (1),
+   taken from all 24 sonars so a goal behind the robot uses the rear ones.  Its free
+   distance d_g = R_v + min(l over the group), with REP 117 handled as for the avoidance
+   inputs (+inf -> l_max, -inf -> l_min, a group with no usable reading -> d_min).  Three
+   cones cover a corridor at least the robot's width (2 R_v) out to ~0.5 m and the centre
+   cone alone covers it beyond ~1.5 m.
+4. **Fusion weight** of goal seeking, from how far the goal direction is free compared with
+   the distance to the goal (capped at the sensing horizon d_max = 2.3 m, because the
+   sonars cannot see farther): rho = d_g / min(D, d_max) and
+
+       w = clip((rho - rho_near) / (rho_far - rho_near), 0, 1),  rho_near = 0.5, rho_far = 1.
+
+   The goal direction free up to the goal (or to the horizon) gives w = 1: pure goal
+   seeking; an obstacle at less than half that distance gives w = 0: pure avoidance; in
+   between the weight moves linearly.
+5. **Fused command.**  Steering y2 = w y2_goal + (1 - w) y2_avoid.  Speed comes from the
+   avoidance module (its learned speed centres say how fast is safe near obstacles), limited
+   near the goal so the robot does not overshoot: v = min(v_avoid, D / dT).
+6. **Arrival.**  D <= goal_tolerance: the command is (0, 0) and the robot is reported as
+   arrived.
+
+``navigate`` is a pure function of its inputs; :class:`Navigator` only carries parameters.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .constants import D_MAX, D_MIN, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
+from .sensing import clean_ranges
+
+FloatArray = NDArray[np.float64]
+
+#: Default goal tolerance: the robot's centre within one robot radius of the goal.
+GOAL_TOLERANCE = ROBOT_RADIUS
+#: Sonar spacing (rad); sonar k's axis is at (8 - k) * spacing.
+_SPACING = 2.0 * math.pi / SONAR_COUNT
+
+
+@dataclass(frozen=True)
+class NavigatorParams:
+    """Parameters of the fusion rule (see the module docstring).
+
+    ``goal_tolerance`` (m): arrival radius; ``rho_near`` < ``rho_far``: the free-distance
+    ratios at which the goal-seeking weight is 0 and 1; ``horizon`` (m): the largest distance
+    the sonars can report as free; ``time_step`` (s): dT, for the no-overshoot speed limit.
+    """
+
+    goal_tolerance: float = GOAL_TOLERANCE
+    rho_near: float = 0.5
+    rho_far: float = 1.0
+    horizon: float = D_MAX
+    time_step: float = TIME_STEP
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.goal_tolerance) and self.goal_tolerance > 0):
+            raise ValueError(f"goal_tolerance must be > 0 m, got {self.goal_tolerance}")
+        if not 0.0 <= self.rho_near < self.rho_far:
+            raise ValueError(
+                f"need 0 <= rho_near < rho_far, got rho_near={self.rho_near}, "
+                f"rho_far={self.rho_far}"
+            )
+        if not self.horizon > D_MIN:
+            raise ValueError(f"horizon must be > d_min = {D_MIN} m, got {self.horizon}")
+        if not self.time_step > 0:
+            raise ValueError(f"time_step must be > 0 s, got {self.time_step}")
+
+
+@dataclass(frozen=True)
+class NavCommand:
+    """The navigator's output for N robots (arrays of shape (N,)).
+
+    ``speed`` (m/s) and ``steer`` (rad per step) are the fused command; ``weight`` is w, the
+    goal-seeking share; ``goal_free`` is d_g (m); ``distance`` is D (m), ``bearing`` phi
+    (rad); ``arrived`` is True where D <= goal_tolerance (the command is then zero).
+    """
+
+    speed: FloatArray
+    steer: FloatArray
+    weight: FloatArray
+    goal_free: FloatArray
+    distance: FloatArray
+    bearing: FloatArray
+    arrived: NDArray[np.bool_]
+
+
+def wrap_angle(a: ArrayLike) -> FloatArray:
+    """Angles wrapped into (-pi, pi]."""
+    arr = np.asarray(a, dtype=np.float64)
+    return np.pi - np.mod(np.pi - arr, 2.0 * np.pi)
+
+
+def goal_bearing(poses: ArrayLike, goals: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Bearing phi of the goal in ``base_link`` and distance D: poses (N, 3), goals (N, 2)."""
+    p = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    g = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
+    dx = g[:, 0] - p[:, 0]
+    dy = g[:, 1] - p[:, 1]
+    return wrap_angle(np.arctan2(dy, dx) - p[:, 2]), np.hypot(dx, dy)
+
+
+def goal_group(bearing: ArrayLike) -> NDArray[np.intp]:
+    """0-based indices (N, 3) of the dynamic group: the sonar covering phi and its neighbours.
+
+    Sonar k (1-based) points at (8 - k) * 15°, so the sonar whose cone contains phi is
+    k = 8 - round(phi / 15°) (mod 24); ties at a cone boundary go to the rounding of numpy.
+    """
+    phi = np.asarray(bearing, dtype=np.float64).reshape(-1)
+    centre = np.mod(7 - np.rint(phi / _SPACING).astype(np.intp), SONAR_COUNT)  # 0-based
+    return np.mod(centre[:, None] + np.arange(-1, 2)[None, :], SONAR_COUNT)
+
+
+def goal_free_distance(ranges: ArrayLike, bearing: ArrayLike) -> FloatArray:
+    """d_g (N,): R_v + the nearest usable reading of the dynamic group, eq. (1) style.
+
+    ``ranges`` (N, 24) raw REP 117 readings; a group with no usable reading gives d_min.
+    """
+    cleaned, usable = clean_ranges(np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT))
+    idx = goal_group(bearing)
+    rows = np.arange(idx.shape[0])[:, None]
+    vals = np.where(usable[rows, idx], cleaned[rows, idx], np.inf).min(axis=1)
+    return np.where(np.isfinite(vals), ROBOT_RADIUS + vals, D_MIN)
+
+
+def fusion_weight(goal_free: ArrayLike, distance: ArrayLike,
+                  params: NavigatorParams | None = None) -> FloatArray:
+    """w (N,) in [0, 1]: the goal-seeking share, from d_g and D (module docstring, step 4)."""
+    p = params or NavigatorParams()
+    reach = np.maximum(np.minimum(np.asarray(distance, dtype=np.float64), p.horizon), 1e-9)
+    rho = np.asarray(goal_free, dtype=np.float64) / reach
+    return np.clip((rho - p.rho_near) / (p.rho_far - p.rho_near), 0.0, 1.0)
+
+
+def navigate(poses: ArrayLike, goals: ArrayLike, ranges: ArrayLike, avoid_speed: ArrayLike,
+             avoid_steer: ArrayLike, params: NavigatorParams | None = None) -> NavCommand:
+    """Fuse goal seeking with the avoidance command for N robots (module docstring).
+
+    ``poses`` (N, 3) [x, y, theta] and ``goals`` (N, 2) in one frame; ``ranges`` (N, 24) the
+    raw scan the avoidance command was computed from; ``avoid_speed`` / ``avoid_steer`` (N,)
+    the avoidance module's output (m/s, rad per step).
+    """
+    p = params or NavigatorParams()
+    bearing, distance = goal_bearing(poses, goals)
+    free = goal_free_distance(ranges, bearing)
+    w = fusion_weight(free, distance, p)
+    v_a = np.asarray(avoid_speed, dtype=np.float64).reshape(-1)
+    s_a = np.asarray(avoid_steer, dtype=np.float64).reshape(-1)
+    steer_goal = np.clip(bearing, Y2_MIN, Y2_MAX)
+    steer = w * steer_goal + (1.0 - w) * s_a
+    speed = np.minimum(v_a, distance / p.time_step)
+    arrived = distance <= p.goal_tolerance
+    speed = np.where(arrived, 0.0, speed)
+    steer = np.where(arrived, 0.0, steer)
+    return NavCommand(speed=speed, steer=steer, weight=w, goal_free=free, distance=distance,
+                      bearing=bearing, arrived=arrived)
+
+
+class Navigator:
+    """Holds :class:`NavigatorParams`; :meth:`step` is :func:`navigate` with them."""
+
+    def __init__(self, params: NavigatorParams | None = None) -> None:
+        self.params = params or NavigatorParams()
+
+    def step(self, poses: ArrayLike, goals: ArrayLike, ranges: ArrayLike,
+             avoid_speed: ArrayLike, avoid_steer: ArrayLike) -> NavCommand:
+        """One decision for N robots; see :func:`navigate`."""
+        return navigate(poses, goals, ranges, avoid_speed, avoid_steer, self.params)
+
+
+__all__ = [
+    "GOAL_TOLERANCE",
+    "NavCommand",
+    "Navigator",
+    "NavigatorParams",
+    "fusion_weight",
+    "goal_bearing",
+    "goal_free_distance",
+    "goal_group",
+    "navigate",
+    "wrap_angle",
+]

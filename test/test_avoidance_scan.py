@@ -1,0 +1,92 @@
+"""When 24 separate Range readings make a complete scan (fuzzy_avoid.scan_assembler)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from fuzzy_avoid.scan_assembler import ScanAssembler
+
+
+def _feed(asm: ScanAssembler, stamp: float, now: float, values: list[float] | None = None,
+          order: list[int] | None = None) -> list[bool]:
+    order = list(range(24)) if order is None else order
+    vals = values or [1.0] * 24
+    return [asm.add(k, vals[k], stamp, now) for k in order]
+
+
+def test_complete_exactly_at_the_last_sonar_of_a_scan() -> None:
+    asm = ScanAssembler()
+    done = _feed(asm, 1.0, 10.0, values=[float(k) for k in range(24)])
+    assert done == [False] * 23 + [True]
+    scan = asm.take()
+    assert scan.ranges == tuple(float(k) for k in range(24))
+    assert scan.stamp == 1.0
+    assert not asm.complete()
+    assert asm.missing() == list(range(1, 25))
+
+
+def test_any_arrival_order() -> None:
+    asm = ScanAssembler()
+    order = [23, 0, 5, *[k for k in range(24) if k not in (23, 0, 5)]]
+    assert _feed(asm, 2.0, 0.0, order=order)[-1]
+
+
+def test_repeats_with_the_same_stamp_do_not_make_a_new_scan() -> None:
+    """The lockstep simulator re-publishes the waiting scan with the same stamp."""
+    asm = ScanAssembler()
+    assert _feed(asm, 5.0, 0.0)[-1]
+    asm.take()
+    assert not any(_feed(asm, 5.0, 0.1))  # re-published: same stamp
+    assert _feed(asm, 5.3, 0.2)[-1]  # the next step's scan
+
+
+def test_drivers_with_staggered_stamps_and_stamp_resets() -> None:
+    asm = ScanAssembler()
+    assert [asm.add(k, 1.0, 100.0 + 0.01 * k, 0.0) for k in range(24)][-1]
+    assert asm.take().stamp == pytest.approx(100.23)
+    assert _feed(asm, 0.5, 0.3)[-1]  # a simulator reset restarts its clock: still new
+    asm.take()
+    assert _feed(asm, 0.0, 0.6)[-1]  # unstamped driver: arrival order decides
+    asm.take()
+    assert _feed(asm, 0.0, 0.9)[-1]
+
+
+def test_a_sonar_counts_once_per_scan() -> None:
+    asm = ScanAssembler()
+    for _ in range(5):
+        assert not asm.add(3, 1.0, 1.0, 0.0)
+    assert asm.missing() == [k for k in range(1, 25) if k != 4]
+
+
+def test_staleness_by_arrival_time() -> None:
+    asm = ScanAssembler()
+    assert not asm.heard
+    assert asm.stale(0.0, 1.0) == list(range(1, 25))  # never heard: stale
+    _feed(asm, 1.0, 0.0)
+    asm.take()
+    assert asm.heard
+    for k in range(24):
+        if k != 4:
+            asm.add(k, 1.0, 2.0, 2.0)
+    assert asm.stale(2.5, 0.9) == [5]
+    assert asm.oldest_arrival() == 0.0
+    asm.add(4, 1.0, 1.0, 2.4)  # a repeat still shows the sensor is alive
+    assert asm.stale(2.5, 0.9) == []
+
+
+def test_raw_values_are_kept() -> None:
+    asm = ScanAssembler()
+    vals = [math.nan, math.inf, -math.inf, -5.0, 1e308] + [1.0] * 19
+    _feed(asm, 1.0, 0.0, values=vals)
+    got = asm.take().ranges
+    assert math.isnan(got[0]) and got[1:5] == (math.inf, -math.inf, -5.0, 1e308)
+
+
+def test_bad_index() -> None:
+    asm = ScanAssembler()
+    with pytest.raises(IndexError):
+        asm.add(24, 1.0, 0.0, 0.0)
+    with pytest.raises(ValueError):
+        ScanAssembler(0)

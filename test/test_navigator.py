@@ -1,0 +1,122 @@
+"""The navigator's fusion rule (fuzzy_avoid.navigator), checked value by value."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fuzzy_avoid.constants import D_MIN, L_MAX, ROBOT_RADIUS, Y2_MAX
+from fuzzy_avoid.navigator import (
+    Navigator,
+    NavigatorParams,
+    fusion_weight,
+    goal_bearing,
+    goal_free_distance,
+    goal_group,
+    navigate,
+    wrap_angle,
+)
+from fuzzy_avoid.sensing import SONAR_ANGLES
+
+FREE = np.full(24, np.inf)
+
+
+def test_wrap_angle_range() -> None:
+    a = wrap_angle([0.0, math.pi, -math.pi, 3 * math.pi, 2 * math.pi + 0.1, -0.1])
+    assert np.allclose(a, [0.0, math.pi, math.pi, math.pi, 0.1, -0.1])
+
+
+def test_goal_bearing_in_robot_frame() -> None:
+    poses = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, math.pi / 2], [1.0, 1.0, math.pi]])
+    goals = np.array([[1.0, 0.0], [1.0, 0.0], [1.0, 3.0]])
+    phi, dist = goal_bearing(poses, goals)
+    assert np.allclose(phi, [0.0, -math.pi / 2, -math.pi / 2])
+    assert np.allclose(dist, [1.0, 1.0, 2.0])
+
+
+@pytest.mark.parametrize("k", range(1, 25))
+def test_goal_group_is_the_covering_sonar_and_its_neighbours(k: int) -> None:
+    axis = SONAR_ANGLES[k - 1]
+    for offset in (-0.12, 0.0, 0.12):  # inside the 15° cone (half width 0.1309 rad)
+        group = goal_group([axis + offset])[0]
+        assert group[1] == k - 1
+        assert sorted(int(s) for s in group) == sorted({(k - 2) % 24, k - 1, k % 24})
+
+
+def test_goal_free_distance_uses_the_nearest_reading_of_the_group() -> None:
+    ranges = np.full((2, 24), 1.5)
+    ranges[0, 6] = 0.7  # s7, neighbour of s8 (straight ahead)
+    ranges[1, 6] = 0.7
+    free = goal_free_distance(ranges, [0.0, math.pi])  # ahead / behind
+    assert free[0] == pytest.approx(ROBOT_RADIUS + 0.7)
+    assert free[1] == pytest.approx(ROBOT_RADIUS + 1.5)
+
+
+def test_goal_free_distance_rep117() -> None:
+    ranges = np.full((3, 24), np.inf)
+    ranges[1, 6:9] = -np.inf
+    ranges[2, 6:9] = np.nan
+    free = goal_free_distance(ranges, [0.0, 0.0, 0.0])
+    assert free[0] == pytest.approx(ROBOT_RADIUS + L_MAX)
+    assert free[1] == pytest.approx(D_MIN)
+    assert free[2] == pytest.approx(D_MIN)  # nothing usable: very near
+
+
+def test_fusion_weight_ramp() -> None:
+    p = NavigatorParams()
+    # goal 1 m away: ratio = d_g / 1
+    w = fusion_weight([0.3, 0.5, 0.75, 1.0, 2.3], [1.0] * 5, p)
+    assert np.allclose(w, [0.0, 0.0, 0.5, 1.0, 1.0])
+    # a far goal is capped at the horizon: free to the horizon is free
+    assert fusion_weight([2.3], [10.0], p)[0] == pytest.approx(1.0)
+    assert fusion_weight([1.15 * 1.5], [10.0], p)[0] == pytest.approx(0.5)
+
+
+def test_navigate_pure_goal_seeking_when_free() -> None:
+    poses = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    goals = np.array([[1.0, 0.1], [-1.0, 2.0]])
+    cmd = navigate(poses, goals, np.tile(FREE, (2, 1)), [0.3, 0.3], [0.4, -0.4])
+    assert np.allclose(cmd.weight, 1.0)
+    assert cmd.steer[0] == pytest.approx(math.atan2(0.1, 1.0))
+    assert cmd.steer[1] == pytest.approx(Y2_MAX)  # goal far to the left: clipped at 30°
+    assert np.allclose(cmd.speed, 0.3)
+    assert not cmd.arrived.any()
+
+
+def test_navigate_pure_avoidance_when_goal_direction_blocked() -> None:
+    ranges = FREE.copy()
+    ranges[6:9] = 0.3  # s7..s9 straight ahead: 0.5 m free, goal 3 m ahead
+    cmd = navigate([[0.0, 0.0, 0.0]], [[3.0, 0.0]], [ranges], [0.2], [-0.3])
+    assert cmd.weight[0] == 0.0
+    assert cmd.steer[0] == pytest.approx(-0.3)
+    assert cmd.goal_free[0] == pytest.approx(0.5)
+
+
+def test_navigate_blends_in_between() -> None:
+    ranges = FREE.copy()
+    ranges[7] = 0.75 - ROBOT_RADIUS  # d_g = 0.75 m with the goal 1 m ahead
+    cmd = navigate([[0.0, 0.0, 0.0]], [[1.0, 0.0]], [ranges], [0.2], [0.2])
+    assert cmd.weight[0] == pytest.approx(0.5)
+    assert cmd.steer[0] == pytest.approx(0.5 * 0.0 + 0.5 * 0.2)
+
+
+def test_arrival_stops_and_speed_does_not_overshoot() -> None:
+    nav = Navigator(NavigatorParams(goal_tolerance=0.2, time_step=0.3))
+    cmd = nav.step([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], [[0.15, 0.0], [0.3, 0.0]],
+                   np.tile(FREE, (2, 1)), [0.5, 0.5], [0.1, 0.1])
+    assert cmd.arrived.tolist() == [True, False]
+    assert cmd.speed[0] == 0.0 and cmd.steer[0] == 0.0
+    assert cmd.speed[1] == pytest.approx(0.5)  # min(0.5, D / dT = 1.0)
+    cmd = nav.step([[0.0, 0.0, 0.0]], [[0.21, 0.0]], [FREE], [0.9], [0.0])
+    assert cmd.speed[0] == pytest.approx(0.21 / 0.3)
+
+
+def test_params_are_validated() -> None:
+    with pytest.raises(ValueError, match="goal_tolerance"):
+        NavigatorParams(goal_tolerance=0.0)
+    with pytest.raises(ValueError, match="rho_near"):
+        NavigatorParams(rho_near=1.0, rho_far=0.5)
+    with pytest.raises(ValueError, match="time_step"):
+        NavigatorParams(time_step=-1.0)

@@ -88,12 +88,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from .constants import D_MIN, RULE_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
 from .fileio import atomic_write_bytes, atomic_write_text
-from .rulebase import RuleBase, firing_strengths
+from .rulebase import MIN_WIDTH, RuleBase, firing_strengths
 
 FloatArray = NDArray[np.float64]
 
 #: Format tag of checkpoint files, bumped on any incompatible change.
 CHECKPOINT_FORMAT = "fuzzy_avoid.rl_checkpoint/1"
+
+#: Smallest normal float: the floor of eq. (17)'s denominator (see centres_from_weights).
+_TINY = float(np.finfo(np.float64).tiny)
 
 #: External reinforcement of eq. (9): failure and "otherwise".
 R_FAIL = -1.0
@@ -196,12 +199,19 @@ def centres_from_weights(base: FloatArray, w: FloatArray, f: FloatArray, k: floa
     """Eq. (17): b_mj = b_m + omega_mj f_m / (k max_j |omega_mj| + |omega_mj|).
 
     ``base`` (2, 243), ``w`` (N, 2, 243), ``f`` (2,); returns (N, 2, 243).  Where every
-    omega_mj of an output is 0 the fraction is 0/0; it is defined as 0 (b_mj = b_m).
+    omega_mj of an output is 0 the fraction is 0/0; it is defined as 0 (b_mj = b_m).  (The
+    denominator is 0 only there: otherwise it is at least k max_j |omega_mj| > 0, so
+    flooring it at the smallest normal float changes nothing else.)
     """
     aw = np.abs(w)
-    den = k * aw.max(axis=2, keepdims=True) + aw
-    safe = np.where(den > 0.0, den, 1.0)
-    return base[None] + w * (f[None, :, None] / safe)
+    den = aw.max(axis=2, keepdims=True)
+    den *= k
+    den = den + aw
+    np.maximum(den, _TINY, out=den)
+    frac = np.divide(w, den, out=den)
+    frac *= f[None, :, None]
+    frac += base[None]
+    return frac
 
 
 def spg_sigma(rhat: FloatArray, a: FloatArray, tau: FloatArray, psi: float) -> FloatArray:
@@ -219,8 +229,10 @@ def recommended_action(mu: FloatArray, b: FloatArray) -> FloatArray:
 
     Where no rule fires the output is (0, 0), as in :mod:`fuzzy_avoid.rulebase`.
     """
-    num = np.einsum("nj,nmj->nm", mu, b)
+    num = np.matmul(b, mu[:, :, None])[:, :, 0]
     den = mu.sum(axis=1)
+    if (den > 0.0).all():
+        return num / den[:, None]
     return np.where(den[:, None] > 0.0, num / np.where(den > 0.0, den, 1.0)[:, None], 0.0)
 
 
@@ -261,6 +273,42 @@ _STATE_ARRAYS = ("w", "v", "e", "mubar", "p_prev", "rhat", "collisions", "trial_
                  "r_sum")
 
 
+class _FrozenFiring:
+    """Eqs. (2) and (4) for the frozen breakpoints of the RL phase: mu (N, 243).
+
+    The ramp slopes are computed once.  For one input (the normal case: one robot) the
+    15 membership degrees are computed on plain floats -- numpy's per-call overhead
+    dominates at that size -- with exactly the operations of
+    :func:`fuzzy_avoid.rulebase.memberships`; batches use that function itself.
+    """
+
+    def __init__(self, x: FloatArray) -> None:
+        self.x = x
+        inv = 1.0 / np.maximum(
+            np.stack([x[2] - x[0], x[3] - x[1], x[5] - x[3], x[6] - x[4]]), MIN_WIDTH)
+        self.cols = [(float(x[1, i]), float(x[2, i]), float(x[4, i]), float(x[5, i]),
+                      float(inv[0, i]), float(inv[1, i]), float(inv[2, i]), float(inv[3, i]))
+                     for i in range(x.shape[1])]
+
+    def __call__(self, d: FloatArray) -> FloatArray:
+        if d.shape[0] != 1:
+            return firing_strengths(self.x, d)
+        ms = []
+        for (x2, x3, x5, x6, i_vn, i_up, i_down, i_fr), v in zip(self.cols, d[0].tolist(),
+                                                                  strict=True):
+            vn = (x3 - v) * i_vn
+            vn = 1.0 if vn > 1.0 else (0.0 if vn < 0.0 else vn)
+            nr = min((v - x2) * i_up, (x6 - v) * i_down)
+            nr = 0.0 if nr < 0.0 else (1.0 if nr > 1.0 else nr)
+            fr = (v - x5) * i_fr
+            fr = 1.0 if fr > 1.0 else (0.0 if fr < 0.0 else fr)
+            ms.append((vn, nr, fr))
+        w = np.multiply.outer(ms[0], ms[1]).ravel()
+        for m in ms[2:]:
+            w = np.multiply.outer(w, m).ravel()
+        return w[None, :]
+
+
 class ReinforcementLearner:
     """N independent learners tuning the output centres of one initial rule base.
 
@@ -280,6 +328,7 @@ class ReinforcementLearner:
         self.t = 0
         self.tau = self._check_taus(taus)
         self.x = np.array(init.breakpoints, dtype=np.float64)
+        self._firing = _FrozenFiring(self.x)
         self.base = np.stack([np.full(RULE_COUNT, p.b1), np.array(init.steer)])
         self._f = np.array([p.f1, p.f2])
         self._a = np.array([p.a1, p.a2])
@@ -341,38 +390,41 @@ class ReinforcementLearner:
 
     def _step(self, d: FloatArray, hit: NDArray[np.bool_]) -> FloatArray:
         p, s = self.params, self.state
-        mu = firing_strengths(self.x, d)  # (N, 243), eq. 4
+        mu = self._firing(d)  # (N, 243), eq. 4
+        mu3 = mu[:, :, None]
         r = external_reinforcement(d, hit, p.danger_distance)  # eq. 9
-        pred = bistable(np.einsum("nmj,nj->nm", s.v, mu), p.xi)  # eq. 13, p(t)
-        target = np.where(hit[:, None], 0.0, pred)  # a collided state is terminal
-        rhat = r[:, None] + p.gamma * target - s.p_prev  # eq. 12
+        pred = bistable(np.matmul(s.v, mu3)[:, :, 0], p.xi)  # eq. 13, p(t)
+        rhat = r[:, None] + p.gamma * pred - s.p_prev  # eq. 12
+        if hit.any():  # a collided state is terminal: no gamma p(t) term
+            rhat[hit] = r[hit, None] - s.p_prev[hit]
 
         b = centres_from_weights(self.base, s.w, self._f, p.k)  # eq. 17, from omega(t)
         y = recommended_action(mu, b)  # eq. 3
         noise = self.rng.standard_normal((self.n, 2))  # drawn every step: stable streams
         sigma = (spg_sigma(rhat, self._a, self.tau, p.psi) if p.spg  # eq. 18
                  else np.zeros((self.n, 2)))
-        applied = np.clip(y + sigma * noise, self._lo, self._hi)
+        applied = np.minimum(np.maximum(y + sigma * noise, self._lo), self._hi)
 
-        dw = p.alpha * rhat[:, :, None] * s.e  # eq. 15
+        dw = (p.alpha * rhat)[:, :, None] * s.e  # eq. 15
         s.w += dw
-        dw_norm = np.sqrt(np.einsum("nmj,nmj->nm", dw, dw))
+        dw_norm = np.sqrt(np.matmul(dw[:, :, None, :], dw[:, :, :, None])[:, :, 0, 0])
         sign = -1.0 if p.critic_update == "gradient" else 1.0  # sign of G' (see docstring)
-        s.v += (sign * p.beta) * rhat[:, :, None] * s.mubar[:, None, :]  # eq. 14
+        s.v += ((sign * p.beta) * rhat)[:, :, None] * s.mubar[:, None, :]  # eq. 14
 
         if hit.any():  # a new trial starts: forget the ended trial's traces
             s.e[hit] = 0.0
             s.mubar[hit] = 0.0
         act = applied if p.eligibility == "printed" else applied - y
         s.e *= p.delta
-        s.e += (1.0 - p.delta) * act[:, :, None] * mu[:, None, :]  # eq. 16
+        s.e += ((1.0 - p.delta) * act)[:, :, None] * mu[:, None, :]  # eq. 16
         s.mubar *= p.lam
         s.mubar += (1.0 - p.lam) * mu  # eq. 8
         s.p_prev = pred
         s.rhat = rhat
 
         s.collisions += hit
-        s.trial_steps = np.where(hit, 0, s.trial_steps + 1)
+        s.trial_steps += 1
+        s.trial_steps[hit] = 0
         s.se += dw_norm
         s.r_sum += r
         self.t += 1

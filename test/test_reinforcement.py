@@ -434,3 +434,16 @@ def test_bad_inputs_are_refused_with_a_clear_message() -> None:
         lrn.step(np.array([[1, 1, 1, 1, np.nan], [1, 1, 1, 1, 1.0]]))
     with pytest.raises(ValueError, match="collided"):
         lrn.step(np.ones((2, 5)), [True])
+
+
+def test_single_input_fast_path_equals_rulebase_firing_strengths() -> None:
+    from fuzzy_avoid.reinforcement import _FrozenFiring
+    from fuzzy_avoid.rulebase import firing_strengths
+
+    rng = np.random.default_rng(8)
+    x = np.sort(rng.uniform(0.3, 2.2, size=(7, 5)), axis=0)  # a valid, learned-looking set
+    fast = _FrozenFiring(x)
+    ds = np.vstack([rng.uniform(0.2, 2.4, size=(200, 5)), x[:5]])  # also on breakpoints
+    for d in ds:
+        np.testing.assert_array_equal(fast(d[None]), firing_strengths(x, d[None]))
+    np.testing.assert_array_equal(fast(ds), firing_strengths(x, ds))

@@ -48,8 +48,9 @@ FloatArray = NDArray[np.float64]
 
 #: Ramps narrower than this (1 nm) are treated as this wide, so a degenerate set is a step.
 MIN_WIDTH = 1e-9
-#: Rows per block in batch inference: keeps the (rows, 243) intermediates in cache.
-_BLOCK = 2048
+#: Rows per block in batch inference: the (27, rows) intermediates stay in L2/L3 cache
+#: (measured on the 2-core EPYC dev machine: 8192 beat 2048 by ~30 % and 32768 by ~40 %).
+_BLOCK = 8192
 
 #: Table II initial breakpoints (cm): x1 = x2 = 40, x3 = x4 = x5 = 120, x6 = x7 = 200.
 PAPER_INITIAL_BREAKPOINTS_CM = (40.0, 40.0, 120.0, 120.0, 120.0, 200.0, 200.0)
@@ -58,6 +59,18 @@ PAPER_INITIAL_BREAKPOINTS_CM = (40.0, 40.0, 120.0, 120.0, 120.0, 200.0, 200.0)
 RULE_LABELS: NDArray[np.intp] = np.array(
     np.unravel_index(np.arange(RULE_COUNT), (3,) * GROUP_COUNT)
 ).T.copy()
+
+
+#: For each breakpoint x_1..x_7, the set it shapes: VN (x1, x3), NR (x2, x4, x6), FR (x5, x7).
+_SET_OF_BREAKPOINT: NDArray[np.intp] = np.array([0, 1, 0, 1, 2, 1, 2], dtype=np.intp)
+#: (15, 243) 0/1 matrix: row 3 i + l marks the rules whose input i has label l.
+_LABEL_INDICATOR: FloatArray = (
+    RULE_LABELS[None, :, :] == np.arange(3)[:, None, None]
+).transpose(2, 0, 1).reshape(3 * GROUP_COUNT, RULE_COUNT).astype(np.float64)
+#: (7, 5): row of :data:`_LABEL_INDICATOR` that breakpoint x_ri belongs to (3 i + set).
+_MARGINAL_OF_BREAKPOINT: NDArray[np.intp] = (
+    3 * np.arange(GROUP_COUNT)[None, :] + _SET_OF_BREAKPOINT[:, None]
+)
 
 
 def rule_index(labels: ArrayLike) -> int:
@@ -121,33 +134,87 @@ def firing_strengths(x: FloatArray, d: FloatArray) -> FloatArray:
     return _outer_chain_t(_memberships_t(x, np.ascontiguousarray(d.T))).T
 
 
-def _centres_by_last_input(b: FloatArray) -> FloatArray:
-    """Centres rearranged to (6, 81): row 3 o + l5, column = rule index over l1..l4."""
-    return np.ascontiguousarray(b.reshape(81, 3, 2).transpose(2, 1, 0).reshape(6, 81))
+def _ramp_parameters(x: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Pivot and signed slope of the four ramps, each (4, 5, 1), rows VN, NR-up, FR, NR-down.
+
+    Ramp k at d is ``clip((d - pivot) * slope, 0, 1)``: VN = (x3 - d)/(x3 - x1) is written as
+    (d - x3) * (-1/(x3 - x1)), which is the same float (negation is exact), so the batch
+    path and :func:`_memberships_t` agree bit for bit.
+    """
+    inv = _inverse_widths(x)
+    pivot = np.stack([x[2], x[1], x[4], x[5]])[:, :, None]
+    slope = np.stack([-inv[0], inv[1], inv[3], -inv[2]])[:, :, None]
+    return pivot, slope
 
 
-def _infer_block(x: FloatArray, b6: FloatArray, d: FloatArray) -> FloatArray:
+class _InferWorkspace:
+    """Scratch arrays for :func:`infer_raw`, allocated once per call and reused per block.
+
+    Reusing them (``out=`` everywhere) avoids a fresh allocation, and the page faults that
+    come with it, for every intermediate of every block.
+    """
+
+    def __init__(self, rows: int) -> None:
+        self.ramps = np.empty((4, GROUP_COUNT, rows))
+        self.left = np.empty((3, 3, rows))
+        self.mid = np.empty((3, 3, rows))
+        self.right = np.empty((9, 3, rows))
+        self.partial = np.empty((18, rows))
+        self.sums = np.empty((GROUP_COUNT, rows))
+        self.den = np.empty(rows)
+        self.num = np.empty((2, rows))
+
+
+def _infer_block(
+    pivot: FloatArray, slope: FloatArray, b_split: FloatArray, d: FloatArray,
+    ws: _InferWorkspace, out: FloatArray,
+) -> None:
+    """Eq. (3) for one block of rows d (n, 5), written into ``out`` (n, 2).
+
+    The firing tensor factorises as (l1, l2) x (l3, l4, l5): with P_o[a, c] the centres
+    b_o reshaped to (9, 27), the numerator is sum_a A[a] (P_o @ C)[a] where A = mu_1 x mu_2
+    (9 values) and C = mu_3 x mu_4 x mu_5 (27 values).  One BLAS product (18 x 27) does the
+    heavy part; the (243, n) firing tensor is never built.
+    """
     n = d.shape[0]
-    m = _memberships_t(x, np.ascontiguousarray(d.T))
-    # Contract the first four inputs into (81, N), then the last one against the centres:
-    # the (243, N) firing tensor is never built.
-    w = _outer_chain_t(m[:4])
-    num = ((b6 @ w).reshape(2, 3, n) * m[4][None]).sum(axis=1)
-    den = m.sum(axis=1).prod(axis=0)
+    r = ws.ramps[:, :, :n]
+    np.subtract(d.T[None], pivot, out=r)
+    r *= slope
+    np.clip(r, 0.0, 1.0, out=r)
+    np.minimum(r[1], r[3], out=r[1])  # NR = min(rising, falling); rows 0..2 = VN, NR, FR
+    m = r[:3]  # (3 labels, 5 inputs, n)
+    left = ws.left[:, :, :n]
+    mid = ws.mid[:, :, :n]
+    right = ws.right[:, :, :n]
+    np.multiply(m[:, 0, None], m[None, :, 1], out=left)
+    np.multiply(m[:, 2, None], m[None, :, 3], out=mid)
+    np.multiply(mid.reshape(9, 1, n), m[None, :, 4], out=right)
+    partial = ws.partial[:, :n]
+    np.matmul(b_split, right.reshape(27, n), out=partial)
+    p3 = partial.reshape(2, 9, n)
+    p3 *= left.reshape(9, n)
+    num = ws.num[:, :n]
+    np.sum(p3, axis=1, out=num)
+    sums = ws.sums[:, :n]
+    np.sum(m, axis=0, out=sums)
+    den = ws.den[:n]
+    np.prod(sums, axis=0, out=den)
     with np.errstate(invalid="ignore", divide="ignore"):
-        y = (num / den).T
-    y[den <= 0.0] = 0.0
-    return y
+        np.divide(num, den, out=num)
+    num[:, den <= 0.0] = 0.0
+    out[...] = num.T
 
 
 def infer_raw(x: FloatArray, b: FloatArray, d: FloatArray) -> FloatArray:
     """Eq. (3) for validated float arrays: d (N, 5) -> (N, 2) = (speed, steer)."""
-    b6 = _centres_by_last_input(b)
-    if d.shape[0] <= _BLOCK:
-        return _infer_block(x, b6, d)
-    out = np.empty((d.shape[0], 2))
-    for start in range(0, d.shape[0], _BLOCK):
-        out[start : start + _BLOCK] = _infer_block(x, b6, d[start : start + _BLOCK])
+    pivot, slope = _ramp_parameters(x)
+    b_split = np.ascontiguousarray(b.T).reshape(18, 27)  # row 9 o + (3 l1 + l2)
+    n = d.shape[0]
+    out = np.empty((n, 2))
+    ws = _InferWorkspace(min(n, _BLOCK))
+    for start in range(0, n, _BLOCK):
+        stop = min(start + _BLOCK, n)
+        _infer_block(pivot, slope, b_split, d[start:stop], ws, out[start:stop])
     return out
 
 
@@ -215,7 +282,95 @@ def gradients_raw(x: FloatArray, b: FloatArray, d: FloatArray) -> Gradients:
     d y_m / d mu_il = (d N_m / d mu_il) / D - y_m / s_i, and d mu_il / d x_ri follows from
     the piecewise-linear sets of eq. (2).  At a kink (d exactly on a breakpoint) the
     derivative is taken from one side; on a flat part it is 0.
+
+    A single row (N = 1, the on-line learner's case) goes to :func:`gradients_one`, which
+    computes the same values (to rounding, ~1e-16) several times faster.
     """
+    if d.shape[0] == 1:
+        return gradients_one(x, b, d[0])
+    return _gradients_batch(x, b, d)
+
+
+def gradients_one(x: FloatArray, b: FloatArray, d: ArrayLike) -> Gradients:
+    """:func:`gradients_raw` for ONE input d (5 floats): the supervised learner's hot path.
+
+    Returns the same :class:`Gradients` as the batch path, with N = 1 arrays, equal to it
+    up to rounding (~1e-16).  ``d`` must be finite (checked: a ValueError names the input);
+    ``x`` (7, 5) and ``b`` (243, 2) are trusted, as in the other raw functions.
+
+    Eq. (2) and d mu / d x run on Python floats (numpy's per-call cost dominates for five
+    numbers).  The contraction uses d mu_j / d mu_il = mu_j / mu_il for the rules j with
+    label l at input i, so d y_o / d mu_il = S[o, i, l] / mu_il with
+    S[o, i, l] = sum_{j: l_i(j) = l} (b_oj - y_o) mu_j / D -- all fifteen marginal sums S
+    come from ONE (15 x 243) product with a constant 0/1 matrix.  The division is safe:
+    d mu_il / d x_ri is non-zero only where mu_il > 0.
+    """
+    values = np.asarray(d, dtype=np.float64).ravel().tolist()
+    if len(values) != GROUP_COUNT:
+        raise ValueError(f"gradients_one takes {GROUP_COUNT} inputs, got {len(values)}")
+    min_width = MIN_WIDTH
+    ms: list[tuple[float, float, float]] = []
+    cols: list[tuple[float, ...]] = []  # per input: d mu / d x_r divided by that mu
+    total = 1.0
+    for i, ((x1, x2, x3, x4, x5, x6, x7), v) in enumerate(
+        zip(x.T.tolist(), values, strict=True)
+    ):
+        if not math.isfinite(v):
+            raise ValueError(f"input d{i + 1} is {v}: inputs must be finite distances in metres")
+        w = x3 - x1
+        i_vn = 1.0 / (w if w > min_width else min_width)
+        w = x4 - x2
+        i_up = 1.0 / (w if w > min_width else min_width)
+        w = x6 - x4
+        i_down = 1.0 / (w if w > min_width else min_width)
+        w = x7 - x5
+        i_fr = 1.0 / (w if w > min_width else min_width)
+        vn = (x3 - v) * i_vn
+        vn = 1.0 if vn > 1.0 else (0.0 if vn < 0.0 else vn)
+        up = (v - x2) * i_up
+        down = (x6 - v) * i_down
+        nr = up if up < down else down
+        nr = 0.0 if nr < 0.0 else (1.0 if nr > 1.0 else nr)
+        fr = (v - x5) * i_fr
+        fr = 1.0 if fr > 1.0 else (0.0 if fr < 0.0 else fr)
+        ms.append((vn, nr, fr))
+        total *= vn + nr + fr
+        # The open linear pieces, in the same cases as the batch path.
+        c1 = c3 = c2 = c4 = c6 = c5 = c7 = 0.0
+        if 0.0 < vn < 1.0:
+            c1 = i_vn
+            c3 = (1.0 - vn) * i_vn / vn
+        if nr > 0.0:
+            if x2 < v <= x4:
+                c2 = -(1.0 - nr) * i_up / nr
+                c4 = -i_up
+            elif x4 < v < x6:
+                c4 = i_down
+                c6 = (1.0 - nr) * i_down / nr
+        if 0.0 < fr < 1.0:
+            c5 = -(1.0 - fr) * i_fr / fr
+            c7 = -i_fr
+        cols.append((c1, c2, c3, c4, c5, c6, c7))
+    if total <= 0.0:
+        return Gradients(
+            outputs=np.zeros((1, 2)),
+            d_breakpoints=np.zeros((1, 2, BREAKPOINT_COUNT, GROUP_COUNT)),
+            d_centres=np.zeros((1, RULE_COUNT)),
+        )
+    (a1, a2, a3), m2, (c1_, c2_, c3_), m4, m5 = ms
+    left = [p * q for p in (a1, a2, a3) for q in m2]  # mu_1 x mu_2
+    mid = [p * q for p in (c1_, c2_, c3_) for q in m4]  # mu_3 x mu_4
+    right = [p * q for p in mid for q in m5]  # mu_3 x mu_4 x mu_5
+    d_centres = np.multiply.outer(left, right).ravel() / total  # mu_j / D, rule order
+    y = d_centres @ b  # (2,)
+    resid = (b - y) * d_centres[:, None]  # (b_oj - y_o) mu_j / D, (243, 2)
+    marg = _LABEL_INDICATOR @ resid  # (15, 2): S[3 i + l, o]
+    g = marg.T[:, _MARGINAL_OF_BREAKPOINT] * np.array(cols).T  # (2, 7, 5)
+    return Gradients(outputs=y[None], d_breakpoints=g[None], d_centres=d_centres[None])
+
+
+def _gradients_batch(x: FloatArray, b: FloatArray, d: FloatArray) -> Gradients:
+    """The vectorised gradient path for N rows (see :func:`gradients_raw`)."""
     n = d.shape[0]
     d_t = np.ascontiguousarray(d.T)  # (5, N)
     m = _memberships_t(x, d_t)  # (5, 3, N)
@@ -416,6 +571,7 @@ __all__ = [
     "check_inputs",
     "coverage_gaps",
     "firing_strengths",
+    "gradients_one",
     "gradients_raw",
     "infer_raw",
     "memberships",

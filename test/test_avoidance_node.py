@@ -1,0 +1,348 @@
+"""The `avoidance` node over real DDS: scans in, cmd_vel out, watchdog, reload, navigation.
+
+Most tests run the node in the test process (its own rclpy context, messages still go
+through DDS); the ones about start-up errors, the watchdog's warning and a clean exit run
+it as a separate process.  Expected commands are computed independently with
+``group_distances`` + ``RuleBase.infer`` and compared exactly (float64 crosses CDR intact).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from conftest import ProcessLauncher, RosHarness, exe
+from fuzzy_avoid.constants import TIME_STEP
+from fuzzy_avoid.interfaces import SONAR_FRAMES, SONAR_TOPICS
+from fuzzy_avoid.sensing import group_distances
+
+pytestmark = pytest.mark.ros
+
+
+def expected_command(rb: Any, ranges: Sequence[float]) -> tuple[float, float]:
+    """(linear.x, angular.z) the node must publish for one raw scan, without a goal.
+
+    ``Range.range`` is a float32: the node sees the readings rounded to float32.
+    """
+    raw = np.asarray(ranges, dtype=np.float32).astype(np.float64)
+    d, _ = group_distances(raw, unusable="very_near")
+    speed, steer = rb.infer(d)
+    return float(speed), float(steer) / TIME_STEP
+
+
+class Probe:
+    """A node that plays the robot: 24 sonar publishers, odom, goal; listens to cmd_vel."""
+
+    def __init__(self, ros: RosHarness) -> None:
+        from geometry_msgs.msg import PoseStamped, Twist
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import Range
+        from std_srvs.srv import Trigger
+
+        from fuzzy_avoid.ros_common import CMD_QOS, POSE_QOS, SENSOR_PUB_QOS
+
+        self.ros = ros
+        self.Range = Range
+        self.node = ros.node("probe")
+        self.pubs = [self.node.create_publisher(Range, t, SENSOR_PUB_QOS) for t in SONAR_TOPICS]
+        self.odom_pub = self.node.create_publisher(Odometry, "odom", SENSOR_PUB_QOS)
+        self.goal_pub = self.node.create_publisher(PoseStamped, "goal_pose", POSE_QOS)
+        self.cmds: list[Twist] = []
+        self.reached: list[PoseStamped] = []
+        self.node.create_subscription(Twist, "cmd_vel", self.cmds.append, CMD_QOS)
+        self.node.create_subscription(PoseStamped, "goal_reached", self.reached.append, POSE_QOS)
+        self.reload = self.node.create_client(Trigger, "reload")
+        self.Odometry, self.PoseStamped, self.Trigger = Odometry, PoseStamped, Trigger
+
+    def wait_connected(self, timeout: float = 20.0) -> None:
+        self.ros.spin_until(
+            lambda: all(p.get_subscription_count() > 0 for p in self.pubs)
+            and self.node.count_publishers("cmd_vel") > 0,
+            timeout=timeout, what="the avoidance node's subscriptions",
+        )
+
+    def scan(self, values: Sequence[float], stamp: float,
+             frames: Sequence[str] | None = None, skip: Sequence[int] = ()) -> None:
+        sec = math.floor(stamp)
+        for k, value in enumerate(values):
+            if k + 1 in skip:
+                continue
+            msg = self.Range(radiation_type=0, field_of_view=0.2618, min_range=0.1,
+                             max_range=2.1, range=float(value))
+            msg.header.stamp.sec = int(sec)
+            msg.header.stamp.nanosec = round((stamp - sec) * 1e9) % 1_000_000_000
+            msg.header.frame_id = frames[k] if frames else SONAR_FRAMES[k]
+            self.pubs[k].publish(msg)
+
+    def wait_cmds(self, n: int, timeout: float = 10.0) -> None:
+        self.ros.spin_until(lambda: len(self.cmds) >= n, timeout=timeout,
+                            what=f"{n} cmd_vel messages (got {len(self.cmds)})")
+
+    def odom(self, x: float, y: float, yaw: float) -> None:
+        msg = self.Odometry()
+        msg.header.frame_id = "odom"
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        msg.pose.pose.orientation.z = math.sin(yaw / 2)
+        msg.pose.pose.orientation.w = math.cos(yaw / 2)
+        self.odom_pub.publish(msg)
+
+    def call_reload(self) -> Any:
+        assert self.reload.wait_for_service(timeout_sec=10.0)
+        future = self.reload.call_async(self.Trigger.Request())
+        self.ros.spin_until(future.done, timeout=10.0, what="the reload response")
+        return future.result()
+
+
+@pytest.fixture
+def rulebase_io() -> Any:
+    from fuzzy_avoid import rulebase_io
+
+    return rulebase_io
+
+
+@pytest.fixture
+def start_node(ros: RosHarness) -> Iterator[Any]:
+    made: list[Any] = []
+
+    def start(**overrides: Any) -> Any:
+        from fuzzy_avoid.avoidance_node import AvoidanceNode
+
+        params = {"rule_base": "paper-initial", "sensor_timeout": 60.0, **overrides}
+        node = AvoidanceNode(ros.context, overrides=params)
+        ros.add(node.node)
+        made.append(node)
+        return node
+
+    yield start
+
+
+def _scan_values(rng: np.random.Generator) -> list[float]:
+    return rng.uniform(0.05, 2.5, 24).tolist()
+
+
+def test_one_cmd_vel_per_complete_scan(ros: RosHarness, start_node: Any,
+                                       rulebase_io: Any) -> None:
+    node = start_node()
+    probe = Probe(ros)
+    probe.wait_connected()
+    rb = rulebase_io.load_rulebase("paper-initial")
+    rng = np.random.default_rng(1)
+    for i in range(5):
+        values = _scan_values(rng)
+        probe.scan(values, stamp=1.0 + i * TIME_STEP)
+        probe.wait_cmds(i + 1)
+        lin, ang = expected_command(rb, values)
+        assert probe.cmds[i].linear.x == pytest.approx(lin, abs=1e-12)
+        assert probe.cmds[i].angular.z == pytest.approx(ang, abs=1e-12)
+        assert probe.cmds[i].linear.y == probe.cmds[i].angular.x == 0.0
+    # The lockstep simulator re-publishes a waiting scan with its stamp: no second answer.
+    probe.scan(values, stamp=1.0 + 4 * TIME_STEP)
+    ros.spin_for(0.5)
+    assert len(probe.cmds) == 5
+    # Half a scan is no scan.
+    probe.scan(values, stamp=9.0, skip=range(13, 25))
+    ros.spin_for(0.5)
+    assert len(probe.cmds) == 5
+    probe.scan(values, stamp=9.0, skip=range(1, 13))
+    probe.wait_cmds(6)
+    assert node.decisions == 6
+
+
+def test_rep117_values_and_unusable_groups(ros: RosHarness, start_node: Any,
+                                           rulebase_io: Any) -> None:
+    start_node()
+    probe = Probe(ros)
+    probe.wait_connected()
+    rb = rulebase_io.load_rulebase("paper-initial")
+    cases = [
+        [math.inf] * 24,  # nothing in range anywhere
+        [-math.inf] * 3 + [math.inf] * 21,  # group 1 blocked
+        [math.nan] * 3 + [1.0] * 21,  # group 1 unusable -> very near
+        [math.nan, 2.0, math.nan] + [math.inf] * 21,  # one usable reading suffices
+        [math.nan] * 24,  # all unusable: every group very near
+    ]
+    for i, values in enumerate(cases):
+        probe.scan(values, stamp=10.0 + i)
+        probe.wait_cmds(i + 1)
+        lin, ang = expected_command(rb, values)
+        assert (probe.cmds[i].linear.x, probe.cmds[i].angular.z) == pytest.approx((lin, ang))
+    d_all_nan, _ = group_distances(np.full(24, np.nan), unusable="very_near")
+    assert np.allclose(d_all_nan, 0.30)
+    # the NaN group reads as very near, i.e. the same as a blocked group
+    assert probe.cmds[2].angular.z == pytest.approx(
+        expected_command(rb, [-math.inf] * 3 + [1.0] * 21)[1])
+
+
+def test_fuzzed_range_content_never_breaks_the_node(ros: RosHarness, start_node: Any,
+                                                    rulebase_io: Any) -> None:
+    node = start_node()
+    probe = Probe(ros)
+    probe.wait_connected()
+    rb = rulebase_io.load_rulebase("paper-initial")
+    rng = np.random.default_rng(12345)
+    f32max = float(np.finfo(np.float32).max)
+    pool = [math.nan, math.inf, -math.inf, 0.0, -0.0, -1.0, -f32max, f32max, 1e-38, 1e-45,
+            0.1, 0.0999, 2.1, 2.1001, 1e6, -1e-6]
+    frames = ["", "base_link", "sonar_99", "ñ" * 50, "x" * 300]
+    n = 60
+    for i in range(n):
+        kind = rng.integers(3)
+        if kind == 0:
+            values = [pool[j] for j in rng.integers(len(pool), size=24)]
+        elif kind == 1:
+            values = rng.uniform(-3.0, 5.0, 24).tolist()
+        else:
+            values = (rng.standard_normal(24) * 10.0 ** rng.integers(-5, 30)).tolist()
+        values = [float(np.float32(v)) for v in values]  # what a Range can carry
+        bad_frames = [frames[j] for j in rng.integers(len(frames), size=24)] if i % 3 else None
+        stamp = float(rng.integers(0, 2**31 - 1)) + 0.5 if i % 7 == 0 else 100.0 + i
+        probe.scan(values, stamp=stamp, frames=bad_frames)
+        probe.wait_cmds(i + 1)
+        lin, ang = expected_command(rb, values)
+        got = probe.cmds[i]
+        assert math.isfinite(got.linear.x) and math.isfinite(got.angular.z)
+        assert (got.linear.x, got.angular.z) == pytest.approx((lin, ang), abs=1e-12)
+    assert node.decisions == n
+
+
+def test_reload_good_and_bad_files(ros: RosHarness, start_node: Any, rulebase_io: Any,
+                                   tmp_path: Path) -> None:
+    base = rulebase_io.load_rulebase("paper-initial")
+    path = tmp_path / "rb.json"
+    rulebase_io.save_rulebase(base, path)
+    start_node(rule_base=str(path))
+    probe = Probe(ros)
+    probe.wait_connected()
+    values = [1.0] * 24
+    probe.scan(values, stamp=1.0)
+    probe.wait_cmds(1)
+    assert probe.cmds[0].angular.z == pytest.approx(expected_command(base, values)[1])
+
+    turned = base.replace(steer=np.full(243, 0.2), speed=np.full(243, 0.1))
+    rulebase_io.save_rulebase(turned, path)
+    res = probe.call_reload()
+    assert res.success, res.message
+    probe.scan(values, stamp=2.0)
+    probe.wait_cmds(2)
+    assert (probe.cmds[1].linear.x, probe.cmds[1].angular.z) == pytest.approx(
+        (0.1, 0.2 / TIME_STEP))
+
+    path.write_text('{"format": "fuzzy_avoid.rulebase", "breakpoints": [1, 2')  # truncated
+    res = probe.call_reload()
+    assert not res.success
+    assert str(path) in res.message and "keeping" in res.message
+    probe.scan(values, stamp=3.0)
+    probe.wait_cmds(3)
+    assert (probe.cmds[2].linear.x, probe.cmds[2].angular.z) == pytest.approx(
+        (0.1, 0.2 / TIME_STEP))  # the running rule base was kept
+
+
+def test_navigation_to_a_goal_and_arrival(ros: RosHarness, start_node: Any,
+                                          rulebase_io: Any) -> None:
+    node = start_node(goal_tolerance=0.2)
+    probe = Probe(ros)
+    probe.wait_connected()
+    ros.spin_until(lambda: probe.goal_pub.get_subscription_count() > 0, what="goal sub")
+    free = [math.inf] * 24
+    probe.odom(0.0, 0.0, math.pi / 2)  # facing +y; the goal is to the right
+    goal = probe.PoseStamped()
+    goal.header.frame_id = "map"
+    goal.pose.position.x, goal.pose.position.y = 2.0, 0.2
+    probe.goal_pub.publish(goal)
+    ros.spin_until(lambda: node.goal is not None and node.pose is not None, what="goal+odom")
+    probe.scan(free, stamp=1.0)
+    probe.wait_cmds(1)
+    # Goal direction free all the way: pure goal seeking, turning right at the 30° limit.
+    assert probe.cmds[0].angular.z == pytest.approx(-math.radians(30) / TIME_STEP)
+    assert probe.cmds[0].linear.x == pytest.approx(0.15)
+    probe.odom(1.9, 0.1, 0.0)
+    ros.spin_until(lambda: node.pose is not None and node.pose[0] > 1.0, what="new odom")
+    probe.scan(free, stamp=2.0)
+    probe.wait_cmds(2)
+    assert probe.cmds[1].linear.x == 0.0 and probe.cmds[1].angular.z == 0.0
+    ros.spin_until(lambda: bool(probe.reached), what="goal_reached")
+    assert (probe.reached[0].pose.position.x, probe.reached[0].pose.position.y) == (2.0, 0.2)
+    # It stays stopped at the goal until a new goal comes.
+    probe.scan(free, stamp=3.0)
+    probe.wait_cmds(3)
+    assert probe.cmds[2].linear.x == 0.0
+
+
+def test_goal_in_unknown_frame_is_ignored(ros: RosHarness, start_node: Any) -> None:
+    node = start_node()
+    probe = Probe(ros)
+    probe.wait_connected()
+    ros.spin_until(lambda: probe.goal_pub.get_subscription_count() > 0, what="goal sub")
+    goal = probe.PoseStamped()
+    goal.header.frame_id = "camera"
+    goal.pose.position.x = 1.0
+    probe.goal_pub.publish(goal)
+    ros.spin_for(0.5)
+    assert node.goal is None
+
+
+# ---------------------------------------------------------------- as a separate process
+
+
+def _run_avoidance(*params: str, timeout: float = 60.0) -> Any:
+    import subprocess
+
+    args = [a for p in params for a in ("-p", p)]
+    return subprocess.run([*exe("avoidance"), "--ros-args", *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize(
+    ("param", "needle"),
+    [
+        ("sensor_timeout:=-1.0", "sensor_timeout"),
+        ("time_step:=0.0", "time_step"),
+        ("goal_tolerance:=nan", "goal_tolerance"),
+        ("sensor_timeout:=fast", "sensor_timeout"),
+        ("rule_base:=/nonexistent/rb.json", "/nonexistent/rb.json"),
+    ],
+)
+def test_bad_parameters_exit_1_with_one_line(ros_domain: int, param: str, needle: str) -> None:
+    res = _run_avoidance(param)
+    assert res.returncode == 1, (res.stdout, res.stderr)
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and needle in lines[0] and lines[0].startswith("avoidance: error:")
+    assert "Traceback" not in res.stderr
+
+
+def test_process_watchdog_stops_warns_and_resumes(ros: RosHarness,
+                                                  procs: ProcessLauncher) -> None:
+    proc = procs.start([*exe("avoidance"), "--ros-args", "-p", "rule_base:=paper-initial",
+                        "-p", "sensor_timeout:=0.6"], name="avoidance")
+    probe = Probe(ros)
+    probe.wait_connected(timeout=30.0)
+    values = [1.2] * 24
+    t = 1.0
+
+    def feed(seconds: float, skip: Sequence[int] = ()) -> None:
+        nonlocal t
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            probe.scan(values, stamp=t, skip=skip)
+            t += TIME_STEP
+            ros.spin_for(0.1)
+
+    feed(1.0)
+    ros.spin_for(0.2)
+    fresh = len(probe.cmds)
+    assert fresh >= 3 and all(c.linear.x > 0 for c in probe.cmds)
+    feed(2.0, skip=[5])  # sonar 5 goes silent
+    stale = probe.cmds[fresh:]
+    assert stale and all(c.linear.x == 0.0 and c.angular.z == 0.0 for c in stale)
+    feed(1.0)  # back
+    assert probe.cmds[-1].linear.x > 0
+    assert proc.stop() == 0
+    _, err = proc.output()
+    assert "s05" in err and "sensor_timeout" in err and "resuming" in err
+    assert "Traceback" not in err

@@ -1,0 +1,266 @@
+"""Benchmark: `avoidance` latency (last sonar of a scan -> its cmd_vel) and resident memory.
+
+Both are compared with a minimal rclpy node measured by the same probe in the same run: a
+node that only collects the 24 readings of a scan and answers with a Twist.  Targets
+(issue 8): p99 latency within 1.5x of the minimal node's, resident memory <= 1.5x.
+
+How: this script is the probe (its own process).  It starts each node as a subprocess on a
+ROS_DOMAIN_ID of its own (domain_coordinator) with LOCALHOST discovery, publishes a scan of
+24 Range messages with one stamp, takes the time just after publishing the 24th, and waits
+for the cmd_vel the scan causes; scans go one at a time.  Rounds alternate between the
+nodes so that load changes on the machine hit both.  Memory is VmRSS of the node process
+(the ROS wheels' bootstrapper re-executes in place, so the PID is the node's) after the run.
+
+    python bench/bench_avoidance.py [--scans 500] [--rounds 2] [--strict]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+MINIMAL_NODE = r"""
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy, HistoryPolicy
+from sensor_msgs.msg import Range
+from geometry_msgs.msg import Twist
+
+rclpy.init()
+node = Node("minimal_collector")
+pub = node.create_publisher(Twist, "cmd_vel", QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE))
+values = [0.0] * 24
+fresh = [False] * 24
+count = [0]
+
+def on_range(k, msg):
+    values[k] = msg.range
+    if not fresh[k]:
+        fresh[k] = True
+        count[0] += 1
+    if count[0] == 24:
+        for i in range(24):
+            fresh[i] = False
+        count[0] = 0
+        out = Twist()
+        out.linear.x = min(values)
+        pub.publish(out)
+
+subs = [node.create_subscription(Range, f"sonar/s{k + 1:02d}",
+                                 (lambda m, k=k: on_range(k, m)), qos_profile_sensor_data)
+        for k in range(24)]
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, ExternalShutdownException):
+    pass
+"""
+
+
+def _percentile(values: list[float], q: float) -> float:
+    s = sorted(values)
+    if not s:
+        return math.nan
+    pos = (len(s) - 1) * q
+    lo = math.floor(pos)
+    hi = min(lo + 1, len(s) - 1)
+    return s[lo] + (s[hi] - s[lo]) * (pos - lo)
+
+
+def _rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    return math.nan
+
+
+class ProbeNode:
+    """Publishes scans and times the answers (in this process)."""
+
+    def __init__(self, domain: int) -> None:
+        import rclpy
+        from geometry_msgs.msg import PoseStamped, Twist
+        from nav_msgs.msg import Odometry
+        from rclpy.executors import SingleThreadedExecutor
+        from sensor_msgs.msg import Range
+
+        from fuzzy_avoid.interfaces import SONAR_FRAMES, SONAR_TOPICS
+        from fuzzy_avoid.ros_common import CMD_QOS, POSE_QOS, SENSOR_PUB_QOS
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node("latency_probe", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.pubs = [self.node.create_publisher(Range, t, SENSOR_PUB_QOS) for t in SONAR_TOPICS]
+        self.msgs = []
+        for k in range(24):
+            m = Range(radiation_type=0, field_of_view=0.2618, min_range=0.1, max_range=2.1)
+            m.header.frame_id = SONAR_FRAMES[k]
+            m.range = 0.5 + 0.06 * k
+            self.msgs.append(m)
+        self.received = 0
+        self.t_recv = 0.0
+        self.node.create_subscription(Twist, "cmd_vel", self._on_cmd, CMD_QOS)
+        self.odom_pub = self.node.create_publisher(Odometry, "odom", SENSOR_PUB_QOS)
+        self.goal_pub = self.node.create_publisher(PoseStamped, "goal_pose", POSE_QOS)
+        self.Odometry, self.PoseStamped = Odometry, PoseStamped
+        self.stamp = 1
+
+    def _on_cmd(self, _msg: Any) -> None:
+        self.t_recv = time.perf_counter()
+        self.received += 1
+
+    def spin_until(self, cond: Any, timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while not cond():
+            if time.monotonic() > end:
+                return False
+            self.executor.spin_once(timeout_sec=0.01)
+        return True
+
+    def connected(self) -> bool:
+        return (all(p.get_subscription_count() > 0 for p in self.pubs)
+                and self.node.count_publishers("cmd_vel") > 0)
+
+    def one_scan(self, timeout: float = 2.0) -> float | None:
+        """Publish one scan; seconds from the 24th publish to the cmd_vel (None: no answer)."""
+        self.stamp += 1
+        before = self.received
+        for m, p in zip(self.msgs, self.pubs, strict=True):
+            m.header.stamp.sec = self.stamp
+            p.publish(m)
+        t0 = time.perf_counter()
+        if not self.spin_until(lambda: self.received > before, timeout):
+            return None
+        return self.t_recv - t0
+
+    def navigate(self) -> None:
+        """Give the avoidance node odometry and a far goal, so the navigator runs too."""
+        odom = self.Odometry()
+        odom.header.frame_id = "odom"
+        odom.pose.pose.orientation.w = 1.0
+        self.odom_pub.publish(odom)
+        goal = self.PoseStamped()
+        goal.header.frame_id = "map"
+        goal.pose.position.x = 50.0
+        goal.pose.position.y = 3.0
+        self.goal_pub.publish(goal)
+
+    def close(self) -> None:
+        import rclpy
+
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+def measure(probe: ProbeNode, argv: list[str], env: dict[str, str], scans: int,
+            warmup: int, log: Path, navigate: bool = False) -> tuple[list[float], float]:
+    with log.open("wb") as out:
+        proc = subprocess.Popen(argv, env=env, stdout=out, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+    try:
+        if not probe.spin_until(probe.connected, 60.0):
+            raise RuntimeError(f"{argv[-1]}: no DDS connection within 60 s (log: {log})")
+        if navigate:
+            probe.spin_until(lambda: probe.goal_pub.get_subscription_count() > 0, 10.0)
+            probe.navigate()
+            probe.spin_until(lambda: False, 0.5)
+        samples: list[float] = []
+        answered = 0
+        deadline = time.monotonic() + 60.0
+        while answered < warmup:  # until the best-effort readers have matched every writer
+            if probe.one_scan(timeout=0.5) is not None:
+                answered += 1
+            elif time.monotonic() > deadline:
+                raise RuntimeError(f"no cmd_vel within 60 s (log: {log})")
+        for i in range(scans):
+            dt = probe.one_scan()
+            if dt is None:
+                raise RuntimeError(f"no cmd_vel for timed scan {i} (log: {log})")
+            samples.append(dt)
+            if proc.poll() is not None:
+                raise RuntimeError(f"node exited with {proc.returncode} (log: {log})")
+        rss = _rss_mb(proc.pid)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait(timeout=10)
+    return samples, rss
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scans", type=int, default=500, help="timed scans per round and node")
+    ap.add_argument("--warmup", type=int, default=50)
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--rule-base", default="default")
+    ap.add_argument("--strict", action="store_true", help="exit 1 if a target is missed")
+    args = ap.parse_args(argv)
+
+    from domain_coordinator import domain_id
+
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    env.pop("ROS_STATIC_PEERS", None)
+    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    targets = {
+        "minimal": [sys.executable, "-c", MINIMAL_NODE, "minimal"],
+        "avoidance": [sys.executable, "-m", "fuzzy_avoid.avoidance_node", "--ros-args", "-p",
+                      f"rule_base:={args.rule_base}", "-p", "sensor_timeout:=1000.0"],
+    }
+    lat: dict[str, list[float]] = {"minimal": [], "avoidance": [], "avoidance+navigator": []}
+    rss: dict[str, list[float]] = {k: [] for k in lat}
+    with domain_id() as dom, tempfile.TemporaryDirectory() as tmp:
+        env["ROS_DOMAIN_ID"] = str(dom)
+        os.environ["ROS_DOMAIN_ID"] = str(dom)
+        probe = ProbeNode(int(dom))
+        try:
+            for r in range(args.rounds):
+                for name in ("minimal", "avoidance", "avoidance+navigator"):
+                    argv_ = targets["avoidance" if name.startswith("avoidance") else name]
+                    log = Path(tmp) / f"{name}-{r}.log"
+                    s, m = measure(probe, argv_, env, args.scans, args.warmup, log,
+                                   navigate=name == "avoidance+navigator")
+                    lat[name] += s
+                    rss[name].append(m)
+                    print(f"round {r + 1}/{args.rounds} {name:20s} p50 "
+                          f"{1e3 * _percentile(s, 0.5):6.2f} ms  p99 "
+                          f"{1e3 * _percentile(s, 0.99):6.2f} ms  RSS {m:6.1f} MB", flush=True)
+        finally:
+            probe.close()
+
+    base_p99 = _percentile(lat["minimal"], 0.99)
+    base_rss = max(rss["minimal"])
+    ok = True
+    print(f"\nload: {os.getloadavg()[0]:.2f} (1-min), {os.cpu_count()} CPUs; "
+          f"{args.rounds} x {args.scans} scans per node")
+    for name in lat:
+        p50 = _percentile(lat[name], 0.5)
+        p99 = _percentile(lat[name], 0.99)
+        m = max(rss[name])
+        print(f"{name:20s} p50 {1e3 * p50:6.2f} ms  p99 {1e3 * p99:6.2f} ms "
+              f"(x{p99 / base_p99:.2f} of minimal)  RSS {m:6.1f} MB (x{m / base_rss:.2f})")
+        if name != "minimal":
+            ok &= p99 <= 1.5 * base_p99 and m <= 1.5 * base_rss
+    print(f"targets (p99 <= 1.5x, RSS <= 1.5x of the minimal node): {'met' if ok else 'MISSED'}")
+    return 1 if args.strict and not ok else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

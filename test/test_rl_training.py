@@ -1,0 +1,124 @@
+"""In-process RL training on the library simulator: step protocol, batch runs, exact resume."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fuzzy_avoid.reinforcement import RLParams
+from fuzzy_avoid.rl_training import RLTraining
+from fuzzy_avoid.rulebase import paper_initial
+
+BOX = """
+name: tight_box
+bounds: [0, 0, 2.6, 2.6]
+circles: [[1.3, 1.3, 0.3]]
+starts:
+  s1: {x: 0.6, y: 0.6, theta_deg: 10}
+  s2: {x: 2.0, y: 2.0, theta_deg: 200}
+"""
+
+
+@pytest.fixture
+def world(tmp_path: Path):  # type: ignore[no-untyped-def]
+    from sim_node.world import load_world
+
+    path = tmp_path / "tight_box.yaml"
+    path.write_text(BOX)
+    return load_world(path)
+
+
+def _same_state(a: RLTraining, b: RLTraining) -> None:
+    for name in ("w", "v", "e", "mubar", "p_prev", "rhat", "collisions", "trial_steps", "se",
+                 "r_sum"):
+        np.testing.assert_array_equal(getattr(a.learner.state, name),
+                                      getattr(b.learner.state, name), err_msg=name)
+    np.testing.assert_array_equal(a.trace.poses, b.trace.poses)
+    np.testing.assert_array_equal(a.trace.collided, b.trace.collided)
+    np.testing.assert_array_equal(a.trace.r, b.trace.r)
+    np.testing.assert_array_equal(a.trace.actions, b.trace.actions)
+    np.testing.assert_array_equal(a.sim.poses, b.sim.poses)
+    np.testing.assert_array_equal(a.pending, b.pending)
+
+
+@pytest.mark.parametrize(("n", "noise"), [(1, 0.0), (1, 0.1), (3, 0.05)])
+def test_resumed_run_is_bit_identical(world, tmp_path: Path, n: int,  # type: ignore[no-untyped-def]
+                                      noise: float) -> None:
+    total, cut = 400, 170
+    ref = RLTraining.create(paper_initial(), world, n=n, seed=5, noise=noise,
+                            taus=np.linspace(0.0, 1.0, n))
+    ref.run(total)
+    assert ref.trace.collided[:cut].any() and ref.trace.collided[cut:].any(), (
+        "the test world must make the run collide before and after the checkpoint")
+
+    part = RLTraining.create(paper_initial(), world, n=n, seed=5, noise=noise,
+                             taus=np.linspace(0.0, 1.0, n))
+    part.run(cut)
+    part.save(tmp_path / "ck")
+    del part
+    resumed, _ = RLTraining.resume(tmp_path / "ck.json", world)
+    assert resumed.steps == cut
+    resumed.run(total - cut)
+    _same_state(resumed, ref)
+
+
+def test_resume_reloads_the_world_from_its_file(world, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    tr = RLTraining.create(paper_initial(), world, seed=1)
+    tr.run(20)
+    tr.save(tmp_path / "ck")
+    resumed, _ = RLTraining.resume(tmp_path / "ck")
+    assert resumed.world.name == "tight_box"
+    np.testing.assert_array_equal(resumed.sim.poses, tr.sim.poses)
+
+
+def test_collision_reaches_the_learner_at_the_next_step(world) -> None:  # type: ignore[no-untyped-def]
+    tr = RLTraining.create(paper_initial(), world, seed=2)
+    for _ in range(2000):
+        hit = tr.step()
+        if hit[0]:
+            break
+    else:
+        pytest.fail("no collision in 2000 steps")
+    before = int(tr.learner.state.collisions[0])
+    assert tr.collisions()[0] == before + 1  # counted, pending for the learner
+    e_nonzero = np.count_nonzero(tr.learner.state.e)
+    assert e_nonzero > 0
+    tr.step()
+    assert int(tr.learner.state.collisions[0]) == before + 1
+    assert tr.learner.last is not None and tr.learner.last.r[0] == -1.0
+    assert tr.learner.state.trial_steps[0] == 0  # a new trial began
+    # the traces now hold only the new trial's first state (at most 32 rules fire)
+    assert np.count_nonzero(tr.learner.state.mubar[0]) <= 32
+
+
+def test_batch_runs_equal_the_single_run_without_noise(world) -> None:  # type: ignore[no-untyped-def]
+    params = RLParams(spg=False, v_init=0.0)  # deterministic: no SPG, v starts at 0
+    single = RLTraining.create(paper_initial(), world, params=params, seed=0)
+    batch = RLTraining.create(paper_initial(), world, n=2, params=params, seed=0)
+    single.run(600)
+    batch.run(600)
+    assert single.trace.collided.any()
+    for i in range(2):
+        np.testing.assert_allclose(batch.trace.poses[:, i], single.trace.poses[:, 0],
+                                   rtol=0, atol=1e-6)  # op order differs: ~1e-9
+        np.testing.assert_array_equal(batch.trace.collided[:, i], single.trace.collided[:, 0])
+
+
+def test_summary_and_trace_agree(world) -> None:  # type: ignore[no-untyped-def]
+    tr = RLTraining.create(paper_initial(), world, seed=3)
+    tr.run(500)
+    s = tr.summary()
+    assert s["steps"] == 500 == tr.trace.length
+    assert s["collisions"] == int(tr.trace.collided.sum())
+    assert s["mean_reinforcement"] == pytest.approx(float(tr.trace.r[:, 0].mean()), abs=1e-6)
+    assert s["se"] == pytest.approx(tr.trace.dw[:, 0].sum(axis=0).tolist(), rel=1e-5)
+
+
+def test_starts_per_run(world) -> None:  # type: ignore[no-untyped-def]
+    starts = [tuple(world.start("s1")), tuple(world.start("s2"))]
+    tr = RLTraining.create(paper_initial(), world, n=2, seed=0, starts=starts)
+    np.testing.assert_allclose(tr.sim.poses, np.array(starts))
+    with pytest.raises(ValueError, match="starts"):
+        RLTraining.create(paper_initial(), world, n=3, starts=starts)

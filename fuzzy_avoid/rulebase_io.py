@@ -283,7 +283,7 @@ def rulebase_from_dict(data: Any, source: str = "<data>") -> RuleBase:
         if not isinstance(col, list) or len(col) != BREAKPOINT_COUNT:
             raise fail(field, f"must be a list of {BREAKPOINT_COUNT} numbers x1..x7, got "
                        f"{_kind(col)}")
-        values = [_number(v, source, f"{field}[{r}]") for r, v in enumerate(col)]
+        values = [_number(v, source, f"{field}[{r}] (x{r + 1})") for r, v in enumerate(col)]
         _check_breakpoint_column(values, source, field)
         x[:, i] = values
 

@@ -1,0 +1,317 @@
+"""The scripted demonstrator: a careful operator's steering, numpy only.
+
+It stands in for the skilled human of the paper's §IV, whose demonstrations the supervised
+learner fits as y2d = f(d) from the five group distances d of eq. (1).  So the steering is,
+first of all, one fixed smooth function of d (:func:`avoid_steer`):
+
+* each group's *proximity* p_i = clip((d_safe - d_i) / (d_safe - d_min), 0, 1) is 0 beyond
+  ``d_safe`` (1.2 m) and 1 at d_min (0.30 m);
+* left pressure L = 0.5·p1 + p2, right pressure R = p4 + 0.5·p5 (groups 2 and 4 look
+  30-60 deg off the heading, groups 1 and 5 beside the robot), front pressure F = p3;
+* the turn toward the freer side s = tanh((min(d1, d2) - min(d4, d5)) / 0.3 m + 0.3)
+  (the +0.3 breaks a perfect tie to the left, so a square-on wall is never hit head-on);
+* y2 = 30deg · tanh(k_side·(R - L) + k_front·F·s), with k_side = 0.41, k_front = 3.0.
+
+With these constants the paper's reference pair d = (43.7, 43.7, 156.2, 156.2, 76.2) cm
+gives y2 = -0.209 rad (the paper: -0.2094), i.e. the same operator.
+
+To wander through the rooms (so the data covers many situations) it adds, only in open
+space, a bounded turn toward a far goal (:class:`Demonstrator`): the gate
+g(d) = clip((min_i d_i - d_safe) / 0.5 m, 0, 1)^2 is 0 while any group is nearer than
+``d_safe`` and 1 once all five are beyond d_safe + 0.5 m; the turn is clip(0.8·e, ±15 deg)
+for the heading error e toward a point 0.6 m ahead on a grid path to the goal.  So
+y2d = f(d) exactly whenever an obstacle is within d_safe of the robot -- the situations the
+learner must get right -- and deviates from it (by at most 15 deg) only in open space, to
+travel.
+
+What it uses of the simulator (the ``world`` parameter of the teleop node): the world file
+(walls, circles, polygons, bounds via :meth:`sim_node.world.World.distance_to_obstacles`)
+to lay a 0.1 m occupancy grid, choose reachable goals and plan grid paths to them, and the
+robot's pose from ``odom`` (whose origin is the world origin in the simulator) to follow
+the path.  Without a world it drives on d alone (pure reactive wandering).  It never uses
+the simulator's internal state, and it never reads the map to avoid obstacles: avoidance
+comes from the sonars only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fuzzy_avoid.constants import D_MIN, ROBOT_RADIUS, SUPERVISED_SPEED, Y2_MAX
+from fuzzy_avoid.sensing import group_distances
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PolicyParams:
+    """Constants of the demonstrator's steering (SI units; see the module docstring)."""
+
+    d_safe: float = 1.2
+    k_side: float = 0.41
+    k_front: float = 3.0
+    side_scale: float = 0.3
+    front_bias: float = 0.3
+    gate_width: float = 0.5
+    seek_gain: float = 0.8
+    seek_max: float = math.radians(15.0)
+    lookahead: float = 0.6
+    speed: float = SUPERVISED_SPEED
+
+
+DEFAULT_PARAMS = PolicyParams()
+
+
+def proximity(d: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArray:
+    """p = clip((d_safe - d) / (d_safe - d_min), 0, 1), elementwise."""
+    dd = np.asarray(d, dtype=np.float64)
+    return np.clip((params.d_safe - dd) / (params.d_safe - D_MIN), 0.0, 1.0)
+
+
+def avoid_steer(d: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArray:
+    """The careful operator's steering per step y2 (rad) from group distances d (..., 5)."""
+    dd = np.asarray(d, dtype=np.float64)
+    if dd.shape[-1:] != (5,):
+        raise ValueError(f"d must have 5 group distances in its last axis, got {dd.shape}")
+    p = proximity(dd, params)
+    left = 0.5 * p[..., 0] + p[..., 1]
+    right = p[..., 3] + 0.5 * p[..., 4]
+    front = p[..., 2]
+    d_left = np.minimum(dd[..., 0], dd[..., 1])
+    d_right = np.minimum(dd[..., 3], dd[..., 4])
+    side = np.tanh((d_left - d_right) / params.side_scale + params.front_bias)
+    u = params.k_side * (right - left) + params.k_front * front * side
+    return np.asarray(Y2_MAX * np.tanh(u), dtype=np.float64)
+
+
+def seek_gate(d: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArray:
+    """g(d) = clip((min_i d_i - d_safe) / gate_width, 0, 1)^2: 0 near obstacles, 1 in the open."""
+    nearest = np.asarray(d, dtype=np.float64).min(axis=-1)
+    g = np.clip((nearest - params.d_safe) / params.gate_width, 0.0, 1.0)
+    return np.asarray(g * g, dtype=np.float64)
+
+
+def seek_turn(heading_error: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArray:
+    """Bounded turn toward a goal direction: clip(gain·e, ±seek_max), e wrapped to (-pi, pi]."""
+    e = np.asarray(heading_error, dtype=np.float64)
+    e = np.arctan2(np.sin(e), np.cos(e))
+    return np.clip(params.seek_gain * e, -params.seek_max, params.seek_max)
+
+
+def demonstrator_steer(d: ArrayLike, heading_error: ArrayLike | None = None,
+                       params: PolicyParams = DEFAULT_PARAMS) -> FloatArray:
+    """y2 = clip(avoid(d) + g(d)·seek(e), ±30 deg); without a heading error, avoid(d)."""
+    y2 = avoid_steer(d, params)
+    if heading_error is not None:
+        y2 = y2 + seek_gate(d, params) * seek_turn(heading_error, params)
+    return np.clip(y2, -Y2_MAX, Y2_MAX)
+
+
+class GridPlanner:
+    """Grid paths through a world's free space (0.1 m cells, 8-connected wavefront).
+
+    A cell is free when its centre is more than ``clearance`` from every obstacle.
+    ``world`` is anything with ``bounds`` and ``distance_to_obstacles(points)`` (a
+    :class:`sim_node.world.World`).
+    """
+
+    def __init__(self, world: object, resolution: float = 0.1,
+                 clearance: float = ROBOT_RADIUS + 0.25) -> None:
+        xmin, ymin, xmax, ymax = world.bounds  # type: ignore[attr-defined]
+        self.origin = np.array([xmin, ymin], dtype=np.float64)
+        self.res = float(resolution)
+        self.shape = (max(1, math.ceil((xmax - xmin) / self.res)),
+                      max(1, math.ceil((ymax - ymin) / self.res)))
+        ii, jj = np.meshgrid(np.arange(self.shape[0]), np.arange(self.shape[1]), indexing="ij")
+        centres = self.origin + (np.stack([ii, jj], axis=-1) + 0.5) * self.res
+        flat = centres.reshape(-1, 2)
+        dist = np.asarray(world.distance_to_obstacles(flat))  # type: ignore[attr-defined]
+        self.clearance_map = dist.reshape(self.shape)
+        self.free = self.clearance_map > clearance
+        self.field: FloatArray | None = None
+        self.goal: tuple[float, float] | None = None
+
+    def cell(self, xy: ArrayLike) -> tuple[int, int]:
+        p = (np.asarray(xy, dtype=np.float64)[:2] - self.origin) / self.res
+        i = int(np.clip(np.floor(p[0]), 0, self.shape[0] - 1))
+        j = int(np.clip(np.floor(p[1]), 0, self.shape[1] - 1))
+        return i, j
+
+    def centre(self, cell: tuple[int, int]) -> FloatArray:
+        return self.origin + (np.asarray(cell, dtype=np.float64) + 0.5) * self.res
+
+    def wavefront(self, goal_cell: tuple[int, int]) -> FloatArray:
+        """Steps (8-connected) from every free cell to ``goal_cell``; inf where unreachable."""
+        field = np.full(self.shape, np.inf)
+        if not self.free[goal_cell]:
+            return field
+        frontier = np.zeros(self.shape, dtype=bool)
+        frontier[goal_cell] = True
+        field[goal_cell] = 0.0
+        k = 0
+        while frontier.any():
+            k += 1
+            grown = frontier.copy()
+            grown[1:, :] |= frontier[:-1, :]
+            grown[:-1, :] |= frontier[1:, :]
+            g2 = grown.copy()
+            g2[:, 1:] |= grown[:, :-1]
+            g2[:, :-1] |= grown[:, 1:]
+            frontier = g2 & self.free & np.isinf(field)
+            field[frontier] = k
+        return field
+
+    def set_goal(self, goal_xy: ArrayLike) -> bool:
+        """Plan toward ``goal_xy``; False when the goal is not in free space."""
+        cell = self.cell(goal_xy)
+        if not self.free[cell]:
+            return False
+        self.field = self.wavefront(cell)
+        self.goal = (float(self.centre(cell)[0]), float(self.centre(cell)[1]))
+        return True
+
+    def steps_to_goal(self, xy: ArrayLike) -> float:
+        """Wavefront steps from the free cell nearest ``xy`` (inf: unreachable / no goal)."""
+        start = self._nearest_free(self.cell(xy))
+        if self.field is None or start is None:
+            return math.inf
+        return float(self.field[start])
+
+    def lookahead_point(self, xy: ArrayLike, distance: float) -> FloatArray | None:
+        """The point about ``distance`` ahead along the grid path from ``xy``, or None."""
+        if self.field is None:
+            return None
+        cur = self._nearest_free(self.cell(xy))
+        if cur is None or not math.isfinite(self.field[cur]):
+            return None
+        for _ in range(max(1, round(distance / self.res))):
+            i, j = cur
+            best = cur
+            for di in (-1, 0, 1):
+                for dj in (-1, 0, 1):
+                    ni, nj = i + di, j + dj
+                    if 0 <= ni < self.shape[0] and 0 <= nj < self.shape[1] and \
+                            self.field[ni, nj] < self.field[best]:
+                        best = (ni, nj)
+            if best == cur:
+                break
+            cur = best
+        return self.centre(cur)
+
+    def _nearest_free(self, cell: tuple[int, int], radius: int = 6) -> tuple[int, int] | None:
+        if self.free[cell]:
+            return cell
+        i, j = cell
+        best: tuple[int, int] | None = None
+        best_d = math.inf
+        for di in range(-radius, radius + 1):
+            for dj in range(-radius, radius + 1):
+                ni, nj = i + di, j + dj
+                if 0 <= ni < self.shape[0] and 0 <= nj < self.shape[1] and self.free[ni, nj]:
+                    dd = di * di + dj * dj
+                    if dd < best_d:
+                        best, best_d = (ni, nj), dd
+        return best
+
+    def random_goal(self, rng: np.random.Generator, from_xy: ArrayLike | None,
+                    min_clearance: float = 0.7, min_steps: float = 30.0,
+                    tries: int = 50) -> bool:
+        """Pick a reachable goal with ``min_clearance``, at least ``min_steps`` cells away."""
+        candidates = np.argwhere(self.free & (self.clearance_map > min_clearance))
+        if len(candidates) == 0:
+            candidates = np.argwhere(self.free)
+        if len(candidates) == 0:
+            return False
+        start = None if from_xy is None else self._nearest_free(self.cell(from_xy))
+        fallback: tuple[int, int] | None = None
+        for _ in range(tries):
+            row = candidates[rng.integers(len(candidates))]
+            c = (int(row[0]), int(row[1]))
+            field = self.wavefront(c)
+            reach = math.inf if start is None else float(field[start])
+            if start is None or (math.isfinite(reach) and reach >= min_steps):
+                self._use_goal(c, field)
+                return True
+            if start is not None and math.isfinite(reach) and fallback is None:
+                fallback = c
+        if fallback is not None:
+            self._use_goal(fallback, self.wavefront(fallback))
+            return True
+        return False
+
+    def _use_goal(self, cell: tuple[int, int], field: FloatArray) -> None:
+        centre = self.centre(cell)
+        self.field = field
+        self.goal = (float(centre[0]), float(centre[1]))
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One answer of the demonstrator: speed (m/s), steering per step y2 (rad), and why."""
+
+    speed: float
+    y2: float
+    avoid: float  # avoid_steer(d): what y2 would be without the travel term
+    seek: float  # the travel term actually added (gate · turn), rad
+    d: tuple[float, float, float, float, float]
+
+
+class Demonstrator:
+    """The careful operator: ``decide(ranges, pose) -> Decision`` once per scan.
+
+    ``world`` (optional) is used only to plan travel goals; ``pose`` (x, y, theta) comes
+    from odometry.  Deterministic for a given seed and sequence of inputs.
+    """
+
+    def __init__(self, world: object | None = None, *, seed: int = 0,
+                 params: PolicyParams = DEFAULT_PARAMS, goal_patience: int = 900,
+                 goal_radius: float = 0.5) -> None:
+        self.params = params
+        self.rng = np.random.default_rng(seed)
+        self.planner = GridPlanner(world) if world is not None else None
+        self.goal_patience = goal_patience
+        self.goal_radius = goal_radius
+        self.steps_on_goal = 0
+        self.goals_reached = 0
+        self.goals_set = 0
+
+    @property
+    def goal(self) -> tuple[float, float] | None:
+        return None if self.planner is None else self.planner.goal
+
+    def decide(self, ranges: ArrayLike, pose: tuple[float, float, float] | None = None
+               ) -> Decision:
+        """Steering for one scan of 24 readings (REP 117) and, if known, the robot's pose."""
+        d, _ = group_distances(np.asarray(ranges, dtype=np.float64), unusable="very_near")
+        avoid = float(avoid_steer(d, self.params))
+        seek = 0.0
+        if self.planner is not None and pose is not None:
+            target = self._target(pose)
+            if target is not None:
+                err = math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2]
+                seek = float(seek_gate(d, self.params) * seek_turn(err, self.params))
+        y2 = float(np.clip(avoid + seek, -Y2_MAX, Y2_MAX))
+        dt = tuple(float(v) for v in d)
+        return Decision(self.params.speed, y2, avoid, y2 - avoid, dt)  # type: ignore[arg-type]
+
+    def _target(self, pose: tuple[float, float, float]) -> FloatArray | None:
+        planner = self.planner
+        assert planner is not None
+        xy = np.array(pose[:2], dtype=np.float64)
+        need_new = planner.goal is None or self.steps_on_goal >= self.goal_patience
+        if planner.goal is not None and math.dist(planner.goal, pose[:2]) < self.goal_radius:
+            self.goals_reached += 1
+            need_new = True
+        if not need_new and not math.isfinite(planner.steps_to_goal(xy)):
+            need_new = True
+        if need_new:
+            self.steps_on_goal = 0
+            if not planner.random_goal(self.rng, xy):
+                return None
+            self.goals_set += 1
+        self.steps_on_goal += 1
+        return planner.lookahead_point(xy, self.params.lookahead)

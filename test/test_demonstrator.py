@@ -1,0 +1,140 @@
+"""teleop.demonstrator: the scripted operator's policy (numpy only) and its planner."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from fuzzy_avoid.constants import D_MAX, D_MIN, SUPERVISED_SPEED, Y2_MAX
+from teleop.demonstrator import (
+    DEFAULT_PARAMS,
+    Demonstrator,
+    GridPlanner,
+    avoid_steer,
+    demonstrator_steer,
+    seek_gate,
+    seek_turn,
+)
+
+PAPER_D1 = [0.437, 0.437, 1.562, 1.562, 0.762]  # §V-A test pair d¹, in metres
+
+
+def test_paper_reference_pair() -> None:
+    """The same operator as the paper's: d¹ -> y2d = -0.2094 rad (turn right)."""
+    assert float(avoid_steer(PAPER_D1)) == pytest.approx(-0.2094, abs=0.002)
+
+
+def test_open_space_goes_straight_and_output_is_bounded() -> None:
+    assert float(avoid_steer([D_MAX] * 5)) == 0.0
+    rng = np.random.default_rng(1)
+    d = rng.uniform(D_MIN, D_MAX, (5000, 5))
+    y = avoid_steer(d)
+    assert y.shape == (5000,) and np.all(np.abs(y) <= Y2_MAX)
+    assert np.all(np.isfinite(y))
+
+
+def test_mirror_symmetry_when_the_front_is_clear() -> None:
+    rng = np.random.default_rng(2)
+    d = rng.uniform(D_MIN, D_MAX, (2000, 5))
+    d[:, 2] = D_MAX  # front clear: the tie-break bias plays no role
+    np.testing.assert_allclose(avoid_steer(d[:, ::-1]), -avoid_steer(d), atol=1e-12)
+
+
+def test_turns_away_from_the_nearer_side_more_as_it_gets_nearer() -> None:
+    left = [avoid_steer([D_MAX, x, D_MAX, D_MAX, D_MAX]) for x in (1.1, 0.9, 0.6, 0.35)]
+    assert all(float(v) < 0 for v in left)  # obstacle on the left: turn right (negative)
+    assert all(float(a) > float(b) for a, b in itertools.pairwise(left))
+    right = float(avoid_steer([D_MAX, D_MAX, D_MAX, 0.6, D_MAX]))
+    assert right == pytest.approx(-float(left[2]))
+
+
+def test_blocked_front_turns_hard_toward_the_freer_side() -> None:
+    to_left = float(avoid_steer([1.5, 1.6, 0.45, 0.7, 0.8]))
+    to_right = float(avoid_steer([0.8, 0.7, 0.45, 1.6, 1.5]))
+    assert to_left > math.radians(20) and to_right < -math.radians(20)
+    square_on = [float(avoid_steer([1.0, 0.6, x, 0.6, 1.0])) for x in (0.8, 0.6, 0.4)]
+    # a wall dead ahead: the tie is broken (to the left), harder as it comes nearer
+    assert square_on[0] > 0 and square_on[0] < square_on[1] < square_on[2]
+    assert square_on[2] > math.radians(15)
+
+
+def test_function_of_d_is_smooth() -> None:
+    """Learnable: small changes of d give small changes of y2 (Lipschitz, no jumps)."""
+    rng = np.random.default_rng(3)
+    d = rng.uniform(D_MIN, D_MAX, (3000, 5))
+    step = rng.normal(0.0, 1.0, (3000, 5))
+    step *= 1e-3 / np.linalg.norm(step, axis=1, keepdims=True)
+    dy = np.abs(avoid_steer(d + step) - avoid_steer(d))
+    assert dy.max() < 0.02  # < 20 rad/m: no discontinuity anywhere sampled
+
+
+def test_travel_term_only_in_open_space_and_bounded() -> None:
+    near = [1.0, D_MAX, D_MAX, D_MAX, D_MAX]
+    assert float(seek_gate(near)) == 0.0
+    assert float(demonstrator_steer(near, 2.0)) == float(avoid_steer(near))
+    assert float(seek_gate([D_MAX] * 5)) == 1.0
+    assert float(seek_turn(3.0)) == pytest.approx(DEFAULT_PARAMS.seek_max)
+    assert float(seek_turn(-3.0 + 2 * math.pi)) == pytest.approx(-DEFAULT_PARAMS.seek_max)
+    assert float(demonstrator_steer([D_MAX] * 5, 0.1)) == pytest.approx(0.08)
+
+
+class TwoRooms:
+    """A 6 x 3 m box split by a wall at x = 3 with a 1.2 m door at y in [0.9, 2.1]."""
+
+    bounds = (0.0, 0.0, 6.0, 3.0)
+    segments = np.array([
+        [0, 0, 6, 0], [6, 0, 6, 3], [6, 3, 0, 3], [0, 3, 0, 0],
+        [3, 0, 3, 0.9], [3, 2.1, 3, 3],
+    ], dtype=np.float64)
+
+    def distance_to_obstacles(self, points: np.ndarray) -> np.ndarray:
+        p = np.atleast_2d(points)
+        a, b = self.segments[:, :2], self.segments[:, 2:]
+        ab = b - a
+        t = np.clip(((p[:, None, :] - a) * ab).sum(-1) / (ab * ab).sum(-1), 0, 1)
+        closest = a + t[..., None] * ab
+        return np.linalg.norm(p[:, None, :] - closest, axis=-1).min(axis=1)
+
+
+def test_planner_finds_the_door() -> None:
+    planner = GridPlanner(TwoRooms())
+    assert planner.set_goal((5.0, 1.5))
+    start = (1.0, 0.6)
+    assert math.isfinite(planner.steps_to_goal(start))
+    # follow the lookahead points: they must lead through the door, never through the wall
+    pos = np.array(start)
+    crossed_at = None
+    for _ in range(200):
+        nxt = planner.lookahead_point(pos, 0.3)
+        assert nxt is not None
+        if pos[0] < 3.0 <= nxt[0]:
+            crossed_at = float((pos[1] + nxt[1]) / 2)
+        pos = nxt
+        if math.dist(pos, (5.0, 1.5)) < 0.2:
+            break
+    assert math.dist(pos, (5.0, 1.5)) < 0.2
+    assert crossed_at is not None and 0.9 + 0.4 < crossed_at < 2.1 - 0.4
+    assert not planner.set_goal((3.0, 0.3))  # in the wall
+
+
+def test_demonstrator_is_deterministic_and_sets_reachable_goals() -> None:
+    world = TwoRooms()
+    ranges = np.full(24, np.inf)
+    a = Demonstrator(world, seed=7)
+    b = Demonstrator(world, seed=7)
+    pose = (1.0, 1.5, 0.0)
+    da = [a.decide(ranges, pose) for _ in range(5)]
+    db = [b.decide(ranges, pose) for _ in range(5)]
+    assert da == db
+    assert a.goal is not None and world.distance_to_obstacles(np.array(a.goal))[0] > 0.7
+    assert all(dec.speed == SUPERVISED_SPEED for dec in da)
+    assert all(abs(dec.seek) <= DEFAULT_PARAMS.seek_max + 1e-12 for dec in da)
+    # without a map or pose it is the pure function of d
+    plain = Demonstrator(None)
+    near = np.full(24, np.inf)
+    near[3:6] = 0.3
+    dec = plain.decide(near, None)
+    assert dec.seek == 0.0 and dec.y2 == pytest.approx(float(avoid_steer(dec.d)))

@@ -1,17 +1,708 @@
-"""`ros2 run fuzzy_avoid teleop`: keyboard teleop and demonstration recording (not built yet)."""
+"""`ros2 run fuzzy_avoid teleop`: keyboard teleop / scripted demonstrator + bag recording.
+
+The rclpy shell around the ROS-free parts of :mod:`teleop`:
+
+* ``source:=keyboard`` (default): :mod:`teleop.keys` (teleop_twist_keyboard's bindings) read
+  from the terminal (:mod:`teleop.terminal`); while a motion key is held (repeated within
+  ``key_timeout``) the command is published on ``cmd_vel`` at ``rate`` Hz, then one zero
+  Twist; ``k``/space stop at once.  The screen (:mod:`teleop.screen`) shows the robot, its
+  sonars and the world around at the same rate.
+* ``source:=demonstrator``: :class:`teleop.demonstrator.Demonstrator` answers every
+  complete scan once (lockstep or real time), at 0.15 m/s, through the same ``cmd_vel``.
+  It plans travel goals on the ``world`` file and follows them with ``odom``; obstacle
+  avoidance comes from the sonars only.  ``max_steps`` ends the run (the bag is closed,
+  then the robot is stopped).
+* ``record:=DIR``: a rosbag2 MCAP bag (:mod:`teleop.recorder`) of ``topics``, subscribed
+  *raw* (the CDR bytes as received, no decode/re-encode) as soon as each topic has a
+  publisher, with a QoS adapted to the offers (as ``ros2 bag record`` does) and the offered
+  QoS stored per topic.  Timestamps are the middleware's reception times.
+
+Shutdown (Ctrl-C, SIGTERM, end of the demonstration, an error): the robot gets a zero
+Twist, the bag is closed (summary + metadata.yaml), the terminal is restored.  A recording
+error (full disk, unwritable file) stops the robot and ends the node with exit code 1; the
+messages written before are kept.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import partial
+from typing import TYPE_CHECKING, Any
 
-from fuzzy_avoid.node_support import NodeSpec, not_built_yet
+from fuzzy_avoid.constants import TIME_STEP
+from fuzzy_avoid.interfaces import (
+    BUMPER,
+    CMD_VEL,
+    DEFAULT_RECORD_TOPICS,
+    MARKER_ARRAY_TYPE,
+    ODOM,
+    ODOM_TYPE,
+    RANGE_TYPE,
+    SONAR_TOPICS,
+    WORLD_MARKERS,
+)
+from fuzzy_avoid.node_support import (
+    NodeSpec,
+    Param,
+    StartupError,
+    declare_parameters,
+    run,
+)
+
+from .keys import MAX_SPEED, MAX_TURN, KeyCommand, decode_keys
+from .recorder import COMPRESSIONS, BagRecorder, RecorderError, TopicSpec
+
+if TYPE_CHECKING:
+    from rclpy.context import Context
+
+#: How often the graph is polled for the publishers of topics still to subscribe (s).
+DISCOVERY_PERIOD = 0.5
+#: How often the recorder is ticked (its reorder window drained, its chunk flushed) (s).
+TICK_PERIOD = 0.1
+#: How often the terminal is read for keys (s).
+KEY_PERIOD = 0.02
+#: How long close() keeps spinning so messages already on the wire reach the bag (s).
+CLOSE_DRAIN = 0.3
+
+
+def _finite_positive(value: float) -> str | None:
+    return None if math.isfinite(value) and value > 0 else "must be a finite number > 0"
+
+
+def _finite_non_negative(value: float) -> str | None:
+    return None if math.isfinite(value) and value >= 0 else "must be a finite number >= 0"
+
+
+def _speed(value: float) -> str | None:
+    return None if math.isfinite(value) and 0 < value <= MAX_SPEED else \
+        f"must be in (0, {MAX_SPEED}] m/s"
+
+
+def _turn(value: float) -> str | None:
+    return None if math.isfinite(value) and 0 < value <= MAX_TURN else \
+        f"must be in (0, {MAX_TURN:.4f}] rad/s (30 deg per 0.3 s step)"
+
+
+def _non_negative_int(value: int) -> str | None:
+    return None if value >= 0 else "must be >= 0"
+
+
+def _topic_list(value: list[str]) -> str | None:
+    if not value:
+        return "must name at least one topic"
+    bad = [t for t in value if not t.strip() or " " in t]
+    return f"has invalid topic names {bad}" if bad else None
+
 
 SPEC = NodeSpec(
     executable="teleop",
     node_name="teleop",
-    summary="keyboard teleoperation that records operator demonstrations to MCAP bags",
+    summary="keyboard teleoperation (or a scripted demonstrator) that records demonstrations "
+            "to MCAP bags",
+    description="""
+        Drive the robot from the terminal with teleop_twist_keyboard's keys (u i o / j k l /
+        m , . to move, k or space to stop, q/z w/x e/c to scale speed and turn) while a
+        top-down view shows the robot, its 24 sonars and the world around (from
+        world_markers and odom; sonars alone on a real robot). With record:=DIR every
+        topic in 'topics' goes, as received, into a rosbag2 directory with MCAP storage
+        (metadata.yaml v9) that a SIGKILL damages by at most the last second: 'fuzzy-avoid
+        bag recover DIR' indexes an unclosed bag. With source:=demonstrator a scripted
+        careful operator drives instead (0.15 m/s, one command per scan: works with
+        sim_node in lockstep), planning travel on the 'world' file and following it with
+        odom; obstacle avoidance uses the sonars only. Ctrl-C stops the robot, closes the
+        bag and restores the terminal.
+    """,
+    params=(
+        Param("speed", 0.15, "Linear speed of the motion keys (m/s); q/z and w/x scale it.",
+              check=_speed),
+        Param("turn", 1.0, "Turn rate of the motion keys (rad/s); q/z and e/c scale it. "
+              "Steering per step = turn * time_step.", check=_turn),
+        Param("rate", round(1.0 / TIME_STEP, 6),
+              "Publishing (and screen) rate while moving (Hz). The default gives one "
+              "command per 0.3 s decision step.", check=_finite_positive),
+        Param("key_timeout", 0.6, "Hold the last motion key this long (s), then stop "
+              "(terminals send no key-up events).", check=_finite_positive),
+        Param("record", "", "Bag directory to record to ('' = no recording). Must not "
+              "exist."),
+        Param("topics", list(DEFAULT_RECORD_TOPICS),
+              "Topics to record (relative names resolve in the node's namespace).",
+              check=_topic_list),
+        Param("source", "keyboard", "Who drives.", choices=("keyboard", "demonstrator")),
+        Param("world", "rooms", "Demonstrator only: world name or file it plans travel "
+              "goals on ('' = none: reactive wandering on the sonars alone)."),
+        Param("seed", 0, "Demonstrator only: seed of its travel goals.",
+              check=_non_negative_int),
+        Param("max_steps", 0, "Demonstrator only: stop after this many commands (0 = run "
+              "until Ctrl-C).", check=_non_negative_int),
+        Param("time_step", TIME_STEP, "Decision period dT (s): the demonstrator publishes "
+              "angular.z = steering per step / time_step.", check=_finite_positive),
+        Param("wait_topics", 10.0, "Demonstrator with record: wait up to this long (s) for "
+              "every recorded topic to have a publisher before the first command.",
+              check=_finite_non_negative),
+        Param("compression", "zstd", "Compression of the bag's MCAP chunks.",
+              choices=COMPRESSIONS),
+        Param("screen", True, "Draw the top-down view when stdout is a terminal."),
+    ),
+    interfaces=(
+        "pub  cmd_vel                 geometry_msgs/msg/Twist (linear.x m/s, angular.z rad/s)",
+        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (screen, demonstrator)",
+        "sub  odom                    nav_msgs/msg/Odometry (screen, demonstrator)",
+        "sub  world_markers           visualization_msgs/msg/MarkerArray (screen)",
+        "sub  bumper                  sensor_msgs/msg/Range (demonstrator: counts collisions)",
+        "sub  <topics>                anything, raw, when recording",
+    ),
 )
 
 
+def qos_to_dict(qos: Any) -> dict[str, Any]:
+    """An rclpy QoSProfile as rosbag2 stores an offered profile (version-9 form)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, ReliabilityPolicy
+
+    from .recorder import duration_dict, qos_profile_dict
+
+    def name(enum: Any, value: Any) -> str:
+        try:
+            return str(enum(int(value)).name.lower())
+        except (ValueError, TypeError):
+            return "unknown"
+
+    return qos_profile_dict(
+        history=name(HistoryPolicy, qos.history),
+        depth=int(qos.depth),
+        reliability=name(ReliabilityPolicy, qos.reliability),
+        durability=name(DurabilityPolicy, qos.durability),
+        deadline=duration_dict(qos.deadline.nanoseconds),
+        lifespan=duration_dict(qos.lifespan.nanoseconds),
+        liveliness=name(LivelinessPolicy, qos.liveliness),
+        liveliness_lease_duration=duration_dict(qos.liveliness_lease_duration.nanoseconds),
+        avoid_ros_namespace_conventions=bool(qos.avoid_ros_namespace_conventions),
+    )
+
+
+def adapted_qos(offers: Sequence[Any]) -> Any:
+    """The subscription QoS ``ros2 bag record`` would request for these publisher offers:
+    reliable only if every publisher is, transient-local only if every publisher is."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    reliable = bool(offers) and all(
+        int(o.reliability) == int(ReliabilityPolicy.RELIABLE) for o in offers)
+    latched = bool(offers) and all(
+        int(o.durability) == int(DurabilityPolicy.TRANSIENT_LOCAL) for o in offers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=100,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+def message_class(msgtype: str) -> Any:
+    """'pkg/msg/Name' -> the Python message class (ImportError/AttributeError if unknown)."""
+    import importlib
+
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+@dataclass
+class _Topic:
+    """One topic the node listens to: recorded, and/or decoded for control/screen."""
+
+    name: str  # fully resolved
+    record: bool
+    expected_type: str | None = None  # for decoded use
+    on_message: Callable[[Any, int], None] | None = None  # (message, receive time ns)
+    subscription: Any = None
+    msgtype: str = ""
+    msg_class: Any = None
+    warned: bool = False
+
+
+class TeleopNode:
+    """The node object :func:`fuzzy_avoid.node_support.run` spins (see the module docstring).
+
+    ``overrides`` sets parameters directly (in-process tests); ``stdin_fd``/``stdout`` pick
+    the terminal (default: the process's own).
+    """
+
+    def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
+                 overrides: dict[str, Any] | None = None, stdin_fd: int | None = None,
+                 stdout: Any = None) -> None:
+        from geometry_msgs.msg import Twist
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+
+        from fuzzy_avoid.ros_common import CMD_QOS
+        from fuzzy_avoid.scan_assembler import ScanAssembler
+
+        from .screen import WorldView
+
+        self._Twist = Twist
+        self.exit_code = 0
+        self.context = context
+        params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
+        self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
+        self.log = self.node.get_logger()
+        v = declare_parameters(self.node, SPEC)
+        self.values = v
+        self.source: str = v["source"]
+        self.time_step: float = v["time_step"]
+        self.rate: float = v["rate"]
+        self.max_steps: int = v["max_steps"]
+        self.wait_topics: float = v["wait_topics"]
+        self.started = time.monotonic()
+        self.closed = False
+        self.finished = False  # the demonstrator ran its max_steps
+        self.failure: str | None = None
+        self.notice = ""  # last message shown on the screen's status line
+
+        # Who drives.
+        self.command = KeyCommand(v["speed"], v["turn"], v["key_timeout"])
+        self.demonstrator = None
+        self.world_name = ""
+        if self.source == "demonstrator":
+            self.demonstrator = self._make_demonstrator(v["world"], v["seed"])
+        self.terminal = None
+        self.stdout = stdout if stdout is not None else sys.stdout
+        self._stdin_fd = stdin_fd
+        if self.source == "keyboard":
+            from .terminal import Terminal
+
+            if not Terminal.available(stdin_fd):
+                raise StartupError("source 'keyboard' needs a terminal on stdin "
+                                   "(run it in a terminal, or use -p source:=demonstrator)")
+
+        # What it sees (screen, demonstrator).
+        self.assembler = ScanAssembler()
+        self.ranges: list[float] = [math.nan] * len(SONAR_TOPICS)
+        self.pose: tuple[float, float, float] | None = None
+        self.pose_stamp = -1.0
+        self.world_view = WorldView()
+        self.pending_scan: Any = None
+        self.pending_since = 0.0
+        self.steps = 0
+        self.collisions = 0
+        self.last_cmd = (0.0, 0.0)
+        self._sent_stop = True
+        self._ready = False
+        self._wait_warned = False
+
+        self.cmd_pub = self.node.create_publisher(Twist, CMD_VEL, CMD_QOS)
+
+        # Topics: recorded ones (raw) and those decoded for the screen / demonstrator.
+        self.topics: dict[str, _Topic] = {}
+        record_path: str = v["record"]
+        for name in v["topics"] if record_path else []:
+            resolved = self.node.resolve_topic_name(name)
+            self.topics.setdefault(resolved, _Topic(resolved, True))
+        for k, name in enumerate(SONAR_TOPICS):
+            self._listen(name, RANGE_TYPE, partial(self._on_range, k))
+        self._listen(ODOM, ODOM_TYPE, self._on_odom)
+        self._listen(WORLD_MARKERS, MARKER_ARRAY_TYPE, self._on_markers)
+        self._listen(BUMPER, RANGE_TYPE, self._on_bumper)
+
+        # The recorder (created last but one: a failure here leaves nothing behind).
+        self.recorder: BagRecorder | None = None
+        if record_path:
+            self.recorder = BagRecorder(
+                record_path, compression=v["compression"],
+                custom_data=self._custom_data(),
+            )
+            try:
+                self.recorder.open()
+            except RecorderError as exc:
+                raise StartupError(str(exc)) from None
+
+        self._discover()
+        self.node.create_timer(DISCOVERY_PERIOD, self._discover)
+        self.node.create_timer(TICK_PERIOD, self._on_tick)
+        self.node.create_timer(1.0 / self.rate, self._on_control)
+        self.progress = None
+        if self.source == "keyboard":
+            from .terminal import Terminal
+
+            self.node.create_timer(KEY_PERIOD, self._on_keys)
+            self.terminal = Terminal(stdin_fd, self.stdout, full_screen=v["screen"])
+            self.terminal.enter()  # last: nothing after this can fail and skip close()
+        else:
+            from fuzzy_avoid.progress import Progress
+
+            self.progress = Progress(self.max_steps or None, "teleop demonstrator",
+                                     interval=5.0)
+            self.node.create_timer(0.1, self._on_pending)
+        # The view is drawn for the keyboard operator; the demonstrator prints progress.
+        self.screen_on = self.terminal is not None and bool(v["screen"]) and \
+            self._stdout_is_tty()
+        what = f"recording to {record_path}" if record_path else "not recording"
+        self._say(f"teleop ({self.source}) started, {what}")
+
+    # ------------------------------------------------------------------ set-up helpers
+
+    def _make_demonstrator(self, world: str, seed: int) -> Any:
+        from .demonstrator import Demonstrator
+
+        world_obj = None
+        if world.strip():
+            try:
+                from sim_node.world import load_world
+
+                world_obj = load_world(world)
+            except ImportError as exc:
+                raise StartupError(f"parameter 'world': the simulator library is not "
+                                   f"available ({exc})") from None
+            except (ValueError, OSError) as exc:  # WorldError names the file and field
+                raise StartupError(f"parameter 'world': {' '.join(str(exc).split())}") \
+                    from None
+            self.world_name = getattr(world_obj, "name", world)
+        return Demonstrator(world_obj, seed=seed)
+
+    def _custom_data(self) -> dict[str, str]:
+        from .recorder import default_custom_data
+
+        keys: tuple[str, ...] = ("source", "speed", "turn", "rate", "key_timeout", "time_step")
+        if self.source == "demonstrator":
+            keys += ("world", "seed", "max_steps")
+        text = " ".join(f"{k}={self.values[k]}" for k in keys)
+        return default_custom_data({"teleop_parameters": text,
+                                    "source": self.source})
+
+    def _listen(self, name: str, msgtype: str, handler: Callable[[Any, int], None]) -> None:
+        resolved = self.node.resolve_topic_name(name)
+        topic = self.topics.setdefault(resolved, _Topic(resolved, False))
+        topic.expected_type = msgtype
+        topic.on_message = handler
+
+    def _stdout_is_tty(self) -> bool:
+        try:
+            return bool(self.stdout.isatty())
+        except (AttributeError, ValueError):
+            return False
+
+    # ------------------------------------------------------------------ discovery
+
+    def _discover(self) -> None:
+        """Subscribe (raw) to every topic that now has publishers; record its offers."""
+        for topic in self.topics.values():
+            if topic.subscription is not None:
+                continue
+            infos = self.node.get_publishers_info_by_topic(topic.name)
+            if not infos:
+                continue
+            types = sorted({i.topic_type for i in infos})
+            msgtype = types[0]
+            if len(types) > 1 and not topic.warned:
+                topic.warned = True
+                self._say(f"topic {topic.name} is published with several types {types}; "
+                          f"using {msgtype}", warn=True)
+            if topic.expected_type is not None and msgtype != topic.expected_type:
+                if not topic.warned:
+                    topic.warned = True
+                    self._say(f"topic {topic.name} has type {msgtype}, expected "
+                              f"{topic.expected_type}: not used for the view", warn=True)
+                topic.on_message = None
+                if not topic.record:
+                    continue
+            try:
+                cls = message_class(msgtype)
+            except (ImportError, AttributeError, ValueError):
+                if not topic.warned:
+                    topic.warned = True
+                    self._say(f"topic {topic.name}: message type {msgtype} is not installed; "
+                              "not recorded", warn=True)
+                continue
+            offers = [i.qos_profile for i in infos]
+            if topic.record and self.recorder is not None and self.recorder.is_open:
+                self.recorder.add_topic(TopicSpec(
+                    topic.name, msgtype, tuple(qos_to_dict(q) for q in offers),
+                    str(getattr(infos[0], "topic_type_hash", "") or ""),
+                ))
+            topic.msgtype = msgtype
+            topic.msg_class = cls
+            topic.subscription = self.node.create_subscription(
+                cls, topic.name, partial(self._on_raw, topic), adapted_qos(offers), raw=True)
+
+    def _on_raw(self, topic: _Topic, data: bytes, info: Any) -> None:
+        received = int(info.get("received_timestamp") or time.time_ns())
+        if topic.record and self.recorder is not None and self.recorder.is_open:
+            try:
+                self.recorder.write(
+                    topic.name, received, data,
+                    publish_time_ns=int(info.get("source_timestamp") or received),
+                    sequence=int(info.get("publication_sequence_number") or 0),
+                )
+            except RecorderError as exc:
+                self._fail(str(exc))
+                return
+        if topic.on_message is not None:
+            from rclpy.serialization import deserialize_message
+
+            try:
+                msg = deserialize_message(data, topic.msg_class)
+            except Exception:  # noqa: BLE001 -- a malformed message is only not shown
+                return
+            topic.on_message(msg, received)
+
+    # ------------------------------------------------------------------ sensing
+
+    def _on_range(self, index: int, msg: Any, _received: int) -> None:
+        value = float(msg.range)
+        self.ranges[index] = value
+        if self.demonstrator is None or self.finished or self.failure:
+            return
+        stamp = float(msg.header.stamp.sec) + 1e-9 * float(msg.header.stamp.nanosec)
+        if self.assembler.add(index, value, stamp, time.monotonic()) and self._drive_ready():
+            scan = self.assembler.take()
+            if self._needs_pose() and abs(self.pose_stamp - scan.stamp) > 1e-9:
+                self.pending_scan, self.pending_since = scan, time.monotonic()
+            else:
+                self._decide(scan)
+
+    def _needs_pose(self) -> bool:
+        return self.demonstrator is not None and self.demonstrator.planner is not None
+
+    def _on_odom(self, msg: Any, _received: int) -> None:
+        q = msg.pose.pose.orientation
+        theta = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        p = msg.pose.pose.position
+        self.pose = (float(p.x), float(p.y), theta)
+        self.pose_stamp = float(msg.header.stamp.sec) + 1e-9 * float(msg.header.stamp.nanosec)
+        scan = self.pending_scan
+        if scan is not None and abs(self.pose_stamp - scan.stamp) <= 1e-9:
+            self.pending_scan = None
+            self._decide(scan)
+
+    def _on_pending(self) -> None:
+        """A scan waiting for its odometry too long: decide with the latest pose."""
+        scan = self.pending_scan
+        if scan is not None and time.monotonic() - self.pending_since > 2 * TICK_PERIOD:
+            self.pending_scan = None
+            self._decide(scan)
+        if self.progress is not None:
+            self.progress.update(self.steps, messages=self._written(),
+                                 collisions=self.collisions)
+
+    def _on_markers(self, msg: Any, _received: int) -> None:
+        from .screen import world_from_markers
+
+        self.world_view = world_from_markers(msg.markers, self.world_view)
+
+    def _on_bumper(self, msg: Any, _received: int) -> None:
+        if float(msg.range) == -math.inf:
+            self.collisions += 1
+
+    # ------------------------------------------------------------------ driving
+
+    def _drive_ready(self) -> bool:
+        """Demonstrator: only start once the bag hears every topic and cmd_vel has a
+        listener besides our own recorder (else the first command could go unanswered)."""
+        if self._ready:
+            return True
+        waited = time.monotonic() - self.started
+        missing = [t.name for t in self.topics.values() if t.record and (
+            t.subscription is None or t.subscription.get_publisher_count() < 1)]
+        own = 1 if any(t.record and t.name.endswith("/" + CMD_VEL) and t.subscription
+                       is not None for t in self.topics.values()) else 0
+        listeners = self.cmd_pub.get_subscription_count() - own
+        if listeners < 1:
+            return False  # nobody would act on the command: keep waiting, always
+        if missing and waited < self.wait_topics:
+            return False
+        if missing and not self._wait_warned:
+            self._wait_warned = True
+            self._say(f"recording without {', '.join(missing)} (no publisher after "
+                      f"{self.wait_topics:g} s)", warn=True)
+        self._ready = True
+        return True
+
+    def _decide(self, scan: Any) -> None:
+        assert self.demonstrator is not None
+        if self.finished or self.failure:
+            return
+        decision = self.demonstrator.decide(scan.ranges, self.pose)
+        self._publish(decision.speed, decision.y2 / self.time_step)
+        self.steps += 1
+        if self.max_steps and self.steps >= self.max_steps:
+            self.finished = True
+
+    def _publish(self, linear: float, angular: float) -> None:
+        msg = self._Twist()
+        msg.linear.x = float(linear)
+        msg.angular.z = float(angular)
+        self.cmd_pub.publish(msg)
+        self.last_cmd = (float(linear), float(angular))
+
+    def _on_keys(self) -> None:
+        if self.terminal is None or self.failure:
+            return
+        now = time.monotonic()
+        for key in decode_keys(self.terminal.read()):
+            if self.command.press(key, now) and not self.command.moving:
+                self._publish(0.0, 0.0)  # a stop key acts at once
+                self._sent_stop = True
+
+    def _on_control(self) -> None:
+        if self.failure:
+            return
+        if self.source == "keyboard":
+            self.command.update(time.monotonic())
+            if self.command.moving:
+                self._publish(*self.command.twist())
+                self._sent_stop = False
+            elif not self._sent_stop:
+                self._publish(0.0, 0.0)
+                self._sent_stop = True
+        self._draw()
+
+    def _on_tick(self) -> None:
+        if self.recorder is not None and self.recorder.is_open:
+            try:
+                self.recorder.tick()
+            except RecorderError as exc:
+                self._fail(str(exc))
+
+    # ------------------------------------------------------------------ display
+
+    def _written(self) -> int:
+        return 0 if self.recorder is None else self.recorder.message_count
+
+    def status_lines(self) -> list[str]:
+        """The two status lines: driving state, then recording state and elapsed time."""
+        elapsed = int(time.monotonic() - self.started)
+        clock = f"{elapsed // 3600:02d}:{elapsed % 3600 // 60:02d}:{elapsed % 60:02d}"
+        v, w = self.last_cmd
+        if self.source == "keyboard":
+            line1 = (f"speed {self.command.speed:.2f} m/s  turn {self.command.turn:.2f} rad/s"
+                     f"  | cmd v {v:+.2f} w {w:+.2f}")
+        else:
+            goal = self.demonstrator.goal if self.demonstrator is not None else None
+            where = f" goal ({goal[0]:.1f},{goal[1]:.1f})" if goal else ""
+            line1 = (f"demonstrator: {self.steps} steps{where}  | cmd v {v:+.2f} "
+                     f"w {w:+.2f}  collisions {self.collisions}")
+        if self.recorder is None:
+            rec = "not recording"
+        elif self.failure:
+            rec = "REC FAILED"
+        else:
+            rec = f"REC {self.recorder.path}  {self._written()} msgs"
+        line2 = f"{rec}  | {clock}"
+        if self.notice:
+            line2 += f"  | {self.notice}"
+        return [line1, line2]
+
+    def _draw(self) -> None:
+        if not self.screen_on:
+            return
+        import numpy as np
+
+        from .screen import ViewState, render
+
+        size = os.get_terminal_size(self.stdout.fileno()) if hasattr(
+            self.stdout, "fileno") else os.terminal_size((80, 24))
+        state = ViewState(
+            ranges=np.asarray(self.ranges, dtype=np.float64),
+            pose=self.pose,
+            world=self.world_view,
+            status=self.status_lines(),
+            title=f"teleop {self.source}",
+        )
+        lines = render(state, width=size.columns, height=size.lines)
+        if self.terminal is not None:
+            self.terminal.draw(lines)
+
+    def _say(self, text: str, warn: bool = False) -> None:
+        """Log a message -- on the status line while the screen is drawn."""
+        self.notice = text
+        if self.terminal is not None and getattr(self, "screen_on", False):
+            return  # logging would scribble over the view
+        (self.log.warning if warn else self.log.info)(text)
+
+    # ------------------------------------------------------------------ life cycle
+
+    def _fail(self, message: str) -> None:
+        """Recording failed: stop the robot now and end with exit code 1."""
+        if self.failure is None:
+            self.failure = message
+            self.exit_code = 1
+            self._publish(0.0, 0.0)
+            self.command.stop()
+
+    def done(self) -> bool:
+        return self.finished or self.failure is not None
+
+    def close(self) -> None:
+        """Zero Twist, close the bag, restore the terminal (idempotent)."""
+        if self.closed:
+            return
+        self.closed = True
+        rec = self.recorder
+        error = None
+        try:
+            if self.finished and rec is not None:
+                # The demonstration is over: let its last command reach the bag, close the
+                # bag, and only then stop the robot, so that no (scan, stop) pair that
+                # nobody demonstrated ends up in it.
+                if rec.is_open:
+                    self._spin(CLOSE_DRAIN)
+                error = self._close_recorder()
+                self._publish(0.0, 0.0)
+                self._spin(0.05)
+            else:
+                self._publish(0.0, 0.0)
+                if rec is not None and rec.is_open:
+                    self._spin(CLOSE_DRAIN)
+                error = self._close_recorder()
+        finally:
+            if self.terminal is not None:
+                self.terminal.restore()
+            if self.progress is not None:
+                self.progress.close(self.steps, messages=self._written(),
+                                    collisions=self.collisions)
+        if self.failure:
+            sys.stderr.write(f"teleop: error: {self.failure}\n")
+        elif error:
+            sys.stderr.write(f"teleop: error: {error}\n")
+            self.exit_code = 1
+        elif rec is not None:
+            sys.stderr.write(f"teleop: bag {rec.path} closed: {rec.message_count} messages, "
+                             f"{((rec.end_ns or 0) - (rec.start_ns or 0)) / 1e9:.1f} s\n")
+        if self.demonstrator is not None:
+            sys.stderr.write(f"teleop: demonstrator: {self.steps} commands, "
+                             f"{self.collisions} collisions\n")
+
+    def _close_recorder(self) -> str | None:
+        rec = self.recorder
+        if rec is None:
+            return None
+        try:
+            rec.close()
+        except RecorderError as exc:
+            return str(exc)
+        return None
+
+    def _spin(self, seconds: float) -> None:
+        """Keep handling callbacks for ``seconds`` (messages in flight reach the bag)."""
+        if not self.context.ok():
+            return
+        executor = self.node.executor
+        if executor is None:
+            return
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            try:
+                executor.spin_once(timeout_sec=0.02)
+            except Exception:  # noqa: BLE001 -- shutting down: never fail the close
+                return
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    return not_built_yet(SPEC, argv)
+    """Entry point of ``ros2 run fuzzy_avoid teleop`` and ``python -m teleop``."""
+    return run(SPEC, lambda context, ros_args: TeleopNode(context, ros_args), argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

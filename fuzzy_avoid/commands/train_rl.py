@@ -139,7 +139,6 @@ def _run(args: argparse.Namespace) -> int:
     progress.close(training.steps, collisions=summary["collisions"])
     training.save(ckpt)
 
-    params_used = training.learner.params
     rb = training.learner.rulebase(0, provenance={
         "made_by": "fuzzy-avoid train-rl",
         "command": prov["command"],
@@ -147,12 +146,8 @@ def _run(args: argparse.Namespace) -> int:
         "init": training.meta.get("init"),
         "world": training.meta.get("world"),
         "start": training.meta.get("start"),
-        "steps": training.steps,
-        "tau": float(training.learner.tau[0]),
         "seed": training.meta.get("seed"),
         "noise": training.meta.get("noise"),
-        "parameters": params_used.to_dict(),
-        "collisions": summary["collisions"],
         "fuzzy_avoid_version": prov["fuzzy_avoid_version"],
         "git_commit": prov["git_commit"],
         "date": prov["date"],
@@ -160,7 +155,7 @@ def _run(args: argparse.Namespace) -> int:
     })
     save_rulebase(rb, out)
     png = None
-    if str(args.png).lower() != "none":
+    if args.png is None or str(args.png).lower() != "none":
         png = args.png or out.with_suffix(".png")
         plot_trajectory(training.world, training.trace.poses[:, 0],
                         training.trace.collided[:, 0], png,

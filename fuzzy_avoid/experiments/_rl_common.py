@@ -1,0 +1,248 @@
+"""Shared parts of the reinforcement-learning experiments (table5, compare, rl-variants).
+
+* the initial rule base: ``supervised`` (the default) trains one on the shipped
+  demonstration bags with the supervised phase (cached in the output directory), anything
+  else goes to :func:`fuzzy_avoid.rulebase_io.load_rulebase`;
+* batch learning runs on the library simulator with a progress line;
+* the measures of §V-B: collisions over learning, steps until a long collision-free
+  stretch, trapped runs, and a zigzag measure of the learned behaviour (greedy replay).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fuzzy_avoid.reinforcement import RLParams, centres_from_weights, recommended_action
+from fuzzy_avoid.rl_training import RLTraining
+from fuzzy_avoid.rulebase import RuleBase, firing_strengths
+from fuzzy_avoid.sensing import group_distances
+
+FloatArray = NDArray[np.float64]
+
+#: Collision-free stretch that counts as "learned" (§V-B.2: no collision for 2000 steps).
+QUIET_STEPS = 2000
+#: Trapped: in the final window, this fraction of positions revisits an earlier one ...
+TRAP_REVISIT = 0.8
+#: ... within this distance (m), at least TRAP_GAP steps earlier, ...
+TRAP_RADIUS = 0.15
+TRAP_GAP = 20
+#: ... and the window's bounding box is at most this fraction of the world's diagonal.
+TRAP_EXTENT = 0.5
+#: Steering changes above this (rad) with alternating sign count as a zigzag.
+ZIGZAG_MIN = math.radians(2.0)
+
+
+# -- initial rule base --------------------------------------------------------------------
+
+
+def shipped_bags() -> list[Path]:
+    """The demonstration bags shipped with the package (checkout or installed share)."""
+    here = Path(__file__).resolve().parent.parent.parent
+    for root in (here / "bags", Path(sys.prefix) / "share" / "fuzzy_avoid" / "bags"):
+        if root.is_dir():
+            bags = sorted(p for p in root.iterdir() if p.is_dir() and
+                          (p / "metadata.yaml").is_file())
+            if bags:
+                return bags
+    return []
+
+
+def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, str]:
+    """The initial rule base named by ``spec`` and a description of where it came from.
+
+    ``supervised``: the supervised phase on the shipped bags, computed once and cached as
+    ``out_dir/supervised_init.json`` (reused while the bag list is unchanged).
+    """
+    from fuzzy_avoid.rulebase_io import load_rulebase, save_rulebase
+
+    if spec != "supervised":
+        return load_rulebase(spec), spec
+    bags = shipped_bags()
+    if not bags:
+        raise FileNotFoundError("no shipped demonstration bags found for --init supervised "
+                                "(give --init FILE instead)")
+    cache = out_dir / "supervised_init.json"
+    names = [b.name for b in bags]
+    if cache.is_file():
+        try:
+            cached = load_rulebase(cache)
+            if cached.provenance.get("supervised_bag_names") == names:
+                return cached, f"supervised on {', '.join(names)} (cached {cache.name})"
+        except Exception:  # noqa: BLE001 -- a bad cache is simply recomputed
+            pass
+    from fuzzy_avoid.rulebase import paper_initial
+    from fuzzy_avoid.trainer_core import supervised_from_bags
+
+    if log is not None:
+        log(f"supervised phase on {len(bags)} shipped bag(s) (once; cached in {cache})")
+    rb, summary = supervised_from_bags([str(b) for b in bags], paper_initial())
+    rb = rb.replace(provenance={**rb.provenance, "made_by": "fuzzy_avoid experiments "
+                                "(supervised init)", "supervised": summary,
+                                "supervised_bag_names": names})
+    out_dir.mkdir(parents=True, exist_ok=True)
+    save_rulebase(rb, cache)
+    return rb, f"supervised on {', '.join(names)}"
+
+
+# -- runs ------------------------------------------------------------------------------------
+
+
+def run_batch(init: RuleBase, world: Any, *, n: int, steps: int, params: RLParams,
+              seed: int, taus: Sequence[float] | None = None,
+              starts: FloatArray | None = None, label: str = "runs",
+              quiet: bool = False) -> RLTraining:
+    """``n`` learning runs of ``steps`` steps in one batch, with a progress line."""
+    from fuzzy_avoid.progress import Progress
+
+    tr = RLTraining.create(init, world, n=n, params=params, seed=seed, taus=taus,
+                           starts=starts)
+    progress = Progress(steps, label, enabled=not quiet)
+
+    def on_step(t: RLTraining) -> None:
+        if t.steps % 100 == 0:
+            progress.update(t.steps, collisions=int(t.collisions().sum()))
+
+    tr.run(steps, on_step=on_step)
+    progress.close(tr.steps, collisions=int(tr.collisions().sum()))
+    return tr
+
+
+def start_poses(world: Any, n: int, seed: int) -> FloatArray:
+    """``n`` start poses: the world's named starts first, then random free poses."""
+    named = np.array([tuple(p) for p in world.starts.values()], dtype=float).reshape(-1, 3)
+    if len(named) >= n:
+        return named[:n].copy()
+    rng = np.random.default_rng(seed)
+    extra = world.sample_free_poses(n - len(named), rng, clearance=0.45)
+    return np.vstack([named, extra])
+
+
+# -- measures -------------------------------------------------------------------------------
+
+
+def quiet_start(collided: NDArray[np.bool_], quiet: int = QUIET_STEPS) -> list[int | None]:
+    """Per run: the first step after which ``quiet`` steps passed without a collision.
+
+    ``collided`` (T, N).  0 if the run never collided in its first ``quiet`` steps; None
+    if no such stretch fits in the run.
+    """
+    total, n = collided.shape
+    out: list[int | None] = []
+    for i in range(n):
+        hits = np.flatnonzero(collided[:, i])
+        starts = np.concatenate([[0], hits + 1])
+        ends = np.concatenate([hits, [total]])
+        ok = np.flatnonzero(ends - starts >= quiet)
+        out.append(int(starts[ok[0]]) if len(ok) else None)
+    return out
+
+
+def revisit_fraction(xy: FloatArray, radius: float = TRAP_RADIUS, gap: int = TRAP_GAP
+                     ) -> float:
+    """Fraction of positions within ``radius`` of a position at least ``gap`` steps older."""
+    m = len(xy)
+    if m <= gap:
+        return 0.0
+    pts = xy.astype(np.float32)
+    hit = np.zeros(m, dtype=bool)
+    block = 512
+    for lo in range(gap, m, block):
+        hi = min(m, lo + block)
+        d2 = ((pts[lo:hi, None, :] - pts[None, : hi - gap, :]) ** 2).sum(axis=2)
+        rows = np.arange(lo, hi)[:, None]
+        cols = np.arange(hi - gap)[None, :]
+        valid = cols <= rows - gap
+        hit[lo:hi] = ((d2 <= radius * radius) & valid).any(axis=1)
+    return float(hit[gap:].mean())
+
+
+def trapped(poses: FloatArray, world: Any, window: int = QUIET_STEPS) -> list[bool]:
+    """Per run: is the robot circulating in a small loop at the end (see constants)?
+
+    ``poses`` (T, N, 3).  Trapped = in the final ``window`` steps at least TRAP_REVISIT
+    of the positions come back within TRAP_RADIUS of an earlier one, and the region the
+    window covers spans at most TRAP_EXTENT of the world's diagonal (a loop around one or
+    two obstacles, or a back-and-forth between two, as in Figs. 9(d) and 10) -- not a
+    tour of the whole world.
+    """
+    xmin, ymin, xmax, ymax = world.bounds
+    diag = math.hypot(xmax - xmin, ymax - ymin)
+    out = []
+    for i in range(poses.shape[1]):
+        xy = poses[-window:, i, :2]
+        extent = float(np.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
+        out.append(bool(revisit_fraction(xy) >= TRAP_REVISIT and extent <= TRAP_EXTENT * diag))
+    return out
+
+
+def zigzag(steer: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Per run: (mean |Δy2| in degrees, rate of sign-alternating turns) of ``steer`` (T, N).
+
+    A step counts as a zigzag when the steering change flips sign relative to the
+    previous change and both are larger than ZIGZAG_MIN: left-right-left wiggling.
+    """
+    dy = np.diff(steer, axis=0)
+    mean_abs = np.degrees(np.abs(dy).mean(axis=0))
+    big = np.abs(dy) > ZIGZAG_MIN
+    flips = (np.sign(dy[1:]) != np.sign(dy[:-1])) & big[1:] & big[:-1]
+    return mean_abs, flips.mean(axis=0)
+
+
+def greedy_replay(world: Any, x: FloatArray, centres: FloatArray, starts: FloatArray,
+                  steps: int, time_step: float = 0.3) -> dict[str, Any]:
+    """Drive N robots with N learned rule bases, no perturbation, no learning.
+
+    ``centres`` (N, 2, 243) with the shared frozen breakpoints ``x``.  Collisions are
+    backtracked as in training.  Returns poses (T, N, 3), collided (T, N), steer (T, N).
+    """
+    from sim_node.sim import BatchSimulator
+
+    n = len(centres)
+    sim = BatchSimulator(world, n, time_step=time_step, starts=starts,
+                         collision_policy="backtrack")
+    poses = np.empty((steps, n, 3))
+    hits = np.zeros((steps, n), dtype=bool)
+    steer = np.empty((steps, n))
+    speed = np.empty((steps, n))
+    for t in range(steps):
+        d, _ = group_distances(sim.scan())
+        y = recommended_action(firing_strengths(x, d), centres)
+        hits[t] = sim.step(y[:, 0], y[:, 1])
+        poses[t] = sim.poses
+        steer[t] = y[:, 1]
+        speed[t] = y[:, 0]
+    return {"poses": poses, "collided": hits, "steer": steer, "speed": speed}
+
+
+def learned_centres(tr: RLTraining) -> FloatArray:
+    """(N, 2, 243) centres of every run of a training batch."""
+    lrn = tr.learner
+    return centres_from_weights(lrn.base, lrn.state.w, np.array([lrn.params.f1,
+                                                                 lrn.params.f2]),
+                                lrn.params.k)
+
+
+def mean_sd(values: Sequence[float] | FloatArray) -> tuple[float, float]:
+    arr = np.asarray(values, dtype=float)
+    if arr.size == 0:
+        return math.nan, math.nan
+    return float(arr.mean()), float(arr.std(ddof=1)) if arr.size > 1 else 0.0
+
+
+def fmt_ms(mean: float, sd: float, digits: int = 3) -> str:
+    """``mean ± sd`` with ``digits`` significant digits."""
+    if math.isnan(mean):
+        return "n/a"
+    return f"{mean:.{digits}g} ± {sd:.{digits}g}"
+
+
+def dump(obj: Mapping[str, Any]) -> str:
+    return json.dumps(obj, indent=2)

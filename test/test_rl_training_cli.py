@@ -1,0 +1,148 @@
+"""`fuzzy-avoid train-rl`: outputs, provenance, resume == uninterrupted, SIGINT, errors."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import exe
+from fuzzy_avoid.cli import main
+from fuzzy_avoid.rulebase_io import load_rulebase
+
+BOX = """
+name: cli_box
+bounds: [0, 0, 2.6, 2.6]
+circles: [[1.3, 1.3, 0.3]]
+starts:
+  s1: {x: 0.6, y: 0.6, theta_deg: 10}
+"""
+
+
+@pytest.fixture
+def world_file(tmp_path: Path) -> Path:
+    path = tmp_path / "cli_box.yaml"
+    path.write_text(BOX)
+    return path
+
+
+def _train(world_file: Path, out: Path, *extra: str) -> dict[str, object]:
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main(["train-rl", "--init", "paper-initial", "--world", str(world_file),
+                     "-o", str(out), "--quiet", "--json", *extra])
+    assert code == 0
+    return json.loads(buf.getvalue().strip().splitlines()[-1])  # type: ignore[no-any-return]
+
+
+def test_train_rl_writes_rulebase_png_checkpoint_and_summary(world_file: Path,
+                                                            tmp_path: Path) -> None:
+    out = tmp_path / "rl.json"
+    summary = _train(world_file, out, "--steps", "600", "--tau", "0.4", "--seed", "3")
+    assert summary["steps"] == 600
+    assert isinstance(summary["collisions"], int) and summary["collisions"] > 0
+    assert len(summary["final_dw_norm"]) == 2  # type: ignore[arg-type]
+    assert (tmp_path / "rl.png").stat().st_size > 10_000
+    assert (tmp_path / "rl.ckpt.json").is_file()
+    rb = load_rulebase(out)
+    prov = rb.provenance
+    assert prov["made_by"] == "fuzzy-avoid train-rl"
+    assert prov["init"] == "paper-initial" and prov["world"] == "cli_box"
+    assert prov["rl_steps"] == 600 and prov["rl_tau"] == 0.4 and prov["seed"] == 3
+    assert prov["rl_collisions"] == summary["collisions"]
+    assert prov["rl_parameters"]["tau"] == 0.4
+    # the steering centres moved away from the initial ones, within eq. 17's range
+    init = load_rulebase("paper-initial")
+    moved = np.abs(rb.steer - init.steer)
+    assert moved.max() > 0 and moved.max() <= np.pi / 5 / 1.2 + 1e-12
+    assert rb.speed.min() >= 0.15 - 0.125 - 1e-12 and rb.speed.max() <= 0.275 + 1e-12
+
+
+def test_resume_gives_the_same_rulebase_as_one_run(world_file: Path, tmp_path: Path) -> None:
+    _train(world_file, tmp_path / "full.json", "--steps", "500", "--png", "none")
+    _train(world_file, tmp_path / "part.json", "--steps", "200", "--png", "none")
+    resumed = _train(world_file, tmp_path / "part.json", "--steps", "500", "--png", "none",
+                     "--resume", str(tmp_path / "part.ckpt.json"))
+    assert resumed["steps"] == 500
+    a = load_rulebase(tmp_path / "full.json")
+    b = load_rulebase(tmp_path / "part.json")
+    np.testing.assert_array_equal(a.speed, b.speed)
+    np.testing.assert_array_equal(a.steer, b.steer)
+    assert len(b.provenance["commands"]) == 2
+
+
+def test_errors_are_one_line(world_file: Path, tmp_path: Path,
+                             capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["train-rl", "--init", str(tmp_path / "missing.json"), "--world",
+                 str(world_file), "--steps", "10", "-o", str(tmp_path / "o.json")])
+    err = capsys.readouterr().err
+    assert code != 0 and "missing.json" in err and len(err.strip().splitlines()) == 1
+    code = main(["train-rl", "--init", "paper-initial", "--world", str(world_file),
+                 "--steps", "10", "--tau", "2", "-o", str(tmp_path / "o.json")])
+    err = capsys.readouterr().err
+    assert code == 2 and "tau" in err and len(err.strip().splitlines()) == 1
+    code = main(["train-rl", "--init", "paper-initial", "--world", "no_such_world",
+                 "--steps", "10", "-o", str(tmp_path / "o.json")])
+    err = capsys.readouterr().err
+    assert code != 0 and "no_such_world" in err and "Traceback" not in err
+
+
+def test_resume_beyond_steps_is_refused(world_file: Path, tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    _train(world_file, tmp_path / "a.json", "--steps", "50", "--png", "none")
+    code = main(["train-rl", "--init", "paper-initial", "--world", str(world_file),
+                 "--steps", "20", "-o", str(tmp_path / "a.json"), "--resume",
+                 str(tmp_path / "a.ckpt.json")])
+    assert code == 2 and "already at step 50" in capsys.readouterr().err
+
+
+def test_sigint_saves_and_the_run_resumes(world_file: Path, tmp_path: Path) -> None:
+    out = tmp_path / "int.json"
+    ckpt = tmp_path / "int.ckpt.json"
+    proc = subprocess.Popen(
+        [*exe("fuzzy-avoid"), "train-rl", "--init", "paper-initial", "--world",
+         str(world_file), "--steps", "10000000", "-o", str(out), "--checkpoint-every", "100",
+         "--png", "none", "--json", "--quiet"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not ckpt.exists():
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "no checkpoint within 60 s"
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, stderr
+    assert "interrupted at step" in stderr and "--resume" in stderr
+    summary = json.loads(stdout.strip().splitlines()[-1])
+    assert summary["interrupted"] is True
+    steps = summary["steps"]
+    prov = load_rulebase(out).provenance
+    assert prov["rl_steps"] == steps
+    assert prov["command"] == (f"fuzzy-avoid train-rl --init paper-initial --world {world_file} "
+                               f"--steps 10000000 -o {out} --checkpoint-every 100 --png none "
+                               f"--json --quiet")
+    resumed = _train(world_file, out, "--steps", str(steps + 50), "--png", "none",
+                     "--resume", str(ckpt))
+    assert resumed["steps"] == steps + 50
+
+
+def test_help_lists_the_options() -> None:
+    out = subprocess.run([sys.executable, "-m", "fuzzy_avoid", "train-rl", "--help"],
+                         capture_output=True, text=True, check=True).stdout
+    for option in ("--init", "--world", "--steps", "--tau", "--seed", "--checkpoint-every",
+                   "--resume", "--json"):
+        assert option in out

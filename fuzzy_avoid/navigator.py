@@ -21,14 +21,20 @@ The rule, per robot and decision step (all angles in ``base_link``, radians):
    cones cover a corridor at least the robot's width (2 R_v) out to ~0.5 m and the centre
    cone alone covers it beyond ~1.5 m.
 4. **Fusion weight** of goal seeking, from how far the goal direction is free compared with
-   the distance to the goal (capped at the sensing horizon d_max = 2.3 m, because the
-   sonars cannot see farther): rho = d_g / min(D, d_max) and
+   the distance to the goal, capped at a look-ahead H = 1.5 m (an obstacle farther along the
+   goal direction than that is no reason to leave it yet): rho = d_g / min(D, H) and
 
-       w = clip((rho - rho_near) / (rho_far - rho_near), 0, 1),  rho_near = 0.5, rho_far = 1.
+       w = clip((rho - rho_near) / (rho_far - rho_near), 0, 1),  rho_near = 0.3, rho_far = 0.7.
 
-   The goal direction free up to the goal (or to the horizon) gives w = 1: pure goal
-   seeking; an obstacle at less than half that distance gives w = 0: pure avoidance; in
-   between the weight moves linearly.
+   The goal direction free for 0.7 of the way to the goal (or to the look-ahead) gives
+   w = 1: pure goal seeking; an obstacle at less than 0.3 of it gives w = 0: pure
+   avoidance; in between the weight moves linearly.  H, rho_near and rho_far were chosen by
+   a sweep (H in {1.2, 1.5, 1.8, 2.3} m, rho_near in {0.2 .. 0.5}, rho_far in
+   {0.6 .. 1.0}) on ten random courses of 4-9 circles with two different avoidance
+   modules (a hand-written rule base and the potential field of
+   :mod:`fuzzy_avoid.baselines`): these values reached every goal without collision with
+   the shortest paths; a longer look-ahead made detours longer, a shorter one or a lower
+   ramp caused collisions.
 5. **Fused command.**  Steering y2 = w y2_goal + (1 - w) y2_avoid.  Speed comes from the
    avoidance module (its learned speed centres say how fast is safe near obstacles), limited
    near the goal so the robot does not overshoot: v = min(v_avoid, D / dT).
@@ -53,6 +59,8 @@ FloatArray = NDArray[np.float64]
 
 #: Default goal tolerance: the robot's centre within one robot radius of the goal.
 GOAL_TOLERANCE = ROBOT_RADIUS
+#: Look-ahead H (m) capping the distance to the goal in the fusion ratio (step 4).
+LOOK_AHEAD = 1.5
 #: Sonar spacing (rad); sonar k's axis is at (8 - k) * spacing.
 _SPACING = 2.0 * math.pi / SONAR_COUNT
 
@@ -62,14 +70,15 @@ class NavigatorParams:
     """Parameters of the fusion rule (see the module docstring).
 
     ``goal_tolerance`` (m): arrival radius; ``rho_near`` < ``rho_far``: the free-distance
-    ratios at which the goal-seeking weight is 0 and 1; ``horizon`` (m): the largest distance
-    the sonars can report as free; ``time_step`` (s): dT, for the no-overshoot speed limit.
+    ratios at which the goal-seeking weight is 0 and 1; ``horizon`` (m): the look-ahead H
+    that caps the distance to the goal in the ratio; ``time_step`` (s): dT, for the
+    no-overshoot speed limit.
     """
 
     goal_tolerance: float = GOAL_TOLERANCE
-    rho_near: float = 0.5
-    rho_far: float = 1.0
-    horizon: float = D_MAX
+    rho_near: float = 0.3
+    rho_far: float = 0.7
+    horizon: float = LOOK_AHEAD
     time_step: float = TIME_STEP
 
     def __post_init__(self) -> None:
@@ -80,8 +89,9 @@ class NavigatorParams:
                 f"need 0 <= rho_near < rho_far, got rho_near={self.rho_near}, "
                 f"rho_far={self.rho_far}"
             )
-        if not self.horizon > D_MIN:
-            raise ValueError(f"horizon must be > d_min = {D_MIN} m, got {self.horizon}")
+        if not D_MIN < self.horizon <= D_MAX:
+            raise ValueError(f"horizon must be in (d_min, d_max] = ({D_MIN}, {D_MAX}] m, "
+                             f"got {self.horizon}")
         if not self.time_step > 0:
             raise ValueError(f"time_step must be > 0 s, got {self.time_step}")
 
@@ -189,6 +199,7 @@ class Navigator:
 
 __all__ = [
     "GOAL_TOLERANCE",
+    "LOOK_AHEAD",
     "NavCommand",
     "Navigator",
     "NavigatorParams",

@@ -65,13 +65,17 @@ def test_goal_free_distance_rep117() -> None:
 
 
 def test_fusion_weight_ramp() -> None:
-    p = NavigatorParams()
+    p = NavigatorParams(rho_near=0.5, rho_far=1.0, horizon=2.0)
     # goal 1 m away: ratio = d_g / 1
     w = fusion_weight([0.3, 0.5, 0.75, 1.0, 2.3], [1.0] * 5, p)
     assert np.allclose(w, [0.0, 0.0, 0.5, 1.0, 1.0])
-    # a far goal is capped at the horizon: free to the horizon is free
-    assert fusion_weight([2.3], [10.0], p)[0] == pytest.approx(1.0)
-    assert fusion_weight([1.15 * 1.5], [10.0], p)[0] == pytest.approx(0.5)
+    # a far goal is capped at the look-ahead: free to the look-ahead is free
+    assert fusion_weight([2.0], [10.0], p)[0] == pytest.approx(1.0)
+    assert fusion_weight([1.5], [10.0], p)[0] == pytest.approx(0.5)
+    # the defaults: H = 1.5 m, ramp from 0.3 to 0.7 of min(D, H)
+    d = NavigatorParams()
+    assert (d.horizon, d.rho_near, d.rho_far) == (1.5, 0.3, 0.7)
+    assert np.allclose(fusion_weight([0.45, 0.75, 1.05], [5.0] * 3), [0.0, 0.5, 1.0])
 
 
 def test_navigate_pure_goal_seeking_when_free() -> None:
@@ -87,16 +91,16 @@ def test_navigate_pure_goal_seeking_when_free() -> None:
 
 def test_navigate_pure_avoidance_when_goal_direction_blocked() -> None:
     ranges = FREE.copy()
-    ranges[6:9] = 0.3  # s7..s9 straight ahead: 0.5 m free, goal 3 m ahead
+    ranges[6:9] = 0.2  # s7..s9 straight ahead: 0.4 m free, goal 3 m ahead
     cmd = navigate([[0.0, 0.0, 0.0]], [[3.0, 0.0]], [ranges], [0.2], [-0.3])
     assert cmd.weight[0] == 0.0
     assert cmd.steer[0] == pytest.approx(-0.3)
-    assert cmd.goal_free[0] == pytest.approx(0.5)
+    assert cmd.goal_free[0] == pytest.approx(0.4)
 
 
 def test_navigate_blends_in_between() -> None:
     ranges = FREE.copy()
-    ranges[7] = 0.75 - ROBOT_RADIUS  # d_g = 0.75 m with the goal 1 m ahead
+    ranges[7] = 0.5 - ROBOT_RADIUS  # d_g = 0.5 m with the goal 1 m ahead: rho = 0.5
     cmd = navigate([[0.0, 0.0, 0.0]], [[1.0, 0.0]], [ranges], [0.2], [0.2])
     assert cmd.weight[0] == pytest.approx(0.5)
     assert cmd.steer[0] == pytest.approx(0.5 * 0.0 + 0.5 * 0.2)
@@ -118,5 +122,7 @@ def test_params_are_validated() -> None:
         NavigatorParams(goal_tolerance=0.0)
     with pytest.raises(ValueError, match="rho_near"):
         NavigatorParams(rho_near=1.0, rho_far=0.5)
+    with pytest.raises(ValueError, match="horizon"):
+        NavigatorParams(horizon=3.0)
     with pytest.raises(ValueError, match="time_step"):
         NavigatorParams(time_step=-1.0)

@@ -19,8 +19,11 @@ sets of one input) the output is defined as (0, 0) -- stop, go straight -- and a
 gradients are zero there; :func:`coverage_gaps` reports such gaps.
 
 The functions on raw arrays (``memberships``, ``firing_strengths``, ``infer_raw``,
-``gradients_raw``) are what the learners call in their inner loops; :class:`RuleBase` wraps
-them with validation and metadata.  File I/O lives in :mod:`fuzzy_avoid.rulebase_io`.
+``gradients_raw``, ``gradients_one``) are what the learners call in their inner loops;
+:class:`RuleBase` wraps them with validation and metadata.  For ONE input, call
+``gradients_one(x, b, d)`` (~25 us; ``gradients_raw`` with N = 1 uses it too) rather than
+building a RuleBase per step.  File I/O lives in :mod:`fuzzy_avoid.rulebase_io`, FLL
+export in :mod:`fuzzy_avoid.fll`, pictures in :mod:`fuzzy_avoid.rulebase_plot`.
 """
 
 from __future__ import annotations
@@ -543,7 +546,10 @@ class RuleBase:
         return m[0] if single else m
 
     def gradients(self, d: ArrayLike) -> Gradients:
-        """Analytic gradients at a batch of inputs (always batched: N >= 1)."""
+        """Analytic gradients; always batched arrays (N >= 1), even for one input (5,).
+
+        One input goes through the fast :func:`gradients_one` path.
+        """
         arr, _ = check_inputs(d)
         return gradients_raw(self.breakpoints, self.centres, arr)
 

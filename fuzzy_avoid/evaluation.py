@@ -267,15 +267,20 @@ class PathMetrics:
                 "min_clearance_m": self.min_clearance}
 
 
-def path_metrics(runs: NavigationRuns, index: int, shortest: Any) -> PathMetrics:
+def path_metrics(runs: NavigationRuns, index: int, shortest: Any,
+                 goal_tolerance: float | None = None) -> PathMetrics:
     """p_a, p_e, E_r = (p_a - p_e)/p_e, mean/max d_ae (§VI-B) of recorded run ``index``.
 
-    d_ae is the distance of the robot's position at each time step from the shortest path.
+    The robot stops as soon as it is within the goal tolerance, so p_e is the shortest
+    length to that goal region (:meth:`ShortestPath.length_to_region`), not to the goal
+    point: otherwise an empty course would show a negative E_r.  d_ae is the distance of
+    the robot's position at each time step from the shortest path (to the goal point).
     """
+    tol = NavigatorParams().goal_tolerance if goal_tolerance is None else goal_tolerance
     traj = runs.trajectories[index]
     dev = shortest.deviation(traj[:, :2])
     p_a = float(runs.path_length[index])
-    p_e = float(shortest.length)
+    p_e = float(shortest.length_to_region(tol))
     return PathMetrics(p_a=p_a, p_e=p_e, e_r=(p_a - p_e) / p_e, mean_d_ae=float(dev.mean()),
                        max_d_ae=float(dev.max()), time=float(runs.time[index]),
                        arrived=bool(runs.arrived[index]), collided=bool(runs.collided[index]),

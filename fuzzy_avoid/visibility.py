@@ -163,6 +163,37 @@ class ShortestPath:
     edges: int = 0
     meta: dict[str, Any] = field(default_factory=dict)
 
+    def length_to_region(self, radius: float) -> float:
+        """Length along the path until it first comes within ``radius`` of its goal.
+
+        A robot that stops within a goal tolerance has travelled to the edge of that disc,
+        not to its centre; this is the matching shortest length.  When the path's last
+        straight segment is at least ``radius`` long (the goal is that far from every grown
+        obstacle) it is exactly ``length - radius`` and it is the shortest path to the disc.
+        """
+        if radius <= 0 or len(self.points) < 2:
+            return self.length
+        g = np.asarray(self.goal, dtype=np.float64)
+        pts = self.points
+        seg = np.diff(pts, axis=0)
+        seg_len = np.hypot(seg[:, 0], seg[:, 1])
+        # Scaling: the sampled polyline is slightly shorter than the exact arcs; measure the
+        # remainder on the polyline and subtract it from the exact length.
+        dist = np.hypot(pts[:, 0] - g[0], pts[:, 1] - g[1])
+        inside = np.flatnonzero(dist <= radius)
+        first = int(inside[0]) if len(inside) else len(pts) - 1
+        if first == 0:
+            return 0.0
+        a, b = pts[first - 1], pts[first]
+        # point on segment a-b at distance radius from g (the entry into the disc)
+        d = b - a
+        f = a - g
+        qa, qb, qc = float(d @ d), 2.0 * float(f @ d), float(f @ f) - radius * radius
+        disc = max(0.0, qb * qb - 4.0 * qa * qc)
+        t = min(1.0, max(0.0, (-qb - math.sqrt(disc)) / (2.0 * qa))) if qa > 0 else 1.0
+        remainder = (1.0 - t) * float(seg_len[first - 1]) + float(seg_len[first:].sum())
+        return max(0.0, self.length - remainder)
+
     def deviation(self, xy: ArrayLike) -> FloatArray:
         """Distance of each position ``xy`` (N, 2) from the path (d_ae of §VI-B)."""
         pts = np.asarray(xy, dtype=np.float64).reshape(-1, 2)

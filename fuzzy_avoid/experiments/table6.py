@@ -1,0 +1,284 @@
+"""`fuzzy-avoid experiment table6`: navigation under various obstacle courses (Table VI).
+
+§VI-B: on each course ``course_k`` (k obstacles between the start ``start`` and the goal
+``goal``) the robot navigates once, without sensor noise, with the navigator of
+:mod:`fuzzy_avoid.navigator` and one obstacle-avoidance controller.  Measured against the
+shortest path of the disc robot (:mod:`fuzzy_avoid.visibility`, obstacles grown by R_v plus
+a 2 cm margin):
+
+* p_a -- length of the path travelled (sum of the step lengths), p_e -- the shortest path
+  to the goal region (the robot stops once within the goal tolerance, so the shortest path
+  to the goal less the tolerance), E_r = (p_a - p_e) / p_e;
+* d_ae -- distance of the robot's position at every time step from the shortest path:
+  mean and max;
+* time -- steps x dT until arrival (within the goal tolerance, 0.2 m);
+* result -- arrived, collision (the robot disc touched an obstacle) or timeout.
+
+The paper's Table VI has nine rows with 9, 8, 7, 6, 5, 4, 3, 2 and 0 obstacles; we run
+course_0 ... course_9 (course_1 has no paper row).  Every controller of
+:mod:`fuzzy_avoid.baselines` is measured the same way.  Outputs: ``table6.md`` (the default
+rule base beside the paper, then every controller), ``table6.json``,
+``table6_courses.png`` (all trajectories over the shortest paths) and one
+``table6_course_K.png`` per course.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+#: Table VI as printed, by number of obstacles: p_a (cm), p_e (cm), E_r (%), ave d_ae (cm),
+#: max d_ae (cm), time (s).
+PAPER: dict[int, tuple[float, float, float, float, float, float]] = {
+    9: (930.8, 878.1, 6.0, 15.2, 40.1, 55.5),
+    8: (884.6, 838.5, 5.5, 14.0, 38.0, 54.8),
+    7: (832.3, 793.4, 4.9, 12.4, 37.7, 53.7),
+    6: (787.0, 754.6, 4.3, 10.7, 33.2, 53.0),
+    5: (706.7, 680.8, 3.8, 8.6, 29.3, 49.9),
+    4: (636.2, 616.5, 3.2, 7.3, 21.8, 47.3),
+    3: (558.5, 545.9, 2.3, 5.4, 12.9, 43.9),
+    2: (495.4, 487.1, 1.7, 3.9, 10.3, 41.5),
+    0: (424.1, 422.9, 1.2, 3.1, 8.2, 38.1),
+}
+COURSES = tuple(f"course_{k}" for k in range(9, -1, -1))
+DEFAULT_MAX_STEPS = 2000
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "table6",
+        help="Table VI: path length vs the shortest path on the obstacle courses",
+        description="Navigate course_9 ... course_0 once each (no noise) with every "
+        "controller; p_a, p_e (visibility-graph shortest path of the disc robot), E_r, "
+        "mean/max d_ae, time. Writes DIR/table6.md, DIR/table6.json and PNGs.",
+    )
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
+    p.add_argument("--controllers", default=None, metavar="A,B,...",
+                   help="controllers to measure (default: default, paper-initial, "
+                   "supervised, reinforcement, potential-field; a rule-base JSON file works)")
+    p.add_argument("--courses", default=",".join(COURSES), metavar="W,W,...",
+                   help="worlds to run (default course_9 ... course_0)")
+    p.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS,
+                   help=f"time limit per run in steps of 0.3 s (default {DEFAULT_MAX_STEPS})")
+    p.add_argument("--margin", type=float, default=None,
+                   help="clearance margin beyond R_v for the shortest path (m, default 0.02)")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.set_defaults(func=_run)
+
+
+def _cm(v: float) -> str:
+    return f"{v:.3f}"
+
+
+def measure(controllers: list[Any], courses: list[str], *, max_steps: int,
+            margin: float, progress: Any = None) -> list[dict[str, Any]]:
+    """Run every controller on every course; one JSON-able dict per course."""
+    from fuzzy_avoid.evaluation import path_metrics, run_navigation
+    from fuzzy_avoid.navigator import NavigatorParams
+    from fuzzy_avoid.visibility import Obstacles, shortest_path
+    from sim_node.world import load_world
+
+    params = NavigatorParams()
+    rows: list[dict[str, Any]] = []
+    done = 0
+    for name in courses:
+        world = load_world(name)
+        start = world.start("start")
+        goal = world.goal("goal")
+        sp = shortest_path(Obstacles.from_world(world), start[:2], goal, margin=margin)
+        row: dict[str, Any] = {
+            "course": world.name, "world": name, "obstacles": int(world.obstacle_count),
+            "start": list(start), "goal": list(goal),
+            "p_e_m": sp.length_to_region(params.goal_tolerance), "p_e_to_goal_m": sp.length,
+            "shortest_path": sp.points.tolist(), "results": {},
+        }
+        for c in controllers:
+            runs = run_navigation(world, c, runs=1, start="start", goal="goal",
+                                  max_steps=max_steps, params=params, record=True)
+            m = path_metrics(runs, 0, sp)
+            row["results"][c.name] = {
+                **m.as_dict(),
+                "result": "arrived" if m.arrived else "collision" if m.collided else "timeout",
+                "trajectory": runs.trajectories[0][:, :2].round(4).tolist(),
+            }
+            done += 1
+            if progress is not None:
+                progress(done)
+        rows.append(row)
+    return rows
+
+
+def _paper_cells(obstacles: int) -> list[str]:
+    if obstacles not in PAPER:
+        return ["—"] * 6
+    pa, pe, er, ave, mx, t = PAPER[obstacles]
+    return [_cm(pa / 100), _cm(pe / 100), f"{er:.1f} %", _cm(ave / 100), _cm(mx / 100),
+            f"{t:.1f}"]
+
+
+def _cells(r: dict[str, Any]) -> list[str]:
+    ok = r["result"] == "arrived"
+    return [
+        _cm(r["p_a_m"]), f"{100 * r['E_r']:.1f} %" if ok else "—", _cm(r["mean_d_ae_m"]),
+        _cm(r["max_d_ae_m"]), f"{r['time_s']:.1f}", r["result"],
+    ]
+
+
+def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, str],
+             margin: float, max_steps: int) -> str:
+    from fuzzy_avoid.baselines import BASELINES
+    from fuzzy_avoid.experiments.common import markdown_table
+
+    out = ["# Table VI — navigation under various obstacle courses", ""]
+    out.append(
+        "One run per course and controller, no sensor noise, navigator of "
+        "`fuzzy_avoid.navigator` (goal tolerance 0.2 m), time limit "
+        f"{max_steps} steps of 0.3 s. p_e: shortest path of the robot's centre with "
+        f"clearance R_v + {margin * 100:.0f} cm (tangent visibility graph) to the goal "
+        "region (the robot stops within 0.2 m of the goal). Lengths in m, "
+        "times in s; the paper's values converted from cm. E_r only for runs that arrived."
+    )
+    first = names[0] if names else None
+    if first is not None:
+        out += ["", f"## `{first}` beside the paper", ""]
+        headers = ["course", "obstacles", "p_a", "p_e", "E_r", "ave d_ae", "max d_ae",
+                   "time", "result", "paper p_a", "paper p_e", "paper E_r",
+                   "paper ave d_ae", "paper max d_ae", "paper time"]
+        body = []
+        for row in rows:
+            r = row["results"][first]
+            c = _cells(r)
+            body.append([row["course"], row["obstacles"], c[0], _cm(row["p_e_m"]), *c[1:],
+                         *_paper_cells(row["obstacles"])])
+        out.append(markdown_table(headers, body))
+    out += ["", "## Every controller", ""]
+    summary = []
+    for name in names:
+        res = [row["results"][name] for row in rows]
+        arrived = [r for r in res if r["result"] == "arrived"]
+        hardest = max(rows, key=lambda row: row["obstacles"])
+        h = hardest["results"][name]
+        summary.append([
+            f"`{name}`", BASELINES.get(name, "rule-base file"),
+            f"{len(arrived)}/{len(res)}", sum(r["result"] == "collision" for r in res),
+            sum(r["result"] == "timeout" for r in res),
+            f"{100 * sum(r['E_r'] for r in arrived) / len(arrived):.1f} %" if arrived else "—",
+            (f"{100 * h['E_r']:.1f} %" if h["result"] == "arrived" else h["result"]),
+            f"{sum(r['mean_d_ae_m'] for r in res) / len(res):.3f}",
+            f"{sum(r['time_s'] for r in arrived) / len(arrived):.1f}" if arrived else "—",
+        ])
+    out.append(markdown_table(
+        ["controller", "what", "arrived", "collisions", "timeouts", "mean E_r (arrived)",
+         f"E_r on {max(r['obstacles'] for r in rows)} obstacles", "mean ave d_ae (m)",
+         "mean time (s)"], summary))
+    for name in names[1:]:
+        out += ["", f"### `{name}`", ""]
+        body = []
+        for row in rows:
+            c = _cells(row["results"][name])
+            body.append([row["course"], row["obstacles"], c[0], _cm(row["p_e_m"]), *c[1:]])
+        out.append(markdown_table(["course", "obstacles", "p_a", "p_e", "E_r", "ave d_ae",
+                                   "max d_ae", "time", "result"], body))
+    if first is not None:
+        res = [row["results"][first] for row in rows]
+        hardest = max(rows, key=lambda row: row["obstacles"])
+        h = hardest["results"][first]
+        collisions = sum(r["result"] == "collision" for r in res)
+        er_ok = h["result"] == "arrived" and h["E_r"] <= 0.06
+        out += ["", f"**Targets for `{first}`:** no collision on any course — "
+                f"{'met' if collisions == 0 else f'missed ({collisions} collisions)'}; "
+                f"E_r <= 6 % on the {hardest['obstacles']}-obstacle course — "
+                + ("met" if er_ok else "missed")
+                + (f" ({100 * h['E_r']:.1f} %)." if h["result"] == "arrived"
+                   else f" ({h['result']}).")]
+    if missing:
+        out += ["", "Not measured (missing):", ""]
+        out += [f"- `{k}`: {v}" for k, v in missing.items()]
+    out += ["", "Pictures: `table6_courses.png` (all courses), `table6_course_K.png` "
+            "(one per course): trajectories over the shortest path (black)."]
+    return "\n".join(out) + "\n"
+
+
+def plots(rows: list[dict[str, Any]], names: list[str], out: Path) -> list[Path]:
+    import numpy as np
+
+    from fuzzy_avoid.experiments import _navplot as nvp
+    from fuzzy_avoid.navigator import GOAL_TOLERANCE
+    from fuzzy_avoid.visibility import ShortestPath
+    from sim_node.world import load_world
+
+    plt = nvp.pyplot()
+    paths = []
+    n = len(rows)
+    cols = min(5, n)
+    grid_rows = (n + cols - 1) // cols
+    big, axes = plt.subplots(grid_rows, cols, figsize=(4.2 * cols, 3.6 * grid_rows),
+                             squeeze=False)
+    for i, row in enumerate(rows):
+        world = load_world(row["world"])
+        sp = ShortestPath(row["p_e_to_goal_m"], np.asarray(row["shortest_path"]), 0.0)
+        fig, ax = plt.subplots(figsize=(7, 5.5))
+        for target in (ax, axes[i // cols][i % cols]):
+            nvp.draw_world(target, world)
+            nvp.draw_task(target, row["start"], row["goal"], sp, GOAL_TOLERANCE)
+            for j, name in enumerate(names):
+                r = row["results"][name]
+                er = f", E_r {100 * r['E_r']:.1f} %" if r["result"] == "arrived" else ""
+                nvp.draw_trajectory(target, np.asarray(r["trajectory"]),
+                                    nvp.COLOURS[j % len(nvp.COLOURS)],
+                                    f"{name} ({r['result']}{er})",
+                                    r["result"] == "collision")
+            target.set_title(f"{row['course']} ({row['obstacles']} obstacles)")
+        ax.legend(fontsize=7, loc="best")
+        paths.append(nvp.save(fig, out / f"table6_{row['course']}.png"))
+    for k in range(n, grid_rows * cols):
+        axes[k // cols][k % cols].axis("off")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    big.legend(handles, [lb.split(" (")[0] for lb in labels], loc="lower center",
+               ncol=len(labels), fontsize=9)
+    big.tight_layout(rect=(0, 0.04, 1, 1))
+    paths.append(nvp.save(big, out / "table6_courses.png"))
+    return paths
+
+
+def _run(args: argparse.Namespace) -> int:
+    import sys
+
+    from fuzzy_avoid.baselines import available
+    from fuzzy_avoid.cli import CliError
+    from fuzzy_avoid.experiments.common import write_results
+    from fuzzy_avoid.progress import Progress
+    from fuzzy_avoid.visibility import DEFAULT_MARGIN
+
+    if args.max_steps < 1:
+        raise CliError("--max-steps must be >= 1", 2)
+    margin = DEFAULT_MARGIN if args.margin is None else args.margin
+    if margin < 0:
+        raise CliError("--margin must be >= 0", 2)
+    names = [s.strip() for s in args.controllers.split(",")] if args.controllers else None
+    courses = [s.strip() for s in args.courses.split(",") if s.strip()]
+    controllers, missing = available(names)
+    if not controllers:
+        raise CliError("no controller to measure: " + "; ".join(missing.values()))
+    for why in missing.values():
+        print(f"table6: skipping: {why}", file=sys.stderr)
+    out: Path = args.output
+    out.mkdir(parents=True, exist_ok=True)
+    bar = Progress(len(courses) * len(controllers), "table6", enabled=not args.quiet)
+    rows = measure(controllers, courses, max_steps=args.max_steps, margin=margin,
+                   progress=lambda d: bar.update(d))
+    bar.close(len(courses) * len(controllers))
+    cnames = [c.name for c in controllers]
+    pics = plots(rows, cnames, out)
+    params = {"controllers": cnames, "courses": courses, "max_steps": args.max_steps,
+              "margin_m": margin, "noise": 0.0, "goal_tolerance_m": 0.2}
+    data = {"rows": rows, "missing": missing, "pictures": [p.name for p in pics],
+            "controller_provenance": {c.name: getattr(getattr(c, "rule_base", None),
+                                                      "provenance", {"method": c.name})
+                                      for c in controllers},
+            "paper": {str(k): v for k, v in PAPER.items()}}
+    _, md = write_results(out, "table6", data, markdown(rows, cnames, missing, margin,
+                                                        args.max_steps), params)
+    print(md)
+    return 0

@@ -73,6 +73,16 @@ def _check_prefix(prefix_path: Path, env_extra: dict[str, str] | None = None) ->
         assert run.stdout.startswith(f"{name} -- ")
 
 
+def _check_default_rulebase(python: Path, env_extra: dict[str, str] | None = None) -> None:
+    """The shipped default rule base is package data: it loads from the installed copy."""
+    probe = "from fuzzy_avoid.rulebase_io import load_rulebase as f; print(len(f('default').steer))"
+    res = subprocess.run(
+        [str(python), "-c", probe], capture_output=True, text=True, timeout=60, cwd="/",
+        env=dict(os.environ, **(env_extra or {})),
+    )
+    assert res.stdout.strip() == "243", res.stderr
+
+
 def test_pip_install_into_fresh_venv(tmp_path: Path) -> None:
     src = _copy_source(tmp_path / "src")
     venv = _fresh_venv(tmp_path / "venv")
@@ -83,6 +93,7 @@ def test_pip_install_into_fresh_venv(tmp_path: Path) -> None:
     )
     shutil.rmtree(src)  # a real install does not depend on the source tree
     _check_prefix(venv)
+    _check_default_rulebase(venv / "bin" / "python")
     assert (venv / "bin" / "fuzzy-avoid").is_file()
 
 
@@ -95,6 +106,7 @@ def test_pip_editable_install(tmp_path: Path) -> None:
         check=True, timeout=600,
     )
     _check_prefix(venv)
+    _check_default_rulebase(venv / "bin" / "python")
     # Editable: a change in the source is seen without reinstalling.
     marker = src / "fuzzy_avoid" / "_editable_probe.py"
     marker.write_text("VALUE = 42\n")
@@ -121,7 +133,9 @@ def test_colcon_build(tmp_path: Path) -> None:
     # On a ROS install, install/setup.sh puts the package's site-packages on PYTHONPATH.
     site = next(prefix.glob("lib/python3*/site-packages"))
     # and its `python3` is the one with rclpy: here, the dev venv's.
-    _check_prefix(prefix, {
+    env = {
         "PYTHONPATH": f"{site}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
         "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
-    })
+    }
+    _check_prefix(prefix, env)
+    _check_default_rulebase(Path(sys.executable), env)

@@ -1,0 +1,278 @@
+"""The real `teleop` executable driven through a pseudo-terminal: keys in, cmd_vel out, bag.
+
+The in-test node plays the robot: it publishes the 24 sonars and odom (as a driver or the
+simulator would), listens on cmd_vel (decoded, and raw to compare bytes with the bag).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import pty
+import signal
+import subprocess
+import termios
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import pytest
+
+from conftest import ProcessLauncher, RosHarness, exe
+
+pytestmark = pytest.mark.ros
+
+
+class FakeScanner:
+    """24 sonars + odom, one scan of common stamp every 1/rate s, from a harness node."""
+
+    def __init__(self, ros: RosHarness, rate: float = 10.0, ranges: Sequence[float] = ()) -> None:
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import Range
+
+        from fuzzy_avoid.interfaces import ODOM, SONAR_TOPICS
+        from fuzzy_avoid.ros_common import SENSOR_PUB_QOS
+
+        self.node = ros.node("fake_robot")
+        self._Range, self._Odometry = Range, Odometry
+        self.pubs = [self.node.create_publisher(Range, t, SENSOR_PUB_QOS) for t in SONAR_TOPICS]
+        self.odom = self.node.create_publisher(Odometry, ODOM, SENSOR_PUB_QOS)
+        self.ranges = list(ranges) or [0.6 + 0.05 * k for k in range(24)]
+        self.sent: list[tuple[int, str]] = []  # (wall time ns at publish, topic)
+        self.scans = 0
+        self.enabled = True
+        self.timer = self.node.create_timer(1.0 / rate, self.publish_scan)
+
+    def publish_scan(self) -> None:
+        if not self.enabled:
+            return
+        self.scans += 1
+        stamp = self.node.get_clock().now().to_msg()
+        for k, pub in enumerate(self.pubs):
+            msg = self._Range(radiation_type=0, field_of_view=0.2618, min_range=0.1,
+                              max_range=2.1, range=float(self.ranges[k]))
+            msg.header.stamp = stamp
+            msg.header.frame_id = f"sonar_{k + 1:02d}"
+            pub.publish(msg)
+            self.sent.append((time.time_ns(), pub.topic_name))
+        odom = self._Odometry()
+        odom.header.stamp = stamp
+        odom.header.frame_id = "odom"
+        odom.pose.pose.orientation.w = 1.0
+        self.odom.publish(odom)
+        self.sent.append((time.time_ns(), self.odom.topic_name))
+
+
+class CmdListener:
+    """cmd_vel as the robot sees it: decoded values and the raw CDR bytes."""
+
+    def __init__(self, ros: RosHarness) -> None:
+        from geometry_msgs.msg import Twist
+
+        from fuzzy_avoid.ros_common import CMD_QOS
+
+        self.node = ros.node("cmd_listener")
+        self.values: list[tuple[float, float]] = []
+        self.raw: list[bytes] = []
+        self.sub = self.node.create_subscription(
+            Twist, "cmd_vel", lambda m: self.values.append((m.linear.x, m.angular.z)), CMD_QOS)
+        self.raw_sub = self.node.create_subscription(
+            Twist, "cmd_vel", lambda b: self.raw.append(bytes(b)), CMD_QOS, raw=True)
+
+
+class PtyProcess:
+    """A process whose stdin/stdout are a pty it has as controlling terminal (so Ctrl-C
+    typed on it raises SIGINT); its output is drained continuously so it never blocks."""
+
+    def __init__(self, argv: Sequence[str], stderr_path: Path, rows: int = 24,
+                 cols: int = 80) -> None:
+        self.master, self.slave = pty.openpty()
+        fcntl.ioctl(self.slave, termios.TIOCSWINSZ,
+                    rows.to_bytes(2, "little") + cols.to_bytes(2, "little") + b"\0" * 4)
+        self.saved = termios.tcgetattr(self.slave)
+        self._err = stderr_path.open("wb")
+        slave = self.slave
+
+        def controlling_tty() -> None:  # runs in the child after setsid()
+            fcntl.ioctl(0, termios.TIOCSCTTY, 0)
+
+        self.popen = subprocess.Popen(
+            list(argv), stdin=slave, stdout=slave, stderr=self._err,
+            start_new_session=True, preexec_fn=controlling_tty, close_fds=True,
+        )
+        self.output = bytearray()
+        self._lock = threading.Lock()
+        self._stop = False
+        self._thread = threading.Thread(target=self._drain, daemon=True)
+        self._thread.start()
+
+    def _drain(self) -> None:
+        import select
+
+        while not self._stop:
+            ready, _, _ = select.select([self.master], [], [], 0.05)
+            if ready:
+                try:
+                    data = os.read(self.master, 65536)
+                except OSError:
+                    return
+                with self._lock:
+                    self.output += data
+
+    def text(self) -> str:
+        with self._lock:
+            return self.output.decode("utf-8", "replace")
+
+    def type(self, keys: bytes) -> None:
+        os.write(self.master, keys)
+
+    def close(self) -> None:
+        if self.popen.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.popen.pid, signal.SIGINT)
+            try:
+                self.popen.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(self.popen.pid, signal.SIGKILL)
+                self.popen.wait(timeout=10)
+        self._stop = True
+        self._thread.join(timeout=2)
+        self._err.close()
+        os.close(self.master)
+        os.close(self.slave)
+
+
+@contextlib.contextmanager
+def pty_process(argv: Sequence[str], stderr_path: Path) -> Iterator[PtyProcess]:
+    proc = PtyProcess(argv, stderr_path)
+    try:
+        yield proc
+    finally:
+        proc.close()
+
+
+def spin_while_typing(ros: RosHarness, proc: PtyProcess, key: bytes, seconds: float,
+                      every: float = 0.15) -> None:
+    """Type ``key`` every ``every`` s for ``seconds`` (a held key's auto-repeat)."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        proc.type(key)
+        ros.spin_for(every)
+
+
+def test_keyboard_drives_records_and_restores_the_terminal(
+        ros: RosHarness, tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    scanner = FakeScanner(ros, rate=10.0)
+    cmds = CmdListener(ros)
+    bag = tmp_path / "drive"
+    argv = [*exe("teleop"), "--ros-args", "-p", f"record:={bag}", "-p", "rate:=10.0",
+            "-p", "key_timeout:=0.6"]
+    with pty_process(argv, tmp_path / "teleop.err") as proc:
+        ros.spin_until(lambda: cmds.sub.get_publisher_count() >= 1, timeout=30,
+                       what="teleop's cmd_vel publisher")
+        ros.spin_until(lambda: "REC" in proc.text() and "s01 0.60" in proc.text(),
+                       timeout=20, what="the screen showing the recording and the sonars")
+        ros.spin_for(1.0)  # let the recorder subscribe to everything (0.5 s discovery)
+
+        spin_while_typing(ros, proc, b"i", 1.2)  # forward
+        ros.spin_until(lambda: (0.15, 0.0) in cmds.values, what="forward command")
+        spin_while_typing(ros, proc, b"j", 1.0)  # turn left in place
+        ros.spin_until(lambda: (0.0, 1.0) in cmds.values, what="turn-left command")
+        proc.type(b"q")  # speed and turn x1.1
+        spin_while_typing(ros, proc, b"u", 1.0)
+        ros.spin_until(lambda: any(v == pytest.approx((0.165, 1.1)) for v in cmds.values),
+                       what="scaled forward-left command")
+        proc.type(b"k")  # stop at once
+        ros.spin_until(lambda: cmds.values[-1] == (0.0, 0.0), what="the stop command")
+        n_after_stop = len(cmds.values)
+        ros.spin_for(1.0)
+        assert len(cmds.values) == n_after_stop  # stopped: nothing more is published
+
+        proc.type(b",")  # one press, no repeat: held for key_timeout, then one zero
+        ros.spin_until(lambda: len(cmds.values) > n_after_stop and cmds.values[-1] == (0, 0),
+                       timeout=10, what="the key timeout stop")
+        held = cmds.values[n_after_stop:-1]
+        assert len(held) >= 2 and all(v == pytest.approx((-0.165, 0.0)) for v in held)
+
+        proc.type(b"\x03")  # Ctrl-C on the terminal
+        code = proc.popen.wait(timeout=20)
+        ros.spin_for(0.5)
+        screen = proc.text()
+        err = (tmp_path / "teleop.err").read_text()
+        assert code == 0, err
+        mode = termios.tcgetattr(proc.slave)
+        assert mode[3] & termios.ICANON and mode[3] & termios.ECHO  # terminal restored
+        assert mode == proc.saved
+    assert "\x1b[?1049h" in screen and "\x1b[?1049l" in screen  # alternate screen left
+    assert "@" in screen and "speed 0.15 m/s" in screen and "turn 1.10 rad/s" in screen
+    assert f"bag {bag} closed" in err
+    assert cmds.values[-1] == (0.0, 0.0)  # Ctrl-C sent a zero Twist
+
+    # The bag: rosbag2 v9 + MCAP, readable by rosbags and mcap, exactly what was sent.
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as reader:
+        topics = {c.topic: c for c in reader.connections}
+        assert {"/cmd_vel", "/odom", *(f"/sonar/s{k:02d}" for k in range(1, 25))} <= \
+            set(topics)
+        recorded = [bytes(d) for c, _, d in reader.messages() if c.topic == "/cmd_vel"]
+        decoded = [store.deserialize_cdr(d, "geometry_msgs/msg/Twist") for d in recorded]
+        sonar = [store.deserialize_cdr(d, c.msgtype) for c, _, d in reader.messages()
+                 if c.topic == "/sonar/s01"]
+        offered = topics["/cmd_vel"].ext.offered_qos_profiles
+    assert recorded == cmds.raw  # the CDR bytes as published, none missing, none extra
+    assert [(m.linear.x, m.angular.z) for m in decoded] == cmds.values
+    assert len(sonar) >= 10 and all(m.range == pytest.approx(0.6) for m in sonar)
+    assert offered and offered[0].reliability.name == "RELIABLE"
+    with (bag / "drive_0.mcap").open("rb") as fh:
+        reader = make_reader(fh)
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        assert summary is not None
+        assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+        assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+        n_cmd = sum(1 for _, ch, _ in reader.iter_messages(topics=["/cmd_vel"]))
+    assert n_cmd == len(cmds.values)
+    assert scanner.scans > 0
+
+
+def test_keyboard_source_needs_a_terminal(ros_domain: int, procs: ProcessLauncher) -> None:
+    proc = procs.start([*exe("teleop")], name="teleop-notty")
+    assert proc.wait(timeout=60) == 1
+    _, err = proc.output()
+    assert "needs a terminal" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_existing_bag_is_refused_untouched(ros_domain: int, procs: ProcessLauncher,
+                                           tmp_path: Path) -> None:
+    bag = tmp_path / "taken"
+    bag.mkdir()
+    (bag / "metadata.yaml").write_text("precious: true\n")
+    proc = procs.start([*exe("teleop"), "--ros-args", "-p", "source:=demonstrator",
+                        "-p", f"record:={bag}", "-p", "world:=''"], name="teleop-exists")
+    assert proc.wait(timeout=60) == 1
+    _, err = proc.output()
+    assert f"bag {bag} already exists; not overwriting it" in err and "Traceback" not in err
+    assert (bag / "metadata.yaml").read_text() == "precious: true\n"
+    assert [p.name for p in bag.iterdir()] == ["metadata.yaml"]
+
+
+@pytest.mark.parametrize(("param", "message"), [
+    ("speed:=2.0", "parameter 'speed' must be in (0, 0.5] m/s"),
+    ("source:=joystick", "parameter 'source' must be one of keyboard, demonstrator"),
+    ("world:=no_such_world", "parameter 'world'"),
+])
+def test_bad_parameters_are_one_line_errors(ros_domain: int, procs: ProcessLauncher,
+                                            param: str, message: str) -> None:
+    proc = procs.start([*exe("teleop"), "--ros-args", "-p", "source:=demonstrator",
+                        "-p", param], name="teleop-bad")
+    assert proc.wait(timeout=60) == 1
+    _, err = proc.output()
+    assert message in err and "Traceback" not in err, err

@@ -50,7 +50,8 @@ class Trace:
     ``poses[t]`` is every robot's pose after step t (after the collision policy acted),
     ``collided[t]`` whether step t ended in a collision, ``r[t]`` the external
     reinforcement the learner saw at step t, ``dw[t]`` the norms ||Δω_m|| of step t,
-    ``actions[t]`` the applied (speed, steer) of step t.
+    ``actions[t]`` the applied (speed, steer) of step t, ``sigma[t]`` the SPG's standard
+    deviations of step t.
     """
 
     n: int
@@ -63,13 +64,14 @@ class Trace:
         self._r = np.empty((0, self.n), dtype=np.float32)
         self._dw = np.empty((0, self.n, 2), dtype=np.float32)
         self._actions = np.empty((0, self.n, 2), dtype=np.float32)
+        self._sigma = np.empty((0, self.n, 2), dtype=np.float32)
 
     def reserve(self, extra: int) -> None:
         need = self.length + extra
         if need <= self._cap:
             return
         cap = max(need, 2 * self._cap, 1024)
-        for name in ("_poses", "_collided", "_r", "_dw", "_actions"):
+        for name in ("_poses", "_collided", "_r", "_dw", "_actions", "_sigma"):
             old = getattr(self, name)
             new = np.zeros((cap, *old.shape[1:]), dtype=old.dtype)
             new[: self.length] = old[: self.length]
@@ -77,7 +79,7 @@ class Trace:
         self._cap = cap
 
     def append(self, poses: FloatArray, collided: NDArray[np.bool_], r: FloatArray,
-               dw: FloatArray, actions: FloatArray) -> None:
+               dw: FloatArray, actions: FloatArray, sigma: FloatArray) -> None:
         if self.length >= self._cap:
             self.reserve(1)
         t = self.length
@@ -86,6 +88,7 @@ class Trace:
         self._r[t] = r
         self._dw[t] = dw
         self._actions[t] = actions
+        self._sigma[t] = sigma
         self.length = t + 1
 
     @property
@@ -108,9 +111,14 @@ class Trace:
     def actions(self) -> NDArray[np.float32]:
         return self._actions[: self.length]
 
+    @property
+    def sigma(self) -> NDArray[np.float32]:
+        return self._sigma[: self.length]
+
     def arrays(self) -> dict[str, NDArray[Any]]:
         return {"trace_poses": self.poses, "trace_collided": self.collided,
-                "trace_r": self.r, "trace_dw": self.dw, "trace_actions": self.actions}
+                "trace_r": self.r, "trace_dw": self.dw, "trace_actions": self.actions,
+                "trace_sigma": self.sigma}
 
     @classmethod
     def from_arrays(cls, n: int, arrays: Mapping[str, NDArray[Any]]) -> Trace:
@@ -122,6 +130,7 @@ class Trace:
         trace._r[:length] = arrays["trace_r"]
         trace._dw[:length] = arrays["trace_dw"]
         trace._actions[:length] = arrays["trace_actions"]
+        trace._sigma[:length] = arrays["trace_sigma"]
         trace.length = length
         return trace
 
@@ -224,7 +233,8 @@ class RLTraining:
         if self.record:
             last = self.learner.last
             assert last is not None
-            self.trace.append(np.asarray(self.sim.poses), collided, last.r, last.dw_norm, act)
+            self.trace.append(np.asarray(self.sim.poses), collided, last.r, last.dw_norm, act,
+                              last.sigma)
         self.pending = collided
         return collided
 

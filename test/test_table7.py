@@ -1,0 +1,63 @@
+"""`fuzzy-avoid experiment table7` end to end on a small lab file with few runs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from fuzzy_avoid.cli import main
+
+LAB = """
+name: lab_small
+bounds: [0, 0, 7, 5]
+walls: [[3.0, 0.0, 3.0, 2.2]]
+circles: [[1.6, 3.2, 0.35], [5.0, 2.0, 0.4]]
+starts: {s1: {x: 0.8, y: 1.0, theta_deg: 90}}
+goals: {g1: [6.2, 4.2]}
+"""
+
+
+def test_table7_writes_tables_and_figures(tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    lab = tmp_path / "lab.yaml"
+    lab.write_text(LAB)
+    out = tmp_path / "out"
+    code = main(["experiment", "table7", "-o", str(out), "--quiet", "--world", str(lab),
+                 "--runs", "12", "--noise", "0,0.3", "--controllers",
+                 "potential-field,paper-initial"])
+    assert code == 0
+    data = json.loads((out / "table7.json").read_text())
+    assert data["provenance"]["parameters"]["runs"] == 12
+    res = data["results"]
+    assert list(res) == ["potential-field", "paper-initial"]
+    for rows in res.values():
+        assert [r["noise"] for r in rows] == [0.0, 0.3]
+        for r in rows:
+            assert r["runs"] == 12
+            assert r["arrived"] + r["collisions"] + r["timeouts"] == 12
+            assert r["SI"] == pytest.approx((r["arrived"]) / 12)
+            assert r["SSI_rad"] >= 0 and r["VSI_cm_per_s"] == pytest.approx(
+                100 * r["VSI_m_per_s"])
+    noiseless = res["potential-field"][0]
+    assert noiseless["SI"] in (0.0, 1.0)  # without noise all runs are the same run
+    assert res["paper-initial"][0]["VSI_m_per_s"] == pytest.approx(0.0, abs=1e-12)  # 0.15 m/s
+    md = (out / "table7.md").read_text()
+    assert "paper SSI" in md and "0.0297" in md and "Targets for `potential-field`" in md
+    assert "Fig. 11" in md
+    assert data["fig11"]["controller"] == "potential-field"
+    for name in ("table7_fig11.png", "table7_fig12.png"):
+        assert (out / name).stat().st_size > 10_000
+    capsys.readouterr()
+
+
+def test_table7_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    lab = tmp_path / "lab.yaml"
+    lab.write_text(LAB)
+    base = ["experiment", "table7", "-o", str(tmp_path / "o"), "--world", str(lab)]
+    assert main([*base, "--runs", "0"]) == 2
+    assert main([*base, "--noise", "a,b"]) == 2
+    assert main([*base, "--goal", "g9", "--controllers", "potential-field"]) == 1
+    err = capsys.readouterr().err
+    assert "--noise" in err and "g9" in err and "Traceback" not in err

@@ -1,0 +1,68 @@
+"""Benchmark: the full Table VII (7 noise levels x 1000 runs of s1 -> g1 in lab_l4).
+
+Target (issue 8): <= 5 minutes on this machine for the default rule base.  The baseline,
+measured in the same run: the same task run one robot at a time (``runs=1`` per call, the
+per-step numpy overhead paid per robot), timed on a sample of runs and extrapolated to the
+same 7000 runs -- so the ratio says what the batch simulator buys.
+
+    python bench/bench_table7.py [--runs 1000] [--controller default] [--sample 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--controller", default="default")
+    ap.add_argument("--world", default="lab_l4")
+    ap.add_argument("--sample", type=int, default=20,
+                    help="single-robot runs timed for the baseline (spread over the noise)")
+    ap.add_argument("--strict", action="store_true", help="exit 1 if the target is missed")
+    args = ap.parse_args(argv)
+
+    from fuzzy_avoid.baselines import controller
+    from fuzzy_avoid.evaluation import run_navigation
+    from fuzzy_avoid.experiments.table7 import DEFAULT_MAX_STEPS, NOISE, measure
+    from sim_node.world import load_world
+
+    world = load_world(args.world)
+    ctrl = controller(args.controller)
+    total = len(NOISE) * args.runs
+
+    t0 = time.perf_counter()
+    results = measure(world, [ctrl], list(NOISE), runs=args.runs, start="s1", goal="g1",
+                      max_steps=DEFAULT_MAX_STEPS, seed=0)
+    batch = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    steps = 0
+    for k in range(args.sample):
+        n = NOISE[k % len(NOISE)]
+        r = run_navigation(world, ctrl, runs=1, start="s1", goal="g1", noise=n, seed=k,
+                           max_steps=DEFAULT_MAX_STEPS)
+        steps += int(r.steps[0])
+    single = (time.perf_counter() - t0) / args.sample * total
+
+    print(f"load {os.getloadavg()[0]:.2f} (1-min), {os.cpu_count()} CPUs; world "
+          f"{world.name}, controller {ctrl.name}")
+    for row in results[ctrl.name]:
+        print(f"  n={row['noise']:.1f}  SI {row['SI']:.3f}  SSI {row['SSI_rad']:.4f} rad  "
+              f"VSI {row['VSI_cm_per_s']:.2f} cm/s  collisions {row['collisions']}  "
+              f"timeouts {row['timeouts']}")
+    print(f"Table VII, {len(NOISE)} x {args.runs} runs on the batch simulator: {batch:.1f} s "
+          f"({total / batch:.0f} runs/s)")
+    print(f"one robot at a time (baseline, {args.sample} runs, mean {steps / args.sample:.0f} "
+          f"steps, extrapolated to {total}): {single:.1f} s -> batch is x{single / batch:.1f}")
+    ok = batch <= 300.0 if args.runs >= 1000 else None
+    if ok is not None:
+        print(f"target (<= 300 s for 7 x 1000 runs): {'met' if ok else 'MISSED'}")
+    return 1 if args.strict and ok is False else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

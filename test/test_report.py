@@ -1,0 +1,44 @@
+"""`fuzzy-avoid report`: experiments into one report.md with their pictures."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from fuzzy_avoid.cli import main
+from fuzzy_avoid.commands.report import budget_args, experiment_names
+
+
+def test_experiment_names_in_paper_order() -> None:
+    names = experiment_names()
+    assert {"table6", "table7"} <= set(names)
+    assert names.index("table6") < names.index("table7")
+    assert "common" not in names and not any(n.startswith("_") for n in names)
+
+
+def test_budget_arguments_only_use_accepted_options() -> None:
+    assert budget_args("table7", "small", {"--runs", "-o"}) == ["--runs", "100"]
+    assert budget_args("table7", "small", {"-o"}) == []
+    assert budget_args("table7", "full", {"--runs"}) == []
+
+
+def test_report_runs_experiments_and_embeds_pictures(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "rep"
+    code = main(["report", "-o", str(out), "--budget", "tiny", "--only", "table7"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    md = (out / "report.md").read_text()
+    assert re.search(r"\| table7 \| --runs 20 .*\| ok \|", md)
+    assert "## Table VII" in md  # the experiment's heading, one level down
+    for pic in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md):
+        assert (out / pic).is_file()
+    assert "table7/table7_fig12.png" in md
+    assert "report: [1/1] table7" in captured.err
+
+
+def test_report_bad_only(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["report", "-o", str(tmp_path), "--only", "nope"]) == 2
+    assert "no experiment named nope" in capsys.readouterr().err

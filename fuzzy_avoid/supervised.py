@@ -491,6 +491,44 @@ def steering_error_deg(rulebase: RuleBase, d: ArrayLike, y2d: ArrayLike) -> floa
     return math.degrees(float(np.sqrt(np.mean(err * err))))
 
 
+def held_out_mask(
+    n: int,
+    fraction: float,
+    *,
+    seed: int = 0,
+    block: int = 50,
+    groups: ArrayLike | None = None,
+) -> NDArray[np.bool_]:
+    """Which of n consecutive pairs to hold out: whole blocks of ``block`` pairs, at random.
+
+    Consecutive pairs of a drive are nearly the same, so holding out single pairs at random
+    would test on copies of training pairs; blocks (15 s of driving at ΔT = 0.3 s) are much
+    less correlated with the rest.  ``groups`` (e.g. the bag index of each pair) keeps blocks
+    inside one group.  round(fraction · blocks) blocks are chosen (at least one when
+    fraction > 0 and there are two blocks or more).
+    """
+    if not 0.0 <= fraction < 1.0:
+        raise ValueError(f"the held-out fraction must be in [0, 1), got {fraction}")
+    if block < 1:
+        raise ValueError(f"block must be >= 1, got {block}")
+    g = np.zeros(n, dtype=np.int64) if groups is None else np.asarray(groups, dtype=np.int64)
+    if g.shape != (n,):
+        raise ValueError(f"groups must have shape ({n},), got {g.shape}")
+    position = np.zeros(n, dtype=np.int64)
+    for value in np.unique(g):
+        idx = np.flatnonzero(g == value)
+        position[idx] = np.arange(len(idx)) // block
+    keys = np.stack([g, position], axis=1)
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+    count = round(fraction * len(uniq))
+    if fraction > 0 and count == 0 and len(uniq) >= 2:
+        count = 1
+    chosen = np.random.default_rng(seed).choice(len(uniq), size=count, replace=False)
+    mask = np.zeros(len(uniq), dtype=bool)
+    mask[chosen] = True
+    return mask[inverse.ravel()]
+
+
 def with_algorithm(settings: Settings, algorithm: Algorithm) -> Settings:
     """A copy of ``settings`` with another algorithm."""
     return replace(settings, algorithm=algorithm)
@@ -508,6 +546,7 @@ __all__ = [
     "Settings",
     "Units",
     "ese_to_degrees",
+    "held_out_mask",
     "is_feasible",
     "project_breakpoints",
     "steering_error_deg",

@@ -19,6 +19,7 @@ from fuzzy_avoid.supervised import (
     Settings,
     Units,
     ese_to_degrees,
+    held_out_mask,
     project_breakpoints,
     steering_error_deg,
     train_online,
@@ -270,3 +271,19 @@ def test_bad_settings_are_refused() -> None:
         Settings(alpha=1.0)
     with pytest.raises(ValueError, match="y2d"):
         train_online(paper_initial(), np.zeros((3, 5)), np.zeros(2))
+
+
+def test_held_out_mask_takes_whole_blocks_within_groups() -> None:
+    groups = np.array([0] * 230 + [1] * 170)
+    mask = held_out_mask(400, 0.25, seed=3, block=50, groups=groups)
+    # Blocks: bag 0 has 5 (the last one 30 pairs), bag 1 has 4 -> round(0.25 * 9) = 2 blocks.
+    starts = [0, 50, 100, 150, 200, 230, 280, 330, 380]
+    ends = [50, 100, 150, 200, 230, 280, 330, 380, 400]
+    chosen = [bool(mask[a]) for a in starts]
+    assert sum(chosen) == 2
+    for a, b, c in zip(starts, ends, chosen, strict=True):
+        assert (mask[a:b] == c).all()
+    assert (held_out_mask(400, 0.25, seed=3, block=50, groups=groups) == mask).all()
+    assert not held_out_mask(400, 0.0).any()
+    with pytest.raises(ValueError, match="fraction"):
+        held_out_mask(10, 1.0)

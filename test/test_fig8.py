@@ -1,0 +1,34 @@
+"""`fuzzy-avoid experiment fig8`: the single-pair runs, their files and the checks."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from fuzzy_avoid.cli import main
+from fuzzy_avoid.constants import J_CONVERGED
+from fuzzy_avoid.experiments.fig8 import GRID, run_pair
+
+
+def test_fig8_writes_json_markdown_png(tmp_path: Path) -> None:
+    assert main(["experiment", "fig8", "-o", str(tmp_path), "--repeats", "1"]) == 0
+    data = json.loads((tmp_path / "fig8.json").read_text())
+    ref = data["reference"]
+    n = {a: ref[a]["iterations"] for a in ("gdrfpa", "gdr", "dr")}
+    # What must hold (and what the experiment reports as its checks).
+    assert n["gdrfpa"] < n["gdr"] < n["dr"]
+    assert data["checks"] == {"gdrfpa_fewer_than_gdr_fewer_than_dr": True,
+                              "gdrfpa_varies_less_than_gdr": True, "all_converged": True}
+    for a in ("gdrfpa", "gdr", "dr"):
+        j = ref[a]["j"]
+        assert len(j) == n[a] + 1 and j[-1] <= J_CONVERGED < min(j[:-1])
+        assert ref[a]["ms"] > 0
+        assert len(data["grid"][a]) == len(GRID) ** 2
+    assert n == {a: run_pair(a, 0.2, 0.2)["iterations"] for a in n}  # reproducible
+    assert data["paper"]["gdrfpa"]["iterations"] == 13
+    assert len(ref["gdrfpa"]["eta_trace"]) == n["gdrfpa"]
+    md = (tmp_path / "fig8.md").read_text()
+    assert "| GDRFPA | " + str(n["gdrfpa"]) + " | 13 |" in md
+    assert "75.11" in md and "Produced by" in md
+    assert (tmp_path / "fig8.png").read_bytes()[:4] == b"\x89PNG"
+    assert data["provenance"]["parameters"] == {"repeats": 1}

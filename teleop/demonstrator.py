@@ -4,33 +4,36 @@ It stands in for the skilled human of the paper's §IV, whose demonstrations the
 learner fits as y2d = f(d) from the five group distances d of eq. (1).  So the steering is,
 first of all, one fixed smooth function of d (:func:`avoid_steer`):
 
-* each group's *proximity* p_i = clip((d_safe - d_i) / (d_safe - d_min), 0, 1) is 0 beyond
-  ``d_safe`` (1.2 m) and 1 at d_min (0.30 m);
+* each group's *proximity* p_i = clip((r_i - d_i) / (r_i - d_min), 0, 1) is 0 beyond the
+  operator's reach r = (0.6, 0.7, 1.0, 0.7, 0.6) m (further ahead than sideways) and 1 at
+  d_min (0.30 m);
 * left pressure L = 0.5·p1 + p2, right pressure R = p4 + 0.5·p5 (groups 2 and 4 look
   30-60 deg off the heading, groups 1 and 5 beside the robot), front pressure F = p3;
-* the turn toward the freer side s = tanh((min(d1, d2) - min(d4, d5)) / 0.3 m + 0.3)
-  (the +0.3 breaks a perfect tie to the left, so a square-on wall is never hit head-on);
-* y2 = 30deg · tanh(k_side·(R - L) + k_front·F·s), with k_side = 0.41, k_front = 3.0.
+* the side to turn to when something is ahead, s = tanh((R - L + 0.3) / 0.15): away from
+  the side under more pressure, and to the left when both are about equal (so a wall met
+  square-on is never driven into: the turn only vanishes where L - R = 0.3, where the
+  side term itself turns away);
+* y2 = 30 deg · tanh(k_side·(R - L) + k_front·F·s), k_side = 0.456, k_front = 3.0.
 
 With these constants the paper's reference pair d = (43.7, 43.7, 156.2, 156.2, 76.2) cm
-gives y2 = -0.209 rad (the paper: -0.2094), i.e. the same operator.
+gives y2 = -0.2095 rad (the paper: -0.2094): the same operator.
 
-To wander through the rooms (so the data covers many situations) it adds, only in open
-space, a bounded turn toward a far goal (:class:`Demonstrator`): the gate
-g(d) = clip((min_i d_i - d_safe) / 0.5 m, 0, 1)^2 is 0 while any group is nearer than
-``d_safe`` and 1 once all five are beyond d_safe + 0.5 m; the turn is clip(0.8·e, ±15 deg)
-for the heading error e toward a point 0.6 m ahead on a grid path to the goal.  So
-y2d = f(d) exactly whenever an obstacle is within d_safe of the robot -- the situations the
-learner must get right -- and deviates from it (by at most 15 deg) only in open space, to
-travel.
+To wander through the rooms (so the data covers many situations) it adds a bounded turn
+toward a far goal (:class:`Demonstrator`), gated by what it senses:
+g(d) = clip(1 - max_i p_i / 0.25, 0, 1)^2 is 1 when no obstacle is within reach and 0 once
+any group's proximity reaches 0.25 (d3 < 0.825 m ahead, d2 or d4 < 0.6 m, d1 or d5 <
+0.525 m); the turn is clip(e, ±25 deg) for the heading error e toward a point 0.6 m ahead
+on a grid path to the goal.  So near obstacles y2d = f(d) exactly, and in open space the
+operator also steers toward where it is going.  (Measured in ``rooms``: see
+``bags/README.md`` for the shipped bags' figures.)
 
 What it uses of the simulator (the ``world`` parameter of the teleop node): the world file
 (walls, circles, polygons, bounds via :meth:`sim_node.world.World.distance_to_obstacles`)
 to lay a 0.1 m occupancy grid, choose reachable goals and plan grid paths to them, and the
 robot's pose from ``odom`` (whose origin is the world origin in the simulator) to follow
 the path.  Without a world it drives on d alone (pure reactive wandering).  It never uses
-the simulator's internal state, and it never reads the map to avoid obstacles: avoidance
-comes from the sonars only.
+the simulator's internal state, and never the map to avoid obstacles: avoidance comes
+from the sonars only.
 """
 
 from __future__ import annotations
@@ -51,14 +54,16 @@ FloatArray = NDArray[np.float64]
 class PolicyParams:
     """Constants of the demonstrator's steering (SI units; see the module docstring)."""
 
-    d_safe: float = 1.2
-    k_side: float = 0.41
+    #: How far the operator reacts to an obstacle, per group (sides less than ahead), m.
+    reach: tuple[float, float, float, float, float] = (0.6, 0.7, 1.0, 0.7, 0.6)
+    k_side: float = 0.456
     k_front: float = 3.0
-    side_scale: float = 0.3
-    front_bias: float = 0.3
-    gate_width: float = 0.5
-    seek_gain: float = 0.8
-    seek_max: float = math.radians(15.0)
+    side_scale: float = 0.15
+    side_bias: float = 0.3
+    #: The travel term is off once a front group's proximity reaches this.
+    gate_cut: float = 0.25
+    seek_gain: float = 1.0
+    seek_max: float = math.radians(25.0)
     lookahead: float = 0.6
     speed: float = SUPERVISED_SPEED
 
@@ -67,9 +72,10 @@ DEFAULT_PARAMS = PolicyParams()
 
 
 def proximity(d: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArray:
-    """p = clip((d_safe - d) / (d_safe - d_min), 0, 1), elementwise."""
+    """p_i = clip((reach_i - d_i) / (reach_i - d_min), 0, 1) for d (..., 5)."""
     dd = np.asarray(d, dtype=np.float64)
-    return np.clip((params.d_safe - dd) / (params.d_safe - D_MIN), 0.0, 1.0)
+    reach = np.asarray(params.reach, dtype=np.float64)
+    return np.clip((reach - dd) / (reach - D_MIN), 0.0, 1.0)
 
 
 def avoid_steer(d: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArray:
@@ -81,17 +87,16 @@ def avoid_steer(d: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArr
     left = 0.5 * p[..., 0] + p[..., 1]
     right = p[..., 3] + 0.5 * p[..., 4]
     front = p[..., 2]
-    d_left = np.minimum(dd[..., 0], dd[..., 1])
-    d_right = np.minimum(dd[..., 3], dd[..., 4])
-    side = np.tanh((d_left - d_right) / params.side_scale + params.front_bias)
+    side = np.tanh((right - left + params.side_bias) / params.side_scale)
     u = params.k_side * (right - left) + params.k_front * front * side
     return np.asarray(Y2_MAX * np.tanh(u), dtype=np.float64)
 
 
 def seek_gate(d: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArray:
-    """g(d) = clip((min_i d_i - d_safe) / gate_width, 0, 1)^2: 0 near obstacles, 1 in the open."""
-    nearest = np.asarray(d, dtype=np.float64).min(axis=-1)
-    g = np.clip((nearest - params.d_safe) / params.gate_width, 0.0, 1.0)
+    """g(d) = clip(1 - max(p2, p3, p4) / gate_cut, 0, 1)^2: 1 with nothing ahead within
+    reach, 0 once an obstacle ahead is nearer than half-way from its reach to d_min."""
+    p = proximity(d, params).max(axis=-1)
+    g = np.clip(1.0 - p / params.gate_cut, 0.0, 1.0)
     return np.asarray(g * g, dtype=np.float64)
 
 

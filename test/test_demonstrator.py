@@ -44,18 +44,19 @@ def test_mirror_symmetry_when_the_front_is_clear() -> None:
 
 
 def test_turns_away_from_the_nearer_side_more_as_it_gets_nearer() -> None:
-    left = [avoid_steer([D_MAX, x, D_MAX, D_MAX, D_MAX]) for x in (1.1, 0.9, 0.6, 0.35)]
+    left = [avoid_steer([D_MAX, x, D_MAX, D_MAX, D_MAX]) for x in (0.65, 0.55, 0.45, 0.35)]
     assert all(float(v) < 0 for v in left)  # obstacle on the left: turn right (negative)
     assert all(float(a) > float(b) for a, b in itertools.pairwise(left))
-    right = float(avoid_steer([D_MAX, D_MAX, D_MAX, 0.6, D_MAX]))
+    assert float(avoid_steer([D_MAX, 0.9, D_MAX, D_MAX, D_MAX])) == 0.0  # beyond reach
+    right = float(avoid_steer([D_MAX, D_MAX, D_MAX, 0.45, D_MAX]))
     assert right == pytest.approx(-float(left[2]))
 
 
 def test_blocked_front_turns_hard_toward_the_freer_side() -> None:
-    to_left = float(avoid_steer([1.5, 1.6, 0.45, 0.7, 0.8]))
-    to_right = float(avoid_steer([0.8, 0.7, 0.45, 1.6, 1.5]))
+    to_left = float(avoid_steer([1.5, 1.6, 0.45, 0.45, 0.4]))
+    to_right = float(avoid_steer([0.4, 0.45, 0.45, 1.6, 1.5]))
     assert to_left > math.radians(20) and to_right < -math.radians(20)
-    square_on = [float(avoid_steer([1.0, 0.6, x, 0.6, 1.0])) for x in (0.8, 0.6, 0.4)]
+    square_on = [float(avoid_steer([0.9, 0.6, x, 0.6, 0.9])) for x in (0.8, 0.6, 0.4)]
     # a wall dead ahead: the tie is broken (to the left), harder as it comes nearer
     assert square_on[0] > 0 and square_on[0] < square_on[1] < square_on[2]
     assert square_on[2] > math.radians(15)
@@ -72,13 +73,14 @@ def test_function_of_d_is_smooth() -> None:
 
 
 def test_travel_term_only_in_open_space_and_bounded() -> None:
-    near = [1.0, D_MAX, D_MAX, D_MAX, D_MAX]
+    near = [0.5, D_MAX, D_MAX, D_MAX, D_MAX]  # p1 > 0.25: the travel term is off
     assert float(seek_gate(near)) == 0.0
+    assert 0.0 < float(seek_gate([0.56, D_MAX, D_MAX, D_MAX, D_MAX])) < 1.0
     assert float(demonstrator_steer(near, 2.0)) == float(avoid_steer(near))
     assert float(seek_gate([D_MAX] * 5)) == 1.0
     assert float(seek_turn(3.0)) == pytest.approx(DEFAULT_PARAMS.seek_max)
     assert float(seek_turn(-3.0 + 2 * math.pi)) == pytest.approx(-DEFAULT_PARAMS.seek_max)
-    assert float(demonstrator_steer([D_MAX] * 5, 0.1)) == pytest.approx(0.08)
+    assert float(demonstrator_steer([D_MAX] * 5, 0.1)) == pytest.approx(0.1)
 
 
 class TwoRooms:
@@ -138,3 +140,30 @@ def test_demonstrator_is_deterministic_and_sets_reachable_goals() -> None:
     near[3:6] = 0.3
     dec = plain.decide(near, None)
     assert dec.seek == 0.0 and dec.y2 == pytest.approx(float(avoid_steer(dec.d)))
+
+
+def test_closed_loop_in_rooms_is_collision_free_and_wanders() -> None:
+    """The policy driving the library simulator in `rooms`: no collision, the corridor and
+    at least two rooms visited, and y2 = f(d) exactly wherever the travel gate is shut."""
+    sim_mod = pytest.importorskip("sim_node.sim")
+    from sim_node.world import load_world
+
+    world = load_world("rooms")
+    sim = sim_mod.Simulator(world, collision_policy="stop", start="corridor")
+    demo = Demonstrator(world, seed=0)
+    regions: set[str] = set()
+    collisions = 0
+    gated = exact = 0
+    for _ in range(4000):
+        pose = sim.pose
+        dec = demo.decide(sim.scan(), (pose.x, pose.y, pose.theta))
+        if float(seek_gate(dec.d)) == 0.0:
+            gated += 1
+            exact += dec.y2 == float(avoid_steer(dec.d))
+        collisions += bool(sim.step(dec.speed, dec.y2).collided)
+        regions.add("C" if pose.y < 3 else "L1" if pose.x < 4.6 else "L2" if pose.x < 9.4
+                    else "L3")
+    assert collisions == 0
+    assert "C" in regions and len(regions) >= 3
+    assert demo.goals_reached >= 3
+    assert gated > 100 and exact == gated

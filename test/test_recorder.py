@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import errno
+import functools
 import io
 import os
 from pathlib import Path
@@ -25,6 +26,7 @@ TWIST = "geometry_msgs/msg/Twist"
 T0 = 1_700_000_000_000_000_000
 
 
+@functools.cache
 def _store() -> Any:
     from rosbags.typesys import Stores, get_typestore
 

@@ -18,10 +18,13 @@ Fig. 5 -- the membership functions -- is missing from the text, so they are our 
   i.e. one iteration moves η or α by at most ±0.1.  Why: η lives in (0, 1] (the paper's
   range for the learning rate) and the Fig. 8 runs start at 0.05 .. 0.5; a step of up to
   0.1 lets the controller bring any of those starting values to the useful range within
-  a handful of the ~10-50 iterations a pair needs, which is what "not sensitive to the
-  initial value of η and α" asks, while one step can never change η by more than 0.1
-  (a bounded change keeps the descent stable: the steps of the GDR scale with η).  The
-  measured effect of these spans is in `fuzzy-avoid experiment fig8`.
+  a few iterations, which is what "not sensitive to the initial value of η and α" asks,
+  while one step can never change η by more than 0.1
+  (a bounded change keeps the descent stable: the steps of the GDR scale with η).
+  Measured on the Fig. 8 pair (η = α = 0.2; iterations, and their range over the
+  η, α grid): u = 0.05: 72 (45-88); 0.1: 66 (44-82); 0.2: 63 (45-78); 0.4: 62 (44-68);
+  1.0: 62 (47-67).  Beyond 0.2 the gain is small and η turns bang-bang (it jumps between
+  the lower bound and ~0.5 every other iteration), so 0.2 it is.
 
 How Table I is read: rows are CE, columns CCE, each cell "Δη, Δα".  This is the reading
 under which the table matches the paper's heuristics: a large |CE| decreases η whatever

@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import sys
@@ -55,11 +56,38 @@ def shipped_bags() -> list[Path]:
     return []
 
 
+def _cache_dir() -> Path:
+    import os
+
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "fuzzy_avoid"
+
+
+def _supervised_key(bags: Sequence[Path]) -> str:
+    """Hash of what the supervised start depends on: the bags and the learning code."""
+    import hashlib
+
+    import fuzzy_avoid.supervised as supervised
+
+    h = hashlib.sha256()
+    for bag in bags:
+        h.update(bag.name.encode())
+        for f in sorted(bag.iterdir()):
+            if f.is_file():
+                st = f.stat()
+                h.update(f"{f.name}:{st.st_size}".encode())
+        h.update((bag / "metadata.yaml").read_bytes())
+    h.update(Path(supervised.__file__).read_bytes())
+    return h.hexdigest()[:16]
+
+
 def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, str]:
     """The initial rule base named by ``spec`` and a description of where it came from.
 
-    ``supervised``: the supervised phase on the shipped bags, computed once and cached as
-    ``out_dir/supervised_init.json`` (reused while the bag list is unchanged).
+    ``supervised``: the supervised phase on the shipped bags.  It is computed once per
+    machine and cached (``$XDG_CACHE_HOME/fuzzy_avoid/supervised-KEY.json``, KEY a hash of
+    the bags and of the supervised-learning code); a copy goes to
+    ``out_dir/supervised_init.json`` so the results directory says what was used.
     """
     from fuzzy_avoid.rulebase_io import load_rulebase, save_rulebase
 
@@ -69,27 +97,30 @@ def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, s
     if not bags:
         raise FileNotFoundError("no shipped demonstration bags found for --init supervised "
                                 "(give --init FILE instead)")
-    cache = out_dir / "supervised_init.json"
     names = [b.name for b in bags]
+    key = _supervised_key(bags)
+    cache = _cache_dir() / f"supervised-{key}.json"
+    rb = None
     if cache.is_file():
         try:
-            cached = load_rulebase(cache)
-            if cached.provenance.get("supervised_bag_names") == names:
-                return cached, f"supervised on {', '.join(names)} (cached {cache.name})"
-        except Exception:  # noqa: BLE001 -- a bad cache is simply recomputed
-            pass
-    from fuzzy_avoid.rulebase import paper_initial
-    from fuzzy_avoid.trainer_core import supervised_from_bags
+            rb = load_rulebase(cache)
+        except Exception:  # noqa: BLE001 -- a bad cache entry is simply recomputed
+            rb = None
+    if rb is None:
+        from fuzzy_avoid.rulebase import paper_initial
+        from fuzzy_avoid.trainer_core import supervised_from_bags
 
-    if log is not None:
-        log(f"supervised phase on {len(bags)} shipped bag(s) (once; cached in {cache})")
-    rb, summary = supervised_from_bags([str(b) for b in bags], paper_initial())
-    rb = rb.replace(provenance={**rb.provenance, "made_by": "fuzzy_avoid experiments "
-                                "(supervised init)", "supervised": summary,
-                                "supervised_bag_names": names})
+        if log is not None:
+            log(f"supervised phase on {len(bags)} shipped bag(s) (cached in {cache})")
+        rb, summary = supervised_from_bags([str(b) for b in bags], paper_initial())
+        rb = rb.replace(provenance={**rb.provenance, "made_by": "fuzzy_avoid experiments "
+                                    "(supervised start)", "supervised": summary,
+                                    "supervised_bag_names": names, "cache_key": key})
+        with contextlib.suppress(OSError):  # no writable cache: compute again next time
+            save_rulebase(rb, cache)
     out_dir.mkdir(parents=True, exist_ok=True)
-    save_rulebase(rb, cache)
-    return rb, f"supervised on {', '.join(names)}"
+    save_rulebase(rb, out_dir / "supervised_init.json")
+    return rb, f"supervised on the shipped bags ({', '.join(names)}; `supervised_init.json`)"
 
 
 # -- runs ------------------------------------------------------------------------------------

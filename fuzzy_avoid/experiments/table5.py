@@ -25,7 +25,7 @@ PAPER = {
     "se1": (4229, 3600, 3125, 2678, 1721, 1656),
     "se2": (14.59, 9.53, 7.80, 7.11, 6.39, 5.98),
 }
-DEFAULT_RUNS = 50
+DEFAULT_RUNS = 100
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

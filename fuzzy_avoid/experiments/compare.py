@@ -1,0 +1,183 @@
+"""`fuzzy-avoid experiment compare`: RL alone against the mixed method (§V-B.2, Figs. 9-10).
+
+Two methods, the same worlds, start poses, seeds and budget:
+
+* **RL alone** -- the original Sutton-Barto model as the paper ran it for Fig. 10: no SPG
+  (the applied action is the recommended one) and no supervised start (the paper's
+  initial rule base, Table II with evenly spread steering centres);
+* **mixed** -- the proposed method: supervised start (the shipped bags) and the modified
+  model with the SPG (Table IV, tau = 0.25).
+
+Both use eq. (16) as printed (with the perturbation form, RL alone could not learn at all:
+without the SPG y' - y = 0).  Per world, R runs per method start from the same R poses (the
+world's named starts, then random free poses from the seed).  Measured:
+
+* collisions over learning (per quarter of the budget, and in total);
+* trapped runs: at the end, circulating in a small loop or going back and forth (the final
+  2000 steps revisit earlier positions for >= 80 % of the time within 0.15 m, inside a
+  region spanning <= half the world's diagonal);
+* steps until the first 2000 collision-free steps;
+* a zigzag measure of the learned behaviour: each learned rule base replayed greedily (no
+  perturbation, no learning) from the same starts; mean |Δy2| between steps (degrees) and
+  the rate of left-right-left wiggles (changes > 2 deg alternating in sign), plus its
+  collisions and mean speed.
+
+Trajectory pictures of the first run of each method and world (like Figs. 9 and 10) and a
+plot of the collisions over learning.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DEFAULT_WORLDS = ("rl_arena", "corridor")
+DEFAULT_RUNS = 6
+DEFAULT_STEPS = 20000
+REPLAY_STEPS = 1000
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "compare",
+        help="§V-B.2: RL alone (original Sutton-Barto) vs the mixed method",
+        description="Reinforcement learning alone (no SPG, no supervised start) against the "
+        "mixed method (supervised start + SPG), same worlds, starts, seeds and budget; writes "
+        "DIR/compare.md, DIR/compare.json and trajectory PNGs.",
+    )
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
+    p.add_argument("--runs", type=int, default=DEFAULT_RUNS,
+                   help=f"runs per method and world (default {DEFAULT_RUNS})")
+    p.add_argument("--steps", type=int, default=DEFAULT_STEPS,
+                   help=f"learning steps per run (default {DEFAULT_STEPS})")
+    p.add_argument("--worlds", default=",".join(DEFAULT_WORLDS),
+                   help=f"comma-separated worlds (default {','.join(DEFAULT_WORLDS)})")
+    p.add_argument("--init", default="supervised",
+                   help="the mixed method's initial rule base (default: supervised on the "
+                   "shipped bags)")
+    p.add_argument("--tau", type=float, default=0.25, help="the mixed method's tau (0.25)")
+    p.add_argument("--replay-steps", type=int, default=REPLAY_STEPS,
+                   help=f"greedy replay length (default {REPLAY_STEPS})")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import sys
+
+    import numpy as np
+
+    from fuzzy_avoid.cli import CliError
+    from fuzzy_avoid.experiments import _rl_common as rc
+    from fuzzy_avoid.experiments.common import markdown_table, write_results
+    from fuzzy_avoid.reinforcement import RLParams
+    from fuzzy_avoid.rl_plots import plot_curves, plot_trajectory
+    from fuzzy_avoid.rulebase import paper_initial
+    from sim_node.world import load_world
+
+    if args.runs < 1 or args.steps < 1 or args.replay_steps < 2:
+        raise CliError("--runs and --steps must be >= 1, --replay-steps >= 2", 2)
+    out: Path = args.output
+    out.mkdir(parents=True, exist_ok=True)
+
+    def log(text: str) -> None:
+        if not args.quiet:
+            print(f"compare: {text}", file=sys.stderr)
+
+    mixed_init, mixed_desc = rc.resolve_init(args.init, out, log)
+    methods = {
+        "RL alone": (paper_initial(), "paper initial (Table II)",
+                     RLParams(spg=False)),
+        "mixed": (mixed_init, mixed_desc, RLParams(tau=args.tau)),
+    }
+    worlds = [w.strip() for w in args.worlds.split(",") if w.strip()]
+    results: dict[str, dict[str, object]] = {}
+    rows: list[list[object]] = []
+    pngs: list[str] = []
+    curves: dict[str, np.ndarray] = {}
+    quarter = max(1, args.steps // 4)
+    for wname in worlds:
+        world = load_world(wname)
+        starts = rc.start_poses(world, args.runs, args.seed)
+        for mname, (init, init_desc, params) in methods.items():
+            log(f"{mname} in {world.name}: {args.runs} runs x {args.steps} steps")
+            tr = rc.run_batch(init, world, n=args.runs, steps=args.steps, params=params,
+                              seed=args.seed, starts=starts, label=f"{mname}/{world.name}",
+                              quiet=args.quiet)
+            hits = tr.trace.collided
+            per_quarter = [hits[q * quarter:(q + 1) * quarter].sum(axis=0).tolist()
+                           for q in range(4)]
+            total = hits.sum(axis=0)
+            quiet_from = rc.quiet_start(hits)
+            trapped = rc.trapped(tr.trace.poses, world)
+            replay = rc.greedy_replay(world, tr.learner.x, rc.learned_centres(tr), starts,
+                                      args.replay_steps, params.time_step)
+            zz_mean, zz_flips = rc.zigzag(replay["steer"])
+            reached = [q for q in quiet_from if q is not None]
+            key = f"{mname} / {world.name}"
+            results[key] = {
+                "method": mname, "world": world.name, "init": init_desc,
+                "parameters": params.to_dict(),
+                "collisions": total.tolist(),
+                "collisions_per_quarter": per_quarter,
+                "trapped": trapped,
+                "steps_until_2000_collision_free": quiet_from,
+                "replay_collisions": replay["collided"].sum(axis=0).tolist(),
+                "replay_mean_speed": replay["speed"].mean(axis=0).tolist(),
+                "zigzag_mean_abs_dsteer_deg": zz_mean.tolist(),
+                "zigzag_flip_rate": zz_flips.tolist(),
+            }
+            c_m, c_s = rc.mean_sd(total)
+            q_txt = " / ".join(f"{np.mean(q):.1f}" for q in per_quarter)
+            reach_txt = (f"{len(reached)}/{args.runs}"
+                         + (f", mean {np.mean(reached):.0f}" if reached else ""))
+            z_m, z_s = rc.mean_sd(zz_mean)
+            f_m, f_s = rc.mean_sd(100 * zz_flips)
+            rows.append([world.name, mname, rc.fmt_ms(c_m, c_s), q_txt,
+                         f"{sum(trapped)}/{args.runs}", reach_txt,
+                         f"{float(np.mean(replay['collided'].sum(axis=0))):.1f}",
+                         rc.fmt_ms(z_m, z_s), rc.fmt_ms(f_m, f_s),
+                         f"{float(np.mean(replay['speed'])):.3f}"])
+            curves[key] = hits.cumsum(axis=0).mean(axis=1).astype(float)
+            tag = "mixed" if mname == "mixed" else "rl_alone"
+            name = f"compare_{world.name}_{tag}.png"
+            fig = "Fig. 9" if mname == "mixed" else "Fig. 10"
+            plot_trajectory(world, tr.trace.poses[:, 0], hits[:, 0], out / name,
+                            title=f"{mname} in {world.name}, run 1 (like {fig}): "
+                            f"{int(total[0])} collisions in {args.steps} steps"
+                            f"{', trapped at the end' if trapped[0] else ''}")
+            pngs.append(name)
+    plot_curves(curves, out / "compare_collisions.png",
+                title="Collisions over learning (mean over runs)", xlabel="learning step",
+                ylabel="cumulative collisions")
+    pngs.append("compare_collisions.png")
+    headers = ["world", "method", "collisions (mean ± sd)",
+               "per quarter of learning", "trapped at end",
+               "reached 2000 collision-free steps (at step)",
+               f"replay collisions ({args.replay_steps} steps)", "zigzag: mean |Δy2| (deg)",
+               "zigzag: wiggle rate (%)", "replay speed (m/s)"]
+    md = [
+        "# RL alone vs the mixed method (§V-B.2)",
+        "",
+        f"{args.runs} runs per method and world, {args.steps} learning steps each, the same "
+        f"start poses and seed ({args.seed}) for both methods.  RL alone: no SPG, initial "
+        f"rule base of Table II.  Mixed: {mixed_desc}, SPG with τ = {args.tau:g}.  Eq. (16) "
+        f"as printed for both.  Replay: each learned rule base driven greedily for "
+        f"{args.replay_steps} steps from the same starts.",
+        "",
+        markdown_table(headers, rows),
+        "Trapped: in the final 2000 steps ≥ 80 % of the positions revisit an earlier one "
+        "within 0.15 m, in a region spanning ≤ half the world's diagonal.  Zigzag: steering "
+        "changes > 2° that alternate in sign.",
+        "",
+        "Pictures: " + ", ".join(f"`{n}`" for n in pngs) + ".",
+    ]
+    data = {"results": results, "runs": args.runs, "steps": args.steps, "worlds": worlds,
+            "pngs": pngs}
+    write_results(out, "compare", data, "\n".join(md),
+                  {"runs": args.runs, "steps": args.steps, "worlds": worlds,
+                   "init": args.init, "tau": args.tau, "seed": args.seed})
+    if not args.quiet:
+        print((out / "compare.md").read_text())
+    return 0

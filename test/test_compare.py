@@ -1,0 +1,117 @@
+"""The §V-B measures on hand-made data, and the compare / rl-variants experiments end to end
+on tiny budgets."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fuzzy_avoid.cli import main
+from fuzzy_avoid.experiments import _rl_common as rc
+
+
+def test_quiet_start() -> None:
+    hits = np.zeros((10, 3), dtype=bool)
+    hits[[1, 6], 0] = True  # stretches: 0 (1 step), 2..5 (4 steps), 7..9 (3 steps)
+    hits[:, 1] = True  # never quiet
+    assert rc.quiet_start(hits, quiet=4) == [2, None, 0]
+    assert rc.quiet_start(hits, quiet=3) == [2, None, 0]
+    assert rc.quiet_start(hits, quiet=5) == [None, None, 0]
+
+
+def test_revisit_fraction_loop_vs_line() -> None:
+    t = np.arange(600)
+    circle = np.column_stack([np.cos(t * 2 * math.pi / 60), np.sin(t * 2 * math.pi / 60)])
+    line = np.column_stack([0.05 * t, np.zeros_like(t, dtype=float)])
+    assert rc.revisit_fraction(circle) > 0.85  # every lap after the first revisits
+    assert rc.revisit_fraction(line) == 0.0
+    back_forth = np.column_stack([np.abs((t % 40) - 20) * 0.05, np.zeros(600)])
+    assert rc.revisit_fraction(back_forth) > 0.9
+
+
+class _World:
+    bounds = (0.0, 0.0, 20.0, 20.0)
+
+
+def test_trapped_needs_a_small_repeated_loop() -> None:
+    t = np.arange(3000)
+    small = np.column_stack([5 + np.cos(t / 10), 5 + np.sin(t / 10), t * 0.0])
+    tour = np.column_stack([10 + 8 * np.cos(t / 500), 10 + 8 * np.sin(t / 500), t * 0.0])
+    big_loop = np.column_stack([10 + 9 * np.cos(t / 150), 10 + 9 * np.sin(t / 150), t * 0.0])
+    poses = np.stack([small, tour, big_loop], axis=1)
+    assert rc.trapped(poses, _World()) == [True, False, False]
+
+
+def test_zigzag_measure() -> None:
+    wiggle = np.radians(np.tile([5.0, -5.0], 50))
+    smooth = np.radians(np.linspace(0, 20, 100))
+    small = np.radians(np.tile([0.5, -0.5], 50))
+    mean_abs, flips = rc.zigzag(np.column_stack([wiggle, smooth, small]))
+    assert mean_abs[0] == pytest.approx(10.0)
+    assert flips.tolist() == pytest.approx([1.0, 0.0, 0.0])  # small wiggles are below 2 deg
+
+
+def test_greedy_replay_of_the_initial_rule_base_matches_inference() -> None:
+    from fuzzy_avoid.rulebase import paper_initial
+    from sim_node.sim import Simulator
+    from sim_node.world import load_world
+
+    world = load_world("corridor")
+    rb = paper_initial()
+    start = np.array([tuple(world.default_start)])
+    rep = rc.greedy_replay(world, np.array(rb.breakpoints),
+                           np.stack([rb.speed, rb.steer])[None], start, 50)
+    sim = Simulator(world, start=tuple(start[0]), collision_policy="backtrack")
+    from fuzzy_avoid.sensing import group_distances
+
+    for t in range(50):
+        d, _ = group_distances(sim.scan())
+        y = rb.infer(d)
+        assert rep["steer"][t, 0] == pytest.approx(y[1], abs=1e-12)
+        sim.step(*y)
+        np.testing.assert_allclose(rep["poses"][t, 0], tuple(sim.pose), atol=1e-9)
+
+
+def _run(args: list[str]) -> int:
+    return main(args)
+
+
+def test_compare_end_to_end(tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    code = _run(["experiment", "compare", "-o", str(out), "--runs", "2", "--steps", "300",
+                 "--worlds", "corridor", "--init", "paper-initial", "--replay-steps", "200",
+                 "--quiet"])
+    assert code == 0
+    data = json.loads((out / "compare.json").read_text())
+    res = data["results"]
+    assert set(res) == {"RL alone / corridor", "mixed / corridor"}
+    alone, mixed = res["RL alone / corridor"], res["mixed / corridor"]
+    assert alone["parameters"]["spg"] is False and mixed["parameters"]["spg"] is True
+    assert alone["init"].startswith("paper initial")
+    for r in (alone, mixed):
+        assert len(r["collisions"]) == 2 and len(r["trapped"]) == 2
+        assert sum(sum(q) for q in r["collisions_per_quarter"]) == sum(r["collisions"])
+        assert all(s is None or 0 <= s <= 300 for s in r["steps_until_2000_collision_free"])
+        assert len(r["zigzag_flip_rate"]) == 2
+    md = (out / "compare.md").read_text()
+    assert "| corridor | RL alone |" in md and "| corridor | mixed |" in md
+    for name in data["pngs"]:
+        assert (out / name).stat().st_size > 5000
+    assert data["provenance"]["parameters"]["runs"] == 2
+
+
+def test_rl_variants_end_to_end(tmp_path: Path) -> None:
+    out = tmp_path / "rv"
+    code = _run(["experiment", "rl-variants", "-o", str(out), "--runs", "1", "--steps", "200",
+                 "--world", "corridor", "--init", "paper-initial", "--replay-steps", "50",
+                 "--quiet"])
+    assert code == 0
+    data = json.loads((out / "rl_variants.json").read_text())
+    assert [(r["eligibility"], r["psi"]) for r in data["results"]] == [
+        (e, p) for e in ("printed", "perturbation") for p in (0.5, 1.0, 2.0)]
+    assert data["best_eligibility"] in ("printed", "perturbation", None)
+    assert "Verdict from these numbers" in (out / "rl_variants.md").read_text()

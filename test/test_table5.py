@@ -1,0 +1,39 @@
+"""`fuzzy-avoid experiment table5` end to end on a tiny budget."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fuzzy_avoid.cli import main
+
+
+def test_table5_end_to_end(tmp_path: Path) -> None:
+    out = tmp_path / "t5"
+    code = main(["experiment", "table5", "-o", str(out), "--runs", "2", "--steps", "300",
+                 "--init", "paper-initial", "--quiet"])
+    assert code == 0
+    data = json.loads((out / "table5.json").read_text())
+    per_tau = data["per_tau"]
+    assert [p["tau"] for p in per_tau] == [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
+    assert [p["paper"]["collisions"] for p in per_tau] == [50, 42, 18, 13, 8, 5]
+    for p in per_tau:
+        assert len(p["collisions"]) == 2
+        assert p["collisions_mean"] == pytest.approx(np.mean(p["collisions"]))
+        assert p["se1_paper_units_mean"] == pytest.approx(100 * p["se1_si_mean"])
+        assert p["se2_mean"] > 0  # the weights did move
+    md = (out / "table5.md").read_text()
+    assert "| collisions (paper) | 50 | 42 | 18 | 13 | 8 | 5 |" in md
+    assert "2 runs per τ" in md and "`corridor`" in md
+    for name in data["pngs"]:
+        assert (out / name).stat().st_size > 5000
+    assert data["provenance"]["parameters"]["runs"] == 2
+
+
+def test_table5_refuses_bad_sizes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["experiment", "table5", "-o", str(tmp_path), "--runs", "0",
+                 "--init", "paper-initial"])
+    assert code == 2 and "--runs" in capsys.readouterr().err

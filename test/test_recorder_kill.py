@@ -116,3 +116,43 @@ def test_sigkill_loses_at_most_one_second_and_recovers(
             {k: v for k, v in in_bag.items() if v}
     assert scan_bag(bag).closed
     assert len(read_pairs([bag])) == len(pairs)
+
+
+def _limit_file_size() -> None:  # runs in the child: files may not grow beyond 60 kB
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_FSIZE, (60_000, 60_000))
+
+
+def test_full_disk_stops_the_robot_and_keeps_what_was_recorded(
+        ros: RosHarness, procs: ProcessLauncher, tmp_path: Path) -> None:
+    """The file size limit stands in for a full disk: the write fails mid-recording."""
+    import re
+
+    from rosbags.rosbag2 import Reader
+
+    from teleop.bagtools import scan_bag
+
+    FakeScanner(ros, rate=50.0)
+    cmds = CmdListener(ros)
+    bag = tmp_path / "full"
+    proc = procs.start([*exe("teleop"), "--ros-args", "-p", "source:=demonstrator",
+                        "-p", "world:=''", "-p", f"record:={bag}"], name="teleop-full",
+                       preexec_fn=_limit_file_size)
+    ros.spin_until(lambda: proc.popen.poll() is not None, timeout=120,
+                   what="teleop to stop when the bag cannot grow")
+    ros.spin_for(0.5)
+    assert proc.popen.returncode == 1
+    _, err = proc.output()
+    match = re.search(r"teleop: error: writing \S+ failed: file too large .*the (\d+) "
+                      r"messages written before are kept \(run `fuzzy-avoid bag recover", err)
+    assert match, err
+    assert cmds.values and cmds.values[-1] == (0.0, 0.0)  # the robot was stopped
+    scan = scan_bag(bag)
+    assert not scan.closed and scan.files[0].problem is None  # cut back to a clean record
+    assert scan.message_count == int(match.group(1)) > 0
+    result = subprocess.run([*exe("fuzzy-avoid"), "bag", "recover", str(bag)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    with Reader(bag) as reader:
+        assert reader.message_count == scan.message_count

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -338,6 +339,9 @@ class TeleopNode:
         # The view is drawn for the keyboard operator; the demonstrator prints progress.
         self.screen_on = self.terminal is not None and bool(v["screen"]) and \
             self._stdout_is_tty()
+        # A closed terminal (SIGHUP) ends the node like SIGTERM: robot stopped, bag closed.
+        self._previous_hup = signal.signal(
+            signal.SIGHUP, lambda _s, _f: os.kill(os.getpid(), signal.SIGTERM))
         what = f"recording to {record_path}" if record_path else "not recording"
         self._say(f"teleop ({self.source}) started, {what}")
 
@@ -521,8 +525,8 @@ class TeleopNode:
 
     def _decide(self, scan: Any) -> None:
         assert self.demonstrator is not None
-        if self.finished or self.failure:
-            return
+        if self.finished or self.failure or self.closed:
+            return  # closing: nothing may move the robot after its final zero Twist
         decision = self.demonstrator.decide(scan.ranges, self.pose)
         self._publish(decision.speed, decision.y2 / self.time_step)
         self.steps += 1
@@ -537,7 +541,7 @@ class TeleopNode:
         self.last_cmd = (float(linear), float(angular))
 
     def _on_keys(self) -> None:
-        if self.terminal is None or self.failure:
+        if self.terminal is None or self.failure or self.closed:
             return
         now = time.monotonic()
         for key in decode_keys(self.terminal.read()):
@@ -546,7 +550,7 @@ class TeleopNode:
                 self._sent_stop = True
 
     def _on_control(self) -> None:
-        if self.failure:
+        if self.failure or self.closed:
             return
         if self.source == "keyboard":
             self.command.update(time.monotonic())
@@ -659,6 +663,7 @@ class TeleopNode:
         finally:
             if self.terminal is not None:
                 self.terminal.restore()
+            signal.signal(signal.SIGHUP, self._previous_hup)
             if self.progress is not None:
                 self.progress.close(self.steps, messages=self._written(),
                                     collisions=self.collisions)

@@ -156,3 +156,30 @@ def test_full_disk_stops_the_robot_and_keeps_what_was_recorded(
     assert result.returncode == 0, result.stderr
     with Reader(bag) as reader:
         assert reader.message_count == scan.message_count
+
+
+def test_sigterm_and_sighup_close_the_bag_cleanly(
+        ros: RosHarness, procs: ProcessLauncher, tmp_path: Path) -> None:
+    from rosbags.rosbag2 import Reader
+
+    from teleop.bagtools import scan_bag
+
+    FakeScanner(ros, rate=20.0)
+    cmds = CmdListener(ros)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        bag = tmp_path / f"bag_{sig.name}"
+        proc = procs.start([*exe("teleop"), "--ros-args", "-p", "source:=demonstrator",
+                            "-p", "world:=''", "-p", f"record:={bag}"], name="teleop-term")
+        n0 = len(cmds.values)
+        ros.spin_until(lambda n0=n0: len(cmds.values) >= n0 + 10, timeout=60,
+                       what="the demonstrator answering scans")
+        os.kill(proc.pid, sig)
+        ros.spin_until(lambda p=proc: p.popen.poll() is not None, timeout=30,
+                       what=f"teleop to exit on {sig.name}")
+        ros.spin_for(0.3)
+        assert proc.popen.returncode == 0, proc.output()[1]
+        assert cmds.values[-1] == (0.0, 0.0)
+        assert scan_bag(bag).closed
+        with Reader(bag) as reader:
+            counts = {c.topic: c.msgcount for c in reader.connections}
+        assert counts["/cmd_vel"] >= 10 and counts["/sonar/s24"] >= 10

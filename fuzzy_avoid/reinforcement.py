@@ -432,6 +432,22 @@ class ReinforcementLearner:
                               dw_norm=dw_norm)
         return applied
 
+    def new_trial(self, runs: ArrayLike) -> None:
+        """Start a fresh trial for ``runs`` (indices or a mask) without a failure signal.
+
+        For a robot moved to a new configuration by hand (the paper does this when a robot
+        is trapped in a loop): like the very first step, traces and eligibilities are zero
+        and p(t-1) = 0, so the next TD error credits nothing before the move.  Weights,
+        counters and the RNG carry on.
+        """
+        idx = np.asarray(runs)
+        idx = np.flatnonzero(idx) if idx.dtype == bool else idx.astype(np.intp).ravel()
+        s = self.state
+        s.e[idx] = 0.0
+        s.mubar[idx] = 0.0
+        s.p_prev[idx] = 0.0
+        s.trial_steps[idx] = 0
+
     # -- results --------------------------------------------------------------------------
 
     def centres(self) -> FloatArray:

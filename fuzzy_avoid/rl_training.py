@@ -19,8 +19,9 @@ runs for six values of tau cost little more than one.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -65,13 +66,14 @@ class Trace:
         self._dw = np.empty((0, self.n, 2), dtype=np.float32)
         self._actions = np.empty((0, self.n, 2), dtype=np.float32)
         self._sigma = np.empty((0, self.n, 2), dtype=np.float32)
+        self._moved = np.empty((0, self.n), dtype=bool)
 
     def reserve(self, extra: int) -> None:
         need = self.length + extra
         if need <= self._cap:
             return
         cap = max(need, 2 * self._cap, 1024)
-        for name in ("_poses", "_collided", "_r", "_dw", "_actions", "_sigma"):
+        for name in ("_poses", "_collided", "_r", "_dw", "_actions", "_sigma", "_moved"):
             old = getattr(self, name)
             new = np.zeros((cap, *old.shape[1:]), dtype=old.dtype)
             new[: self.length] = old[: self.length]
@@ -89,7 +91,14 @@ class Trace:
         self._dw[t] = dw
         self._actions[t] = actions
         self._sigma[t] = sigma
+        self._moved[t] = False
         self.length = t + 1
+
+    def mark_moved(self, runs: NDArray[np.intp], poses: FloatArray) -> None:
+        """The last step's pose of ``runs`` was replaced by a relocation to ``poses``."""
+        t = self.length - 1
+        self._moved[t, runs] = True
+        self._poses[t, runs] = poses
 
     @property
     def poses(self) -> FloatArray:
@@ -115,10 +124,15 @@ class Trace:
     def sigma(self) -> NDArray[np.float32]:
         return self._sigma[: self.length]
 
+    @property
+    def moved(self) -> NDArray[np.bool_]:
+        """``moved[t]``: the run was relocated after step t (its pose jumps)."""
+        return self._moved[: self.length]
+
     def arrays(self) -> dict[str, NDArray[Any]]:
         return {"trace_poses": self.poses, "trace_collided": self.collided,
                 "trace_r": self.r, "trace_dw": self.dw, "trace_actions": self.actions,
-                "trace_sigma": self.sigma}
+                "trace_sigma": self.sigma, "trace_moved": self.moved}
 
     @classmethod
     def from_arrays(cls, n: int, arrays: Mapping[str, NDArray[Any]]) -> Trace:
@@ -131,6 +145,7 @@ class Trace:
         trace._dw[:length] = arrays["trace_dw"]
         trace._actions[:length] = arrays["trace_actions"]
         trace._sigma[:length] = arrays["trace_sigma"]
+        trace._moved[:length] = arrays["trace_moved"]
         trace.length = length
         return trace
 
@@ -154,6 +169,11 @@ class SingleRobot:
     def scan(self) -> FloatArray:
         return np.asarray(self.sim.scan())[None, :]
 
+    def reset(self, indices: ArrayLike, poses: ArrayLike) -> None:
+        """Move the robot (index 0) to ``poses[0]``; its backtrack history is cleared."""
+        if len(np.asarray(indices).reshape(-1)):
+            self.sim.reset(tuple(float(v) for v in np.asarray(poses).reshape(-1, 3)[0]))
+
     def step(self, speed: ArrayLike, steer: ArrayLike) -> NDArray[np.bool_]:
         v = float(np.asarray(speed).reshape(-1)[0])
         s = float(np.asarray(steer).reshape(-1)[0])
@@ -168,6 +188,51 @@ def derive_seeds(seed: int | None) -> tuple[int | None, int | None]:
     return int(a), int(b)
 
 
+def relocation_seed(seed: int | None) -> int | None:
+    """A third independent seed, for the poses of relocated robots."""
+    if seed is None:
+        return None
+    return int(np.random.SeedSequence(seed).generate_state(3)[2])
+
+
+@dataclass(frozen=True)
+class Relocation:
+    """Move a robot trapped in a loop to a random free pose (the paper did it by hand).
+
+    Every ``every`` steps, a run whose last ``window`` positions revisit earlier ones (within
+    ``radius``, at least ``gap`` steps older) for at least ``revisit`` of the time, inside a
+    region spanning at most ``extent`` of the world's diagonal, is moved to a uniformly
+    drawn free pose with ``clearance`` and starts a new trial (no failure signal).  Also
+    when it collided ``stuck_collisions`` times within the window (back and forth between
+    two obstacles, Fig. 10(a)).
+    """
+
+    every: int = 500
+    window: int = 1000
+    revisit: float = 0.8
+    radius: float = 0.15
+    gap: int = 20
+    extent: float = 0.5
+    stuck_collisions: int = 20
+    clearance: float = 0.45
+
+
+def revisit_fraction(xy: FloatArray, radius: float = 0.15, gap: int = 20) -> float:
+    """Fraction of positions within ``radius`` of one at least ``gap`` steps older."""
+    m = len(xy)
+    if m <= gap:
+        return 0.0
+    pts = xy.astype(np.float32)
+    hit = np.zeros(m, dtype=bool)
+    r2 = radius * radius
+    for lo in range(gap, m, 512):
+        hi = min(m, lo + 512)
+        d2 = ((pts[lo:hi, None, :] - pts[None, : hi - gap, :]) ** 2).sum(axis=2)
+        valid = np.arange(hi - gap)[None, :] <= np.arange(lo, hi)[:, None] - gap
+        hit[lo:hi] = ((d2 <= r2) & valid).any(axis=1)
+    return float(hit[gap:].mean())
+
+
 class RLTraining:
     """N reinforcement-learning runs in one world, stepped together.
 
@@ -177,7 +242,12 @@ class RLTraining:
 
     def __init__(self, learner: ReinforcementLearner, world: Any, sim: Any,
                  meta: Mapping[str, Any], trace: Trace | None = None,
-                 pending: NDArray[np.bool_] | None = None, record: bool = True) -> None:
+                 pending: NDArray[np.bool_] | None = None, record: bool = True,
+                 relocation: Relocation | None = None,
+                 relocation_rng: np.random.Generator | None = None,
+                 relocations: NDArray[np.int64] | None = None) -> None:
+        if relocation is not None and not record:
+            raise ValueError("relocating trapped robots needs the trace (record=True)")
         self.learner = learner
         self.world = world
         self.sim = sim
@@ -187,11 +257,17 @@ class RLTraining:
         #: Collision flags of the last simulator step, not yet given to the learner.
         self.pending = (np.zeros(learner.n, dtype=bool) if pending is None
                         else np.asarray(pending, dtype=bool).copy())
+        self.relocation = relocation
+        self.relocation_rng = relocation_rng or np.random.default_rng()
+        #: How often each run was relocated.
+        self.relocations = (np.zeros(learner.n, dtype=np.int64) if relocations is None
+                            else np.asarray(relocations, dtype=np.int64).copy())
 
     @classmethod
     def create(cls, init: RuleBase, world: Any, *, n: int = 1, params: RLParams | None = None,
                seed: int | None = 0, taus: ArrayLike | None = None,
                starts: ArrayLike | None = None, noise: float = 0.0, record: bool = True,
+               relocation: Relocation | None = None,
                meta: Mapping[str, Any] | None = None) -> RLTraining:
         """A fresh run: ``starts`` (N, 3) or (3,) poses, default the world's first start."""
         from sim_node.sim import BatchSimulator, Simulator
@@ -220,7 +296,8 @@ class RLTraining:
                 str(getattr(world, "source", "")), "n": n, "seed": seed, "noise": noise,
                 "starts": start_arr.tolist()}
         info.update(meta or {})
-        return cls(learner, world, sim, info, record=record)
+        return cls(learner, world, sim, info, record=record, relocation=relocation,
+                   relocation_rng=np.random.default_rng(relocation_seed(seed)))
 
     # -- stepping ---------------------------------------------------------------------------
 
@@ -236,7 +313,39 @@ class RLTraining:
             self.trace.append(np.asarray(self.sim.poses), collided, last.r, last.dw_norm, act,
                               last.sigma)
         self.pending = collided
+        rel = self.relocation
+        if rel is not None and self.learner.t % rel.every == 0 and self.trace.length >= rel.window:
+            self._relocate_trapped(rel)
         return collided
+
+    def trapped_runs(self, rel: Relocation) -> NDArray[np.intp]:
+        """Runs that the relocation rule finds trapped now (see :class:`Relocation`)."""
+        xmin, ymin, xmax, ymax = self.world.bounds
+        diag = math.hypot(xmax - xmin, ymax - ymin)
+        poses = self.trace.poses[-rel.window:]
+        hits = self.trace.collided[-rel.window:].sum(axis=0)
+        out = []
+        for i in range(self.learner.n):
+            xy = poses[:, i, :2]
+            if hits[i] >= rel.stuck_collisions:
+                out.append(i)
+                continue
+            extent = float(np.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
+            small = extent <= rel.extent * diag
+            if small and revisit_fraction(xy, rel.radius, rel.gap) >= rel.revisit:
+                out.append(i)
+        return np.array(out, dtype=np.intp)
+
+    def _relocate_trapped(self, rel: Relocation) -> None:
+        idx = self.trapped_runs(rel)
+        if not len(idx):
+            return
+        poses = self.world.sample_free_poses(len(idx), self.relocation_rng,
+                                             clearance=rel.clearance)
+        self.sim.reset(idx, poses)
+        self.learner.new_trial(idx)
+        self.trace.mark_moved(idx, np.asarray(self.sim.poses)[idx])
+        self.relocations[idx] += 1
 
     def run(self, steps: int, *, on_step: Callable[[RLTraining], None] | None = None,
             stop: Callable[[], bool] | None = None) -> int:
@@ -286,10 +395,14 @@ class RLTraining:
         sim_meta, sim_arrays = simulator_state(self.sim)
         arrays: dict[str, NDArray[Any]] = {f"sim_{k}": v for k, v in sim_arrays.items()}
         arrays["pending"] = self.pending
+        arrays["relocations"] = self.relocations
         if self.record:
             arrays.update(self.trace.arrays())
         doc = {"kind": TRAINING_KIND, "meta": self.meta, "sim": sim_meta,
-               "record": self.record, **dict(extra or {})}
+               "record": self.record,
+               "relocation": asdict(self.relocation) if self.relocation else None,
+               "relocation_rng": _plain(self.relocation_rng.bit_generator.state),
+               **dict(extra or {})}
         return save_checkpoint(path, self.learner, extra=doc, extra_arrays=arrays)
 
     @classmethod
@@ -309,8 +422,14 @@ class RLTraining:
                                 learner.params.time_step)
         record = bool(extra.get("record", True))
         trace = Trace.from_arrays(learner.n, arrays) if record else None
+        rel_doc = extra.get("relocation")
+        relocation = Relocation(**rel_doc) if isinstance(rel_doc, dict) else None
+        rng = np.random.default_rng()
+        if "relocation_rng" in extra:
+            rng.bit_generator.state = extra["relocation_rng"]
         training = cls(learner, world, sim, meta, trace=trace, pending=arrays["pending"],
-                       record=record)
+                       record=record, relocation=relocation, relocation_rng=rng,
+                       relocations=arrays.get("relocations"))
         return training, extra
 
 

@@ -146,3 +146,65 @@ def test_starts_per_run(world) -> None:  # type: ignore[no-untyped-def]
     np.testing.assert_allclose(tr.sim.poses, np.array(starts))
     with pytest.raises(ValueError, match="starts"):
         RLTraining.create(paper_initial(), world, n=3, starts=starts)
+
+
+SPINNER_WORLD = """
+name: open_field
+bounds: [0, 0, 12, 12]
+circles: [[9.0, 9.0, 0.5]]
+starts:
+  s1: {x: 3.0, y: 3.0, theta_deg: 0}
+"""
+
+
+def _spinner():  # type: ignore[no-untyped-def]
+    """A rule base that turns +25 deg every step whatever it sees: circles in place."""
+    rb = paper_initial()
+    return rb.replace(steer=np.full(243, np.radians(25.0)))
+
+
+def test_trapped_robot_is_relocated_and_starts_a_new_trial(tmp_path: Path) -> None:
+    from fuzzy_avoid.rl_training import Relocation
+    from sim_node.world import load_world
+
+    path = tmp_path / "open_field.yaml"
+    path.write_text(SPINNER_WORLD)
+    world = load_world(path)
+    params = RLParams(spg=False, v_init=0.0)  # nothing perturbs the circle
+    free = RLTraining.create(_spinner(), world, params=params, seed=1)
+    free.run(1000)
+    assert free.relocations.tolist() == [0]
+    moved = RLTraining.create(_spinner(), world, params=params, seed=1,
+                              relocation=Relocation(every=500, window=500))
+    moved.run(500)
+    assert moved.relocations.tolist() == [1]
+    assert moved.trace.moved[499, 0] and not moved.trace.moved[:499].any()
+    np.testing.assert_array_equal(moved.trace.poses[499, 0], moved.sim.poses[0])
+    assert not np.allclose(moved.sim.poses[0, :2], free.trace.poses[499, 0, :2])
+    assert world.is_free(moved.sim.poses[:, :2]).all()
+    s = moved.learner.state
+    assert not s.e.any() and not s.mubar.any() and not s.p_prev.any()  # a fresh trial
+    assert s.trial_steps.tolist() == [0]
+
+
+def test_resume_with_relocation_is_bit_identical(tmp_path: Path) -> None:
+    from fuzzy_avoid.rl_training import Relocation
+    from sim_node.world import load_world
+
+    path = tmp_path / "open_field.yaml"
+    path.write_text(SPINNER_WORLD)
+    world = load_world(path)
+    # far from walls and without learning to speak of, it keeps spinning and is moved again
+    rel = Relocation(every=200, window=200, clearance=1.5)
+    params = RLParams(alpha=1e-6, tau=0.9)
+    ref = RLTraining.create(_spinner(), world, seed=2, relocation=rel, params=params)
+    ref.run(1000)
+    assert ref.relocations[0] >= 2
+    part = RLTraining.create(_spinner(), world, seed=2, relocation=rel, params=params)
+    part.run(300)
+    part.save(tmp_path / "ck")
+    back, _ = RLTraining.resume(tmp_path / "ck")
+    back.run(700)
+    _same_state(back, ref)
+    np.testing.assert_array_equal(back.trace.moved, ref.trace.moved)
+    assert back.relocations.tolist() == ref.relocations.tolist()

@@ -35,6 +35,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="no stochastic perturbation (the original Sutton-Barto model)")
     p.add_argument("--noise", type=float, default=0.0,
                    help="sonar noise n (sigma = n d) in the simulator (default 0)")
+    p.add_argument("--relocate-trapped", action="store_true",
+                   help="move a robot trapped in a small loop (or colliding back and forth) "
+                   "to a random free pose, as the paper did by hand (§V-B)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--checkpoint-every", type=int, default=0, metavar="K",
                    help="write a checkpoint every K steps (default: only at the end / on "
@@ -64,7 +67,7 @@ def _run(args: argparse.Namespace) -> int:
     from fuzzy_avoid.progress import Progress
     from fuzzy_avoid.reinforcement import RLParams
     from fuzzy_avoid.rl_plots import plot_trajectory
-    from fuzzy_avoid.rl_training import RLTraining
+    from fuzzy_avoid.rl_training import Relocation, RLTraining
     from fuzzy_avoid.rulebase_io import load_rulebase, save_rulebase
     from sim_node.world import load_world
 
@@ -101,7 +104,7 @@ def _run(args: argparse.Namespace) -> int:
         start = world.start(args.start) if args.start else world.default_start
         training = RLTraining.create(
             init, world, params=params, seed=args.seed, starts=[tuple(start)],
-            noise=args.noise,
+            noise=args.noise, relocation=Relocation() if args.relocate_trapped else None,
             meta={"init": str(args.init), "start": args.start or next(iter(world.starts)),
                   "commands": [prov["command"]]},
         )
@@ -135,7 +138,7 @@ def _run(args: argparse.Namespace) -> int:
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
-    summary = training.summary()
+    summary = {**training.summary(), "relocations": int(training.relocations[0])}
     progress.close(training.steps, collisions=summary["collisions"])
     training.save(ckpt)
 
@@ -148,6 +151,7 @@ def _run(args: argparse.Namespace) -> int:
         "start": training.meta.get("start"),
         "seed": training.meta.get("seed"),
         "noise": training.meta.get("noise"),
+        "relocated_trapped": int(training.relocations[0]),
         "fuzzy_avoid_version": prov["fuzzy_avoid_version"],
         "git_commit": prov["git_commit"],
         "date": prov["date"],
@@ -158,7 +162,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.png is None or str(args.png).lower() != "none":
         png = args.png or out.with_suffix(".png")
         plot_trajectory(training.world, training.trace.poses[:, 0],
-                        training.trace.collided[:, 0], png,
+                        training.trace.collided[:, 0], png, moved=training.trace.moved[:, 0],
                         title=f"train-rl in {training.meta.get('world')}: {training.steps} "
                         f"steps, {summary['collisions']} collisions, tau "
                         f"{float(training.learner.tau[0]):g}")

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fuzzy_avoid.reinforcement import RLParams, centres_from_weights, recommended_action
-from fuzzy_avoid.rl_training import RLTraining
+from fuzzy_avoid.rl_training import RLTraining, revisit_fraction
 from fuzzy_avoid.rulebase import RuleBase, firing_strengths
 from fuzzy_avoid.sensing import group_distances
 
@@ -176,25 +176,6 @@ def quiet_start(collided: NDArray[np.bool_], quiet: int = QUIET_STEPS) -> list[i
     return out
 
 
-def revisit_fraction(xy: FloatArray, radius: float = TRAP_RADIUS, gap: int = TRAP_GAP
-                     ) -> float:
-    """Fraction of positions within ``radius`` of a position at least ``gap`` steps older."""
-    m = len(xy)
-    if m <= gap:
-        return 0.0
-    pts = xy.astype(np.float32)
-    hit = np.zeros(m, dtype=bool)
-    block = 512
-    for lo in range(gap, m, block):
-        hi = min(m, lo + block)
-        d2 = ((pts[lo:hi, None, :] - pts[None, : hi - gap, :]) ** 2).sum(axis=2)
-        rows = np.arange(lo, hi)[:, None]
-        cols = np.arange(hi - gap)[None, :]
-        valid = cols <= rows - gap
-        hit[lo:hi] = ((d2 <= radius * radius) & valid).any(axis=1)
-    return float(hit[gap:].mean())
-
-
 def trapped(poses: FloatArray, world: Any, window: int = QUIET_STEPS) -> list[bool]:
     """Per run: is the robot circulating in a small loop at the end (see constants)?
 
@@ -210,7 +191,8 @@ def trapped(poses: FloatArray, world: Any, window: int = QUIET_STEPS) -> list[bo
     for i in range(poses.shape[1]):
         xy = poses[-window:, i, :2]
         extent = float(np.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
-        out.append(bool(revisit_fraction(xy) >= TRAP_REVISIT and extent <= TRAP_EXTENT * diag))
+        out.append(bool(revisit_fraction(xy, TRAP_RADIUS, TRAP_GAP) >= TRAP_REVISIT
+                        and extent <= TRAP_EXTENT * diag))
     return out
 
 

@@ -447,3 +447,21 @@ def test_single_input_fast_path_equals_rulebase_firing_strengths() -> None:
     for d in ds:
         np.testing.assert_array_equal(fast(d[None]), firing_strengths(x, d[None]))
     np.testing.assert_array_equal(fast(ds), firing_strengths(x, ds))
+
+
+def test_new_trial_forgets_traces_without_a_failure_signal() -> None:
+    lrn = learner(n=2)
+    lrn.state.v[:, :, J_FAR] = -1.0
+    for _ in range(3):
+        lrn.step(np.tile(ALL_FAR, (2, 1)))
+    w, v = lrn.state.w.copy(), lrn.state.v.copy()
+    lrn.new_trial([1])
+    assert not lrn.state.e[1].any() and not lrn.state.mubar[1].any()
+    assert lrn.state.p_prev[1].tolist() == [0.0, 0.0] and lrn.state.trial_steps[1] == 0
+    assert lrn.state.e[0].any() and lrn.state.p_prev[0].any()  # the other run is untouched
+    np.testing.assert_array_equal(lrn.state.w, w)  # no update, no failure counted
+    np.testing.assert_array_equal(lrn.state.v, v)
+    assert lrn.state.collisions.tolist() == [0, 0]
+    lrn.step(np.tile(ALL_FAR, (2, 1)))
+    assert lrn.last is not None
+    assert lrn.last.dw_norm[1].tolist() == [0.0, 0.0]  # nothing before the move is credited

@@ -76,7 +76,9 @@ SPEC = NodeSpec(
         silent for 'sim_timeout' s the robot is stopped, everything saved, exit code 1.
         """,
     params=(
-        Param("bags", [], "Demonstration bags (rosbag2 directories or .mcap/.db3 files) "
+        # default [""] rather than []: node_support cannot declare an empty string list
+        # (rclpy refuses dynamic typing with an explicit type); empty entries are ignored.
+        Param("bags", [""], "Demonstration bags (rosbag2 directories or .mcap/.db3 files) "
               "for the supervised phase. Empty: reinforcement learning starts from 'init'."),
         Param("init", "paper-initial", "Rule base the supervised phase starts from (or RL, "
               "without bags): a file, 'paper-initial' or 'default'."),
@@ -138,6 +140,7 @@ class TrainerNode:
         self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
         self.log = self.node.get_logger()
         v = declare_parameters(self.node, SPEC)
+        v["bags"] = [b for b in v["bags"] if b.strip()]
         self.values = v
         self.rl_steps: int = v["rl_steps"]
         self.time_step: float = v["time_step"]

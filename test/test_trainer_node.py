@@ -1,0 +1,268 @@
+"""The `trainer` node as a process: supervised phase from a bag, RL over DDS in lockstep
+against a small simulator run in the test (the library Simulator behind the topics of
+fuzzy_avoid.interfaces), checkpoints, SIGINT, resume, simulator loss, bad inputs."""
+
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from conftest import ProcessLauncher, RosHarness, exe
+from fuzzy_avoid.constants import TIME_STEP
+
+WORLD = """
+name: node_box
+bounds: [0, 0, 3.0, 3.0]
+circles: [[1.5, 1.5, 0.35]]
+starts:
+  s1: {x: 0.6, y: 0.6, theta_deg: 20}
+"""
+
+
+class LockstepSim:
+    """Publishes a scan (24 sonars + bumper, one stamp), waits for cmd_vel, steps once.
+
+    While waiting it re-publishes the current scan every 0.25 s (same stamp), like
+    sim_node in lockstep.  ``commands`` records every command it stepped with.
+    """
+
+    def __init__(self, ros: RosHarness, world_path: Path) -> None:
+        from geometry_msgs.msg import Twist
+        from sensor_msgs.msg import Range
+
+        from fuzzy_avoid.interfaces import BUMPER, CMD_VEL, SONAR_FRAMES, SONAR_TOPICS
+        from fuzzy_avoid.ros_common import CMD_QOS, SENSOR_PUB_QOS
+        from sim_node.sim import Simulator
+        from sim_node.world import load_world
+
+        self.world = load_world(world_path)
+        self.sim = Simulator(self.world, start=tuple(self.world.default_start),
+                             collision_policy="backtrack")
+        self.node = ros.node("lockstep_sim")
+        self._Range = Range
+        self._frames = SONAR_FRAMES
+        self.pubs = [self.node.create_publisher(Range, t, SENSOR_PUB_QOS) for t in SONAR_TOPICS]
+        self.bumper = self.node.create_publisher(Range, BUMPER, SENSOR_PUB_QOS)
+        self.node.create_subscription(Twist, CMD_VEL, self._on_cmd, CMD_QOS)
+        self.commands: list[tuple[float, float]] = []
+        self.collisions = 0
+        self.collided = False
+        self.frozen = False  # stop answering (the simulator "disappears")
+        self.step_index = 0
+        self.node.create_timer(0.25, self._republish)
+
+    def stamp(self) -> Any:
+        from builtin_interfaces.msg import Time
+
+        ns = round((1 + self.step_index) * TIME_STEP * 1e9)
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    def publish_scan(self) -> None:
+        if self.frozen:
+            return
+        ranges = self.sim.scan()
+        stamp = self.stamp()
+        for k, pub in enumerate(self.pubs):
+            msg = self._Range(radiation_type=0, field_of_view=0.2618, min_range=0.1,
+                              max_range=2.1, range=float(ranges[k]))
+            msg.header.stamp = stamp
+            msg.header.frame_id = self._frames[k]
+            pub.publish(msg)
+        b = self._Range(radiation_type=1, min_range=0.0, max_range=0.0,
+                        range=-math.inf if self.collided else math.inf)
+        b.header.stamp = stamp
+        b.header.frame_id = "base_link"
+        self.bumper.publish(b)
+
+    def _republish(self) -> None:
+        self.publish_scan()
+
+    def _on_cmd(self, msg: Any) -> None:
+        if self.frozen:
+            return
+        cmd = (float(msg.linear.x), float(msg.angular.z) * TIME_STEP)
+        if cmd == (0.0, 0.0) and self.commands:
+            self.commands.append(cmd)  # the final stop: not a learning step
+            return
+        self.commands.append(cmd)
+        res = self.sim.step(*cmd)
+        self.collided = res.collided
+        self.collisions += int(res.collided)
+        self.step_index += 1
+        self.publish_scan()
+
+
+@pytest.fixture
+def world_path(tmp_path: Path) -> Path:
+    p = tmp_path / "node_box.yaml"
+    p.write_text(WORLD)
+    return p
+
+
+@pytest.fixture
+def bag(tmp_path: Path) -> Path:
+    from test_bags_support import messages_of, recording, write_rosbag
+
+    return write_rosbag(tmp_path / "demo_bag", messages_of(recording(200, seed=3)))
+
+
+def _trainer(procs: ProcessLauncher, *params: str, name: str = "trainer") -> Any:
+    argv = [*exe("trainer"), "--ros-args"]
+    for p in params:
+        argv += ["-p", p]
+    return procs.start(argv, name=name)
+
+
+def _wait_exit(ros: RosHarness, proc: Any, timeout: float) -> int:
+    end = time.monotonic() + timeout
+    while proc.popen.poll() is None:
+        if time.monotonic() > end:
+            pytest.fail(f"trainer did not finish in {timeout} s: {proc.output()[1][-2000:]}")
+        ros.executor.spin_once(timeout_sec=0.02)
+    return proc.popen.returncode
+
+
+def test_help_lists_parameters_without_ros() -> None:
+    out = subprocess.run([*exe("trainer"), "--help"], capture_output=True, text=True,
+                         check=True).stdout
+    for name in ("bags", "rl_steps", "output", "checkpoint", "resume", "tau", "sim_timeout"):
+        assert name in out
+    assert "bumper" in out and "cmd_vel" in out
+
+
+@pytest.mark.ros
+def test_missing_output_is_a_parameter_error(ros_domain: int, procs: ProcessLauncher) -> None:
+    proc = _trainer(procs, "rl_steps:=5")
+    assert proc.wait(60) == 1
+    err = proc.output()[1]
+    assert "parameter 'output'" in err and "Traceback" not in err
+
+
+@pytest.mark.ros
+def test_bad_bag_fails_before_training(ros_domain: int, procs: ProcessLauncher,
+                                       tmp_path: Path, bag: Path) -> None:
+    bad = tmp_path / "not_a_bag"
+    bad.mkdir()
+    out = tmp_path / "rb.json"
+    proc = _trainer(procs, f"bags:=['{bag}', '{bad}']", f"output:={out}", "rl_steps:=5")
+    assert proc.wait(60) == 1
+    err = proc.output()[1]
+    assert "parameter 'bags'" in err and "not_a_bag" in err
+    assert not out.exists() and not (tmp_path / "rb.ckpt.json").exists()
+
+
+@pytest.mark.ros
+def test_supervised_then_lockstep_rl_then_resume(ros: RosHarness, procs: ProcessLauncher,
+                                                 tmp_path: Path, world_path: Path,
+                                                 bag: Path) -> None:
+    from fuzzy_avoid.rulebase_io import load_rulebase
+
+    sim = LockstepSim(ros, world_path)
+    out = tmp_path / "trained.json"
+    params = (f"bags:=['{bag}']", f"output:={out}", "rl_steps:=150", "checkpoint_every:=50",
+              "log_every:=50", "seed:=3")
+    proc = _trainer(procs, *params)
+    ros.spin_until(lambda: out.exists(), timeout=90, what="the supervised rule base")
+    sim.publish_scan()
+    assert _wait_exit(ros, proc, 120) == 0, proc.output()[1][-3000:]
+    err = proc.output()[1]
+    assert "supervised phase done" in err and "150 reinforcement steps done" in err
+    steps = [c for c in sim.commands if c != (0.0, 0.0)]
+    assert len(steps) == 150  # every scan answered exactly once
+    assert sim.commands[-1] == (0.0, 0.0)  # and the robot stopped at the end
+    rb = load_rulebase(out)
+    prov = rb.provenance
+    assert prov["stage"] == "reinforcement" and prov["rl_steps"] == 150
+    assert prov["supervised"]["pairs"] == 200 and prov["bags"] == [str(bag)]
+    assert prov["command"].startswith("ros2 run fuzzy_avoid trainer --ros-args")
+    collisions_seen = sim.collisions - int(sim.collided)  # the last one is not yet reported
+    assert prov["rl_collisions"] == collisions_seen
+    ck = tmp_path / "trained.ckpt.json"
+    assert ck.exists()
+
+    # a second start with more steps resumes from the checkpoint (bags not re-read)
+    proc2 = _trainer(procs, *params[:2], "rl_steps:=200", "seed:=3", name="trainer2")
+    ros.spin_until(lambda: "resuming from" in proc2.output()[1], timeout=60,
+                   what="the trainer to resume")
+    sim.publish_scan()
+    assert _wait_exit(ros, proc2, 120) == 0, proc2.output()[1][-3000:]
+    assert "at step 150" in proc2.output()[1]
+    assert "supervised phase" not in proc2.output()[1]
+    assert load_rulebase(out).provenance["rl_steps"] == 200
+    assert len([c for c in sim.commands if c != (0.0, 0.0)]) == 200
+
+
+@pytest.mark.ros
+def test_sigint_saves_and_simulator_loss_stops(ros: RosHarness, procs: ProcessLauncher,
+                                               tmp_path: Path, world_path: Path) -> None:
+    from fuzzy_avoid.rulebase_io import load_rulebase
+
+    sim = LockstepSim(ros, world_path)
+    out = tmp_path / "rl.json"
+    proc = _trainer(procs, f"output:={out}", "rl_steps:=100000", "checkpoint_every:=0",
+                    "init:=paper-initial")
+    ros.spin_until(lambda: out.exists(), timeout=60, what="the initial save")
+    sim.publish_scan()
+    ros.spin_until(lambda: len(sim.commands) >= 60, timeout=60, what="60 learning steps")
+    proc.signal(signal.SIGINT)
+    assert _wait_exit(ros, proc, 30) == 0
+    done = load_rulebase(out).provenance["rl_steps"]
+    assert done >= 60 and "shutting down" in proc.output()[1]
+    assert sim.commands[-1] == (0.0, 0.0)
+
+    # restart; then the simulator goes silent: stop, save, say so, exit 1
+    proc2 = _trainer(procs, f"output:={out}", "rl_steps:=100000", "sim_timeout:=1.5",
+                     name="trainer2")
+    ros.spin_until(lambda: "resuming from" in proc2.output()[1], timeout=60,
+                   what="the trainer to resume")
+    sim.publish_scan()
+    ros.spin_until(lambda: len([c for c in sim.commands if c != (0.0, 0.0)]) >= done + 30,
+                   timeout=60, what="30 more steps")
+    sim.frozen = True
+    assert _wait_exit(ros, proc2, 30) == 1
+    err = proc2.output()[1]
+    assert "simulator gone" in err and "stopping the robot" in err
+    saved = load_rulebase(out).provenance
+    assert saved["rl_steps"] >= done + 30
+    assert "stopped at step" in saved["stage"]
+
+
+@pytest.mark.ros
+def test_learning_over_ros_matches_in_process(ros: RosHarness, procs: ProcessLauncher,
+                                              tmp_path: Path, world_path: Path) -> None:
+    """Same seed, same world: the learner over DDS makes the in-process learner's decisions
+    (up to float32 ranges in Range messages and angular.z = y2/ΔT round trips)."""
+    from fuzzy_avoid.rulebase import paper_initial
+    from fuzzy_avoid.rulebase_io import load_rulebase
+    from fuzzy_avoid.trainer_core import OnlineTrainer
+    from sim_node.sim import Simulator
+
+    sim = LockstepSim(ros, world_path)
+    out = tmp_path / "ros.json"
+    proc = _trainer(procs, f"output:={out}", "rl_steps:=120", "seed:=11",
+                    "init:=paper-initial")
+    ros.spin_until(lambda: out.exists(), timeout=60, what="the initial save")
+    sim.publish_scan()
+    assert _wait_exit(ros, proc, 90) == 0
+    ref = OnlineTrainer.start(paper_initial(), output=tmp_path / "ref.json",
+                              checkpoint=tmp_path / "ref.ckpt.json", seed=11)
+    local = Simulator(sim.world, start=tuple(sim.world.default_start),
+                      collision_policy="backtrack")
+    collided = False
+    cmds = []
+    for _ in range(120):
+        ranges = local.scan().astype(np.float32).astype(np.float64)  # as Range carries them
+        speed, steer = ref.decide(ranges.tolist(), collided)
+        steer = (steer / TIME_STEP) * TIME_STEP
+        cmds.append((speed, steer))
+        collided = local.step(speed, steer).collided
+    got = np.array([c for c in sim.commands if c != (0.0, 0.0)])
+    np.testing.assert_allclose(got, np.array(cmds), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(load_rulebase(out).steer, ref.rulebase("x").steer, atol=1e-6)

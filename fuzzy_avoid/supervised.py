@@ -26,9 +26,12 @@ centimetres take identical normalised steps (tested).  In physical units the ste
 
 with J' = ½ (y2 - y2d)² the squared error in physical output units.  So the paper's ρ is
 exactly the denormalisation of the breakpoint step (6a, 7a) when J is written in output
-units; the centres live in output units already and take ρ = 1.  (Applying the paper's ρ
-to b_2j with J normalised, as eq. 6b reads literally, scales its step by (x_max-x_min)²/
-(y_max-y_min)⁴ and makes the result depend on the units.)
+units; the centres live in output units already and take ρ = 1.  Applying the paper's ρ
+to b_2j as well, as eq. (6b) reads literally, multiplies the centre step by ρ, whose value
+depends on the units (3.29 in m and rad, 32 900 in cm and rad): not unit-invariant.  The
+option ``Settings.centre_gain`` = κ weights the normalised centre step by a fixed κ, so
+κ = 3.29 (:data:`PAPER_LITERAL_CENTRE_GAIN`) reproduces the literal reading in SI units
+while staying unit-invariant; the default is κ = 1.
 
 **Constraints (projection).**  After every update the breakpoints of each input are put
 back into the feasible set
@@ -138,11 +141,25 @@ class Units:
 
 #: The project's units: metres and radians per step (Table II, §V-A).
 SI = Units()
+#: ``Settings.centre_gain`` that reproduces eqs. (6b, 7b) read literally in SI units.
+PAPER_LITERAL_CENTRE_GAIN = SI.rho
 
 
 @dataclass(frozen=True)
 class Settings:
-    """How to descend.  ``eta``, ``alpha``: initial learning rate and momentum."""
+    """How to descend.
+
+    ``eta``, ``alpha``: (initial) learning rate and momentum.  ``max_iterations`` and
+    ``j_converged``: the per-pair stopping rule (§V-A: 20 and 1.389e-6).
+    ``carry_rates``: GDRFPA's adapted η, α carry over to the next pair (default) or start
+    again from ``eta``, ``alpha`` at every pair.  ``centre_gain`` κ multiplies the step of
+    the normalised centres b̄: 1 (default) is the plain normalised descent, one η for all
+    parameters; κ = :data:`PAPER_LITERAL_CENTRE_GAIN` is eqs. (6b, 7b) read literally in SI
+    units, ρ applied to b_2j too with J in radians, which in normalised terms weights the
+    centre step by (x_max - x_min)² / (y_max - y_min)² = 3.29 (a fixed number here, so
+    still unit-invariant; in the paper's centimetres the literal reading would weight it by
+    32 900 and diverge).  Both are measured in `fuzzy-avoid experiment fig8`.
+    """
 
     algorithm: Algorithm = "gdrfpa"
     eta: float = 0.2
@@ -151,6 +168,7 @@ class Settings:
     j_converged: float = J_CONVERGED
     controller: AdaptationController = field(default_factory=AdaptationController)
     carry_rates: bool = True
+    centre_gain: float = 1.0
 
     def __post_init__(self) -> None:
         if self.algorithm not in ALGORITHMS:
@@ -165,6 +183,8 @@ class Settings:
             raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
         if not self.j_converged >= 0:
             raise ValueError(f"j_converged must be >= 0, got {self.j_converged}")
+        if not (math.isfinite(self.centre_gain) and self.centre_gain > 0):
+            raise ValueError(f"centre_gain must be a positive number, got {self.centre_gain}")
 
 
 def _offsets(gap: float) -> FloatArray:
@@ -312,6 +332,7 @@ class Learner:
         momentum = s.algorithm != "dr"
         controller = s.controller
         threshold = s.j_converged
+        centre_gain = s.centre_gain
         prev_dx: FloatArray | None = None
         prev_db: FloatArray | None = None
         errors: list[float] = []
@@ -346,7 +367,7 @@ class Learner:
                 alphas.append(alpha if momentum else 0.0)
             gain = -eta * err
             step_x = gain * g.d_breakpoints[0, 1]
-            step_b = gain * g.d_centres[0]
+            step_b = (gain * centre_gain) * g.d_centres[0]
             if prev_dx is not None and prev_db is not None and alpha > 0.0:
                 step_x += alpha * prev_dx
                 step_b += alpha * prev_db
@@ -539,6 +560,7 @@ __all__ = [
     "ALPHA_BOUNDS",
     "ETA_BOUNDS",
     "MIN_GAP",
+    "PAPER_LITERAL_CENTRE_GAIN",
     "SI",
     "Learner",
     "OnlineResult",

@@ -14,6 +14,7 @@ from fuzzy_avoid.supervised import (
     ALPHA_BOUNDS,
     ETA_BOUNDS,
     MIN_GAP,
+    PAPER_LITERAL_CENTRE_GAIN,
     SI,
     Learner,
     Settings,
@@ -49,13 +50,17 @@ def _random_pairs(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
 # ------------------------------------------------------------------ ρ and unit invariance
 
 
-@pytest.mark.parametrize("algorithm", ["dr", "gdr", "gdrfpa"])
-def test_metres_and_centimetres_follow_the_same_normalised_trajectory(algorithm: str) -> None:
+@pytest.mark.parametrize(("algorithm", "kappa"),
+                         [("dr", 1.0), ("gdr", 1.0), ("gdrfpa", 1.0), ("gdrfpa", 3.29)])
+def test_metres_and_centimetres_follow_the_same_normalised_trajectory(
+    algorithm: str, kappa: float
+) -> None:
     rb = paper_initial()
     d, y = _random_pairs(6, seed=1)
     d = np.vstack([D1, d])
     y = np.concatenate([[Y2D1], y])
-    settings = Settings(algorithm=algorithm, eta=0.3, alpha=0.2, max_iterations=15)  # type: ignore[arg-type]
+    settings = Settings(algorithm=algorithm, eta=0.3, alpha=0.2,  # type: ignore[arg-type]
+                        max_iterations=15, centre_gain=kappa)
     si = Learner(rb.breakpoints, rb.steer, units=SI, settings=settings)
     # Centimetres for distances and breakpoints, degrees for the steering output.
     cm = Units(X_MIN * 100, X_MAX * 100, math.degrees(Y2_MIN), math.degrees(Y2_MAX))
@@ -110,6 +115,13 @@ def test_physical_step_is_rho_for_breakpoints_and_one_for_centres() -> None:
     np.testing.assert_allclose(learner.xn, project_breakpoints(stepped), rtol=0, atol=1e-9)
     np.testing.assert_allclose(learner.steer - rb.steer, -eta * dj_db, rtol=1e-5, atol=1e-10)
     assert np.abs(dj_dx).max() > 1e-3  # the step really moved something
+    # With the paper's literal reading (ρ on b_2j too, in SI units) the centre step is ρ x.
+    literal = Learner(rb.breakpoints, rb.steer,
+                      settings=Settings(algorithm="dr", eta=eta,
+                                        centre_gain=PAPER_LITERAL_CENTRE_GAIN))
+    literal.train_pair(D1, Y2D1, max_iterations=1)
+    np.testing.assert_allclose(literal.steer - rb.steer, -eta * rho * dj_db, rtol=1e-5,
+                               atol=1e-10)
 
 
 # ---------------------------------------------------------------------------- projection

@@ -31,6 +31,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="(initial) momentum, unused by dr (default 0.2)")
     p.add_argument("--iterations", type=int, default=20, metavar="N",
                    help="at most N iterations per pair (default 20, the paper's)")
+    p.add_argument("--centre-gain", type=float, default=1.0, metavar="K",
+                   help="weight of the steering-centre step in the normalised descent "
+                   "(default 1; 3.29 = the paper's eq. 6b/7b read literally in SI units)")
     p.add_argument("--max-samples", type=int, default=None, metavar="N",
                    help="train on the first N training pairs only")
     p.add_argument("--holdout", type=float, default=0.0, metavar="FRACTION",
@@ -78,7 +81,7 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError(f"{args.output}: the rule base is written as JSON: give OUT.json", 2)
     try:
         settings = Settings(algorithm=args.algorithm, eta=args.eta, alpha=args.alpha,
-                            max_iterations=args.iterations)
+                            max_iterations=args.iterations, centre_gain=args.centre_gain)
     except ValueError as exc:
         raise CliError(str(exc), 2) from None
     init = load_rulebase(args.init)  # RuleBaseFileError names the file: before reading bags
@@ -104,6 +107,7 @@ def _run(args: argparse.Namespace) -> int:
     params = {
         "algorithm": args.algorithm, "eta": args.eta, "alpha": args.alpha,
         "max_iterations": args.iterations, "j_converged": settings.j_converged,
+        "centre_gain": args.centre_gain,
         "controller": {"e": settings.controller.e, "eta_span": settings.controller.eta_span,
                        "alpha_span": settings.controller.alpha_span},
         "time_step": args.time_step, "holdout": args.holdout, "seed": args.seed,

@@ -45,7 +45,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
-             rates: bool = False) -> dict[str, Any]:
+             rates: bool = False, centre_gain: float = 1.0) -> dict[str, Any]:
     """One descent on the Fig. 8 pair: iterations, convergence, best time, J curve."""
     import time
 
@@ -57,7 +57,7 @@ def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
     rb = paper_initial()
     d = np.array(D1_CM) / 100.0
     settings = Settings(algorithm=algorithm, eta=eta, alpha=alpha,  # type: ignore[arg-type]
-                        max_iterations=MAX_ITERATIONS)
+                        max_iterations=MAX_ITERATIONS, centre_gain=centre_gain)
     best = float("inf")
     result = None
     for _ in range(max(1, repeats)):
@@ -94,7 +94,12 @@ def _run(args: argparse.Namespace) -> int:
     from fuzzy_avoid.cli import CliError
     from fuzzy_avoid.constants import J_CONVERGED
     from fuzzy_avoid.experiments.common import markdown_table, write_results
-    from fuzzy_avoid.supervised import ALPHA_BOUNDS, ETA_BOUNDS, MIN_GAP
+    from fuzzy_avoid.supervised import (
+        ALPHA_BOUNDS,
+        ETA_BOUNDS,
+        MIN_GAP,
+        PAPER_LITERAL_CENTRE_GAIN,
+    )
     from fuzzy_avoid.supervised_plots import plot_fig8
 
     if args.repeats < 1:
@@ -110,6 +115,15 @@ def _run(args: argparse.Namespace) -> int:
                 grid[a].append({k: r[k] for k in ("eta", "alpha", "iterations", "converged",
                                                   "ms")})
     spread = {a: _spread([r["iterations"] for r in grid[a]]) for a in ORDER}
+    # The literal reading of eqs. (6b, 7b) in SI units: the centre step weighted by rho.
+    kappa = PAPER_LITERAL_CENTRE_GAIN
+    literal = {a: run_pair(a, 0.2, 0.2, repeats=args.repeats, centre_gain=kappa)
+               for a in ORDER}
+    literal_spread = {
+        a: _spread([run_pair(a, eta, alpha, centre_gain=kappa)["iterations"]
+                    for eta in GRID for alpha in GRID])
+        for a in ORDER
+    }
     n = {a: reference[a]["iterations"] for a in ORDER}
     checks = {
         "gdrfpa_fewer_than_gdr_fewer_than_dr": n["gdrfpa"] < n["gdr"] < n["dr"],
@@ -132,6 +146,12 @@ def _run(args: argparse.Namespace) -> int:
         "grid": grid,
         "spread": spread,
         "checks": checks,
+        "paper_literal_centre_gain": {
+            "centre_gain": kappa,
+            "reference": {a: {k: literal[a][k] for k in ("iterations", "converged", "ms")}
+                          for a in ORDER},
+            "spread": literal_spread,
+        },
     }
     rows = [[a.upper(), n[a], PAPER[a]["iterations"], f"{reference[a]['ms']:.2f}",
              PAPER[a]["ms"], f"{reference[a]['ms_per_iteration']:.3f}",
@@ -159,6 +179,16 @@ def _run(args: argparse.Namespace) -> int:
            f"**{checks['gdrfpa_varies_less_than_gdr']}** ({spread['gdrfpa']['std']:.1f} vs "
            f"{spread['gdr']['std']:.1f})",
            f"- every run converged: **{checks['all_converged']}**", "",
+           "## Variant: eqs. (6b, 7b) read literally in SI units", "",
+           f"ρ applied to b_2j as well (J in rad, metres): in normalised terms the centre "
+           f"step is weighted by κ = ρ = {kappa:.3f} (`Settings.centre_gain`; our default "
+           "is κ = 1, one η for all normalised parameters).", "",
+           markdown_table(["algorithm", "iterations at η = α = 0.2", "paper",
+                           "grid min", "grid max", "grid std"],
+                          [[a.upper(), literal[a]["iterations"], PAPER[a]["iterations"],
+                            f"{literal_spread[a]['min']:.0f}",
+                            f"{literal_spread[a]['max']:.0f}",
+                            f"{literal_spread[a]['std']:.1f}"] for a in ORDER]), "",
            "Our descent runs in normalised parameters (x̄, b̄ in [0, 1], one η for both; see "
            "`fuzzy_avoid.supervised`), with the breakpoints kept ordered and overlapping by "
            f"{MIN_GAP} of the range.  The paper does not give its gradients, its "

@@ -89,6 +89,8 @@ def _run(args: argparse.Namespace) -> int:
     pairs = read_pairs(args.bags, time_step=args.time_step)
     for warning in pairs.warnings:
         print(f"train-sl: warning: {warning}", file=sys.stderr)
+    if not args.quiet:
+        print(f"train-sl: {pairs.summary()}", file=sys.stderr)
     if len(pairs) == 0:
         raise CliError(f"no training pairs in the bags: {pairs.summary()}")
     held = held_out_mask(len(pairs), args.holdout, seed=args.seed, groups=pairs.source)

@@ -1,0 +1,137 @@
+"""Closed-form planar geometry for the simulator: obstacle distances and swept discs.
+
+Points are complex numbers (x + iy): ``conj(a) * b`` holds the dot product of a and b in
+its real part and their cross product in its imaginary part, and a rotation is one
+multiplication, which keeps the number of numpy calls (what a single-robot step costs)
+low.  The sonar cone geometry itself is in :mod:`sim_node.sonar`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fuzzy_avoid.constants import L_MAX, ROBOT_RADIUS
+
+from .world import World
+
+Complex = NDArray[np.complex128]
+Floats = NDArray[np.float64]
+_ZERO = np.array(0.0)
+_ONE = np.array(1.0)
+
+
+@dataclass(frozen=True)
+class WorldGeometry:
+    """A world's obstacles in the complex form the kernels use (built once per world).
+
+    Segments: start ``a`` (M,), direction ``d = b - a`` (M,), ``dn = -conj(d) / |d|^2``
+    (so that ``Re(dn * (a - z))`` is the parameter of the point of the segment's line
+    nearest to z), ``dd = |d|^2``, and ``g3`` (3, M) = [a, d, conj(dn)] stacked for the
+    sonar code.  Circles: centre ``c`` (C,), radius ``r``, ``r2 = r^2``.
+    """
+
+    a: Complex
+    d: Complex
+    dn: Complex
+    dd: Floats
+    g3: Complex
+    c: Complex
+    r: Floats
+    r2: Floats
+    reach: Floats  # r + R_v + l_max: a circle centre farther than this is out of sonar range
+
+    @property
+    def n_segments(self) -> int:
+        return len(self.a)
+
+    @property
+    def n_circles(self) -> int:
+        return len(self.c)
+
+
+def world_geometry(world: World) -> WorldGeometry:
+    """The (cached) :class:`WorldGeometry` of ``world``."""
+    geo = world._cache.get("geometry")
+    if geo is None:
+        seg = world.segments
+        a = seg[:, 0] + 1j * seg[:, 1]
+        d = (seg[:, 2] - seg[:, 0]) + 1j * (seg[:, 3] - seg[:, 1])
+        dd = (d * d.conj()).real
+        circ = world.circles
+        dn = -d.conj() / dd
+        geo = WorldGeometry(
+            a=a, d=d, dn=dn, dd=dd, g3=np.stack([a, d, dn.conj()]),
+            c=circ[:, 0] + 1j * circ[:, 1], r=circ[:, 2].copy(), r2=circ[:, 2] ** 2,
+            reach=circ[:, 2] + (ROBOT_RADIUS + L_MAX),
+        )
+        world._cache["geometry"] = geo
+    return geo
+
+
+class CentreDistances(NamedTuple):
+    """Distances from robot centres z (N,) to every obstacle of a world.
+
+    ``seg`` (N, M): to each segment; ``tproj`` (N, M): the parameter t of the point of each
+    segment's line nearest to z (unclamped); ``circ`` (N, C): to each circle's *centre*.
+    """
+
+    seg: Floats
+    tproj: Floats
+    circ: Floats
+
+    def nearest(self, r: Floats) -> Floats:
+        """Distance (N,) from each centre to the nearest obstacle surface (r = radii)."""
+        seg = self.seg.min(axis=1, initial=np.inf)
+        if self.circ.shape[1]:
+            return np.minimum(seg, (self.circ - r).min(axis=1))
+        return seg
+
+
+def centre_distances_1(geo: WorldGeometry, z: complex) -> tuple[Floats, Floats, Floats]:
+    """:func:`centre_distances` of one point, as 1-D arrays (seg, tproj, circ)."""
+    w0 = geo.a - z
+    tproj = (geo.dn * w0).real
+    seg = np.abs(w0 + np.minimum(np.maximum(tproj, _ZERO), _ONE) * geo.d)
+    return seg, tproj, np.abs(geo.c - z)
+
+
+def centre_distances(geo: WorldGeometry, z: Complex) -> CentreDistances:
+    """:class:`CentreDistances` of points z (N,)."""
+    w0 = geo.a - z[:, None]
+    tproj = (geo.dn * w0).real
+    t = np.minimum(np.maximum(tproj, 0.0), 1.0)
+    seg = np.abs(w0 + t * geo.d)
+    return CentreDistances(seg, tproj, np.abs(geo.c - z[:, None]))
+
+
+def point_segment_distance(z: Complex, a: Complex, d: Complex) -> Floats:
+    """Distance from points z to segments a + t d, t in [0, 1] (broadcasting; d != 0)."""
+    w = z - a
+    t = np.clip((d.conj() * w).real / (d * d.conj()).real, 0.0, 1.0)
+    return np.abs(w - t * d)
+
+
+def segment_segment_distance(p: Complex, pd: Complex, a: Complex, d: Complex) -> Floats:
+    """Distance between segments p + s pd and a + t d (broadcasting; d != 0).
+
+    pd may be 0 (a point).  Zero where the segments cross.
+    """
+    moving = pd != 0
+    safe_pd = np.where(moving, pd, 1.0)
+    ends = np.minimum(point_segment_distance(p, a, d), point_segment_distance(p + pd, a, d))
+    back = np.minimum(point_segment_distance(a, p, safe_pd),
+                      point_segment_distance(a + d, p, safe_pd))
+    dist = np.where(moving, np.minimum(ends, back), ends)
+    # proper crossing: the end points of each lie on opposite sides of the other
+    o1 = (d.conj() * (p - a)).imag
+    o2 = (d.conj() * (p + pd - a)).imag
+    o3 = (pd.conj() * (a - p)).imag
+    o4 = (pd.conj() * (a + d - p)).imag
+    cross = moving & (o1 * o2 < 0) & (o3 * o4 < 0)
+    return np.where(cross, 0.0, dist)
+
+

@@ -1,0 +1,339 @@
+"""The 24-sonar ring: exact cone readings against a world, REP 117, Gaussian noise.
+
+Sonar k (1..24) sits on the robot's rim at R_v along its axis, which points at
+``fuzzy_avoid.sensing.SONAR_ANGLES[k-1]`` in ``base_link``; its cone is 15 deg wide.  A
+reading is the distance from the sensor to the nearest obstacle point inside the cone
+(walls, polygon edges, discs), in closed form -- no ray fan.
+
+Readings follow REP 117 (``sensor_msgs/Range``): ``+inf`` when nothing lies within
+l_max = 2.10 m, ``-inf`` when the nearest point is closer than l_min = 0.10 m, the
+distance otherwise.  Noise (Table VII): with ``noise = n > 0`` a reading d becomes
+d' = d + n d z, z ~ N(0, 1), drawn for every sonar of every scan from the given generator;
+the limits then apply to d' (a noisy echo can fall below l_min or beyond l_max).  Without
+an echo within l_max there is nothing to perturb: the reading stays ``+inf``.
+
+Cone geometry.  The cone of a sonar is the wedge of half-angle h = 7.5 deg around its
+axis u with apex at the sensor p.  With l = u e^{+ih}, r = u e^{-ih} its boundary rays, a
+point q is inside iff it is right of l and left of r (for h < 90 deg these two
+half-planes meet in the forward wedge only).
+
+* Segment a + t d, t in [0, 1]: both half-plane conditions are linear in t, so the part
+  inside the cone is an interval [lo, hi]; the distance to p is convex in t, so the
+  nearest point is the foot of the perpendicular clamped into [lo, hi].
+* Disc (c, rho): if the direction to c is inside the cone, the nearest point is on the
+  line to c, at |c - p| - rho.  Otherwise it lies on the boundary ray on c's side, at the
+  ray's first intersection with the circle, s = v.w - sqrt((v.w)^2 - |w|^2 + rho^2)
+  (w = c - p), when that exists in front of the sensor.
+
+All of it is evaluated in ``base_link`` (points as complex numbers x + iy), where the
+sonar-side quantities are constants; the cross and dot products of the sonar vectors with
+the obstacle vectors are what the single-robot path gets from one small matrix product.
+
+Speed.  A robot only sees obstacles within R_v + l_max of its centre, and a point inside
+sonar k's cone (apex on the rim) always lies inside the 15 deg *sector* of bearings
+``SONAR_ANGLES[k-1] +- 7.5 deg`` seen from the robot centre -- the 24 sectors tile the
+circle.  The batch path keeps the (robot, obstacle) pairs within range, then the sectors
+each obstacle spans, and evaluates the cone geometry only for those (robot, sonar,
+obstacle) triples.  The single-robot path evaluates 24 sonars x K obstacles densely
+(numpy-call overhead, not arithmetic, is its cost).  Both evaluate the same formulas; the
+single path's matrix product may round differently (BLAS), by ~1e-15 m.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fuzzy_avoid.constants import L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT, SONAR_FOV
+from fuzzy_avoid.sensing import SONAR_ANGLES
+
+from .geometry import (
+    CentreDistances,
+    Complex,
+    Floats,
+    WorldGeometry,
+    centre_distances,
+    world_geometry,
+)
+from .world import Pose, World
+
+#: Half the cone angle of one sonar (7.5 deg).
+HALF_FOV = SONAR_FOV / 2.0
+#: A robot sees only obstacles within this distance of its centre.
+SENSING_RADIUS = ROBOT_RADIUS + L_MAX
+_SECTOR = 2.0 * math.pi / SONAR_COUNT  # 15 deg
+_SECTOR_EPS = 1e-7  # widen sector spans a little: rounding must never drop a sonar
+_INF = np.array(np.inf)
+_NINF = np.array(-np.inf)
+_ZERO = np.array(0.0)
+_ONE = np.array(1.0)
+_LMIN = np.array(L_MIN)
+_LMAX = np.array(L_MAX)
+
+# --- sonar ring constants in base_link (complex x + iy); index 0 = sonar 1 ------------
+_U: Complex = np.exp(1j * SONAR_ANGLES)
+_P: Complex = ROBOT_RADIUS * _U  # sensor positions on the rim
+_L: Complex = _U * np.exp(1j * HALF_FOV)  # left boundary rays
+_R: Complex = _U * np.exp(-1j * HALF_FOV)  # right boundary rays
+
+
+def _cross_row(v: Complex) -> Floats:
+    """Rows [-v.y, v.x]: row . (X.re, X.im) = Im(conj(v) X) = cross(v, X)."""
+    return np.column_stack([-v.imag, v.real])
+
+
+def _dot_row(v: Complex) -> Floats:
+    """Rows [v.x, v.y]: row . (X.re, X.im) = Re(conj(v) X) = dot(v, X)."""
+    return np.column_stack([v.real, v.imag])
+
+
+#: Row groups of the sonar-side matrix (24 rows each):
+#: 0 cross with l, 1 cross with -r, 2 dot with l, 3 dot with r, 4 dot with P, 5 dot with 2P.
+_V: Floats = np.ascontiguousarray(np.vstack([
+    _cross_row(_L), _cross_row(-_R), _dot_row(_L), _dot_row(_R), _dot_row(_P),
+    _dot_row(2.0 * _P),
+]))
+_VX: Floats = _V[:, 0].reshape(6, SONAR_COUNT).copy()
+_VY: Floats = _V[:, 1].reshape(6, SONAR_COUNT).copy()
+#: cross(v, P) for v in (l, -r), and dot(v, P) for v in (l, r): (2, 24) each.
+_KP: Floats = np.stack([(_L.conj() * _P).imag, (-_R.conj() * _P).imag])
+_KD: Floats = np.stack([(_L.conj() * _P).real, (_R.conj() * _P).real])
+_KP_D = _KP[:, :, None]
+_KD_D = _KD.reshape(2 * SONAR_COUNT, 1)
+_KP_D48 = _KP.reshape(2 * SONAR_COUNT, 1)
+_P_D = _P[:, None]
+_RV2 = ROBOT_RADIUS**2
+#: The same sonar-side vectors for the ragged (batch) path, gathered per triple:
+#: conj(l), conj(-r), conj(P), P (segments) and conj(l), conj(-r), conj(l), conj(r),
+#: conj(2P) (circles).  Im(conj(v) X) = cross(v, X) and Re(conj(v) X) = dot(v, X) are the
+#: same products and sums as the rows of _V, so both paths compute the same numbers.
+_SEG_TAB: Complex = np.stack([_L.conj(), -_R.conj(), _P.conj(), _P])
+_CIRC_TAB: Complex = np.stack([_L.conj(), -_R.conj(), _L.conj(), _R.conj(), 2.0 * _P.conj()])
+
+
+def as_poses(poses: ArrayLike | Pose) -> tuple[Floats, bool]:
+    """Poses as a float array (N, 3), and whether a single pose (3,) was given."""
+    arr = np.asarray(poses, dtype=np.float64)
+    if arr.shape == (3,):
+        return arr[None, :], True
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"poses must have shape (3,) or (N, 3), got {arr.shape}")
+    return arr, False
+
+
+def sonar_ranges(world: World, poses: ArrayLike | Pose, noise: float = 0.0,
+                 rng: np.random.Generator | None = None) -> Floats:
+    """REP 117 readings (24,) for one pose (x, y, theta) or (N, 24) for poses (N, 3).
+
+    ``noise`` is n of sigma = n d (>= 0); ``rng`` draws it (a fresh unseeded generator when
+    None).  Poses overlapping an obstacle are allowed (readings then include -inf).
+    """
+    arr, single = as_poses(poses)
+    if not np.isfinite(arr).all():
+        raise ValueError("poses must be finite")
+    geo = world_geometry(world)
+    if single:
+        x, y, theta = (float(v) for v in arr[0])
+        seg, tproj, circ = centre_distances(geo, np.asarray([complex(x, y)]))
+        raw = dense_scan(geo, x, y, theta, seg[0], tproj[0], circ[0])
+    else:
+        raw = ragged_scan(geo, arr)
+    return apply_rep117(raw, noise, rng)
+
+
+def nearest_in_cones(world: World, poses: ArrayLike | Pose) -> Floats:
+    """Exact distance to the nearest obstacle point in each cone, (24,) or (N, 24).
+
+    +inf where nothing lies within l_max; no noise and no l_min limit (negative when a
+    sensor is inside a disc).
+    """
+    arr, single = as_poses(poses)
+    geo = world_geometry(world)
+    if single:
+        x, y, theta = (float(v) for v in arr[0])
+        seg, tproj, circ = centre_distances(geo, np.asarray([complex(x, y)]))
+        raw = dense_scan(geo, x, y, theta, seg[0], tproj[0], circ[0])
+    else:
+        raw = ragged_scan(geo, arr)
+    return np.where(raw > _LMAX, _INF, raw)
+
+
+def apply_rep117(raw: Floats, noise: float = 0.0,
+                 rng: np.random.Generator | None = None) -> Floats:
+    """From true distances (..., 24) to REP 117 readings, with noise sigma = noise * d."""
+    d = raw
+    if noise:
+        if noise < 0 or not math.isfinite(noise):
+            raise ValueError(f"noise must be a finite number >= 0, got {noise!r}")
+        gen = rng if rng is not None else np.random.default_rng()
+        z = gen.standard_normal(raw.shape)
+        with np.errstate(invalid="ignore"):
+            d = np.where(raw <= _LMAX, raw * (1.0 + noise * z), _INF)
+    d = np.where(d < _LMIN, _NINF, d)
+    return np.where(d > _LMAX, _INF, d)
+
+
+# --------------------------------------------------------------------------- kernels
+
+
+def _segment_kernel(c: Floats, b: Floats, tf: Floats, w: Complex, d: Complex) -> Floats:
+    """Distance from the sensor to the nearest point of segment a + t d in its cone.
+
+    ``c``, ``b`` (2, ...): the two cone conditions as t * b <= c (from the left ray l
+    and from -r); ``tf`` the unclamped foot parameter; ``w = a - p``; all in one frame.
+    +inf where the segment misses the cone.
+    """
+    ratio = c / b  # b == 0 (parallel): +-inf or nan, read correctly below
+    upper = b >= _ZERO
+    hi = np.where(upper, ratio, _INF)
+    lo = np.where(upper, _NINF, ratio)
+    hi = np.minimum(np.minimum(hi[0], hi[1]), _ONE)
+    lo = np.maximum(np.maximum(lo[0], lo[1]), _ZERO)
+    t = np.minimum(np.maximum(tf, lo), hi)
+    dist = np.abs(w + t * d)
+    return np.where(lo <= hi, dist, _INF)
+
+
+def _circle_kernel(zi: Floats, zr: Floats, w2: Floats, r: Floats, r2: Floats) -> Floats:
+    """Distance from the sensor to the nearest point of a disc in its cone.
+
+    ``zi`` (2, ...): cross(l, w), cross(-r, w); ``zr`` (2, ...): dot(l, w), dot(r, w);
+    ``w2 = |w|^2`` with w = c - p.  Negative when the sensor is inside the disc, +inf
+    where the disc misses the cone.
+    """
+    left = zi[0] > _ZERO  # left of l (or behind): only l can reach the disc
+    in_cone = (zi[1] <= _ZERO) > left  # right of l and left of r
+    proj = np.where(left, zr[0], zr[1])
+    s = proj - np.sqrt(proj * proj + (r2 - w2))  # nan where the ray misses the circle
+    dist = np.sqrt(w2) - r
+    hit = np.where(s >= _ZERO, s, _INF)
+    return np.where(in_cone | (dist <= _ZERO), dist, hit)
+
+
+def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, seg: Floats,
+               tproj: Floats, circ: Floats) -> Floats:
+    """Nearest distances (24,) for one robot (values beyond l_max are not yet +inf).
+
+    ``seg``, ``tproj``, ``circ`` are the robot centre's :class:`CentreDistances` rows
+    (1-D); only obstacles within :data:`SENSING_RADIUS` take part.
+    """
+    z = complex(x, y)
+    rot = complex(math.cos(theta), -math.sin(theta))  # world -> base_link
+    si = (seg <= SENSING_RADIUS).nonzero()[0]
+    ci = (circ <= geo.reach).nonzero()[0]
+    k, kc = len(si), len(ci)
+    if k + kc == 0:
+        return np.full(SONAR_COUNT, np.inf)
+    y3 = geo.g3[:, si]
+    y3[0] -= z
+    cols = np.concatenate((y3.ravel(), geo.c[ci] - z))
+    cols *= rot  # base_link: [a - z, d, conj(dn)] per segment, then c - z per circle
+    mat = _V @ np.ascontiguousarray(cols.view(np.float64).reshape(-1, 2).T)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if k:
+            c = _KP_D - mat[:48, :k].reshape(2, SONAR_COUNT, k)
+            b = mat[:48, k:2 * k].reshape(2, SONAR_COUNT, k)
+            tf = tproj[si] - mat[96:120, 2 * k:3 * k]
+            best = _segment_kernel(c, b, tf, cols[:k] - _P_D, cols[k:2 * k]).min(1)
+        if kc:
+            m = mat[:, 3 * k:]
+            zi = (m[:48] - _KP_D48).reshape(2, SONAR_COUNT, kc)
+            zr = (m[48:96] - _KD_D).reshape(2, SONAR_COUNT, kc)
+            cz = circ[ci]
+            w2 = (cz * cz + _RV2) - m[120:144]
+            near = _circle_kernel(zi, zr, w2, geo.r[ci], geo.r2[ci]).min(1)
+            best = np.minimum(best, near) if k else near
+    return best
+
+
+def _sector_range(lo: Floats, hi: Floats) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """First sonar index and count of sonars whose sectors meet bearings [lo, hi] (rad).
+
+    Sonar j (0-based) covers bearings (7 - j) * 15 deg +- 7.5 deg, so bearing b lies in
+    sector round(7 - b / 15 deg); spans are widened by a tiny margin (never too narrow).
+    """
+    first = np.floor(7.5 - hi / _SECTOR - _SECTOR_EPS).astype(np.intp)
+    last = np.floor(7.5 - lo / _SECTOR + _SECTOR_EPS).astype(np.intp)
+    return first, np.minimum(last - first + 1, SONAR_COUNT)
+
+
+def _expand(first: NDArray[np.intp], count: NDArray[np.intp]
+            ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """For pairs with sonar spans (first, count): (pair index, sonar index) per triple."""
+    pair = np.repeat(np.arange(len(count)), count)
+    starts = np.cumsum(count) - count
+    offset = np.arange(len(pair)) - np.repeat(starts, count)
+    sonar = (first[pair] + offset) % SONAR_COUNT
+    return pair, sonar
+
+
+def ragged_scan(geo: WorldGeometry, poses: Floats,
+                dists: CentreDistances | None = None) -> Floats:
+    """Nearest distances (N, 24) for N robots (values beyond l_max are not yet +inf).
+
+    ``dists`` are the robots' centre distances when already known.
+    """
+    n = len(poses)
+    z = poses[:, 0] + 1j * poses[:, 1]
+    rot = np.cos(poses[:, 2]) - 1j * np.sin(poses[:, 2])
+    if dists is None:
+        dists = centre_distances(geo, z)
+    best = np.full(n * SONAR_COUNT, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ri, si = (dists.seg <= SENSING_RADIUS).nonzero()
+        if len(ri):
+            rr = rot[ri]
+            w = (geo.a[si] - z[ri]) * rr
+            d = geo.d[si] * rr
+            yn = geo.g3[2, si] * rr
+            # bearings (base_link) of the part of the segment within the sensing radius
+            tp = dists.tproj[ri, si]
+            foot = np.abs(w + tp * d)
+            half = np.sqrt(np.maximum(SENSING_RADIUS**2 - foot * foot, 0.0) / geo.dd[si])
+            b1 = np.angle(w + np.maximum(tp - half, 0.0) * d)
+            b2 = np.angle(w + np.minimum(tp + half, 1.0) * d)
+            span = (b2 - b1 + math.pi) % (2.0 * math.pi) - math.pi
+            lo = b1 + np.minimum(span, 0.0)
+            first, count = _sector_range(lo, lo + np.abs(span))
+            touching = dists.seg[ri, si] < ROBOT_RADIUS  # robot on the segment: all sonars
+            first = np.where(touching, 0, first)
+            count = np.where(touching, SONAR_COUNT, count)
+            pair, j = _expand(first, count)
+            sv = _SEG_TAB[:, j]
+            wp, dp, ynp = np.stack([w, d, yn])[:, pair]
+            c = _KP[:, j] - (sv[:2] * wp).imag
+            b = (sv[:2] * dp).imag
+            tf = tp[pair] - (sv[2] * ynp).real
+            dist = _segment_kernel(c, b, tf, wp - sv[3], dp)
+            np.minimum.at(best, ri[pair] * SONAR_COUNT + j, dist)
+        ri, ci = (dists.circ <= geo.reach).nonzero()
+        if len(ri):
+            w = (geo.c[ci] - z[ri]) * rot[ri]
+            cz = dists.circ[ri, ci]
+            half = np.arcsin(np.minimum(geo.r[ci] / cz, 1.0))
+            bearing = np.angle(w)
+            first, count = _sector_range(bearing - half, bearing + half)
+            inside = cz <= geo.r[ci]
+            first = np.where(inside, 0, first)
+            count = np.where(inside, SONAR_COUNT, count)
+            pair, j = _expand(first, count)
+            wp, cp, czp = w[pair], ci[pair], cz[pair]
+            prod = _CIRC_TAB[:, j] * wp
+            zi = prod[:2].imag - _KP[:, j]
+            zr = prod[2:4].real - _KD[:, j]
+            w2 = (czp * czp + _RV2) - prod[4].real
+            dist = _circle_kernel(zi, zr, w2, geo.r[cp], geo.r2[cp])
+            np.minimum.at(best, ri[pair] * SONAR_COUNT + j, dist)
+    return best.reshape(n, SONAR_COUNT)
+
+
+def sensor_poses(pose: Pose | Sequence[float]) -> Floats:
+    """World-frame position and axis bearing of every sonar (24, 3): x, y, bearing."""
+    x, y, theta = (float(v) for v in pose)
+    bearing = theta + SONAR_ANGLES
+    return np.column_stack([
+        x + ROBOT_RADIUS * np.cos(bearing), y + ROBOT_RADIUS * np.sin(bearing), bearing,
+    ])

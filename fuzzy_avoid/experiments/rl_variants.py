@@ -24,11 +24,16 @@ from pathlib import Path
 ELIGIBILITIES = ("printed", "perturbation")
 PSIS = (0.5, 1.0, 2.0)
 REPLAY_STEPS = 2000
+#: Budgets for `fuzzy-avoid report` (small: a few minutes; tiny: the demo's).
+REPORT_ARGS = {
+    "small": ["--runs", "2", "--steps", "6000", "--replay-steps", "1000"],
+    "tiny": ["--runs", "1", "--steps", "1500", "--world", "corridor", "--replay-steps", "300"],
+}
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
-        "rl-variants",
+        "rl-variants", aliases=["rl_variants"],
         help="eq. 16 printed vs perturbation form, and the effect of psi (eq. 18)",
         description="Learn with each eq. (16) form and psi in {0.5, 1, 2}; compare learning "
         "and the learned behaviour; writes DIR/rl_variants.md and .json.",

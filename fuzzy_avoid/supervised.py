@@ -14,24 +14,28 @@ demonstrations carry no speed target):
     x̄ = (x - x_min) / (x_max - x_min),  d̄ likewise,
     b̄ = (b - y_min) / (y_max - y_min),  ȳ likewise,
 
-and the descent is x̄ ← x̄ - η ∂J/∂x̄, b̄ ← b̄ - η ∂J/∂b̄ (plus α Δ(k-1) for the GDR).
-The fuzzy system is invariant under this change of variables (eq. 2 uses only ratios of
-distances, eq. 3 is an affine combination of the centres), so the trajectory of (x̄, b̄)
-does not depend on the unit of length or of angle: a run in metres and the same run in
-centimetres take identical normalised steps (tested).  In physical units the step is
+and the descent is x̄ ← x̄ - η ∂J/∂x̄, b̄ ← b̄ - κ η ∂J/∂b̄ (plus α Δ(k-1) for the GDR),
+κ a fixed weight of the centre step (below).  The fuzzy system is invariant under this
+change of variables (eq. 2 uses only ratios of distances, eq. 3 is an affine combination
+of the centres), so the trajectory of (x̄, b̄) does not depend on the unit of length or of
+angle: a run in metres and the same run in centimetres take identical normalised steps
+(tested).  In physical units the step is
 
     Δx_ri = -η (x_max - x_min)² ∂J/∂x_ri = -η ρ ∂J'/∂x_ri,
-    Δb_2j = -η (y_max - y_min)² ∂J/∂b_2j = -η ∂J'/∂b_2j,   i.e. ρ_b = 1,
+    Δb_2j = -κ η (y_max - y_min)² ∂J/∂b_2j = -κ η ∂J'/∂b_2j,
     ρ = (x_max - x_min)² / (y_max - y_min)²,
 
-with J' = ½ (y2 - y2d)² the squared error in physical output units.  So the paper's ρ is
-exactly the denormalisation of the breakpoint step (6a, 7a) when J is written in output
-units; the centres live in output units already and take ρ = 1.  Applying the paper's ρ
-to b_2j as well, as eq. (6b) reads literally, multiplies the centre step by ρ, whose value
-depends on the units (3.29 in m and rad, 32 900 in cm and rad): not unit-invariant.  The
-option ``Settings.centre_gain`` = κ weights the normalised centre step by a fixed κ, so
-κ = 3.29 (:data:`PAPER_LITERAL_CENTRE_GAIN`) reproduces the literal reading in SI units
-while staying unit-invariant; the default is κ = 1.
+with J' = ½ (y2 - y2d)² the squared error in physical output units (rad²).  So the
+paper's ρ is exactly the denormalisation of the breakpoint step (6a, 7a) when J is
+written in output units.  Eqs. (6b, 7b) print ρ on the centre step too; read literally
+in the project's SI units (m, rad: ρ = 3.29) that is κ = 3.29, and this is our default
+(``Settings.centre_gain`` = :data:`PAPER_LITERAL_CENTRE_GAIN`).  κ is a constant of the
+method, not recomputed from the units, so the descent stays unit-invariant (a literal ρ
+in the paper's centimetres would be 32 900 and diverge).  κ = 1, one η for every
+normalised parameter, is the other natural choice; `fuzzy-avoid experiment fig8`
+measures both (κ = 3.29: 48 / 66 / 84 iterations for GDRFPA / GDR / DR on the Fig. 8
+pair, κ = 1: 63 / 240 / 301; the paper: 13 / 27 / 53), and on four demonstration data
+sets κ = 3.29 gave the lower held-out steering error each time.
 
 **Constraints (projection).**  After every update the breakpoints of each input are put
 back into the feasible set
@@ -153,12 +157,9 @@ class Settings:
     ``j_converged``: the per-pair stopping rule (§V-A: 20 and 1.389e-6).
     ``carry_rates``: GDRFPA's adapted η, α carry over to the next pair (default) or start
     again from ``eta``, ``alpha`` at every pair.  ``centre_gain`` κ multiplies the step of
-    the normalised centres b̄: 1 (default) is the plain normalised descent, one η for all
-    parameters; κ = :data:`PAPER_LITERAL_CENTRE_GAIN` is eqs. (6b, 7b) read literally in SI
-    units, ρ applied to b_2j too with J in radians, which in normalised terms weights the
-    centre step by (x_max - x_min)² / (y_max - y_min)² = 3.29 (a fixed number here, so
-    still unit-invariant; in the paper's centimetres the literal reading would weight it by
-    32 900 and diverge).  Both are measured in `fuzzy-avoid experiment fig8`.
+    the normalised centres b̄ (see the module docstring): the default
+    :data:`PAPER_LITERAL_CENTRE_GAIN` = 3.29 is eqs. (6b, 7b) read literally in SI units;
+    1 is the plain normalised descent with one η for all parameters.
     """
 
     algorithm: Algorithm = "gdrfpa"
@@ -168,7 +169,7 @@ class Settings:
     j_converged: float = J_CONVERGED
     controller: AdaptationController = field(default_factory=AdaptationController)
     carry_rates: bool = True
-    centre_gain: float = 1.0
+    centre_gain: float = PAPER_LITERAL_CENTRE_GAIN
 
     def __post_init__(self) -> None:
         if self.algorithm not in ALGORITHMS:

@@ -35,8 +35,9 @@ def test_fig8_writes_json_markdown_png(tmp_path: Path) -> None:
     assert "75.11" in md and "Produced by" in md
     assert (tmp_path / "fig8.png").read_bytes()[:4] == b"\x89PNG"
     assert data["provenance"]["parameters"] == {"repeats": 1}
-    lit = data["paper_literal_centre_gain"]
-    assert lit["centre_gain"] == pytest.approx((2.2 - 0.3) ** 2 / (math.pi / 3) ** 2)
-    assert lit["reference"]["gdrfpa"]["iterations"] == run_pair(
-        "gdrfpa", 0.2, 0.2, centre_gain=lit["centre_gain"])["iterations"]
-    assert "read literally in SI units" in md
+    assert data["descent"]["centre_gain"] == pytest.approx((2.2 - 0.3) ** 2 / (math.pi / 3) ** 2)
+    var = data["variant"]
+    assert var["centre_gain"] == 1.0
+    assert var["reference"]["gdrfpa"]["iterations"] == run_pair(
+        "gdrfpa", 0.2, 0.2, centre_gain=1.0)["iterations"]
+    assert "Variant: κ = 1" in md

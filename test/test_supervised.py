@@ -51,7 +51,7 @@ def _random_pairs(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize(("algorithm", "kappa"),
-                         [("dr", 1.0), ("gdr", 1.0), ("gdrfpa", 1.0), ("gdrfpa", 3.29)])
+                         [("dr", 3.29), ("gdr", 3.29), ("gdrfpa", 3.29), ("gdrfpa", 1.0)])
 def test_metres_and_centimetres_follow_the_same_normalised_trajectory(
     algorithm: str, kappa: float
 ) -> None:
@@ -83,7 +83,8 @@ def test_physical_step_is_rho_for_breakpoints_and_one_for_centres() -> None:
     """One DR step, in physical units: Δx = -η ρ ∂J'/∂x, Δb = -η ∂J'/∂b (J' in rad²)."""
     rb = paper_initial()
     eta = 0.2
-    learner = Learner(rb.breakpoints, rb.steer, settings=Settings(algorithm="dr", eta=eta))
+    learner = Learner(rb.breakpoints, rb.steer,
+                      settings=Settings(algorithm="dr", eta=eta, centre_gain=1.0))
     learner.train_pair(D1, Y2D1, max_iterations=1)
     x0 = np.array(rb.breakpoints)
     b0 = np.array(rb.centres)
@@ -115,10 +116,9 @@ def test_physical_step_is_rho_for_breakpoints_and_one_for_centres() -> None:
     np.testing.assert_allclose(learner.xn, project_breakpoints(stepped), rtol=0, atol=1e-9)
     np.testing.assert_allclose(learner.steer - rb.steer, -eta * dj_db, rtol=1e-5, atol=1e-10)
     assert np.abs(dj_dx).max() > 1e-3  # the step really moved something
-    # With the paper's literal reading (ρ on b_2j too, in SI units) the centre step is ρ x.
-    literal = Learner(rb.breakpoints, rb.steer,
-                      settings=Settings(algorithm="dr", eta=eta,
-                                        centre_gain=PAPER_LITERAL_CENTRE_GAIN))
+    # The default, the paper's literal reading (ρ on b_2j too, in SI units): ρ times that.
+    assert Settings().centre_gain == PAPER_LITERAL_CENTRE_GAIN == pytest.approx(rho)
+    literal = Learner(rb.breakpoints, rb.steer, settings=Settings(algorithm="dr", eta=eta))
     literal.train_pair(D1, Y2D1, max_iterations=1)
     np.testing.assert_allclose(literal.steer - rb.steer, -eta * rho * dj_db, rtol=1e-5,
                                atol=1e-10)

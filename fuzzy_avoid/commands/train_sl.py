@@ -31,9 +31,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="(initial) momentum, unused by dr (default 0.2)")
     p.add_argument("--iterations", type=int, default=20, metavar="N",
                    help="at most N iterations per pair (default 20, the paper's)")
-    p.add_argument("--centre-gain", type=float, default=1.0, metavar="K",
+    p.add_argument("--centre-gain", type=float, default=None, metavar="K",
                    help="weight of the steering-centre step in the normalised descent "
-                   "(default 1; 3.29 = the paper's eq. 6b/7b read literally in SI units)")
+                   "(default 3.29: eqs. 6b/7b read literally in SI units; 1: one eta for "
+                   "all normalised parameters)")
     p.add_argument("--max-samples", type=int, default=None, metavar="N",
                    help="train on the first N training pairs only")
     p.add_argument("--holdout", type=float, default=0.0, metavar="FRACTION",
@@ -80,8 +81,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.output.suffix.lower() != ".json":
         raise CliError(f"{args.output}: the rule base is written as JSON: give OUT.json", 2)
     try:
+        gain = {} if args.centre_gain is None else {"centre_gain": args.centre_gain}
         settings = Settings(algorithm=args.algorithm, eta=args.eta, alpha=args.alpha,
-                            max_iterations=args.iterations, centre_gain=args.centre_gain)
+                            max_iterations=args.iterations, **gain)
     except ValueError as exc:
         raise CliError(str(exc), 2) from None
     init = load_rulebase(args.init)  # RuleBaseFileError names the file: before reading bags
@@ -109,7 +111,7 @@ def _run(args: argparse.Namespace) -> int:
     params = {
         "algorithm": args.algorithm, "eta": args.eta, "alpha": args.alpha,
         "max_iterations": args.iterations, "j_converged": settings.j_converged,
-        "centre_gain": args.centre_gain,
+        "centre_gain": settings.centre_gain,
         "controller": {"e": settings.controller.e, "eta_span": settings.controller.eta_span,
                        "alpha_span": settings.controller.alpha_span},
         "time_step": args.time_step, "holdout": args.holdout, "seed": args.seed,

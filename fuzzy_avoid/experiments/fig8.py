@@ -25,6 +25,8 @@ PAPER = {
 }
 ORDER = ("gdrfpa", "gdr", "dr")
 MAX_ITERATIONS = 20000
+#: The variant measured beside the default centre-step weight.
+VARIANT_CENTRE_GAIN = 1.0
 REPORT_ARGS = {"tiny": ["--repeats", "1"], "small": ["--repeats", "3"]}
 
 
@@ -45,8 +47,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
-             rates: bool = False, centre_gain: float = 1.0) -> dict[str, Any]:
+             rates: bool = False, centre_gain: float | None = None) -> dict[str, Any]:
     """One descent on the Fig. 8 pair: iterations, convergence, best time, J curve."""
+    import dataclasses
     import time
 
     import numpy as np
@@ -57,7 +60,9 @@ def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
     rb = paper_initial()
     d = np.array(D1_CM) / 100.0
     settings = Settings(algorithm=algorithm, eta=eta, alpha=alpha,  # type: ignore[arg-type]
-                        max_iterations=MAX_ITERATIONS, centre_gain=centre_gain)
+                        max_iterations=MAX_ITERATIONS)
+    if centre_gain is not None:
+        settings = dataclasses.replace(settings, centre_gain=centre_gain)
     best = float("inf")
     result = None
     for _ in range(max(1, repeats)):
@@ -100,6 +105,8 @@ def _run(args: argparse.Namespace) -> int:
         MIN_GAP,
         PAPER_LITERAL_CENTRE_GAIN,
     )
+
+    default_gain = PAPER_LITERAL_CENTRE_GAIN
     from fuzzy_avoid.supervised_plots import plot_fig8
 
     if args.repeats < 1:
@@ -115,11 +122,11 @@ def _run(args: argparse.Namespace) -> int:
                 grid[a].append({k: r[k] for k in ("eta", "alpha", "iterations", "converged",
                                                   "ms")})
     spread = {a: _spread([r["iterations"] for r in grid[a]]) for a in ORDER}
-    # The literal reading of eqs. (6b, 7b) in SI units: the centre step weighted by rho.
-    kappa = PAPER_LITERAL_CENTRE_GAIN
-    literal = {a: run_pair(a, 0.2, 0.2, repeats=args.repeats, centre_gain=kappa)
+    # The other choice of the centre-step weight: kappa = 1, one eta for all parameters.
+    kappa = VARIANT_CENTRE_GAIN
+    variant_runs = {a: run_pair(a, 0.2, 0.2, repeats=args.repeats, centre_gain=kappa)
                for a in ORDER}
-    literal_spread = {
+    variant_spread = {
         a: _spread([run_pair(a, eta, alpha, centre_gain=kappa)["iterations"]
                     for eta in GRID for alpha in GRID])
         for a in ORDER
@@ -137,7 +144,8 @@ def _run(args: argparse.Namespace) -> int:
         "initial": "paper_initial(): Table II breakpoints, b_2j evenly over [-0.5236, 0.5236] "
         "rad in rule order, b_1j = 0.15 m/s",
         "criterion_j": J_CONVERGED,
-        "descent": {"normalised": True, "min_gap": MIN_GAP, "eta_bounds": ETA_BOUNDS,
+        "descent": {"normalised": True, "centre_gain": default_gain, "min_gap": MIN_GAP,
+                    "eta_bounds": ETA_BOUNDS,
                     "alpha_bounds": ALPHA_BOUNDS,
                     "controller": {"e": ctl.e, "eta_span": ctl.eta_span,
                                    "alpha_span": ctl.alpha_span}},
@@ -146,11 +154,11 @@ def _run(args: argparse.Namespace) -> int:
         "grid": grid,
         "spread": spread,
         "checks": checks,
-        "paper_literal_centre_gain": {
+        "variant": {
             "centre_gain": kappa,
-            "reference": {a: {k: literal[a][k] for k in ("iterations", "converged", "ms")}
+            "reference": {a: {k: variant_runs[a][k] for k in ("iterations", "converged", "ms")}
                           for a in ORDER},
-            "spread": literal_spread,
+            "spread": variant_spread,
         },
     }
     rows = [[a.upper(), n[a], PAPER[a]["iterations"], f"{reference[a]['ms']:.2f}",
@@ -179,17 +187,17 @@ def _run(args: argparse.Namespace) -> int:
            f"**{checks['gdrfpa_varies_less_than_gdr']}** ({spread['gdrfpa']['std']:.1f} vs "
            f"{spread['gdr']['std']:.1f})",
            f"- every run converged: **{checks['all_converged']}**", "",
-           "## Variant: eqs. (6b, 7b) read literally in SI units", "",
-           f"ρ applied to b_2j as well (J in rad, metres): in normalised terms the centre "
-           f"step is weighted by κ = ρ = {kappa:.3f} (`Settings.centre_gain`; our default "
-           "is κ = 1, one η for all normalised parameters).", "",
+           "## Variant: κ = 1 (one η for every normalised parameter)", "",
+           f"Our default weights the normalised centre step by κ = {default_gain:.3f}, eqs. "
+           "(6b, 7b) read literally in SI units (ρ on b_2j too, J in rad); the variant uses "
+           f"κ = {kappa:g} (`Settings.centre_gain`).", "",
            markdown_table(["algorithm", "iterations at η = α = 0.2", "paper",
                            "grid min", "grid max", "grid std"],
-                          [[a.upper(), literal[a]["iterations"], PAPER[a]["iterations"],
-                            f"{literal_spread[a]['min']:.0f}",
-                            f"{literal_spread[a]['max']:.0f}",
-                            f"{literal_spread[a]['std']:.1f}"] for a in ORDER]), "",
-           "Our descent runs in normalised parameters (x̄, b̄ in [0, 1], one η for both; see "
+                          [[a.upper(), variant_runs[a]["iterations"], PAPER[a]["iterations"],
+                            f"{variant_spread[a]['min']:.0f}",
+                            f"{variant_spread[a]['max']:.0f}",
+                            f"{variant_spread[a]['std']:.1f}"] for a in ORDER]), "",
+           "Our descent runs in normalised parameters (x̄, b̄ in [0, 1]; see "
            "`fuzzy_avoid.supervised`), with the breakpoints kept ordered and overlapping by "
            f"{MIN_GAP} of the range.  The paper does not give its gradients, its "
            "normalisation of b_2j, nor how the initial b_2j map to rules, so iteration "

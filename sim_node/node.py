@@ -1,17 +1,484 @@
-"""`ros2 run fuzzy_avoid sim_node`: the simulator as a ROS node (not built yet)."""
+"""`ros2 run fuzzy_avoid sim_node`: the simulator as a ROS node (a thin shell over sim.py).
+
+Topics, frames and conventions are those of :mod:`fuzzy_avoid.interfaces`:
+
+* every step publishes one *scan*: ``clock`` (lockstep only), ``odom``, ``bumper`` and the 24
+  ``sonar/sNN`` Range messages, all with the same stamp; ``bumper`` is ``-inf`` when the
+  step that led to the scan collided (the scan then shows the pose after the collision
+  policy acted), ``+inf`` otherwise;
+* ``world_markers`` (frame ``map``) for RViz and the teleop screen, at most 10 Hz of wall
+  clock and only when something changed;
+* ``cmd_vel`` in (linear.x = v, angular.z = y2 / ΔT), ``initialpose`` in (moves the robot),
+  service ``reset`` (back to the start pose).
+
+Modes:
+
+* **real time** (``lockstep:=false``): a wall-clock timer steps the robot every ΔT with the
+  latest command, stamped with the node's clock; without a command for ``cmd_timeout``
+  seconds the robot stops (warning) until the next command.
+* **lockstep** (``lockstep:=true``): stamps are sim time (``clock`` is published; sim time
+  starts at ΔT, as ROS reads time 0 as "unset").  The node publishes a scan and waits; the
+  next ``cmd_vel`` steps the robot once by ΔT and the next scan goes out.  While waiting it
+  re-publishes the current scan (same stamp) every ``lockstep_timeout`` seconds, so a
+  controller that starts late, or whose command was lost, gets it again.  A controller
+  must answer each stamp at most once: every ``cmd_vel`` received is one step.
+
+A ``reset`` or an ``initialpose`` moves the robot without motion; in lockstep it counts as a
+step of sim time (a new stamp), so a controller sees a new scan to answer.
+
+Bad commands: NaN/inf in ``cmd_vel`` is ignored with a warning and the robot stops (in
+lockstep the step is taken with zero speed and steering); commands beyond |v| <= 0.5 m/s or
+|y2| <= 30 deg are clamped (warning, throttled).  Collisions are reported on ``bumper`` and
+counted in the log.  A bad world or parameter ends the node at start-up with one line and
+exit code 1.
+
+Hot path (lockstep training runs hundreds of steps per second): the 26 messages of a scan
+are built once and only their stamps and values change; markers are throttled.
+"""
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
-from fuzzy_avoid.node_support import NodeSpec, not_built_yet
+from fuzzy_avoid.constants import L_MAX, L_MIN, SONAR_FOV, TIME_STEP
+from fuzzy_avoid.interfaces import (
+    BASE_FRAME,
+    BUMPER,
+    CLOCK,
+    CMD_VEL,
+    INITIAL_POSE,
+    MAP_FRAME,
+    ODOM,
+    ODOM_FRAME,
+    RESET_SERVICE,
+    SONAR_FRAMES,
+    SONAR_TOPICS,
+    WORLD_MARKERS,
+)
+from fuzzy_avoid.node_support import (
+    NodeSpec,
+    Param,
+    ParameterError,
+    StartupError,
+    declare_parameters,
+    run,
+)
+
+from .sim import COLLISION_POLICIES, MAX_SPEED, MAX_STEER
+
+if TYPE_CHECKING:
+    from rclpy.context import Context
+
+    from .sim import Simulator
+    from .world import Pose, World
+
+#: Shortest wall-clock interval between two world_markers messages (s): <= 10 Hz.
+MARKER_PERIOD = 0.1
+#: Seconds between two repeats of the same warning.
+WARN_PERIOD = 5.0
+#: Height of obstacle and robot markers (m).
+MARKER_HEIGHT = 0.3
+
+
+def _finite_positive(value: float) -> str | None:
+    return None if math.isfinite(value) and value > 0 else "must be a finite number > 0"
+
+
+def _finite_non_negative(value: float) -> str | None:
+    return None if math.isfinite(value) and value >= 0 else "must be a finite number >= 0"
+
+
+def _not_empty(value: str) -> str | None:
+    return None if value.strip() else "must name a shipped world or a .yaml file"
+
+
+def _seed(value: int) -> str | None:
+    return None if value >= -1 else "must be >= 0, or -1 for an unseeded generator"
+
 
 SPEC = NodeSpec(
     executable="sim_node",
     node_name="sim_node",
-    summary="2-D simulator of the paper's 24-sonar robot (sonar/sNN, odom, clock; cmd_vel in)",
+    summary="2-D simulator of the paper's 24-sonar robot (sonar/sNN, odom, bumper; cmd_vel in)",
+    description="""
+        Simulates the robot of Ye, Yung & Wang (2003): a disc of radius 0.20 m with a ring
+        of 24 sonars (15 deg cones, 0.10-2.10 m, exact geometry, REP 117), kinematics
+        eq. (19), collisions with a policy (stop, backtrack four steps and reverse as in the
+        paper's training, or reset to the start). Real time: steps every time_step on the
+        wall clock with the latest cmd_vel (zero after cmd_timeout). Lockstep: publishes a
+        scan, waits for the next cmd_vel, steps, publishes clock and the next scan (faster
+        than real time for training); the waiting scan is re-published every
+        lockstep_timeout. Worlds: `fuzzy-avoid world list`, format in docs/worlds.md.
+    """,
+    params=(
+        Param("world", "rooms", "Shipped world name or path to a world .yaml file.",
+              check=_not_empty),
+        Param("time_step", TIME_STEP, "Step dT (s) of eq. (19); angular.z * dT = steering.",
+              check=_finite_positive),
+        Param("lockstep", False,
+              "true: step once per cmd_vel, sim-time stamps and clock; false: real time."),
+        Param("noise", 0.0, "Sonar noise n: Gaussian with sigma = n * distance (Table VII).",
+              check=_finite_non_negative),
+        Param("seed", -1, "Seed of the noise generator (-1: unseeded).", check=_seed),
+        Param("start", "",
+              "Start pose: a start name of the world, 'x,y,theta' (m, m, rad), or '' for "
+              "the world's first start."),
+        Param("collision_policy", "stop", "What a collision does.", choices=COLLISION_POLICIES),
+        Param("cmd_timeout", 1.0,
+              "Real time: stop the robot after this many seconds without cmd_vel.",
+              check=_finite_positive),
+        Param("lockstep_timeout", 1.0,
+              "Lockstep: re-publish the waiting scan (same stamp) every this many seconds.",
+              check=_finite_positive),
+        Param("markers", True, "Publish world_markers (<= 10 Hz)."),
+    ),
+    interfaces=(
+        "pub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (reliable, depth 24)",
+        "pub  odom                    nav_msgs/msg/Odometry (frame odom, child base_link)",
+        "pub  bumper                  sensor_msgs/msg/Range (-inf: the step collided)",
+        "pub  clock                   rosgraph_msgs/msg/Clock (lockstep only)",
+        "pub  world_markers           visualization_msgs/msg/MarkerArray (frame map)",
+        "sub  cmd_vel                 geometry_msgs/msg/Twist",
+        "sub  initialpose             geometry_msgs/msg/PoseWithCovarianceStamped",
+        "srv  reset                   std_srvs/srv/Trigger (robot back to its start)",
+    ),
 )
 
 
+def parse_start(text: str, world: World) -> Pose | str | None:
+    """The ``start`` parameter: None (world default), a start name, or a pose 'x,y,theta'."""
+    from .world import Pose
+
+    text = text.strip()
+    if not text:
+        return None
+    if "," in text:
+        parts = [p.strip() for p in text.split(",")]
+        try:
+            vals = [float(p) for p in parts]
+        except ValueError:
+            vals = []
+        if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+            raise ParameterError(
+                f"parameter 'start' must be a start name of world '{world.name}' "
+                f"({', '.join(world.starts)}) or 'x,y,theta' in m, m, rad (got {text!r})")
+        return Pose(vals[0], vals[1], vals[2])
+    if text not in world.starts:
+        raise ParameterError(
+            f"parameter 'start': world '{world.name}' has no start named {text!r} "
+            f"(have: {', '.join(world.starts)}; or give 'x,y,theta')")
+    return text
+
+
+def yaw_to_quaternion(yaw: float) -> tuple[float, float]:
+    """(z, w) of the unit quaternion of a rotation by ``yaw`` about z."""
+    return math.sin(yaw / 2.0), math.cos(yaw / 2.0)
+
+
+def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class SimNode:
+    """The node object :func:`fuzzy_avoid.node_support.run` spins (see the module docstring).
+
+    ``overrides`` sets parameters directly (in-process tests); normally they come from
+    ``--ros-args -p``.
+    """
+
+    def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
+                 overrides: dict[str, Any] | None = None) -> None:
+        from builtin_interfaces.msg import Time
+        from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
+        from nav_msgs.msg import Odometry
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import Range
+        from std_srvs.srv import Trigger
+        from visualization_msgs.msg import MarkerArray
+
+        from fuzzy_avoid.ros_common import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_PUB_QOS
+
+        from .sim import Simulator
+        from .world import WorldError, load_world
+
+        self.exit_code = 0
+        self._Time = Time
+        params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
+        self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
+        self.log = self.node.get_logger()
+        v = declare_parameters(self.node, SPEC)
+        self.time_step: float = v["time_step"]
+        self.lockstep: bool = v["lockstep"]
+        self.cmd_timeout: float = v["cmd_timeout"]
+        self.lockstep_timeout: float = v["lockstep_timeout"]
+        try:
+            self.world = load_world(v["world"])
+        except WorldError as exc:
+            raise StartupError(f"parameter 'world': {exc}") from exc
+        start = parse_start(v["start"], self.world)
+        try:
+            self.sim: Simulator = Simulator(
+                self.world, time_step=self.time_step, noise=v["noise"],
+                seed=None if v["seed"] < 0 else v["seed"], start=start,
+                collision_policy=v["collision_policy"])
+        except ValueError as exc:
+            raise StartupError(f"parameter 'start': {exc}") from exc
+
+        # state
+        self.ticks = 0  # steps + resets: the sim clock is (ticks + 1) * dT in lockstep
+        self.collided = False
+        self._cmd = (0.0, 0.0)  # (speed m/s, steer rad per step) as applied next
+        self._cmd_wall = -math.inf
+        self._stopped_for_timeout = True
+        self._applied = (0.0, 0.0)
+        self._last_publish_wall = time.monotonic()
+        self._warned: dict[str, float] = {}
+        self._logged_collision = -math.inf
+        self._markers_dirty = True
+        self._markers_wall = -math.inf
+
+        # messages, built once
+        self._ranges = []
+        for frame in SONAR_FRAMES:
+            msg = Range()
+            msg.header.frame_id = frame
+            msg.radiation_type = Range.ULTRASOUND
+            msg.field_of_view = float(SONAR_FOV)
+            msg.min_range = float(L_MIN)
+            msg.max_range = float(L_MAX)
+            self._ranges.append(msg)
+        self._bumper = Range()
+        self._bumper.header.frame_id = BASE_FRAME
+        self._bumper.radiation_type = Range.INFRARED
+        self._bumper.field_of_view = 2.0 * math.pi
+        self._bumper.min_range = 0.0
+        self._bumper.max_range = 0.0
+        self._odom = Odometry()
+        self._odom.header.frame_id = ODOM_FRAME
+        self._odom.child_frame_id = BASE_FRAME
+        self._clock_msg = Clock()
+
+        self._range_pubs = [self.node.create_publisher(Range, t, SENSOR_PUB_QOS)
+                            for t in SONAR_TOPICS]
+        self._odom_pub = self.node.create_publisher(Odometry, ODOM, SENSOR_PUB_QOS)
+        self._bumper_pub = self.node.create_publisher(Range, BUMPER, SENSOR_PUB_QOS)
+        self._clock_pub = (self.node.create_publisher(Clock, CLOCK, 10) if self.lockstep
+                           else None)
+        self.markers_on: bool = v["markers"]
+        if self.markers_on:
+            from .markers import MarkerBuilder
+
+            self._markers = MarkerBuilder(self.world)
+            self._marker_pub = self.node.create_publisher(MarkerArray, WORLD_MARKERS,
+                                                          LATCHED_QOS)
+            self._marker_timer = self.node.create_timer(MARKER_PERIOD, self._on_marker_timer)
+        self._cmd_sub = self.node.create_subscription(Twist, CMD_VEL, self._on_cmd, CMD_QOS)
+        self._pose_sub = self.node.create_subscription(
+            PoseWithCovarianceStamped, INITIAL_POSE, self._on_initial_pose, POSE_QOS)
+        self._reset_srv = self.node.create_service(Trigger, RESET_SERVICE, self._on_reset)
+        if self.lockstep:
+            self._timer = self.node.create_timer(self.lockstep_timeout, self._on_wait_timer)
+        else:
+            self._timer = self.node.create_timer(self.time_step, self._on_tick)
+
+        x, y, theta = self.sim.pose
+        self.log.info(
+            f"world '{self.world.name}' ({self.world.obstacle_count} obstacles, "
+            f"{self.world.source}); start ({x:.3f}, {y:.3f}, {math.degrees(theta):.1f} deg); "
+            f"{'lockstep' if self.lockstep else 'real time'}, dT {self.time_step} s, "
+            f"noise {self.sim.noise}, collision policy {self.sim.collision_policy}")
+        self._publish_scan()
+
+    # ------------------------------------------------------------------ stepping
+
+    def sim_time(self) -> float:
+        """The stamp of the current scan in lockstep: (ticks + 1) * dT seconds."""
+        return (self.ticks + 1) * self.time_step
+
+    def _step(self, speed: float, steer: float) -> None:
+        res = self.sim.step(speed, steer)
+        self.ticks += 1
+        self.collided = res.collided
+        self._applied = (res.speed, res.steer)
+        if res.collided:
+            self._report_collision(res.attempted)
+        self._publish_scan()
+
+    def _report_collision(self, attempted: Pose) -> None:
+        now = time.monotonic()
+        if now - self._logged_collision >= 1.0:
+            self._logged_collision = now
+            x, y, theta = self.sim.pose
+            self.log.info(
+                f"collision #{self.sim.collisions} at step {self.sim.steps} "
+                f"(towards ({attempted.x:.2f}, {attempted.y:.2f})); {self.sim.collision_policy}"
+                f": robot at ({x:.2f}, {y:.2f}, {math.degrees(theta):.0f} deg)")
+
+    def _stamp(self) -> Any:
+        if self.lockstep:
+            total = round(self.sim_time() * 1e9)
+            return self._Time(sec=total // 1_000_000_000, nanosec=total % 1_000_000_000)
+        return self.node.get_clock().now().to_msg()
+
+    def _publish_scan(self) -> None:
+        """clock (lockstep), odom, bumper and the 24 sonars, one stamp."""
+        stamp = self._stamp()
+        if self._clock_pub is not None:
+            self._clock_msg.clock = stamp
+            self._clock_pub.publish(self._clock_msg)
+        x, y, theta = self.sim.pose
+        odom = self._odom
+        odom.header.stamp = stamp
+        pose = odom.pose.pose
+        pose.position.x = x
+        pose.position.y = y
+        pose.orientation.z, pose.orientation.w = yaw_to_quaternion(theta)
+        speed, steer = self._applied
+        odom.twist.twist.linear.x = 0.0 if self.collided else speed
+        odom.twist.twist.angular.z = steer / self.time_step
+        self._odom_pub.publish(odom)
+        bumper = self._bumper
+        bumper.header.stamp = stamp
+        bumper.range = -math.inf if self.collided else math.inf
+        self._bumper_pub.publish(bumper)
+        readings = self.sim.scan().tolist()
+        for msg, pub, value in zip(self._ranges, self._range_pubs, readings, strict=True):
+            msg.header.stamp = stamp
+            msg.range = value
+            pub.publish(msg)
+        self._last_readings = readings
+        self._last_publish_wall = time.monotonic()
+        self._markers_dirty = True
+
+    def _republish(self) -> None:
+        """The current scan again, same stamp (lockstep wait)."""
+        if self._clock_pub is not None:
+            self._clock_pub.publish(self._clock_msg)
+        self._odom_pub.publish(self._odom)
+        self._bumper_pub.publish(self._bumper)
+        for msg, pub in zip(self._ranges, self._range_pubs, strict=True):
+            pub.publish(msg)
+        self._last_publish_wall = time.monotonic()
+
+    # ------------------------------------------------------------------ callbacks
+
+    def _on_cmd(self, msg: Any) -> None:
+        try:
+            linear, angular = float(msg.linear.x), float(msg.angular.z)
+        except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
+            self._warn("cmd-bad", f"{CMD_VEL}: ignored a message: {exc}")
+            return
+        if not (math.isfinite(linear) and math.isfinite(angular)):
+            self._warn("cmd-nan", f"{CMD_VEL}: ignored a command with NaN/inf "
+                                  f"(linear.x={linear}, angular.z={angular}): robot stops")
+            speed, steer = 0.0, 0.0
+        else:
+            speed, steer = linear, angular * self.time_step
+            if abs(speed) > MAX_SPEED or abs(steer) > MAX_STEER:
+                self._warn("cmd-clamp",
+                           f"{CMD_VEL}: clamped linear.x={linear:g} m/s, angular.z={angular:g} "
+                           f"rad/s to |v| <= {MAX_SPEED} m/s, |angular.z| <= "
+                           f"{MAX_STEER / self.time_step:.4g} rad/s")
+        if self.lockstep:
+            self._step(speed, steer)
+        else:
+            self._cmd = (speed, steer)
+            self._cmd_wall = time.monotonic()
+            if self._stopped_for_timeout:
+                self._stopped_for_timeout = False
+
+    def _on_tick(self) -> None:
+        """Real time: one step with the latest command (zero once it is too old)."""
+        if time.monotonic() - self._cmd_wall > self.cmd_timeout:
+            if not self._stopped_for_timeout and self._cmd != (0.0, 0.0):
+                self._warn("cmd-timeout", f"no {CMD_VEL} for {self.cmd_timeout} s: "
+                                          "stopping the robot")
+            self._stopped_for_timeout = True
+            self._cmd = (0.0, 0.0)
+        self._step(*self._cmd)
+
+    def _on_wait_timer(self) -> None:
+        if time.monotonic() - self._last_publish_wall >= self.lockstep_timeout * 0.999:
+            self._republish()
+
+    def _move_to(self, pose: Pose | str | None, why: str) -> str:
+        """Put the robot at ``pose`` (None: its start); the new scan follows."""
+        target = self.sim.reset(pose)
+        self.collided = False
+        self._applied = (0.0, 0.0)
+        self._cmd = (0.0, 0.0)
+        if self.lockstep:
+            self.ticks += 1
+            self._publish_scan()
+        text = (f"{why}: robot at ({target.x:.3f}, {target.y:.3f}, "
+                f"{math.degrees(target.theta):.1f} deg)")
+        self.log.info(text)
+        return text
+
+    def _on_reset(self, _request: Any, response: Any) -> Any:
+        response.message = self._move_to(None, "reset")
+        response.success = True
+        return response
+
+    def _on_initial_pose(self, msg: Any) -> None:
+        try:
+            frame = msg.header.frame_id
+            p, q = msg.pose.pose.position, msg.pose.pose.orientation
+            x, y = float(p.x), float(p.y)
+            yaw = quaternion_to_yaw(float(q.x), float(q.y), float(q.z), float(q.w))
+        except Exception as exc:  # noqa: BLE001
+            self.log.warning(f"{INITIAL_POSE}: ignored a message: {exc}")
+            return
+        if frame not in ("", MAP_FRAME, ODOM_FRAME):
+            self.log.warning(f"{INITIAL_POSE}: ignored a pose in frame '{frame}' (give it in "
+                             f"'{MAP_FRAME}' or '{ODOM_FRAME}', which coincide here)")
+            return
+        if not all(math.isfinite(val) for val in (x, y, yaw)):
+            self.log.warning(f"{INITIAL_POSE}: ignored a pose with NaN/inf")
+            return
+        from .world import Pose
+
+        try:
+            self._move_to(Pose(x, y, yaw), INITIAL_POSE)
+        except ValueError as exc:
+            self.log.warning(f"{INITIAL_POSE}: ignored: {exc}")
+
+    def _on_marker_timer(self) -> None:
+        if not self._markers_dirty:
+            return
+        now = time.monotonic()
+        if now - self._markers_wall < MARKER_PERIOD * 0.99:
+            return
+        self._markers_wall = now
+        self._markers_dirty = False
+        stamp = self._ranges[0].header.stamp
+        self._marker_pub.publish(self._markers.build(self.sim.pose, self._last_readings, stamp))
+
+    def _warn(self, key: str, text: str) -> None:
+        now = time.monotonic()
+        if now - self._warned.get(key, -math.inf) >= WARN_PERIOD:
+            self._warned[key] = now
+            self.log.warning(text)
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def done(self) -> bool:
+        return False
+
+    def close(self) -> None:
+        self.log.info(f"stopping after {self.sim.steps} steps, {self.sim.collisions} "
+                      f"collisions, sim time {self.sim.time:.1f} s")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    return not_built_yet(SPEC, argv)
+    """Entry point of ``ros2 run fuzzy_avoid sim_node`` and ``python -m sim_node``."""
+    return run(SPEC, lambda context, ros_args: SimNode(context, ros_args), argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

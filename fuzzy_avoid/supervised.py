@@ -34,8 +34,12 @@ method, not recomputed from the units, so the descent stays unit-invariant (a li
 in the paper's centimetres would be 32 900 and diverge).  κ = 1, one η for every
 normalised parameter, is the other natural choice; `fuzzy-avoid experiment fig8`
 measures both (κ = 3.29: 48 / 66 / 84 iterations for GDRFPA / GDR / DR on the Fig. 8
-pair, κ = 1: 63 / 240 / 301; the paper: 13 / 27 / 53), and on four demonstration data
-sets κ = 3.29 gave the lower held-out steering error each time.
+pair, κ = 1: 63 / 240 / 301; the paper: 13 / 27 / 53).  Held-out RMS steering error,
+averaged over the second half of on-line training (the value at any one instant varies
+by several degrees): on three drives of a consistent demonstrator 1.6 / 2.5 / 2.0° with
+κ = 3.29 against 4.2 / 6.7 / 4.2° with κ = 1; on two recordings of the rooms demonstrator
+(whose goal-seeking turns, about 6° RMS, d cannot explain) 13.1 / 13.1° against
+12.7 / 12.8°.
 
 **Constraints (projection).**  After every update the breakpoints of each input are put
 back into the feasible set
@@ -51,8 +55,8 @@ w wide, so no membership becomes a step and d μ / d x̄ stays below 1/w.  Why w
 the on-line scheme fits every pair to 0.1°, and a narrow ramp lets one pair drag a
 breakpoint across the range in a few iterations (the ESE then jumps); the paper's
 learned sets (Table III) overlap by at least 30 cm, so w = 19 cm does not exclude them,
-and on eleven demonstration drives (see the report of issue 4) w = 0.1 removed the runs
-whose held-out error ended above the initial one that w = 0.01 and 0.05 produced.  The
+and on eleven demonstration drives (measured with κ = 1) w = 0.1 removed the runs whose
+held-out error ended above the initial one that w = 0.01 and 0.05 produced.  The
 looser order that eq. (2) alone needs (x1 ≤ x3, x2 ≤ x4 ≤ x6, x5 ≤ x7) was worse still:
 single pairs dragged the sets across each other.
 

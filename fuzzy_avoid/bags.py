@@ -597,6 +597,16 @@ class _Namespace:
 
 def _namespaces(info: BagInfo) -> list[_Namespace]:
     """Namespaces with both sonars and cmd_vel; BagError naming what is missing or wrong."""
+    try:
+        return _find_namespaces(info)
+    except BagError as exc:
+        if info.complete:
+            raise
+        # An incomplete bag may have lost the topics with its last chunk: say so.
+        raise BagError(f"{exc.args[0]} ({info.warnings[0].split(': ', 1)[-1]})") from None
+
+
+def _find_namespaces(info: BagInfo) -> list[_Namespace]:
     path = info.path
     sonar_topics: dict[str, dict[int, str]] = defaultdict(dict)
     cmd_topics: dict[str, str] = {}

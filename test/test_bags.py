@@ -192,6 +192,19 @@ def test_unfinished_mcap_writer_file_is_recovered(tmp_path: Path) -> None:
     assert ps.warnings == info.warnings
 
 
+@pytest.mark.parametrize("compression", ["zstd", "none"])
+def test_unfinished_mcap_with_other_chunk_compressions(tmp_path: Path, compression: str) -> None:
+    if compression == "zstd":
+        pytest.importorskip("zstandard")  # the mcap Writer needs it to write zstd chunks
+    rec, msgs = _multi_chunk_messages(40)
+    f = write_mcap_unfinished(tmp_path / "u.mcap", msgs, chunk_size=2048,
+                              compression=compression)
+    info, it = iter_bag_messages(f)
+    assert not info.complete and info.recovered
+    assert [m.data for m in it] == [d for *_, d in msgs[: info.recovered]]
+    _assert_pairs(read_pairs(f), rec, rows=np.arange(info.recovered // 25))
+
+
 def test_finished_mcap_writer_file_reads_completely(tmp_path: Path) -> None:
     rec, msgs = _multi_chunk_messages(30)
     f = write_mcap_unfinished(tmp_path / "done.mcap", msgs, finish=True)
@@ -229,6 +242,15 @@ def test_truncated_rosbag2_directory_mcap(tmp_path: Path) -> None:
     assert w.startswith(f"{bag}: incomplete bag") and f"of {len(msgs)} listed in metadata.yaml" in w
     assert 0 < len(ps) < 1300
     _assert_pairs(ps, rec, rows=np.arange(len(ps)))
+
+
+def test_mcap_cut_before_its_first_chunk(tmp_path: Path) -> None:
+    _rec, msgs = _multi_chunk_messages(20)
+    f = write_mcap_unfinished(tmp_path / "full.mcap", msgs, chunk_size=1 << 20, finish=True)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(f.read_bytes()[:200])  # header only: the one chunk is lost
+    text = _error(cut)
+    assert "no sonar topics" in text and "incomplete bag" in text and "recovered 0 messages" in text
 
 
 def test_directory_without_metadata_is_recovered(tmp_path: Path) -> None:

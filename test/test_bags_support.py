@@ -149,14 +149,16 @@ def write_rosbag(
 
 def write_mcap_unfinished(
     path: Path, messages: Sequence[tuple[str, str, int, bytes]], *, chunk_size: int = 4096,
-    finish: bool = False,
+    finish: bool = False, compression: str = "lz4",
 ) -> Path:
     """An MCAP file written with the ``mcap`` Writer, ros2 profile; never finished unless asked."""
     from mcap.writer import CompressionType, Writer
 
     ts = typestore()
     fh = path.open("wb")
-    writer = Writer(fh, chunk_size=chunk_size, compression=CompressionType.LZ4)
+    kind = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD,
+            "none": CompressionType.NONE}[compression]
+    writer = Writer(fh, chunk_size=chunk_size, compression=kind)
     writer.start(profile="ros2", library="fuzzy_avoid tests")
     schemas: dict[str, int] = {}
     channels: dict[str, int] = {}

@@ -92,6 +92,9 @@ setup(
         "mcap>=1.2,<2",
         "rosbags>=0.10,<0.12",
         "PyYAML>=6.0,<7",
+        # chunk (de)compression when reading never-closed MCAP bags ourselves
+        "lz4>=4,<5",
+        "backports.zstd>=1,<2; python_version < '3.14'",
         "matplotlib>=3.8,<4",
         # the demo and benchmarks pick a free ROS_DOMAIN_ID with it
         "ros-jazzy-domain-coordinator>=0.12,<1",

@@ -78,7 +78,7 @@ class OnlineTrainer:
         self.checkpoint = checkpoint_paths(checkpoint)
         self.meta = dict(meta)
         self.recent_r: deque[float] = deque(maxlen=500)
-        self.started = time.monotonic()
+        self.first_decision: float | None = None  # monotonic time of this session's first
         self.t0 = learner.t
 
     @classmethod
@@ -107,6 +107,9 @@ class OnlineTrainer:
         simulator's bumper).  Unusable (NaN) readings count as very near, as in the
         avoidance node.
         """
+        if self.first_decision is None:
+            self.first_decision = time.monotonic()
+            self.t0 = self.learner.t
         d, _ = group_distances(np.asarray(ranges, dtype=np.float64), unusable="very_near")
         out = self.learner.step(d[None, :], [bool(collided)])
         last = self.learner.last
@@ -126,13 +129,15 @@ class OnlineTrainer:
         """Figures for a progress log line."""
         last = self.learner.last
         dw = float(math.hypot(*last.dw_norm[0])) if last is not None else 0.0
-        elapsed = max(1e-9, time.monotonic() - self.started)
+        done = self.steps - self.t0
+        elapsed = 0.0 if self.first_decision is None else time.monotonic() - self.first_decision
         return {
             "steps": self.steps,
             "collisions": self.collisions,
             "mean_r": float(np.mean(self.recent_r)) if self.recent_r else 0.0,
             "dw": dw,
-            "rate": (self.steps - self.t0) / elapsed,
+            # learning steps per second of this session, after its first decision
+            "rate": (done - 1) / elapsed if done > 1 and elapsed > 0 else 0.0,
         }
 
     # -- saving -----------------------------------------------------------------------------

@@ -312,8 +312,9 @@ class TrainerNode:
         done = self.trainer.steps >= self.rl_steps
         ck, out = self.trainer.save("reinforcement" if done else
                                     f"reinforcement (stopped at step {self.trainer.steps})")
+        rate = self.trainer.status()["rate"]
         self.log.info(f"{why}; saved {out} and {ck} at step {self.trainer.steps} "
-                      f"({self.trainer.collisions} collisions)")
+                      f"({self.trainer.collisions} collisions; {rate:.1f} learning steps/s)")
 
     def done(self) -> bool:
         return self._finished

@@ -266,3 +266,21 @@ def test_learning_over_ros_matches_in_process(ros: RosHarness, procs: ProcessLau
     got = np.array([c for c in sim.commands if c != (0.0, 0.0)])
     np.testing.assert_allclose(got, np.array(cmds), rtol=0, atol=1e-6)
     np.testing.assert_allclose(load_rulebase(out).steer, ref.rulebase("x").steer, atol=1e-6)
+
+
+@pytest.mark.ros
+def test_trainer_against_sim_node_in_lockstep(ros_domain: int, procs: ProcessLauncher,
+                                              tmp_path: Path, world_path: Path) -> None:
+    from fuzzy_avoid.rulebase_io import load_rulebase
+
+    procs.start([*exe("sim_node"), "--ros-args", "-p", f"world:={world_path}", "-p",
+                 "lockstep:=true", "-p", "collision_policy:=backtrack", "-p", "markers:=false"],
+                name="sim_node")
+    out = tmp_path / "vs_sim.json"
+    proc = _trainer(procs, f"output:={out}", "rl_steps:=200", "init:=paper-initial",
+                    "log_every:=100")
+    assert proc.wait(120) == 0, proc.output()[1][-3000:]
+    err = proc.output()[1]
+    assert "200 reinforcement steps done" in err and "learning steps/s" in err
+    prov = load_rulebase(out).provenance
+    assert prov["rl_steps"] == 200 and prov["stage"] == "reinforcement"

@@ -115,3 +115,43 @@ def test_rl_variants_end_to_end(tmp_path: Path) -> None:
         (e, p) for e in ("printed", "perturbation") for p in (0.5, 1.0, 2.0)]
     assert data["best_eligibility"] in ("printed", "perturbation", None)
     assert "Verdict from these numbers" in (out / "rl_variants.md").read_text()
+
+
+def test_supervised_start_is_trained_once_and_cached(tmp_path: Path,
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    from test_bags_support import messages_of, recording, write_rosbag
+
+    import fuzzy_avoid.trainer_core as core
+
+    bags = tmp_path / "bags"
+    bags.mkdir()
+    write_rosbag(bags / "demo_a", messages_of(recording(120, seed=1)))
+    monkeypatch.setattr(rc, "shipped_bags", lambda: [bags / "demo_a"])
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    calls = []
+    real = core.supervised_from_bags
+
+    def counting(*a: object, **k: object):  # type: ignore[no-untyped-def]
+        calls.append(1)
+        return real(*a, **k)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(core, "supervised_from_bags", counting)
+    rb1, desc = rc.resolve_init("supervised", tmp_path / "out1")
+    rb2, _ = rc.resolve_init("supervised", tmp_path / "out2")
+    assert len(calls) == 1  # the second experiment reuses the cached result
+    np.testing.assert_array_equal(rb1.steer, rb2.steer)
+    assert (tmp_path / "out1" / "supervised_init.json").is_file()
+    assert (tmp_path / "out2" / "supervised_init.json").is_file()
+    assert "demo_a" in desc and rb1.provenance["supervised"]["pairs"] == 120
+    # a changed bag set is trained anew
+    write_rosbag(bags / "demo_b", messages_of(recording(80, seed=2)))
+    monkeypatch.setattr(rc, "shipped_bags", lambda: [bags / "demo_a", bags / "demo_b"])
+    rb3, _ = rc.resolve_init("supervised", tmp_path / "out3")
+    assert len(calls) == 2 and rb3.provenance["supervised"]["pairs"] == 200
+
+
+def test_supervised_start_without_bags_says_so(monkeypatch: pytest.MonkeyPatch,
+                                               tmp_path: Path) -> None:
+    monkeypatch.setattr(rc, "shipped_bags", lambda: [])
+    with pytest.raises(FileNotFoundError, match="--init FILE"):
+        rc.resolve_init("supervised", tmp_path)

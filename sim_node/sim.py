@@ -59,6 +59,7 @@ CollisionPolicy = Literal["stop", "backtrack", "reset"]
 COLLISION_POLICIES: tuple[str, ...] = ("stop", "backtrack", "reset")
 
 Floats = NDArray[np.float64]
+_MIN = np.minimum.reduce
 
 
 class StepResult(NamedTuple):
@@ -199,9 +200,9 @@ class Simulator:
         self._seg, self._tproj, self._circ = dists
 
     def _nearest(self, seg: Floats, circ: Floats) -> float:
-        near = float(seg.min()) if len(seg) else math.inf
+        near = float(_MIN(seg)) if len(seg) else math.inf
         if len(circ):
-            near = min(near, float((circ - self._geo.r).min()))
+            near = min(near, float(_MIN(circ - self._geo.r)))
         return near
 
     @property

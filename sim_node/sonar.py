@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -101,11 +102,11 @@ _VY: Floats = _V[:, 1].reshape(6, SONAR_COUNT).copy()
 #: cross(v, P) for v in (l, -r), and dot(v, P) for v in (l, r): (2, 24) each.
 _KP: Floats = np.stack([(_L.conj() * _P).imag, (-_R.conj() * _P).imag])
 _KD: Floats = np.stack([(_L.conj() * _P).real, (_R.conj() * _P).real])
-_KP_D = _KP[:, :, None]
-_KD_D = _KD.reshape(2 * SONAR_COUNT, 1)
-_KP_D48 = _KP.reshape(2 * SONAR_COUNT, 1)
-_P_D = _P[:, None]
+_VT: Floats = np.ascontiguousarray(_V.T)  # (2, 144): obstacle rows (re, im) @ _VT
+_KP48 = _KP.reshape(2 * SONAR_COUNT)
+_KD48 = _KD.reshape(2 * SONAR_COUNT)
 _RV2 = ROBOT_RADIUS**2
+_MIN = np.minimum.reduce
 #: The same sonar-side vectors for the ragged (batch) path, gathered per triple:
 #: conj(l), conj(-r), conj(P), P (segments) and conj(l), conj(-r), conj(l), conj(r),
 #: conj(2P) (circles).  Im(conj(v) X) = cross(v, X) and Re(conj(v) X) = dot(v, X) are the
@@ -170,8 +171,8 @@ def apply_rep117(raw: Floats, noise: float = 0.0,
             raise ValueError(f"noise must be a finite number >= 0, got {noise!r}")
         gen = rng if rng is not None else np.random.default_rng()
         z = gen.standard_normal(raw.shape)
-        with np.errstate(invalid="ignore"):
-            d = np.where(raw <= _LMAX, raw * (1.0 + noise * z), _INF)
+        echo = raw <= _LMAX
+        d = np.where(echo, np.where(echo, raw, _ZERO) * (1.0 + noise * z), _INF)
     d = np.where(d < _LMIN, _NINF, d)
     return np.where(d > _LMAX, _INF, d)
 
@@ -179,37 +180,57 @@ def apply_rep117(raw: Floats, noise: float = 0.0,
 # --------------------------------------------------------------------------- kernels
 
 
-def _segment_kernel(c: Floats, b: Floats, tf: Floats, w: Complex, d: Complex) -> Floats:
+#: Where the two halves (left ray l, right ray r) of a stacked kernel input sit:
+#: dense arrays are (K, 2, 24) (sonars innermost, so numpy's inner loops are long),
+#: ragged ones (2, T).
+class Halves(NamedTuple):
+    axis: int
+    left: tuple[slice, int] | int
+    right: tuple[slice, int] | int
+
+
+_DENSE = Halves(1, (slice(None), 0), (slice(None), 1))
+_RAGGED = Halves(0, 0, 1)
+_MAX = np.maximum.reduce
+
+
+def _segment_kernel(c: Floats, b: Floats, tf: Floats, w: Complex, d: Complex,
+                    halves: Halves) -> Floats:
     """Distance from the sensor to the nearest point of segment a + t d in its cone.
 
-    ``c``, ``b`` (2, ...): the two cone conditions as t * b <= c (from the left ray l
-    and from -r); ``tf`` the unclamped foot parameter; ``w = a - p``; all in one frame.
-    +inf where the segment misses the cone.
+    ``c``, ``b`` (stacked, see :data:`Halves`): the two cone conditions as t * b <= c
+    (from the left ray l and from -r); ``tf`` the unclamped foot parameter; ``w = a - p``;
+    all in one frame.  +inf where the segment misses the cone.
     """
-    ratio = c / b  # b == 0 (parallel): +-inf or nan, read correctly below
-    upper = b >= _ZERO
-    hi = np.where(upper, ratio, _INF)
-    lo = np.where(upper, _NINF, ratio)
-    hi = np.minimum(np.minimum(hi[0], hi[1]), _ONE)
-    lo = np.maximum(np.maximum(lo[0], lo[1]), _ZERO)
+    if np.count_nonzero(b) == b.size:
+        ratio = c / b
+    else:  # b == 0 (parallel to a boundary): no bound if c >= 0, else nothing is inside
+        ratio = np.divide(c, b, out=np.copysign(_INF, c), where=b != _ZERO)
+    # b is never -0.0 (one of its two products is non-zero), so signbit(b) means b < 0
+    lower = np.signbit(b)
+    hi = _MIN(np.where(lower, _INF, ratio), axis=halves.axis, initial=1.0)
+    lo = _MAX(np.where(lower, ratio, _NINF), axis=halves.axis, initial=0.0)
     t = np.minimum(np.maximum(tf, lo), hi)
-    dist = np.abs(w + t * d)
-    return np.where(lo <= hi, dist, _INF)
+    return np.where(lo <= hi, np.abs(w + t * d), _INF)
 
 
-def _circle_kernel(zi: Floats, zr: Floats, w2: Floats, r: Floats, r2: Floats) -> Floats:
+def _circle_kernel(zi: Floats, zr: Floats, w2: Floats, r: Floats, r2: Floats,
+                   halves: Halves) -> Floats:
     """Distance from the sensor to the nearest point of a disc in its cone.
 
-    ``zi`` (2, ...): cross(l, w), cross(-r, w); ``zr`` (2, ...): dot(l, w), dot(r, w);
+    ``zi`` (stacked): cross(l, w), cross(-r, w); ``zr`` (stacked): dot(l, w), dot(r, w);
     ``w2 = |w|^2`` with w = c - p.  Negative when the sensor is inside the disc, +inf
     where the disc misses the cone.
     """
-    left = zi[0] > _ZERO  # left of l (or behind): only l can reach the disc
-    in_cone = (zi[1] <= _ZERO) > left  # right of l and left of r
-    proj = np.where(left, zr[0], zr[1])
-    s = proj - np.sqrt(proj * proj + (r2 - w2))  # nan where the ray misses the circle
-    dist = np.sqrt(w2) - r
-    hit = np.where(s >= _ZERO, s, _INF)
+    h0, h1 = halves.left, halves.right
+    left = zi[h0] > _ZERO  # left of l (or behind): only l can reach the disc
+    in_cone = (zi[h1] <= _ZERO) > left  # right of l and left of r
+    proj = np.where(left, zr[h0], zr[h1])
+    disc = proj * proj + (r2 - w2)
+    # (sensor outside the disc) the ray meets the circle in front iff disc >= 0, proj > 0
+    hit = np.where(np.minimum(disc, proj) >= _ZERO,
+                   proj - np.sqrt(np.maximum(disc, _ZERO)), _INF)
+    dist = np.sqrt(np.abs(w2)) - r
     return np.where(in_cone | (dist <= _ZERO), dist, hit)
 
 
@@ -231,21 +252,23 @@ def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, seg: Floats
     y3[0] -= z
     cols = np.concatenate((y3.ravel(), geo.c[ci] - z))
     cols *= rot  # base_link: [a - z, d, conj(dn)] per segment, then c - z per circle
-    mat = _V @ np.ascontiguousarray(cols.view(np.float64).reshape(-1, 2).T)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        if k:
-            c = _KP_D - mat[:48, :k].reshape(2, SONAR_COUNT, k)
-            b = mat[:48, k:2 * k].reshape(2, SONAR_COUNT, k)
-            tf = tproj[si] - mat[96:120, 2 * k:3 * k]
-            best = _segment_kernel(c, b, tf, cols[:k] - _P_D, cols[k:2 * k]).min(1)
-        if kc:
-            m = mat[:, 3 * k:]
-            zi = (m[:48] - _KP_D48).reshape(2, SONAR_COUNT, kc)
-            zr = (m[48:96] - _KD_D).reshape(2, SONAR_COUNT, kc)
-            cz = circ[ci]
-            w2 = (cz * cz + _RV2) - m[120:144]
-            near = _circle_kernel(zi, zr, w2, geo.r[ci], geo.r2[ci]).min(1)
-            best = np.minimum(best, near) if k else near
+    # one row per obstacle vector, one column per sonar-side row of _V
+    mat = cols.view(np.float64).reshape(-1, 2) @ _VT
+    if k:
+        c = (_KP48 - mat[:k, :48]).reshape(k, 2, SONAR_COUNT)
+        b = mat[k:2 * k, :48].reshape(k, 2, SONAR_COUNT)
+        tf = tproj[si][:, None] - mat[2 * k:3 * k, 96:120]
+        w = cols[:k, None] - _P
+        best = _MIN(_segment_kernel(c, b, tf, w, cols[k:2 * k, None], _DENSE), axis=0)
+    if kc:
+        m = mat[3 * k:]
+        zi = (m[:, :48] - _KP48).reshape(kc, 2, SONAR_COUNT)
+        zr = (m[:, 48:96] - _KD48).reshape(kc, 2, SONAR_COUNT)
+        cz = circ[ci]
+        w2 = (cz * cz + _RV2)[:, None] - m[:, 120:144]
+        near = _MIN(_circle_kernel(zi, zr, w2, geo.r[ci, None], geo.r2[ci, None], _DENSE),
+                    axis=0)
+        best = np.minimum(best, near) if k else near
     return best
 
 
@@ -282,7 +305,7 @@ def ragged_scan(geo: WorldGeometry, poses: Floats,
     if dists is None:
         dists = centre_distances(geo, z)
     best = np.full(n * SONAR_COUNT, np.inf)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # only for degenerate poses
         ri, si = (dists.seg <= SENSING_RADIUS).nonzero()
         if len(ri):
             rr = rot[ri]
@@ -307,7 +330,7 @@ def ragged_scan(geo: WorldGeometry, poses: Floats,
             c = _KP[:, j] - (sv[:2] * wp).imag
             b = (sv[:2] * dp).imag
             tf = tp[pair] - (sv[2] * ynp).real
-            dist = _segment_kernel(c, b, tf, wp - sv[3], dp)
+            dist = _segment_kernel(c, b, tf, wp - sv[3], dp, _RAGGED)
             np.minimum.at(best, ri[pair] * SONAR_COUNT + j, dist)
         ri, ci = (dists.circ <= geo.reach).nonzero()
         if len(ri):
@@ -325,7 +348,7 @@ def ragged_scan(geo: WorldGeometry, poses: Floats,
             zi = prod[:2].imag - _KP[:, j]
             zr = prod[2:4].real - _KD[:, j]
             w2 = (czp * czp + _RV2) - prod[4].real
-            dist = _circle_kernel(zi, zr, w2, geo.r[cp], geo.r2[cp])
+            dist = _circle_kernel(zi, zr, w2, geo.r[cp], geo.r2[cp], _RAGGED)
             np.minimum.at(best, ri[pair] * SONAR_COUNT + j, dist)
     return best.reshape(n, SONAR_COUNT)
 

@@ -18,22 +18,32 @@ first of all, one fixed smooth function of d (:func:`avoid_steer`):
 With these constants the paper's reference pair d = (43.7, 43.7, 156.2, 156.2, 76.2) cm
 gives y2 = -0.2095 rad (the paper: -0.2094): the same operator.
 
-To wander through the rooms (so the data covers many situations) it adds a bounded turn
-toward a far goal (:class:`Demonstrator`), gated by what it senses:
-g(d) = clip(1 - max_i p_i / 0.25, 0, 1)^2 is 1 when no obstacle is within reach and 0 once
-any group's proximity reaches 0.25 (d3 < 0.825 m ahead, d2 or d4 < 0.6 m, d1 or d5 <
-0.525 m); the turn is clip(e, ±25 deg) for the heading error e toward a point 0.6 m ahead
-on a grid path to the goal.  So near obstacles y2d = f(d) exactly, and in open space the
-operator also steers toward where it is going.  (Measured in ``rooms``: see
-``bags/README.md`` for the shipped bags' figures.)
+How it covers the world (so the data shows many situations), :class:`Demonstrator`'s
+``wander``:
+
+* ``episodes`` (the default, used for the shipped bags): the steering stays exactly f(d);
+  the map only chooses where each *episode* starts.  After 300 commands, or earlier when
+  it drives in a loop (150 positions within 0.6 m), the demonstrator answers a scan with a
+  new start pose instead of a command -- a random cell of a 0.1 m grid at least 0.6 m from
+  every obstacle, uniform heading -- which the node sends on ``initialpose`` (as an
+  operator placing the robot with RViz's "2D Pose Estimate" would); the simulator moves the
+  robot and publishes a new scan.  So every recorded command is f(d) of the scan it
+  answers: the demonstrations are exactly learnable.
+* ``travel``: one continuous drive through doors and rooms.  It adds a bounded turn toward
+  a far goal, gated by what it senses: g(d) = clip(1 - max_i p_i / 0.25, 0, 1)^2 is 1 when
+  no obstacle is within reach and 0 once any group's proximity reaches 0.25 (d3 < 0.825 m
+  ahead, d2 or d4 < 0.6 m, d1 or d5 < 0.525 m); the turn is clip(e, ±25 deg) for the
+  heading error e toward a point 0.6 m ahead on a grid path to the goal.  Near obstacles
+  y2 = f(d) exactly; in open space it also steers toward where it is going (measured in
+  ``rooms``, 4 x 20000 steps: no collision, all rooms visited, RMS(y2 - f(d)) about 6 deg).
+* ``none``: f(d) alone (no map, e.g. on a real robot).
 
 What it uses of the simulator (the ``world`` parameter of the teleop node): the world file
 (walls, circles, polygons, bounds via :meth:`sim_node.world.World.distance_to_obstacles`)
-to lay a 0.1 m occupancy grid, choose reachable goals and plan grid paths to them, and the
-robot's pose from ``odom`` (whose origin is the world origin in the simulator) to follow
-the path.  Without a world it drives on d alone (pure reactive wandering).  It never uses
-the simulator's internal state, and never the map to avoid obstacles: avoidance comes
-from the sonars only.
+to lay a 0.1 m clearance grid -- for episode starts, or for travel goals and grid paths --
+and the robot's pose from ``odom`` (whose origin is the world origin in the simulator) to
+notice loops and to follow paths.  It never uses the simulator's internal state, and never
+the map to avoid obstacles: avoidance comes from the sonars only.
 """
 
 from __future__ import annotations
@@ -254,54 +264,152 @@ class GridPlanner:
         self.goal = (float(centre[0]), float(centre[1]))
 
 
+#: How the demonstrator gets around the world (see :class:`Demonstrator`).
+WANDER_MODES = ("episodes", "travel", "none")
+
+
 @dataclass(frozen=True)
 class Decision:
-    """One answer of the demonstrator: speed (m/s), steering per step y2 (rad), and why."""
+    """One answer of the demonstrator: speed (m/s), steering per step y2 (rad), and why.
+
+    ``teleport`` is set (x, y, theta) when the answer is "start a new episode there"
+    instead of a command: the node then publishes it on ``initialpose``.
+    """
 
     speed: float
     y2: float
     avoid: float  # avoid_steer(d): what y2 would be without the travel term
     seek: float  # the travel term actually added (gate · turn), rad
     d: tuple[float, float, float, float, float]
+    teleport: tuple[float, float, float] | None = None
 
 
 class Demonstrator:
     """The careful operator: ``decide(ranges, pose) -> Decision`` once per scan.
 
-    ``world`` (optional) is used only to plan travel goals; ``pose`` (x, y, theta) comes
-    from odometry.  Deterministic for a given seed and sequence of inputs.
+    ``wander`` says how it covers the world (``world`` is needed for the first two):
+
+    * ``"episodes"`` (default): it steers by y2 = f(d) alone, always; the map only picks
+      where each *episode* starts: after ``episode_steps`` commands, or earlier when the
+      last ``loop_steps`` positions (from ``pose``) stay within ``loop_size`` m (a loop),
+      it answers with a teleport to a random pose -- a cell of the 0.1 m grid with at least
+      ``start_clearance`` m to every obstacle, uniform heading -- as an operator placing
+      the robot with RViz's "2D Pose Estimate" would.  Every command is then exactly f(d).
+    * ``"travel"``: one continuous drive; f(d) plus the gated turn toward far goals on grid
+      paths (:func:`seek_gate`, :func:`seek_turn`), so y2 = f(d) only near obstacles.
+    * ``"none"``: f(d) alone, no map (what is left on a real robot).
+
+    Deterministic for a given seed and sequence of inputs.
     """
 
     def __init__(self, world: object | None = None, *, seed: int = 0,
-                 params: PolicyParams = DEFAULT_PARAMS, goal_patience: int = 900,
+                 params: PolicyParams = DEFAULT_PARAMS, wander: str = "episodes",
+                 episode_steps: int = 300, loop_steps: int = 150, loop_size: float = 0.6,
+                 start_clearance: float = 0.6, goal_patience: int = 900,
                  goal_radius: float = 0.5) -> None:
+        if wander not in WANDER_MODES:
+            raise ValueError(f"wander must be one of {', '.join(WANDER_MODES)}, got {wander!r}")
+        if world is None:
+            wander = "none"
         self.params = params
+        self.wander = wander
         self.rng = np.random.default_rng(seed)
         self.planner = GridPlanner(world) if world is not None else None
+        self.episode_steps = episode_steps
+        self.loop_steps = loop_steps
+        self.loop_size = loop_size
+        self.start_clearance = start_clearance
         self.goal_patience = goal_patience
         self.goal_radius = goal_radius
         self.steps_on_goal = 0
         self.goals_reached = 0
         self.goals_set = 0
+        self.episode_commands = 0
+        self.episodes = 1
+        self._recent: list[tuple[float, float]] = []
+        self._starts: list[tuple[float, float]] = []
 
     @property
     def goal(self) -> tuple[float, float] | None:
-        return None if self.planner is None else self.planner.goal
+        return None if self.planner is None or self.wander != "travel" else self.planner.goal
+
+    @property
+    def uses_pose(self) -> bool:
+        """Whether decisions need the robot's pose (from odometry)."""
+        return self.wander in ("episodes", "travel")
+
+    def stop_teleporting(self) -> None:
+        """Nobody acts on teleports (no simulator): carry on with f(d) alone."""
+        if self.wander == "episodes":
+            self.wander = "none"
 
     def decide(self, ranges: ArrayLike, pose: tuple[float, float, float] | None = None
                ) -> Decision:
-        """Steering for one scan of 24 readings (REP 117) and, if known, the robot's pose."""
+        """The answer to one scan of 24 readings (REP 117) and, if known, the robot's pose."""
         d, _ = group_distances(np.asarray(ranges, dtype=np.float64), unusable="very_near")
+        dt: tuple[float, float, float, float, float] = (
+            float(d[0]), float(d[1]), float(d[2]), float(d[3]), float(d[4]))
         avoid = float(avoid_steer(d, self.params))
+        if self.wander == "episodes" and pose is not None:
+            teleport = self._episode_over(pose)
+            if teleport is not None:
+                return Decision(0.0, 0.0, avoid, 0.0, dt, teleport)
         seek = 0.0
-        if self.planner is not None and pose is not None:
+        if self.wander == "travel" and pose is not None:
             target = self._target(pose)
             if target is not None:
                 err = math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2]
                 seek = float(seek_gate(d, self.params) * seek_turn(err, self.params))
         y2 = float(np.clip(avoid + seek, -Y2_MAX, Y2_MAX))
-        dt = tuple(float(v) for v in d)
-        return Decision(self.params.speed, y2, avoid, y2 - avoid, dt)  # type: ignore[arg-type]
+        self.episode_commands += 1
+        return Decision(self.params.speed, y2, avoid, y2 - avoid, dt)
+
+    def _episode_over(self, pose: tuple[float, float, float]) -> tuple[float, float, float] | None:
+        """A new start pose when this episode has run its course (or loops), else None."""
+        if not self._starts:
+            self._starts.append((float(pose[0]), float(pose[1])))
+        self._recent.append((float(pose[0]), float(pose[1])))
+        if len(self._recent) > self.loop_steps:
+            del self._recent[0]
+        looping = False
+        if len(self._recent) == self.loop_steps:
+            xy = np.asarray(self._recent)
+            looping = bool(np.hypot(*(xy.max(axis=0) - xy.min(axis=0))) < self.loop_size)
+        if self.episode_commands < self.episode_steps and not looping:
+            return None
+        start = self.random_start()
+        if start is None:
+            return None
+        self.episode_commands = 0
+        self.episodes += 1
+        self._recent.clear()
+        return start
+
+    def random_start(self) -> tuple[float, float, float] | None:
+        """A new free start pose: a grid cell ``start_clearance`` from obstacles, any heading.
+
+        Of 32 random candidate cells it takes the one farthest from every earlier episode
+        start (and from where the robot is), so the episodes spread over the whole world.
+        """
+        planner = self.planner
+        if planner is None:
+            return None
+        cells = np.argwhere(planner.clearance_map > self.start_clearance)
+        if len(cells) == 0:
+            return None
+        picks = cells[self.rng.integers(len(cells), size=32)]
+        centres = planner.origin + (picks + 0.5) * planner.res
+        previous = np.asarray(self._starts + self._recent[-1:], dtype=np.float64).reshape(-1, 2)
+        if len(previous):
+            gaps = np.hypot(centres[:, None, 0] - previous[None, :, 0],
+                            centres[:, None, 1] - previous[None, :, 1]).min(axis=1)
+            best = int(np.argmax(gaps))
+        else:
+            best = 0
+        theta = float(self.rng.uniform(-math.pi, math.pi))
+        x, y = float(centres[best, 0]), float(centres[best, 1])
+        self._starts.append((x, y))
+        return (x, y, theta)
 
     def _target(self, pose: tuple[float, float, float]) -> FloatArray | None:
         planner = self.planner

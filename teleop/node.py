@@ -40,6 +40,8 @@ from fuzzy_avoid.interfaces import (
     BUMPER,
     CMD_VEL,
     DEFAULT_RECORD_TOPICS,
+    INITIAL_POSE,
+    MAP_FRAME,
     MARKER_ARRAY_TYPE,
     ODOM,
     ODOM_TYPE,
@@ -67,6 +69,8 @@ DISCOVERY_PERIOD = 0.5
 TICK_PERIOD = 0.1
 #: How often the terminal is read for keys (s).
 KEY_PERIOD = 0.02
+#: How long the demonstrator waits for the scan after an initialpose before it gives up (s).
+TELEPORT_TIMEOUT = 2.5
 #: How long close() keeps spinning so messages already on the wire reach the bag (s).
 CLOSE_DRAIN = 0.3
 
@@ -87,6 +91,10 @@ def _speed(value: float) -> str | None:
 def _turn(value: float) -> str | None:
     return None if math.isfinite(value) and 0 < value <= MAX_TURN else \
         f"must be in (0, {MAX_TURN:.4f}] rad/s (30 deg per 0.3 s step)"
+
+
+def _positive_int(value: int) -> str | None:
+    return None if value > 0 else "must be > 0"
 
 
 def _non_negative_int(value: int) -> str | None:
@@ -134,9 +142,16 @@ SPEC = NodeSpec(
               "Topics to record (relative names resolve in the node's namespace).",
               check=_topic_list),
         Param("source", "keyboard", "Who drives.", choices=("keyboard", "demonstrator")),
-        Param("world", "rooms", "Demonstrator only: world name or file it plans travel "
-              "goals on ('' = none: reactive wandering on the sonars alone)."),
-        Param("seed", 0, "Demonstrator only: seed of its travel goals.",
+        Param("world", "rooms", "Demonstrator only: world name or file whose map picks its "
+              "episode starts (or travel goals); '' = no map: f(d) alone, no teleports."),
+        Param("wander", "episodes", "Demonstrator only: how it covers the world. episodes: "
+              "steering is always f(d); every episode_steps commands (or when it loops) it "
+              "starts a new episode at a random free pose, sent on initialpose. travel: one "
+              "continuous drive, f(d) plus a gated turn toward far goals on grid paths. "
+              "none: f(d) only.", choices=("episodes", "travel", "none")),
+        Param("episode_steps", 300, "Demonstrator, wander episodes: commands per episode.",
+              check=_positive_int),
+        Param("seed", 0, "Demonstrator only: seed of its episode starts / travel goals.",
               check=_non_negative_int),
         Param("max_steps", 0, "Demonstrator only: stop after this many commands (0 = run "
               "until Ctrl-C).", check=_non_negative_int),
@@ -267,7 +282,8 @@ class TeleopNode:
         self.demonstrator = None
         self.world_name = ""
         if self.source == "demonstrator":
-            self.demonstrator = self._make_demonstrator(v["world"], v["seed"])
+            self.demonstrator = self._make_demonstrator(v["world"], v["seed"], v["wander"],
+                                                        v["episode_steps"])
         self.terminal = None
         self.stdout = stdout if stdout is not None else sys.stdout
         self._stdin_fd = stdin_fd
@@ -286,6 +302,8 @@ class TeleopNode:
         self.world_view = WorldView()
         self.pending_scan: Any = None
         self.pending_since = 0.0
+        self.pending_teleport: Any = None  # (scan left unanswered, monotonic time)
+        self.teleports = 0
         self.steps = 0
         self.collisions = 0
         self.last_cmd = (0.0, 0.0)
@@ -294,6 +312,15 @@ class TeleopNode:
         self._wait_warned = False
 
         self.cmd_pub = self.node.create_publisher(Twist, CMD_VEL, CMD_QOS)
+        self.pose_pub = None
+        if self.demonstrator is not None and self.demonstrator.wander == "episodes":
+            from geometry_msgs.msg import PoseWithCovarianceStamped
+
+            from fuzzy_avoid.ros_common import POSE_QOS
+
+            self._PoseCov = PoseWithCovarianceStamped
+            self.pose_pub = self.node.create_publisher(PoseWithCovarianceStamped,
+                                                       INITIAL_POSE, POSE_QOS)
 
         # Topics: recorded ones (raw) and those decoded for the screen / demonstrator.
         self.topics: dict[str, _Topic] = {}
@@ -347,7 +374,7 @@ class TeleopNode:
 
     # ------------------------------------------------------------------ set-up helpers
 
-    def _make_demonstrator(self, world: str, seed: int) -> Any:
+    def _make_demonstrator(self, world: str, seed: int, wander: str, episode_steps: int) -> Any:
         from .demonstrator import Demonstrator
 
         world_obj = None
@@ -363,14 +390,14 @@ class TeleopNode:
                 raise StartupError(f"parameter 'world': {' '.join(str(exc).split())}") \
                     from None
             self.world_name = getattr(world_obj, "name", world)
-        return Demonstrator(world_obj, seed=seed)
+        return Demonstrator(world_obj, seed=seed, wander=wander, episode_steps=episode_steps)
 
     def _custom_data(self) -> dict[str, str]:
         from .recorder import default_custom_data
 
         keys: tuple[str, ...] = ("source", "speed", "turn", "rate", "key_timeout", "time_step")
         if self.source == "demonstrator":
-            keys += ("world", "seed", "max_steps")
+            keys += ("world", "wander", "episode_steps", "seed", "max_steps")
         text = " ".join(f"{k}={self.values[k]}" for k in keys)
         return default_custom_data({"teleop_parameters": text,
                                     "source": self.source})
@@ -461,13 +488,14 @@ class TeleopNode:
         stamp = float(msg.header.stamp.sec) + 1e-9 * float(msg.header.stamp.nanosec)
         if self.assembler.add(index, value, stamp, time.monotonic()) and self._drive_ready():
             scan = self.assembler.take()
+            self.pending_teleport = None  # a new stamp: the simulator acted on it
             if self._needs_pose() and abs(self.pose_stamp - scan.stamp) > 1e-9:
                 self.pending_scan, self.pending_since = scan, time.monotonic()
             else:
                 self._decide(scan)
 
     def _needs_pose(self) -> bool:
-        return self.demonstrator is not None and self.demonstrator.planner is not None
+        return self.demonstrator is not None and bool(self.demonstrator.uses_pose)
 
     def _on_odom(self, msg: Any, _received: int) -> None:
         q = msg.pose.pose.orientation
@@ -481,14 +509,20 @@ class TeleopNode:
             self._decide(scan)
 
     def _on_pending(self) -> None:
-        """A scan waiting for its odometry too long: decide with the latest pose."""
+        """A scan waiting for its odometry too long: decide with the latest pose.  A teleport
+        nobody acted on: answer the scan it left unanswered, and stop teleporting."""
+        waiting = self.pending_teleport
+        if waiting is not None and time.monotonic() - waiting[1] > TELEPORT_TIMEOUT:
+            self.pending_teleport = None
+            self._no_teleports(f"no new scan {TELEPORT_TIMEOUT:g} s after an initialpose")
+            self._decide(waiting[0])
         scan = self.pending_scan
         if scan is not None and time.monotonic() - self.pending_since > 2 * TICK_PERIOD:
             self.pending_scan = None
             self._decide(scan)
         if self.progress is not None:
             self.progress.update(self.steps, messages=self._written(),
-                                 collisions=self.collisions)
+                                 episodes=self.teleports + 1, collisions=self.collisions)
 
     def _on_markers(self, msg: Any, _received: int) -> None:
         from .screen import world_from_markers
@@ -528,10 +562,35 @@ class TeleopNode:
         if self.finished or self.failure or self.closed:
             return  # closing: nothing may move the robot after its final zero Twist
         decision = self.demonstrator.decide(scan.ranges, self.pose)
+        if decision.teleport is not None:
+            if self.pose_pub is not None and self.pose_pub.get_subscription_count() > 0:
+                self._teleport(decision.teleport)
+                self.pending_teleport = (scan, time.monotonic())
+                return  # the simulator answers with a new scan from the new pose
+            self._no_teleports("nobody subscribes to initialpose")
+            decision = self.demonstrator.decide(scan.ranges, self.pose)
         self._publish(decision.speed, decision.y2 / self.time_step)
         self.steps += 1
         if self.max_steps and self.steps >= self.max_steps:
             self.finished = True
+
+    def _teleport(self, pose: tuple[float, float, float]) -> None:
+        """Start a new episode: the robot to ``pose`` (map frame), as RViz's 2D Pose
+        Estimate would put it."""
+        assert self.pose_pub is not None
+        msg = self._PoseCov()
+        msg.header.frame_id = MAP_FRAME
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.pose.pose.position.x, msg.pose.pose.position.y = float(pose[0]), float(pose[1])
+        msg.pose.pose.orientation.z = math.sin(pose[2] / 2.0)
+        msg.pose.pose.orientation.w = math.cos(pose[2] / 2.0)
+        self.pose_pub.publish(msg)
+        self.teleports += 1
+
+    def _no_teleports(self, why: str) -> None:
+        assert self.demonstrator is not None
+        self.demonstrator.stop_teleporting()
+        self._say(f"demonstrator: no episodes ({why}); driving on with f(d) alone", warn=True)
 
     def _publish(self, linear: float, angular: float) -> None:
         msg = self._Twist()
@@ -585,8 +644,8 @@ class TeleopNode:
         else:
             goal = self.demonstrator.goal if self.demonstrator is not None else None
             where = f" goal ({goal[0]:.1f},{goal[1]:.1f})" if goal else ""
-            line1 = (f"demonstrator: {self.steps} steps{where}  | cmd v {v:+.2f} "
-                     f"w {w:+.2f}  collisions {self.collisions}")
+            line1 = (f"demonstrator: {self.steps} steps, {self.teleports} new episodes{where}"
+                     f"  | cmd v {v:+.2f} w {w:+.2f}  collisions {self.collisions}")
         if self.recorder is None:
             rec = "not recording"
         elif self.failure:
@@ -677,7 +736,7 @@ class TeleopNode:
                              f"{((rec.end_ns or 0) - (rec.start_ns or 0)) / 1e9:.1f} s\n")
         if self.demonstrator is not None:
             sys.stderr.write(f"teleop: demonstrator: {self.steps} commands, "
-                             f"{self.collisions} collisions\n")
+                             f"{self.teleports} new episodes, {self.collisions} collisions\n")
 
     def _close_recorder(self) -> str | None:
         rec = self.recorder

@@ -125,8 +125,8 @@ def test_planner_finds_the_door() -> None:
 def test_demonstrator_is_deterministic_and_sets_reachable_goals() -> None:
     world = TwoRooms()
     ranges = np.full(24, np.inf)
-    a = Demonstrator(world, seed=7)
-    b = Demonstrator(world, seed=7)
+    a = Demonstrator(world, seed=7, wander="travel")
+    b = Demonstrator(world, seed=7, wander="travel")
     pose = (1.0, 1.5, 0.0)
     da = [a.decide(ranges, pose) for _ in range(5)]
     db = [b.decide(ranges, pose) for _ in range(5)]
@@ -142,15 +142,87 @@ def test_demonstrator_is_deterministic_and_sets_reachable_goals() -> None:
     assert dec.seek == 0.0 and dec.y2 == pytest.approx(float(avoid_steer(dec.d)))
 
 
-def test_closed_loop_in_rooms_is_collision_free_and_wanders() -> None:
-    """The policy driving the library simulator in `rooms`: no collision, the corridor and
+def test_episodes_steer_by_f_of_d_and_restart_at_free_poses() -> None:
+    world = TwoRooms()
+    demo = Demonstrator(world, seed=3, episode_steps=5)
+    ranges = np.full(24, np.inf)
+    ranges[2:7] = 0.5
+    x = 1.0
+    answers = []
+    for _ in range(17):
+        dec = demo.decide(ranges, (x, 1.5, 0.0))
+        answers.append(dec)
+        x += 0.045  # moving: no loop
+    teleports = [i for i, a in enumerate(answers) if a.teleport is not None]
+    assert teleports == [5, 11]  # after every 5 commands, one new start
+    for a in answers:
+        if a.teleport is None:
+            assert a.y2 == a.avoid == float(avoid_steer(a.d)) and a.seek == 0.0
+            assert a.speed == SUPERVISED_SPEED
+        else:
+            assert a.speed == 0.0
+            tx, ty, th = a.teleport
+            assert world.distance_to_obstacles(np.array([tx, ty]))[0] > 0.6
+            assert -math.pi <= th <= math.pi
+    assert demo.episodes == 3
+    again = Demonstrator(world, seed=3, episode_steps=5)
+    x = 1.0
+    replay = []
+    for _ in range(17):
+        replay.append(again.decide(ranges, (x, 1.5, 0.0)))
+        x += 0.045
+    assert replay == answers  # deterministic for a seed
+
+
+def test_episodes_end_early_when_driving_in_a_loop() -> None:
+    demo = Demonstrator(TwoRooms(), seed=1, episode_steps=1000, loop_steps=20, loop_size=0.6)
+    ranges = np.full(24, np.inf)
+    answers = [demo.decide(ranges, (1.5 + 0.1 * math.cos(k), 1.5 + 0.1 * math.sin(k), 0.0))
+               for k in range(25)]
+    first = next(i for i, a in enumerate(answers) if a.teleport is not None)
+    assert first == 19  # the 20th position closes a 0.2 m loop
+    demo.stop_teleporting()  # no simulator to act on it: f(d) alone from now on
+    assert all(demo.decide(ranges, (1.5, 1.5, 0.0)).teleport is None for _ in range(50))
+
+
+def _region(x: float, y: float) -> str:
+    return "C" if y < 3 else "L1" if x < 4.6 else "L2" if x < 9.4 else "L3"
+
+
+def test_closed_loop_episodes_in_rooms() -> None:
+    """Episodes in the library simulator: no collision, the whole floor, every y2 = f(d)."""
+    sim_mod = pytest.importorskip("sim_node.sim")
+    from sim_node.world import Pose, load_world
+
+    world = load_world("rooms")
+    sim = sim_mod.Simulator(world, collision_policy="stop", start="corridor")
+    demo = Demonstrator(world, seed=0)
+    regions: set[str] = set()
+    collisions = commands = 0
+    while commands < 3000:
+        pose = sim.pose
+        dec = demo.decide(sim.scan(), (pose.x, pose.y, pose.theta))
+        if dec.teleport is not None:
+            sim.reset(Pose(*dec.teleport))  # what sim_node does with an initialpose
+            continue
+        assert dec.y2 == float(avoid_steer(dec.d))
+        collisions += bool(sim.step(dec.speed, dec.y2).collided)
+        commands += 1
+        regions.add(_region(pose.x, pose.y))
+    assert collisions == 0
+    assert regions == {"C", "L1", "L2", "L3"}
+    assert demo.episodes >= 10
+
+
+def test_closed_loop_travel_in_rooms() -> None:
+    """Travel mode driving the library simulator in `rooms`: no collision, the corridor and
     at least two rooms visited, and y2 = f(d) exactly wherever the travel gate is shut."""
     sim_mod = pytest.importorskip("sim_node.sim")
     from sim_node.world import load_world
 
     world = load_world("rooms")
     sim = sim_mod.Simulator(world, collision_policy="stop", start="corridor")
-    demo = Demonstrator(world, seed=0)
+    demo = Demonstrator(world, seed=0, wander="travel")
     regions: set[str] = set()
     collisions = 0
     gated = exact = 0
@@ -161,8 +233,7 @@ def test_closed_loop_in_rooms_is_collision_free_and_wanders() -> None:
             gated += 1
             exact += dec.y2 == float(avoid_steer(dec.d))
         collisions += bool(sim.step(dec.speed, dec.y2).collided)
-        regions.add("C" if pose.y < 3 else "L1" if pose.x < 4.6 else "L2" if pose.x < 9.4
-                    else "L3")
+        regions.add(_region(pose.x, pose.y))
     assert collisions == 0
     assert "C" in regions and len(regions) >= 3
     assert demo.goals_reached >= 3

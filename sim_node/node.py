@@ -194,6 +194,7 @@ class SimNode:
         from builtin_interfaces.msg import Time
         from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
         from nav_msgs.msg import Odometry
+        from rclpy.event_handler import PublisherEventCallbacks
         from rclpy.node import Node
         from rclpy.parameter import Parameter
         from rosgraph_msgs.msg import Clock
@@ -263,12 +264,19 @@ class SimNode:
         self._odom.child_frame_id = BASE_FRAME
         self._clock_msg = Clock()
 
-        self._range_pubs = [self.node.create_publisher(Range, t, SENSOR_PUB_QOS)
+        # No QoS-event handlers on the per-step publishers: each one would be another
+        # entity in every executor wait (27 of them cost ~1 ms per step); an incompatible
+        # subscriber still gets rclpy's warning on its own side.
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        self._range_pubs = [self.node.create_publisher(Range, t, SENSOR_PUB_QOS,
+                                                       event_callbacks=quiet)
                             for t in SONAR_TOPICS]
-        self._odom_pub = self.node.create_publisher(Odometry, ODOM, SENSOR_PUB_QOS)
-        self._bumper_pub = self.node.create_publisher(Range, BUMPER, SENSOR_PUB_QOS)
-        self._clock_pub = (self.node.create_publisher(Clock, CLOCK, 10) if self.lockstep
-                           else None)
+        self._odom_pub = self.node.create_publisher(Odometry, ODOM, SENSOR_PUB_QOS,
+                                                    event_callbacks=quiet)
+        self._bumper_pub = self.node.create_publisher(Range, BUMPER, SENSOR_PUB_QOS,
+                                                      event_callbacks=quiet)
+        self._clock_pub = (self.node.create_publisher(Clock, CLOCK, 10, event_callbacks=quiet)
+                           if self.lockstep else None)
         self.markers_on: bool = v["markers"]
         if self.markers_on:
             from .markers import MarkerBuilder

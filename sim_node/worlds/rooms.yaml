@@ -1,7 +1,7 @@
 # A lab floor with three rooms L1-L3 above a corridor: where the operator (or the scripted
 # demonstrator) drives to record supervised-learning demonstrations (paper §IV, Fig. 7a).
-# Doorways and passages are >= 1.2 m, so a robot at 0.15 m/s can drive for thousands of
-# steps. Units: metres; format: docs/worlds.md.
+# Doorways are >= 1.3 m and corridor passages >= 1.0 m, so a robot at 0.15 m/s can drive
+# for thousands of steps. Units: metres; format: docs/worlds.md.
 name: rooms
 description: lab floor, rooms L1-L3 above a corridor
 bounds: [0.0, 0.0, 14.0, 9.0]

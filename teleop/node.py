@@ -671,7 +671,7 @@ class TeleopNode:
             pose=self.pose,
             world=self.world_view,
             status=self.status_lines(),
-            title=f"teleop {self.source}",
+            title="teleop",
         )
         lines = render(state, width=size.columns, height=size.lines)
         if self.terminal is not None:

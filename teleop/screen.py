@@ -178,7 +178,7 @@ def render(state: ViewState, width: int = 80, height: int = 24) -> list[str]:
             canvas.put(float(f), float(lt), "#")
     source = ("world+sonar" if state.world is not None and not state.world.empty
               and state.pose is not None else "sonar only")
-    head = f" {state.title} | forward up | {COL_M:.2f} m/col | {source} "
+    head = f" {state.title} | {source} | up = ahead | {COL_M:.2f} m/col "
     top = "+" + _centre(head, view_cols, "-") + "+"
     view_lines = ["|" + "".join(row) + "|" for row in canvas.cells]
     bottom = "+" + "-" * view_cols + "+"

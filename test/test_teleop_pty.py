@@ -18,6 +18,7 @@ import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import ProcessLauncher, RosHarness, exe
@@ -276,3 +277,37 @@ def test_bad_parameters_are_one_line_errors(ros_domain: int, procs: ProcessLaunc
     assert proc.wait(timeout=60) == 1
     _, err = proc.output()
     assert message in err and "Traceback" not in err, err
+
+
+def test_keyboard_drives_the_real_simulator_and_the_trainer_reads_the_bag(
+        ros: RosHarness, procs: ProcessLauncher, tmp_path: Path) -> None:
+    """Two terminals: sim_node (real time) and teleop; drive with keys; read_pairs the bag."""
+    from nav_msgs.msg import Odometry
+
+    from fuzzy_avoid.bags import read_pairs
+    from fuzzy_avoid.ros_common import SENSOR_SUB_QOS
+
+    poses: list[tuple[float, float]] = []
+    listener = ros.node("odom_listener")
+    listener.create_subscription(
+        Odometry, "odom", lambda m: poses.append((m.pose.pose.position.x,
+                                                  m.pose.pose.position.y)), SENSOR_SUB_QOS)
+    procs.start([*exe("sim_node"), "--ros-args", "-p", "world:=rooms", "-p", "start:=l2"],
+                name="sim_node")
+    bag = tmp_path / "keyboard"
+    with pty_process([*exe("teleop"), "--ros-args", "-p", f"record:={bag}"],
+                     tmp_path / "teleop.err") as proc:
+        ros.spin_until(lambda: "world+sonar" in proc.text() and len(poses) > 3, timeout=60,
+                       what="the view drawing the world from world_markers and odom")
+        start = poses[-1]
+        screen = proc.text()
+        assert screen.count("#") > 50  # walls and furniture around the robot
+        spin_while_typing(ros, proc, b"i", 3.0)  # drive forward for ~10 steps
+        ros.spin_for(1.0)
+        proc.type(b"\x03")
+        assert proc.popen.wait(timeout=20) == 0, (tmp_path / "teleop.err").read_text()
+    moved = np.hypot(poses[-1][0] - start[0], poses[-1][1] - start[1])
+    assert moved > 0.15  # the robot drove (0.15 m/s)
+    pairs = read_pairs([bag])
+    assert len(pairs) >= 5
+    assert np.all(np.abs(pairs.y2d[:-1]) < 1e-9)  # straight ahead ('i'), then the stop

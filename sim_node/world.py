@@ -212,15 +212,17 @@ def world_path(name_or_path: str | Path) -> Path:
     looks_like_path = (
         isinstance(name_or_path, Path) or "/" in text or text.endswith((".yaml", ".yml"))
     )
-    if looks_like_path or (candidate.exists() and candidate.is_file()):
+    if looks_like_path:
         return candidate
     shipped = WORLDS_DIR / f"{text}.yaml"
-    if not re.fullmatch(r"[A-Za-z0-9_.-]+", text) or not shipped.is_file():
-        raise WorldError(
-            f"unknown world {text!r}: give a shipped name ({', '.join(world_names())}) "
-            f"or a path to a .yaml file"
-        )
-    return shipped
+    if re.fullmatch(r"[A-Za-z0-9_.-]+", text) and shipped.is_file():
+        return shipped
+    if candidate.is_file():  # a bare file name that is not a shipped world
+        return candidate
+    raise WorldError(
+        f"unknown world {text!r}: give a shipped name ({', '.join(world_names())}) "
+        f"or a path to a .yaml file"
+    )
 
 
 def load_world(name_or_path: str | Path) -> World:

@@ -43,6 +43,14 @@ class WorldGeometry:
     r: Floats
     r2: Floats
     reach: Floats  # r + R_v + l_max: a circle centre farther than this is out of sonar range
+    # Single-robot layout: segments then circles as degenerate segments (d = 0), so that one
+    # set of numpy calls handles both: all_g3 (3, M + C) = [[a, c], [d, 0], [conj(dn), 0]].
+    all_a: Complex
+    all_d: Complex
+    all_dn: Complex
+    all_g3: Complex
+    all_reach: Floats  # how far the centre of a robot that can see the obstacle may be
+    all_r: Floats  # 0 for segments, r for circles
 
     @property
     def n_segments(self) -> int:
@@ -63,10 +71,18 @@ def world_geometry(world: World) -> WorldGeometry:
         dd = (d * d.conj()).real
         circ = world.circles
         dn = -d.conj() / dd
+        c = circ[:, 0] + 1j * circ[:, 1]
+        zeros = np.zeros(len(c), dtype=np.complex128)
+        sensing = ROBOT_RADIUS + L_MAX
+        all_a, all_d = np.concatenate([a, c]), np.concatenate([d, zeros])
+        all_dn = np.concatenate([dn, zeros])
         geo = WorldGeometry(
             a=a, d=d, dn=dn, dd=dd, g3=np.stack([a, d, dn.conj()]),
-            c=circ[:, 0] + 1j * circ[:, 1], r=circ[:, 2].copy(), r2=circ[:, 2] ** 2,
-            reach=circ[:, 2] + (ROBOT_RADIUS + L_MAX),
+            c=c, r=circ[:, 2].copy(), r2=circ[:, 2] ** 2, reach=circ[:, 2] + sensing,
+            all_a=all_a, all_d=all_d, all_dn=all_dn,
+            all_g3=np.stack([all_a, all_d, all_dn.conj()]),
+            all_reach=np.concatenate([np.full(len(a), sensing), circ[:, 2] + sensing]),
+            all_r=np.concatenate([np.zeros(len(a)), circ[:, 2]]),
         )
         world._cache["geometry"] = geo
     return geo
@@ -91,12 +107,13 @@ class CentreDistances(NamedTuple):
         return seg
 
 
-def centre_distances_1(geo: WorldGeometry, z: complex) -> tuple[Floats, Floats, Floats]:
-    """:func:`centre_distances` of one point, as 1-D arrays (seg, tproj, circ)."""
-    w0 = geo.a - z
-    tproj = (geo.dn * w0).real
-    seg = np.abs(w0 + np.minimum(np.maximum(tproj, _ZERO), _ONE) * geo.d)
-    return seg, tproj, np.abs(geo.c - z)
+def centre_distances_1(geo: WorldGeometry, z: complex) -> tuple[Floats, Floats]:
+    """Distances (M + C,) from one point z to every segment and circle *centre*, and
+    ``tproj`` (M + C,) (0 for circles): :func:`centre_distances` in the single-robot layout.
+    """
+    w0 = geo.all_a - z
+    tproj = (geo.all_dn * w0).real
+    return np.abs(w0 + np.minimum(np.maximum(tproj, _ZERO), _ONE) * geo.all_d), tproj
 
 
 def centre_distances(geo: WorldGeometry, z: Complex) -> CentreDistances:

@@ -192,18 +192,15 @@ class Simulator:
         self.collisions = 0
         self._set_pose(self.start)
 
-    def _set_pose(self, pose: Pose,
-                  dists: tuple[Floats, Floats, Floats] | None = None) -> None:
+    def _set_pose(self, pose: Pose, dists: tuple[Floats, Floats] | None = None) -> None:
         self._pose = pose
         if dists is None:
             dists = centre_distances_1(self._geo, complex(pose.x, pose.y))
-        self._seg, self._tproj, self._circ = dists
+        self._dist, self._tproj = dists
 
-    def _nearest(self, seg: Floats, circ: Floats) -> float:
-        near = float(_MIN(seg)) if len(seg) else math.inf
-        if len(circ):
-            near = min(near, float(_MIN(circ - self._geo.r)))
-        return near
+    def _nearest(self, dist: Floats) -> float:
+        """Distance from the centre to the nearest obstacle surface."""
+        return float(_MIN(dist - self._geo.all_r))
 
     @property
     def pose(self) -> Pose:
@@ -213,18 +210,18 @@ class Simulator:
     @property
     def clearance(self) -> float:
         """Gap (m) between the robot's rim and the nearest obstacle."""
-        return self._nearest(self._seg, self._circ) - ROBOT_RADIUS
+        return self._nearest(self._dist) - ROBOT_RADIUS
 
     def true_ranges(self) -> Floats:
         """Exact nearest distance per cone (24,), +inf beyond l_max; no noise, no l_min."""
         x, y, theta = self._pose
-        raw = dense_scan(self._geo, x, y, theta, self._seg, self._tproj, self._circ)
+        raw = dense_scan(self._geo, x, y, theta, self._dist, self._tproj)
         return np.where(raw > L_MAX, np.inf, raw)
 
     def scan(self) -> Floats:
         """REP 117 readings (24,) at the current pose, with this simulator's noise."""
         x, y, theta = self._pose
-        raw = dense_scan(self._geo, x, y, theta, self._seg, self._tproj, self._circ)
+        raw = dense_scan(self._geo, x, y, theta, self._dist, self._tproj)
         return apply_rep117(raw, self.noise, self._rng)
 
     def step(self, speed: float, steer: float) -> StepResult:
@@ -240,12 +237,14 @@ class Simulator:
         attempted = Pose(x + dist * math.cos(theta1), y + dist * math.sin(theta1), theta1)
         z1 = complex(attempted.x, attempted.y)
         dists = centre_distances_1(self._geo, z1)
-        nearest = self._nearest(dists[0], dists[2])
+        nearest = self._nearest(dists[0])
         collided = nearest <= ROBOT_RADIUS
         if not collided and nearest <= ROBOT_RADIUS + abs(dist):
+            m = self._geo.n_segments
             collided = bool(_swept_collisions(
                 self._geo, np.asarray([complex(x, y)]), np.asarray([z1]),
-                CentreDistances(dists[0][None], dists[1][None], dists[2][None]))[0])
+                CentreDistances(dists[0][None, :m], dists[1][None, :m],
+                                dists[0][None, m:]))[0])
         self.steps += 1
         self.time = self.steps * self.time_step
         if not collided:

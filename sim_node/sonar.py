@@ -57,6 +57,7 @@ from .geometry import (
     Floats,
     WorldGeometry,
     centre_distances,
+    centre_distances_1,
     world_geometry,
 )
 from .world import Pose, World
@@ -138,8 +139,7 @@ def sonar_ranges(world: World, poses: ArrayLike | Pose, noise: float = 0.0,
     geo = world_geometry(world)
     if single:
         x, y, theta = (float(v) for v in arr[0])
-        seg, tproj, circ = centre_distances(geo, np.asarray([complex(x, y)]))
-        raw = dense_scan(geo, x, y, theta, seg[0], tproj[0], circ[0])
+        raw = dense_scan(geo, x, y, theta, *centre_distances_1(geo, complex(x, y)))
     else:
         raw = ragged_scan(geo, arr)
     return apply_rep117(raw, noise, rng)
@@ -155,8 +155,7 @@ def nearest_in_cones(world: World, poses: ArrayLike | Pose) -> Floats:
     geo = world_geometry(world)
     if single:
         x, y, theta = (float(v) for v in arr[0])
-        seg, tproj, circ = centre_distances(geo, np.asarray([complex(x, y)]))
-        raw = dense_scan(geo, x, y, theta, seg[0], tproj[0], circ[0])
+        raw = dense_scan(geo, x, y, theta, *centre_distances_1(geo, complex(x, y)))
     else:
         raw = ragged_scan(geo, arr)
     return np.where(raw > _LMAX, _INF, raw)
@@ -234,40 +233,40 @@ def _circle_kernel(zi: Floats, zr: Floats, w2: Floats, r: Floats, r2: Floats,
     return np.where(in_cone | (dist <= _ZERO), dist, hit)
 
 
-def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, seg: Floats,
-               tproj: Floats, circ: Floats) -> Floats:
+def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, dist: Floats,
+               tproj: Floats) -> Floats:
     """Nearest distances (24,) for one robot (values beyond l_max are not yet +inf).
 
-    ``seg``, ``tproj``, ``circ`` are the robot centre's :class:`CentreDistances` rows
-    (1-D); only obstacles within :data:`SENSING_RADIUS` take part.
+    ``dist``, ``tproj``: the robot centre's distances in the single-robot layout
+    (:func:`sim_node.geometry.centre_distances_1`); only obstacles within sensing range
+    take part.
     """
-    z = complex(x, y)
-    rot = complex(math.cos(theta), -math.sin(theta))  # world -> base_link
-    si = (seg <= SENSING_RADIUS).nonzero()[0]
-    ci = (circ <= geo.reach).nonzero()[0]
-    k, kc = len(si), len(ci)
-    if k + kc == 0:
+    sel = (dist <= geo.all_reach).nonzero()[0]
+    n = len(sel)
+    if n == 0:
         return np.full(SONAR_COUNT, np.inf)
-    y3 = geo.g3[:, si]
-    y3[0] -= z
-    cols = np.concatenate((y3.ravel(), geo.c[ci] - z))
-    cols *= rot  # base_link: [a - z, d, conj(dn)] per segment, then c - z per circle
-    # one row per obstacle vector, one column per sonar-side row of _V
-    mat = cols.view(np.float64).reshape(-1, 2) @ _VT
+    k = int(np.searchsorted(sel, geo.n_segments))  # sel is sorted: segments first
+    y3 = geo.all_g3.take(sel, axis=1)  # (3, n), C-contiguous
+    y3[0] -= complex(x, y)
+    y3 *= complex(math.cos(theta), -math.sin(theta))  # world -> base_link
+    # rows [a - z | c - z], [d | 0], [conj(dn) | 0] (base_link) against the sonar rows of _V
+    mat = y3.view(np.float64).reshape(-1, 2) @ _VT
+    kc = n - k
     if k:
         c = (_KP48 - mat[:k, :48]).reshape(k, 2, SONAR_COUNT)
-        b = mat[k:2 * k, :48].reshape(k, 2, SONAR_COUNT)
-        tf = tproj[si][:, None] - mat[2 * k:3 * k, 96:120]
-        w = cols[:k, None] - _P
-        best = _MIN(_segment_kernel(c, b, tf, w, cols[k:2 * k, None], _DENSE), axis=0)
+        b = mat[n:n + k, :48].reshape(k, 2, SONAR_COUNT)
+        tf = tproj[sel[:k]][:, None] - mat[2 * n:2 * n + k, 96:120]
+        w = y3[0, :k, None] - _P
+        best = _MIN(_segment_kernel(c, b, tf, w, y3[1, :k, None], _DENSE), axis=0)
     if kc:
-        m = mat[3 * k:]
+        m = mat[k:n]
+        ci = sel[k:]
         zi = (m[:, :48] - _KP48).reshape(kc, 2, SONAR_COUNT)
         zr = (m[:, 48:96] - _KD48).reshape(kc, 2, SONAR_COUNT)
-        cz = circ[ci]
+        cz = dist[ci]
         w2 = (cz * cz + _RV2)[:, None] - m[:, 120:144]
-        near = _MIN(_circle_kernel(zi, zr, w2, geo.r[ci, None], geo.r2[ci, None], _DENSE),
-                    axis=0)
+        r = geo.all_r[ci, None]
+        near = _MIN(_circle_kernel(zi, zr, w2, r, r * r, _DENSE), axis=0)
         best = np.minimum(best, near) if k else near
     return best
 

@@ -51,6 +51,7 @@ class WorldGeometry:
     all_g3: Complex
     all_reach: Floats  # how far the centre of a robot that can see the obstacle may be
     all_r: Floats  # 0 for segments, r for circles
+    all_r2: Floats
 
     @property
     def n_segments(self) -> int:
@@ -83,6 +84,7 @@ def world_geometry(world: World) -> WorldGeometry:
             all_g3=np.stack([all_a, all_d, all_dn.conj()]),
             all_reach=np.concatenate([np.full(len(a), sensing), circ[:, 2] + sensing]),
             all_r=np.concatenate([np.zeros(len(a)), circ[:, 2]]),
+            all_r2=np.concatenate([np.zeros(len(a)), circ[:, 2] ** 2]),
         )
         world._cache["geometry"] = geo
     return geo

@@ -106,6 +106,10 @@ _KD: Floats = np.stack([(_L.conj() * _P).real, (_R.conj() * _P).real])
 _VT: Floats = np.ascontiguousarray(_V.T)  # (2, 144): obstacle rows (re, im) @ _VT
 _KP48 = _KP.reshape(2 * SONAR_COUNT)
 _KD48 = _KD.reshape(2 * SONAR_COUNT)
+#: What the circle path subtracts from a row of (obstacle rows @ _VT): the cross and dot
+#: products of the sonar vectors with P (column groups 0-3), nothing (4), and R_v^2 (5).
+_K144 = np.concatenate([_KP48, _KD48, np.zeros(SONAR_COUNT),
+                        np.full(SONAR_COUNT, ROBOT_RADIUS**2)])
 _RV2 = ROBOT_RADIUS**2
 _MIN = np.minimum.reduce
 #: The same sonar-side vectors for the ragged (batch) path, gathered per triple:
@@ -181,15 +185,14 @@ def apply_rep117(raw: Floats, noise: float = 0.0,
 
 #: Where the two halves (left ray l, right ray r) of a stacked kernel input sit:
 #: dense arrays are (K, 2, 24) (sonars innermost, so numpy's inner loops are long),
-#: ragged ones (2, T).
+#: ragged ones (2, T); both kernels reduce over that axis.
 class Halves(NamedTuple):
-    axis: int
-    left: tuple[slice, int] | int
-    right: tuple[slice, int] | int
+    axis: int  # the stacking axis
+    expand: tuple[slice | None, ...]  # indexes a per-sonar array to broadcast over it
 
 
-_DENSE = Halves(1, (slice(None), 0), (slice(None), 1))
-_RAGGED = Halves(0, 0, 1)
+_DENSE = Halves(1, (slice(None), None))
+_RAGGED = Halves(0, (None,))
 _MAX = np.maximum.reduce
 
 
@@ -220,17 +223,19 @@ def _circle_kernel(zi: Floats, zr: Floats, w2: Floats, r: Floats, r2: Floats,
     ``zi`` (stacked): cross(l, w), cross(-r, w); ``zr`` (stacked): dot(l, w), dot(r, w);
     ``w2 = |w|^2`` with w = c - p.  Negative when the sensor is inside the disc, +inf
     where the disc misses the cone.
+
+    Centre direction inside the cone: |w| - r.  Otherwise the nearest point of disc and
+    cone is the first point where a boundary ray enters the disc, s = v.w - sqrt(disc),
+    disc = (v.w)^2 - |w|^2 + r^2, taken over both rays (the one away from the centre
+    never hits first).
     """
-    h0, h1 = halves.left, halves.right
-    left = zi[h0] > _ZERO  # left of l (or behind): only l can reach the disc
-    in_cone = (zi[h1] <= _ZERO) > left  # right of l and left of r
-    proj = np.where(left, zr[h0], zr[h1])
-    disc = proj * proj + (r2 - w2)
-    # (sensor outside the disc) the ray meets the circle in front iff disc >= 0, proj > 0
-    hit = np.where(np.minimum(disc, proj) >= _ZERO,
-                   proj - np.sqrt(np.maximum(disc, _ZERO)), _INF)
+    q = (w2 - r2)[halves.expand]  # |w|^2 - r^2, per sonar
+    disc = zr * zr - q
+    hit = np.where(np.minimum(disc, zr) >= _ZERO, zr - np.sqrt(np.maximum(disc, _ZERO)), _INF)
+    rays = _MIN(hit, axis=halves.axis)
+    in_cone = _MAX(zi, axis=halves.axis) <= _ZERO  # right of l and left of r
     dist = np.sqrt(np.abs(w2)) - r
-    return np.where(in_cone | (dist <= _ZERO), dist, hit)
+    return np.where(in_cone | (dist <= _ZERO), dist, rays)
 
 
 def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, dist: Floats,
@@ -259,14 +264,15 @@ def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, dist: Float
         w = y3[0, :k, None] - _P
         best = _MIN(_segment_kernel(c, b, tf, w, y3[1, :k, None], _DENSE), axis=0)
     if kc:
-        m = mat[k:n]
         ci = sel[k:]
-        zi = (m[:, :48] - _KP48).reshape(kc, 2, SONAR_COUNT)
-        zr = (m[:, 48:96] - _KD48).reshape(kc, 2, SONAR_COUNT)
+        # cross(v, c - p), dot(v, c - p) and 2 P.c - R_v^2 in one subtraction
+        m = mat[k:n] - _K144
+        zi = m[:, :48].reshape(kc, 2, SONAR_COUNT)
+        zr = m[:, 48:96].reshape(kc, 2, SONAR_COUNT)
         cz = dist[ci]
-        w2 = (cz * cz + _RV2)[:, None] - m[:, 120:144]
-        r = geo.all_r[ci, None]
-        near = _MIN(_circle_kernel(zi, zr, w2, r, r * r, _DENSE), axis=0)
+        w2 = (cz * cz)[:, None] - m[:, 120:144]  # |c - p|^2 = |c|^2 - 2 P.c + R_v^2
+        near = _MIN(_circle_kernel(zi, zr, w2, geo.all_r[ci, None], geo.all_r2[ci, None],
+                                   _DENSE), axis=0)
         best = np.minimum(best, near) if k else near
     return best
 

@@ -290,7 +290,9 @@ class SimNode:
             PoseWithCovarianceStamped, INITIAL_POSE, self._on_initial_pose, POSE_QOS)
         self._reset_srv = self.node.create_service(Trigger, RESET_SERVICE, self._on_reset)
         if self.lockstep:
-            self._timer = self.node.create_timer(self.lockstep_timeout, self._on_wait_timer)
+            # checks 4x per lockstep_timeout: a waiting scan goes out again within 1.25x
+            self._timer = self.node.create_timer(self.lockstep_timeout / 4.0,
+                                                 self._on_wait_timer)
         else:
             self._timer = self.node.create_timer(self.time_step, self._on_tick)
 
@@ -411,7 +413,7 @@ class SimNode:
         self._step(*self._cmd)
 
     def _on_wait_timer(self) -> None:
-        if time.monotonic() - self._last_publish_wall >= self.lockstep_timeout * 0.999:
+        if time.monotonic() - self._last_publish_wall >= self.lockstep_timeout:
             self._republish()
 
     def _move_to(self, pose: Pose | str | None, why: str) -> str:

@@ -10,10 +10,13 @@ domain_coordinator) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST:
 
 * the server: ``python -m sim_node`` (lockstep, world ``rl_arena``, markers on) -- or the
   baseline, ``--role echo`` here: pre-built 24 Range + odom, a new stamp per command, no
-  physics, the same re-publish while waiting;
+  physics, the same re-publish while waiting, publishers without QoS-event handlers (as
+  sim_node's);
 * the controller, ``--role controller`` here: answers every complete scan (24 sonars + odom
   with a new stamp) with one cmd_vel from a crude reflex (turn when s7-s9 see < 0.6 m),
-  times ``--steps`` steps after ``--warmup`` steps and prints a JSON line.
+  times ``--steps`` steps after ``--warmup`` steps and prints a JSON line; its
+  subscriptions have no QoS-event handlers either (rclpy's executor rebuilds its wait set
+  from every entity, which is what limits a 25-topic controller).
 
 sim_node additionally publishes ``bumper`` and ``clock`` every step (part of its job).
 The two servers are measured alternately, ``--rounds`` times each, best round reported.
@@ -60,6 +63,7 @@ def role_echo() -> int:
     from builtin_interfaces.msg import Time
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
+    from rclpy.event_handler import PublisherEventCallbacks
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import Range
@@ -82,8 +86,10 @@ def role_echo() -> int:
     odom = Odometry()
     odom.header.frame_id = "odom"
     odom.child_frame_id = "base_link"
-    pubs = [node.create_publisher(Range, t, SENSOR_PUB_QOS) for t in SONAR_TOPICS]
-    odom_pub = node.create_publisher(Odometry, "odom", SENSOR_PUB_QOS)
+    quiet = PublisherEventCallbacks(use_default_callbacks=False)  # as sim_node does
+    pubs = [node.create_publisher(Range, t, SENSOR_PUB_QOS, event_callbacks=quiet)
+            for t in SONAR_TOPICS]
+    odom_pub = node.create_publisher(Odometry, "odom", SENSOR_PUB_QOS, event_callbacks=quiet)
     state = {"ticks": 0, "last": time.monotonic()}
 
     def publish(new_stamp: bool) -> None:
@@ -121,6 +127,7 @@ def role_controller(steps: int, warmup: int, timeout: float) -> int:
     import rclpy
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
+    from rclpy.event_handler import SubscriptionEventCallbacks
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import Range
@@ -162,9 +169,12 @@ def role_controller(steps: int, warmup: int, timeout: float) -> int:
         if counts[stamp] == 25:
             complete(stamp)
 
+    quiet = SubscriptionEventCallbacks(use_default_callbacks=False)  # fewer wait-set entities
     for k, topic in enumerate(SONAR_TOPICS):
-        node.create_subscription(Range, topic, lambda m, k=k: on_reading(k, m), SENSOR_SUB_QOS)
-    node.create_subscription(Odometry, "odom", lambda m: on_reading(-1, m), SENSOR_SUB_QOS)
+        node.create_subscription(Range, topic, lambda m, k=k: on_reading(k, m), SENSOR_SUB_QOS,
+                                 event_callbacks=quiet)
+    node.create_subscription(Odometry, "odom", lambda m: on_reading(-1, m), SENSOR_SUB_QOS,
+                             event_callbacks=quiet)
     end = time.monotonic() + timeout
     _spin(node, context, lambda: state["t1"] is not None or time.monotonic() > end)
     node.destroy_node()

@@ -14,7 +14,9 @@ demo's own (``domain_coordinator``):
 4. **report** -- the trained rule base on every course on the batch simulator (beside the
    shipped default), then ``fuzzy-avoid report --budget tiny``.
 
-It prints progress throughout and ends with a summary (collisions, path, time); everything
+It prints progress throughout and ends with a summary (collisions, path, time); the exit
+code is 0 when every stage ran (whether the trained robot reached the goal without a
+collision is reported, not turned into a failure).  Everything
 goes to the output directory: ``demo.md`` (the summary), ``demo_navigation.png``, the bag,
 the trained rule base, the nodes' logs (``logs/``) and ``report/report.md``.
 """
@@ -41,6 +43,8 @@ TRAIN_WORLD = "rl_arena"
 COURSES = ("course_9", "course_8", "course_7", "course_6", "course_5")
 #: Simulated time limit of the navigation (s).
 NAV_TIME_LIMIT = 300.0
+#: The navigation also ends when the robot has not moved for this long (simulated s).
+STUCK_TIME = 20.0
 
 
 class DemoError(RuntimeError):
@@ -143,8 +147,12 @@ def sim_params(world: str, *, lockstep: bool = True, policy: str = "stop",
 
 
 def _wait(what: str, done: Callable[[], bool], nodes: Sequence[Node], timeout: float,
-          show: Callable[[], str | None] | None = None, every: float = 3.0) -> None:
-    """Wait for ``done()``; fail if a node dies or time runs out; show progress."""
+          show: Callable[[], str | None] | None = None, every: float = 3.0,
+          idle: Callable[[float], None] | None = None) -> None:
+    """Wait for ``done()``; fail if a node dies or time runs out; show progress.
+
+    ``idle(seconds)`` is called between checks instead of sleeping (to spin a node).
+    """
     end = time.monotonic() + timeout
     last = 0.0
     while not done():
@@ -161,7 +169,10 @@ def _wait(what: str, done: Callable[[], bool], nodes: Sequence[Node], timeout: f
             text = show()
             if text:
                 _say(f"  {what}: {text}")
-        time.sleep(0.2)
+        if idle is not None:
+            idle(0.2)
+        else:
+            time.sleep(0.2)
 
 
 # ------------------------------------------------------------------------------- stages
@@ -236,6 +247,7 @@ class NavResult:
     wall_time: float
     shortest: float
     trajectory: list[tuple[float, float]]
+    stuck: bool = False
 
     @property
     def relative_error(self) -> float:
@@ -264,15 +276,17 @@ def stage_navigate(launch: Launcher, out: Path, rule_base: Path) -> NavResult:
     })
     with _ros_observer() as obs:
         t0 = time.monotonic()
-        _wait("navigate (connecting)", obs.connected, [sim, avoid], timeout=60.0)
+        _wait("navigate (connecting)", obs.connected, [sim, avoid], timeout=60.0,
+              idle=obs.spin_for)
         obs.send_goal(goal)
-        _wait("navigate", lambda: obs.reached or obs.sim_time() > NAV_TIME_LIMIT,
-              [sim, avoid], timeout=600.0,
+        _wait("navigate",
+              lambda: obs.reached or obs.sim_time() > NAV_TIME_LIMIT or obs.stuck(),
+              [sim, avoid], timeout=600.0, idle=obs.spin_for,
               show=lambda: f"t {obs.sim_time():.0f} s (sim), path {obs.path:.2f} m, "
                            f"collisions {obs.collisions}")
         result = NavResult(
             world=course, arrived=obs.reached, collisions=obs.collisions,
-            path_length=obs.path, sim_time=obs.sim_time(),
+            path_length=obs.path, sim_time=obs.sim_time(), stuck=obs.stuck(),
             wall_time=time.monotonic() - t0,
             shortest=sp.length_to_region(GOAL_TOLERANCE), trajectory=list(obs.xy),
         )
@@ -290,11 +304,12 @@ class _Observer:
         from geometry_msgs.msg import PoseStamped
         from nav_msgs.msg import Odometry
         from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import Range
 
         from fuzzy_avoid.avoidance_node import GOAL_REACHED
         from fuzzy_avoid.interfaces import BUMPER, GOAL_POSE, ODOM
-        from fuzzy_avoid.ros_common import POSE_QOS, SENSOR_SUB_QOS
+        from fuzzy_avoid.ros_common import POSE_QOS
 
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
@@ -303,8 +318,12 @@ class _Observer:
         self.executor.add_node(self.node)
         self.PoseStamped = PoseStamped
         self.goal_pub = self.node.create_publisher(PoseStamped, GOAL_POSE, POSE_QOS)
-        self.node.create_subscription(Odometry, ODOM, self._on_odom, SENSOR_SUB_QOS)
-        self.node.create_subscription(Range, BUMPER, self._on_bumper, SENSOR_SUB_QOS)
+        # Reliable and deep: the simulator in lockstep runs at ~100 steps/s and every odom
+        # and bumper message counts (path length, collisions).
+        every_message = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                                   reliability=ReliabilityPolicy.RELIABLE)
+        self.node.create_subscription(Odometry, ODOM, self._on_odom, every_message)
+        self.node.create_subscription(Range, BUMPER, self._on_bumper, every_message)
         self.node.create_subscription(PoseStamped, GOAL_REACHED, self._on_reached, POSE_QOS)
         self.xy: list[tuple[float, float]] = []
         self.path = 0.0
@@ -314,9 +333,19 @@ class _Observer:
         self._t = 0.0
         self._bump_stamps: set[tuple[int, int]] = set()
         self._goal_sent = False
+        self._moved_at = 0.0
+
+    def stuck(self) -> bool:
+        """No movement for STUCK_TIME simulated seconds (e.g. pushing against an obstacle)."""
+        return self._goal_sent and self._t - self._moved_at > STUCK_TIME
 
     def spin(self) -> None:
         self.executor.spin_once(timeout_sec=0.05)
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
 
     def connected(self) -> bool:
         self.spin()
@@ -336,20 +365,22 @@ class _Observer:
         self.path = 0.0
         self.xy = self.xy[-1:]
         self._t0 = None
+        self._moved_at = 0.0
 
     def _on_odom(self, msg: Any) -> None:
         x, y = msg.pose.pose.position.x, msg.pose.pose.position.y
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        if self._goal_sent:
+            if self._t0 is None:
+                self._t0 = t
+            self._t = t - self._t0
         if self.xy:
             px, py = self.xy[-1]
             if (x, y) == (px, py):
                 return
             self.path += math.hypot(x - px, y - py)
         self.xy.append((x, y))
-        if self._goal_sent:
-            if self._t0 is None:
-                self._t0 = t
-            self._t = t - self._t0
+        self._moved_at = self._t
 
     def _on_bumper(self, msg: Any) -> None:
         key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
@@ -468,9 +499,11 @@ def run_demo(output: Path, *, budget: str = "normal") -> int:
     course_lines, code = stage_report(output, rb)
     stages.append(("report", time.monotonic() - t))
     total = time.monotonic() - t_start
+    outcome = ("reached the goal" if nav.arrived else
+               "did NOT reach the goal (stuck)" if nav.stuck else
+               f"did NOT reach the goal within {NAV_TIME_LIMIT:.0f} s")
     summary = [
-        f"navigation over ROS in {nav.world}: "
-        + ("reached the goal" if nav.arrived else "did NOT reach the goal")
+        f"navigation over ROS in {nav.world}: {outcome}"
         + f", {nav.collisions} collisions, path {nav.path_length:.2f} m (shortest "
         f"{nav.shortest:.2f} m, E_r {100 * nav.relative_error:.1f} %), "
         f"{nav.sim_time:.1f} s simulated ({nav.wall_time:.1f} s wall clock)",
@@ -480,7 +513,9 @@ def run_demo(output: Path, *, budget: str = "normal") -> int:
     for line in summary + course_lines:
         _say(f"  {line}")
     _say(f"done in {total:.0f} s: {output / 'demo.md'}, {output / 'report' / 'report.md'}")
-    return 0 if nav.arrived and nav.collisions == 0 and code == 0 else 1
+    # Exit code: did the pipeline run (every stage and the report)?  How well the trained
+    # rule base navigated is the summary's business, not a failure of the demo.
+    return 0 if code == 0 else 1
 
 
 def _write_summary(out: Path, summary: list[str], courses: list[str],

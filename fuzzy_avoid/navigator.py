@@ -35,6 +35,17 @@ The rule, per robot and decision step (all angles in ``base_link``, radians):
    :mod:`fuzzy_avoid.baselines`): these values reached every goal without collision with
    the shortest paths; a longer look-ahead made detours longer, a shorter one or a lower
    ramp caused collisions.
+   **Near-field safety.**  The three-sonar wedge is narrow close to the robot (at 0.3 m it
+   spans less than the robot's width), so an obstacle beside the path can slip past it
+   while goal seeking alone drives the robot along it.  Therefore the weight is also capped
+   by the free distance d_c of the robot-wide corridor (half width c = R_v + 0.1 m) along
+   the goal direction and along the direction goal seeking moves the robot this step
+   (phi clipped to ±30°): every echo whose cone comes within c of the corridor's axis
+   blocks it at its along-axis distance (the smallest the cone allows); NaN counts as an
+   echo at l_min, +inf as no echo.  The cap is 0 for d_c <= 0.15 m and 1 for d_c >= 0.45 m,
+   linear in between: w = min(w, clip((d_c - 0.15) / 0.30, 0, 1)).  (In the same sweep
+   plus the ten shipped courses this removed collisions of all three modules tried, at a
+   path length within a percent or two.)
 5. **Fused command.**  Steering y2 = w y2_goal + (1 - w) y2_avoid.  Speed comes from the
    avoidance module (its learned speed centres say how fast is safe near obstacles), limited
    near the goal so the robot does not overshoot: v = min(v_avoid, D / dT).
@@ -52,8 +63,18 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .constants import D_MAX, D_MIN, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
-from .sensing import clean_ranges
+from .constants import (
+    D_MAX,
+    D_MIN,
+    L_MIN,
+    ROBOT_RADIUS,
+    SONAR_COUNT,
+    SONAR_FOV,
+    TIME_STEP,
+    Y2_MAX,
+    Y2_MIN,
+)
+from .sensing import SONAR_ANGLES, clean_ranges
 
 FloatArray = NDArray[np.float64]
 
@@ -63,6 +84,7 @@ GOAL_TOLERANCE = ROBOT_RADIUS
 LOOK_AHEAD = 1.5
 #: Sonar spacing (rad); sonar k's axis is at (8 - k) * spacing.
 _SPACING = 2.0 * math.pi / SONAR_COUNT
+_HALF_FOV = SONAR_FOV / 2.0
 
 
 @dataclass(frozen=True)
@@ -72,7 +94,8 @@ class NavigatorParams:
     ``goal_tolerance`` (m): arrival radius; ``rho_near`` < ``rho_far``: the free-distance
     ratios at which the goal-seeking weight is 0 and 1; ``horizon`` (m): the look-ahead H
     that caps the distance to the goal in the ratio; ``time_step`` (s): dT, for the
-    no-overshoot speed limit.
+    no-overshoot speed limit; ``corridor_half_width`` (m), ``near_stop`` < ``near_full``
+    (m): the near-field safety cap (step 4).
     """
 
     goal_tolerance: float = GOAL_TOLERANCE
@@ -80,6 +103,9 @@ class NavigatorParams:
     rho_far: float = 0.7
     horizon: float = LOOK_AHEAD
     time_step: float = TIME_STEP
+    corridor_half_width: float = ROBOT_RADIUS + 0.1
+    near_stop: float = 0.15
+    near_full: float = 0.45
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.goal_tolerance) and self.goal_tolerance > 0):
@@ -94,6 +120,12 @@ class NavigatorParams:
                              f"got {self.horizon}")
         if not self.time_step > 0:
             raise ValueError(f"time_step must be > 0 s, got {self.time_step}")
+        if not self.corridor_half_width > 0:
+            raise ValueError(f"corridor_half_width must be > 0 m, got "
+                             f"{self.corridor_half_width}")
+        if not 0.0 <= self.near_stop < self.near_full:
+            raise ValueError(f"need 0 <= near_stop < near_full, got near_stop="
+                             f"{self.near_stop}, near_full={self.near_full}")
 
 
 @dataclass(frozen=True)
@@ -101,14 +133,16 @@ class NavCommand:
     """The navigator's output for N robots (arrays of shape (N,)).
 
     ``speed`` (m/s) and ``steer`` (rad per step) are the fused command; ``weight`` is w, the
-    goal-seeking share; ``goal_free`` is d_g (m); ``distance`` is D (m), ``bearing`` phi
-    (rad); ``arrived`` is True where D <= goal_tolerance (the command is then zero).
+    goal-seeking share; ``goal_free`` is d_g (m), ``corridor_free`` d_c (m, +inf when
+    nothing is in the corridor); ``distance`` is D (m), ``bearing`` phi (rad);
+    ``arrived`` is True where D <= goal_tolerance (the command is then zero).
     """
 
     speed: FloatArray
     steer: FloatArray
     weight: FloatArray
     goal_free: FloatArray
+    corridor_free: FloatArray
     distance: FloatArray
     bearing: FloatArray
     arrived: NDArray[np.bool_]
@@ -152,6 +186,31 @@ def goal_free_distance(ranges: ArrayLike, bearing: ArrayLike) -> FloatArray:
     return np.where(np.isfinite(vals), ROBOT_RADIUS + vals, D_MIN)
 
 
+def corridor_free_distance(ranges: ArrayLike, direction: ArrayLike,
+                           half_width: float = ROBOT_RADIUS + 0.1) -> FloatArray:
+    """d_c (N,): how far the corridor of ``half_width`` along ``direction`` is free (m).
+
+    An echo of sonar k at centre distance r = R_v + l lies somewhere in the 15° cone
+    around the sonar's axis, at angle delta from ``direction``; it may block the corridor if
+    its smallest possible lateral offset r sin(max(0, delta - 7.5°)) is below
+    ``half_width`` (cones that point more than 90° away from the direction never do), and
+    then at the smallest along-axis distance the cone allows, r cos(min(delta + 7.5°, 90°)).
+    NaN counts as an echo at l_min (unusable = very near), +inf as no echo.  +inf when
+    nothing blocks.
+    """
+    raw = np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT)
+    cleaned, usable = clean_ranges(raw)
+    echo = (raw != np.inf) | ~usable
+    r = ROBOT_RADIUS + np.where(usable, cleaned, L_MIN)
+    delta = np.abs(wrap_angle(SONAR_ANGLES[None, :]
+                              - np.asarray(direction, dtype=np.float64).reshape(-1, 1)))
+    low = np.maximum(delta - _HALF_FOV, 0.0)
+    lateral = np.where(low < math.pi / 2, r * np.sin(np.minimum(low, math.pi / 2)), np.inf)
+    along = r * np.cos(np.minimum(delta + _HALF_FOV, math.pi / 2))
+    blocks = echo & (lateral < half_width)
+    return np.where(blocks, along, np.inf).min(axis=1)
+
+
 def fusion_weight(goal_free: ArrayLike, distance: ArrayLike,
                   params: NavigatorParams | None = None) -> FloatArray:
     """w (N,) in [0, 1]: the goal-seeking share, from d_g and D (module docstring, step 4)."""
@@ -172,17 +231,23 @@ def navigate(poses: ArrayLike, goals: ArrayLike, ranges: ArrayLike, avoid_speed:
     p = params or NavigatorParams()
     bearing, distance = goal_bearing(poses, goals)
     free = goal_free_distance(ranges, bearing)
-    w = fusion_weight(free, distance, p)
+    steer_goal = np.clip(bearing, Y2_MIN, Y2_MAX)
+    corridor = np.minimum(
+        corridor_free_distance(ranges, bearing, p.corridor_half_width),
+        corridor_free_distance(ranges, steer_goal, p.corridor_half_width),
+    )
+    cap = np.clip((corridor - p.near_stop) / (p.near_full - p.near_stop), 0.0, 1.0)
+    w = np.minimum(fusion_weight(free, distance, p), cap)
     v_a = np.asarray(avoid_speed, dtype=np.float64).reshape(-1)
     s_a = np.asarray(avoid_steer, dtype=np.float64).reshape(-1)
-    steer_goal = np.clip(bearing, Y2_MIN, Y2_MAX)
     steer = w * steer_goal + (1.0 - w) * s_a
     speed = np.minimum(v_a, distance / p.time_step)
     arrived = distance <= p.goal_tolerance
     speed = np.where(arrived, 0.0, speed)
     steer = np.where(arrived, 0.0, steer)
-    return NavCommand(speed=speed, steer=steer, weight=w, goal_free=free, distance=distance,
-                      bearing=bearing, arrived=arrived)
+    return NavCommand(speed=speed, steer=steer, weight=w, goal_free=free,
+                      corridor_free=corridor, distance=distance, bearing=bearing,
+                      arrived=arrived)
 
 
 class Navigator:
@@ -203,6 +268,7 @@ __all__ = [
     "NavCommand",
     "Navigator",
     "NavigatorParams",
+    "corridor_free_distance",
     "fusion_weight",
     "goal_bearing",
     "goal_free_distance",

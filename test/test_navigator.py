@@ -126,3 +126,35 @@ def test_params_are_validated() -> None:
         NavigatorParams(horizon=3.0)
     with pytest.raises(ValueError, match="time_step"):
         NavigatorParams(time_step=-1.0)
+
+
+def test_corridor_free_distance_geometry() -> None:
+    from fuzzy_avoid.navigator import corridor_free_distance
+
+    free = np.full(24, np.inf)
+    side = free.copy()
+    side[11] = 0.1  # s12 at -60°, 0.3 m from the centre: reaches into a 0.3 m corridor
+    far_side = free.copy()
+    far_side[14] = 1.0  # s15 at -105°: pointing away from the corridor ahead
+    ahead = free.copy()
+    ahead[7] = 1.0  # s8, straight ahead
+    nan = free.copy()
+    nan[7] = np.nan
+    d = corridor_free_distance(np.stack([free, side, far_side, ahead, nan]), np.zeros(5), 0.3)
+    assert d[0] == np.inf and d[2] == np.inf
+    assert d[1] == pytest.approx(0.3 * math.cos(math.radians(67.5)))
+    assert d[3] == pytest.approx(1.2 * math.cos(math.radians(7.5)))
+    assert d[4] == pytest.approx(0.3 * math.cos(math.radians(7.5)))  # NaN: echo at l_min
+    # the same side echo does not block a corridor pointing the other way
+    assert corridor_free_distance(side[None], [math.pi / 2], 0.3)[0] == np.inf
+
+
+def test_near_field_cap_overrides_a_free_goal_wedge() -> None:
+    ranges = np.full(24, np.inf)
+    ranges[11] = 0.1  # an obstacle beside the path the 3-sonar wedge does not see
+    cmd = navigate([[0.0, 0.0, 0.0]], [[3.0, 0.0]], [ranges], [0.2], [0.25])
+    assert cmd.goal_free[0] == pytest.approx(ROBOT_RADIUS + L_MAX)  # the wedge is free
+    assert cmd.weight[0] == 0.0 and cmd.steer[0] == pytest.approx(0.25)  # avoidance decides
+    ranges[11] = 0.4  # 0.6 m away: lateral offset 0.48 m, outside the corridor
+    cmd = navigate([[0.0, 0.0, 0.0]], [[3.0, 0.0]], [ranges], [0.2], [0.25])
+    assert cmd.weight[0] == 1.0

@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 #: Budgets of the stages: (demonstration steps, reinforcement steps).
-BUDGETS = {"normal": (1500, 3000), "quick": (300, 300)}
+BUDGETS = {"normal": (3000, 10000), "quick": (300, 300)}
 RECORD_WORLD = "rooms"
 TRAIN_WORLD = "rl_arena"
 #: Unseen courses, the hardest first: the first that exists is used.
@@ -428,8 +428,11 @@ def _plot_navigation(world: Any, sp: Any, result: NavResult, path: Path) -> None
     nvp.save(fig, path)
 
 
-def stage_report(out: Path, rule_base: Path) -> tuple[list[str], int]:
-    """The trained rule base on every course (batch simulator), then the tiny report."""
+def stage_report(out: Path, rule_base: Path, quick: bool = False) -> tuple[list[str], int]:
+    """The trained rule base on every course (batch simulator), then the tiny report.
+
+    ``quick``: the trained rule base alone on the courses, and only Table VII in the report.
+    """
     from fuzzy_avoid.cli import main
     from fuzzy_avoid.experiments.table6 import COURSES as ALL_COURSES
     from sim_node.world import world_names
@@ -438,9 +441,9 @@ def stage_report(out: Path, rule_base: Path) -> tuple[list[str], int]:
          "`fuzzy-avoid report --budget tiny`")
     have = set(world_names())
     courses = [c for c in ALL_COURSES if c in have]
+    others = "" if quick else ",default,potential-field"
     code6 = main(["experiment", "table6", "-o", str(out / "courses"), "--quiet",
-                  "--courses", ",".join(courses), "--controllers",
-                  f"{rule_base},default,potential-field"])
+                  "--courses", ",".join(courses), "--controllers", f"{rule_base}{others}"])
     lines: list[str] = []
     if code6 == 0:
         import json
@@ -455,7 +458,8 @@ def stage_report(out: Path, rule_base: Path) -> tuple[list[str], int]:
                 f"{sum(r['result'] == 'collision' for r in res)} collisions, mean E_r "
                 + (f"{mean_er:.1f} %" if mean_er is not None else "—"))
             _say(f"  courses: {lines[-1]}")
-    code = main(["report", "-o", str(out / "report"), "--budget", "tiny"])
+    code = main(["report", "-o", str(out / "report"), "--budget", "tiny",
+                 *(["--only", "table7"] if quick else [])])
     return lines, (code6 or code)
 
 
@@ -496,7 +500,7 @@ def run_demo(output: Path, *, budget: str = "normal") -> int:
         finally:
             launch.stop_all()
     t = time.monotonic()
-    course_lines, code = stage_report(output, rb)
+    course_lines, code = stage_report(output, rb, quick=budget == "quick")
     stages.append(("report", time.monotonic() - t))
     total = time.monotonic() - t_start
     outcome = ("reached the goal" if nav.arrived else

@@ -1,0 +1,41 @@
+"""`fuzzy-avoid demo --quick`: the whole pipeline over ROS with tiny budgets (a smoke test).
+
+It records a short demonstration (teleop demonstrator + sim_node), trains (trainer:
+supervised + a few RL steps), navigates an unseen course with the avoidance node and writes
+the summary and the report.  How well the tiny-budget rule base navigates is not checked
+here (that is what the experiments measure); that every stage ran and reported is.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from conftest import exe
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+
+def test_quick_demo_runs_every_stage(ros_domain: int, tmp_path: Path) -> None:
+    out = tmp_path / "demo"
+    res = subprocess.run([*exe("fuzzy-avoid"), "demo", "--quick", "-o", str(out)],
+                         capture_output=True, text=True, timeout=600)
+    assert "Traceback" not in res.stdout + res.stderr
+    assert "FAILED" not in res.stdout + res.stderr, res.stdout[-3000:] + res.stderr[-3000:]
+    for stage in ("1/4 record", "2/4 train", "3/4 navigate", "4/4 report", "summary:"):
+        assert stage in res.stdout
+    assert re.search(r"navigation over ROS in course_\d: .*\d+ collisions, path [\d.]+ m",
+                     res.stdout)
+    assert (out / "bags" / "demonstration" / "metadata.yaml").is_file()
+    rb = json.loads((out / "trained_rulebase.json").read_text())
+    assert "trainer" in json.dumps(rb["provenance"])
+    assert (out / "demo_navigation.png").stat().st_size > 10_000
+    assert (out / "demo.md").read_text().startswith("# fuzzy_avoid demo")
+    assert (out / "report" / "report.md").is_file()
+    assert (out / "courses" / "table6.json").is_file()
+    logs = sorted(p.name for p in (out / "logs").iterdir())
+    assert any("avoidance" in n for n in logs) and any("trainer" in n for n in logs)

@@ -109,7 +109,7 @@ def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[
     fig.suptitle(title, fontsize=10)
     if notes:
         fig.text(0.01, 0.005, "\n".join(notes), fontsize=7, va="bottom")
-    fig.tight_layout(rect=(0, 0.03 * max(1, len(notes)), 1, 0.97))
+    fig.tight_layout(rect=(0, 0.03 * max(1, len(notes)), 1, 0.97), h_pad=2.5)
     return _save(fig, path)
 
 

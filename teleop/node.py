@@ -485,8 +485,10 @@ class TeleopNode:
         self.ranges[index] = value
         if self.demonstrator is None or self.finished or self.failure:
             return
+        if not self._drive_ready():
+            return  # collect scans only from now on: the first one answered must be fresh
         stamp = float(msg.header.stamp.sec) + 1e-9 * float(msg.header.stamp.nanosec)
-        if self.assembler.add(index, value, stamp, time.monotonic()) and self._drive_ready():
+        if self.assembler.add(index, value, stamp, time.monotonic()):
             scan = self.assembler.take()
             self.pending_teleport = None  # a new stamp: the simulator acted on it
             if self._needs_pose() and abs(self.pose_stamp - scan.stamp) > 1e-9:

@@ -52,7 +52,7 @@ def test_lockstep_demonstration_gives_exact_pairs(ros: RosHarness, procs: Proces
 
     assert scan_bag(bag).closed
     pairs = read_pairs([bag])
-    assert len(pairs) == 300 and not any(pairs.skipped.values())
+    assert len(pairs) == 300 and not any(pairs.skipped.values()), pairs.summary()
     # every recorded command is the policy's answer to the scan it is paired with
     np.testing.assert_allclose(pairs.y2d, avoid_steer(pairs.d), rtol=0, atol=1e-12)
     assert np.ptp(pairs.d, axis=0).min() > 0.5  # the groups saw near and far

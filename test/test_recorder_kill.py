@@ -147,10 +147,11 @@ def test_full_disk_stops_the_robot_and_keeps_what_was_recorded(
     match = re.search(r"teleop: error: writing \S+ failed: file too large .*the (\d+) "
                       r"messages written before are kept \(run `fuzzy-avoid bag recover", err)
     assert match, err
-    assert cmds.values and cmds.values[-1] == (0.0, 0.0)  # the robot was stopped
+    assert cmds.values and cmds.values[-1] == (0.0, 0.0), cmds.values[-5:]  # robot stopped
     scan = scan_bag(bag)
-    assert not scan.closed and scan.files[0].problem is None  # cut back to a clean record
-    assert scan.message_count == int(match.group(1)) > 0
+    assert not scan.closed, scan
+    assert scan.files[0].problem is None, scan.files[0]  # cut back to a clean record
+    assert scan.message_count == int(match.group(1)) > 0, (scan.message_count, err)
     result = subprocess.run([*exe("fuzzy-avoid"), "bag", "recover", str(bag)],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr

@@ -15,8 +15,10 @@ Baselines, measured in the same run (so machine load affects both alike):
   batch path, which the single-robot path specialises);
 * batch: 1000 :class:`Simulator` objects stepped one after the other in Python.
 
-Timings are the best of several repeats (the least disturbed by other processes); the
-median is printed too, and the load average, since this machine is shared.
+Timings are wall-clock, the best of several repeats (the least disturbed by other
+processes); the median, the CPU time of the single step (which leaves out time the
+process waited for a CPU) and the load average are printed too, since this machine is
+shared.
 
 Run: ``.venv/bin/python bench/bench_sim.py`` (no ROS needed).
 """
@@ -76,15 +78,16 @@ def commands(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return speed, steer
 
 
-def time_single(world: World, steps: int) -> float:
+def time_single(world: World, steps: int, clock: Callable[[], float] = time.perf_counter
+                ) -> float:
     sim = Simulator(world, collision_policy="backtrack")
     speed, steer = commands(steps, 1)
     sp, st = speed.tolist(), steer.tolist()
-    t0 = time.perf_counter()
+    t0 = clock()
     for v, s in zip(sp, st, strict=True):
         sim.step(v, s)
         sim.scan()
-    return (time.perf_counter() - t0) / steps
+    return (clock() - t0) / steps
 
 
 def time_batch_of_one(world: World, steps: int) -> float:
@@ -133,9 +136,11 @@ def main() -> int:
     time_single(world, 500)  # warm-up
 
     single, single_med = best_and_median(lambda: time_single(world, 3000), 7)
+    cpu, _ = best_and_median(lambda: time_single(world, 3000, time.process_time), 3)
     base, base_med = best_and_median(lambda: time_batch_of_one(world, 1000), 5)
     print(f"single robot step + 24-sonar scan: {single * 1e6:.1f} us best, "
-          f"{single_med * 1e6:.1f} us median (target <= {SINGLE_TARGET_US:.0f} us: "
+          f"{single_med * 1e6:.1f} us median, {cpu * 1e6:.1f} us of CPU time "
+          f"(target <= {SINGLE_TARGET_US:.0f} us: "
           f"{'met' if single * 1e6 <= SINGLE_TARGET_US else 'NOT met'})")
     print(f"  baseline, the batch path with n = 1: {base * 1e6:.1f} us best, "
           f"{base_med * 1e6:.1f} us median -> single path is {base / single:.2f}x faster")

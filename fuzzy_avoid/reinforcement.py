@@ -31,8 +31,15 @@ Decisions where the printed equations are ambiguous (DESIGN.md); each has a test
 * **Eq. (16).**  ``eligibility="printed"`` (default) uses the applied action y'_m(t) as
   printed; ``"perturbation"`` uses the classic ASE form (y'_m(t) - y_m(t)).  Only the
   printed form learns without the SPG (the "original Sutton-Barto" baseline of §V-B.2),
-  and Table V's SE_1/SE_2 ratio matches it (see the rl-variants experiment for which one
-  learns better).
+  and Table V's SE_1/SE_2 ratio matches it.  Which learns better was measured
+  (``fuzzy-avoid experiment rl-variants``; 100 000-step runs in rl_arena): the printed
+  form drifts -- p < 1, so in safe states r^ = 0.05 (1 - p) > 0 for ever, and with e
+  proportional to y' that pushes every rule further in the direction it already acts:
+  the robot ends up turning hard and fast (mean |y2| in replay 19 deg vs 6 deg) and is
+  trapped in loops more often.  From a weak supervised start the perturbation form
+  learned clearly better (its collisions per 25 000 steps fell 183 -> 130 while the
+  printed form's stayed at 540-590); from the shipped bags' good start both are nearly
+  collision-free.  The shipped default rule base was trained with the perturbation form.
 * **mu_mj in eq. (16)** is mu_j: one firing strength per rule, shared by both outputs.
 * **Eq. (17)** is 0/0 while every omega_mj of output m is 0: then b_mj = b_m.  b_1 is the
   Table IV constant 0.15 m/s for every rule; b_2 is the initial rule base's B_2j.
@@ -44,8 +51,10 @@ Decisions where the printed equations are ambiguous (DESIGN.md); each has a test
   (r^ ~ -2, tau = 0) a_2 e^2 ~ 0.46 rad, i.e. about the whole steering range of one step
   (0.52 rad), while a well-predicted step (r^ ~ 0) gets sigma = a_m (1 - tau).  Larger psi
   saturates the steering clip after any mild surprise; smaller psi makes sigma barely
-  depend on r^ (the SPG degenerates into constant noise).  The rl-variants experiment
-  measures the effect.
+  depend on r^ (the SPG degenerates into constant noise).  Measured (rl-variants):
+  since r^ is near 0 most of the time, the mean sigma_2 hardly moves with psi (2.67-2.73
+  deg for psi = 0.5, 1, 2); psi only changes the response to surprises, and no setting
+  was clearly better in collisions.
 * **Applied actions** are clipped to what the robot can do, speed to [0, V_max], steering
   to [y2_min, y2_max], and eq. (16) uses the clipped value ("the actual action applied").
 

@@ -37,7 +37,7 @@ Decisions where the printed equations are ambiguous (DESIGN.md); each has a test
   proportional to y' that pushes every rule further in the direction it already acts:
   the robot ends up turning hard and fast (mean |y2| in replay 19 deg vs 6 deg) and is
   trapped in loops more often.  From a weak supervised start the perturbation form
-  learned clearly better (its collisions per 25 000 steps fell 183 -> 130 while the
+  learned clearly better (its collisions per 25 000 steps fell from 183 to 105-130 while the
   printed form's stayed at 540-590); from the shipped bags' good start both are nearly
   collision-free.  The shipped default rule base was trained with the perturbation form.
 * **mu_mj in eq. (16)** is mu_j: one firing strength per rule, shared by both outputs.

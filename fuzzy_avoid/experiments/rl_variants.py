@@ -132,16 +132,35 @@ def _run(args: argparse.Namespace) -> int:
                                 title=f"eq. 16 {elig}, ψ = 1: run 1 in {world.name}")
                 pngs.append(name)
 
-    by_form = {elig: tuple(float(np.mean([sc[i] for sc in scores[elig]])) for i in range(3))
-               for elig in ELIGIBILITIES}
-    best = min(ELIGIBILITIES, key=lambda k: by_form[k])
-    tie = by_form[ELIGIBILITIES[0]] == by_form[ELIGIBILITIES[1]]
-    verdict = ("no difference by these measures" if tie else
-               f"**{best}** learned better (over the three ψ: mean replay collisions "
-               + ", ".join(f"{k} {v[0]:.2f}" for k, v in by_form.items())
-               + "; trapped replays " + ", ".join(f"{k} {v[1]:.2f}" for k, v in by_form.items())
-               + "; late learning collisions "
-               + ", ".join(f"{k} {v[2]:.2f}" for k, v in by_form.items()) + ")")
+    def total(elig: str, key: str) -> float:
+        vals = [e[key] for e in results if e["eligibility"] == elig]
+        return float(sum(sum(v) if isinstance(v, list) else v for v in vals))
+
+    def mean_of(elig: str, key: str) -> float:
+        return float(np.mean([e[key] for e in results if e["eligibility"] == elig]))
+
+    a, b = ELIGIBILITIES
+    measures = []
+    for key, what in (("replay_collisions", "replay collisions"),
+                      ("replay_trapped", "trapped replays"),
+                      ("collisions_last_quarter", "collisions in the last quarter of learning")):
+        ta, tb = total(a, key), total(b, key)
+        # counts: a difference beyond 2 sqrt(sum) (about 95 % for Poisson counts) decides
+        clear = abs(ta - tb) > 2.0 * math.sqrt(ta + tb) if ta + tb > 0 else False
+        measures.append((what, ta, tb, clear))
+    best: str | None = None
+    for _what, ta, tb, clear in measures:
+        if clear:
+            best = a if ta < tb else b
+            break
+    unclear = " (not a clear difference)"
+    counts = "; ".join(f"{what}: {a} {ta:g}, {b} {tb:g}{'' if clear else unclear}"
+                       for what, ta, tb, clear in measures)
+    spin = (f"mean |y2| in replay: {a} {mean_of(a, 'replay_mean_abs_steer_deg'):.1f} deg, "
+            f"{b} {mean_of(b, 'replay_mean_abs_steer_deg'):.1f} deg; replay speed {a} "
+            f"{mean_of(a, 'replay_mean_speed'):.3f}, {b} {mean_of(b, 'replay_mean_speed'):.3f} m/s")
+    verdict = (f"**{best}** learned better" if best else "no clear difference in collisions or "
+               "trapping") + f" (totals over the three ψ and all runs -- {counts}; {spin})"
     headers = ["eq. 16", "ψ", "collisions", "collisions, last quarter", "SE1 (x100)", "SE2",
                "mean σ2 (deg)", "steps with σ>0", f"replay collisions ({args.replay_steps})",
                "replay trapped", "replay mean |y2| (deg)", "replay speed (m/s)"]
@@ -163,7 +182,7 @@ def _run(args: argparse.Namespace) -> int:
         "",
         "Pictures: " + ", ".join(f"`{n}`" for n in pngs) + ".",
     ]
-    data = {"results": results, "verdict": verdict, "best_eligibility": None if tie else best,
+    data = {"results": results, "verdict": verdict, "best_eligibility": best,
             "runs": args.runs, "steps": args.steps, "world": world.name, "init": init_desc,
             "pngs": pngs}
     write_results(out, "rl_variants", data, "\n".join(md),

@@ -152,13 +152,21 @@ def declare_parameters(node: Node, spec: NodeSpec) -> dict[str, Any]:
 
     values: dict[str, Any] = {}
     for p in spec.params:
-        descriptor = ParameterDescriptor(description=p.description, dynamic_typing=True)
-        if isinstance(p.default, list) and not p.default:
-            node.declare_parameter(p.name, Parameter.Type.STRING_ARRAY, descriptor)
-            raw = node.get_parameter_or(p.name, Parameter(p.name, value=[])).value
-            raw = [] if raw is None else raw
-        else:
-            raw = node.declare_parameter(p.name, p.default, descriptor).value
+        try:
+            if isinstance(p.default, list) and not p.default:
+                # rclpy refuses dynamic typing together with an explicit type, and cannot
+                # infer a type from []: declare it as a string list.
+                descriptor = ParameterDescriptor(description=p.description)
+                node.declare_parameter(p.name, Parameter.Type.STRING_ARRAY, descriptor)
+                raw = node.get_parameter_or(p.name, Parameter(p.name, value=[])).value
+                raw = [] if raw is None else raw
+            else:
+                descriptor = ParameterDescriptor(description=p.description, dynamic_typing=True)
+                raw = node.declare_parameter(p.name, p.default, descriptor).value
+        except ParameterError:
+            raise
+        except Exception as exc:  # rclpy's type errors, made one clear line
+            raise ParameterError(f"parameter '{p.name}': {exc}") from exc
         values[p.name] = coerce(p, raw)
     return values
 

@@ -76,9 +76,7 @@ SPEC = NodeSpec(
         silent for 'sim_timeout' s the robot is stopped, everything saved, exit code 1.
         """,
     params=(
-        # default [""] rather than []: node_support cannot declare an empty string list
-        # (rclpy refuses dynamic typing with an explicit type); empty entries are ignored.
-        Param("bags", [""], "Demonstration bags (rosbag2 directories or .mcap/.db3 files) "
+        Param("bags", [], "Demonstration bags (rosbag2 directories or .mcap/.db3 files) "
               "for the supervised phase. Empty: reinforcement learning starts from 'init'."),
         Param("init", "paper-initial", "Rule base the supervised phase starts from (or RL, "
               "without bags): a file, 'paper-initial' or 'default'."),

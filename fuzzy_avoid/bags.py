@@ -13,8 +13,9 @@ Two layers, both ROS-free (``rosbags`` and ``mcap`` read the files, no rclpy):
   at each ``cmd_vel`` message (by log time) it takes the latest reading of every sonar
   logged at most 1.5·ΔT before it, forms d by eq. (1) with REP 117 handling
   (:func:`fuzzy_avoid.sensing.group_distances` with ``unusable="nan"``), and
-  y2d = angular.z·ΔT clipped to [y2_min, y2_max].  Every command that does not give a
-  pair is counted under a reason (:data:`SKIP_REASONS`).
+  y2d = angular.z·ΔT clipped to [y2_min, y2_max].  A zero Twist (the operator stopping
+  the robot) gives no pair: a robot standing still shows no steering decision.  Every
+  command that does not give a pair is counted under a reason (:data:`SKIP_REASONS`).
 
 Topics are recognised by name suffix (``.../sonar/sNN`` and ``.../cmd_vel``), so bags
 recorded in a namespace work; each namespace that has both is paired on its own.
@@ -53,6 +54,8 @@ SKIP_REASONS: dict[str, str] = {
     "stale_sonar": "a group sonar (s01..s15) had no reading within 1.5·ΔT before the command",
     "no_usable_reading": "all three sonars of a group read NaN (REP 117: invalid)",
     "invalid_command": "angular.z of the command is NaN or infinite",
+    "stopped": "the command was a zero Twist (the operator stopped the robot: key released, "
+    "stop key, Ctrl-C): no steering decision to learn from",
     "undecodable": "the cmd_vel message could not be deserialised",
 }
 
@@ -722,7 +725,7 @@ def _pairs_of_bag(
         for k, topic in sp.sonars.items():
             sonar_of[topic] = (n, k)
     readings: list[dict[int, tuple[list[int], list[float]]]] = [{} for _ in spaces]
-    commands: list[tuple[list[int], list[float]]] = [([], []) for _ in spaces]
+    commands: list[tuple[list[int], list[float], list[bool]]] = [([], [], []) for _ in spaces]
     counts = {
         "commands": 0, "pairs": 0, "clipped": 0, "undecodable_sonar": 0,
         **dict.fromkeys(SKIP_REASONS, 0),
@@ -743,12 +746,14 @@ def _pairs_of_bag(
             n = cmd_of[msg.topic]
             counts["commands"] += 1
             try:
-                z = float(stores[msg.topic].deserialize_cdr(msg.data, TWIST_TYPE).angular.z)
+                twist = stores[msg.topic].deserialize_cdr(msg.data, TWIST_TYPE)
+                z, x = float(twist.angular.z), float(twist.linear.x)
             except Exception:  # noqa: BLE001 - any decoding failure means "unusable"
                 counts["undecodable"] += 1
                 continue
             commands[n][0].append(msg.log_time_ns)
             commands[n][1].append(z)
+            commands[n][2].append(x == 0.0 and z == 0.0)
 
     ds, ys, ts = [], [], []
     max_age = round(MAX_AGE_STEPS * time_step * 1e9)
@@ -756,7 +761,8 @@ def _pairs_of_bag(
         cmd_t = np.asarray(commands[n][0], dtype=np.int64)
         cmd_z = np.asarray(commands[n][1], dtype=np.float64)
         order = np.argsort(cmd_t, kind="stable")
-        cmd_t, cmd_z = cmd_t[order], cmd_z[order]
+        cmd_stop = np.asarray(commands[n][2], dtype=bool)
+        cmd_t, cmd_z, cmd_stop = cmd_t[order], cmd_z[order], cmd_stop[order]
         ranges = np.full((len(cmd_t), SONAR_COUNT), np.nan)
         stale = np.zeros(len(cmd_t), dtype=bool)
         for k in range(1, SONAR_COUNT + 1):
@@ -775,10 +781,12 @@ def _pairs_of_bag(
         d, _ok = group_distances(ranges, unusable="nan")
         skip_nan = np.isnan(d).any(axis=1) & ~stale
         skip_cmd = ~np.isfinite(cmd_z) & ~stale & ~skip_nan
-        keep = ~(stale | skip_nan | skip_cmd)
+        skip_stop = cmd_stop & ~stale & ~skip_nan
+        keep = ~(stale | skip_nan | skip_cmd | skip_stop)
         counts["stale_sonar"] += int(stale.sum())
         counts["no_usable_reading"] += int(skip_nan.sum())
         counts["invalid_command"] += int(skip_cmd.sum())
+        counts["stopped"] += int(skip_stop.sum())
         y = cmd_z[keep] * time_step
         counts["clipped"] += int(((y < Y2_MIN) | (y > Y2_MAX)).sum())
         ds.append(d[keep])

@@ -9,8 +9,8 @@ name                   what
 =====================  ===================================================================
 ``default``            the shipped rule base -- the mixed method (supervised, then RL)
 ``paper-initial``      the paper's starting point (Table II breakpoints, even centres)
-``supervised``         supervised learning only, on the shipped bags (developer C's tool)
-``reinforcement``      reinforcement learning only, no supervised start (developer E's tool)
+``supervised``         supervised learning only, on the shipped bags (``train-sl``)
+``reinforcement``      reinforcement learning only, no supervised start (``train-rl``)
 ``potential-field``    a classical reactive method: virtual force field on the sonars
 =====================  ===================================================================
 

@@ -26,7 +26,7 @@ from test_bags_support import (
 )
 
 from fuzzy_avoid.bags import BagError, bag_info, iter_bag_messages, read_pairs
-from fuzzy_avoid.constants import D_MAX, D_MIN, ROBOT_RADIUS, Y2_MAX, Y2_MIN
+from fuzzy_avoid.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX, Y2_MIN
 
 
 def _assert_pairs(ps, rec, rows=None) -> None:  # type: ignore[no-untyped-def]
@@ -129,7 +129,8 @@ def test_stale_sonars_nan_groups_clipping_and_bad_commands(tmp_path: Path) -> No
     out.insert(0, ("/cmd_vel", TWIST, T0 - STEP_NS, twist_cdr(0.1)))
     ps = read_pairs(write_rosbag(tmp_path / "b", out))
     assert ps.skipped == {
-        "stale_sonar": 2, "no_usable_reading": 1, "invalid_command": 1, "undecodable": 0
+        "stale_sonar": 2, "no_usable_reading": 1, "invalid_command": 1, "stopped": 0,
+        "undecodable": 0,
     }
     assert ps.clipped == 1
     kept = [0, 1, 2, 3, 5, 6, 8, 9, 11]
@@ -354,3 +355,24 @@ def test_error_names_the_bad_bag_among_several(tmp_path: Path) -> None:
         f.write_bytes(b"garbage!")
     with pytest.raises(BagError, match=str(bad)):
         read_pairs([good, bad])
+
+
+def test_zero_twists_are_skipped_as_stopped_but_turns_in_place_are_kept(tmp_path: Path) -> None:
+    # An operator who releases the keys (or presses k) sends zero Twists: the robot stands
+    # still, so they say nothing about steering and must not teach "straight ahead".
+    rec = recording(8, seed=9, specials=False)
+    out = []
+    for topic, typ, t, data in messages_of(rec):
+        step = (t - T0) // STEP_NS
+        if topic.endswith("cmd_vel") and step in (2, 5):
+            data = twist_cdr(0.0, linear_x=0.0)
+        if topic.endswith("cmd_vel") and step == 6:
+            data = twist_cdr(0.4, linear_x=0.0)  # turning on the spot: a steering decision
+        out.append((topic, typ, t, data))
+    ps = read_pairs(write_rosbag(tmp_path / "b", out))
+    assert ps.skipped["stopped"] == 2
+    kept = [0, 1, 3, 4, 6, 7]
+    assert len(ps) == len(kept)
+    np.testing.assert_allclose(ps.d, rec.expected_d[kept], atol=1e-12)
+    assert ps.y2d[kept.index(6)] == pytest.approx(0.4 * TIME_STEP)
+    assert "stopped 2" in ps.summary()

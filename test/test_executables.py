@@ -23,5 +23,7 @@ def test_help_says_what_it_does(name: str) -> None:
 @pytest.mark.parametrize("name", EXECUTABLES)
 def test_stray_argument_is_a_usage_error(name: str) -> None:
     res = subprocess.run([*exe(name), "--bogus"], capture_output=True, text=True, timeout=60)
-    assert res.returncode in (1, 2)
+    assert res.returncode == 2, res.stderr
     assert "Traceback" not in res.stderr
+    assert res.stderr.startswith(f"usage: ros2 run fuzzy_avoid {name}")
+    assert "--bogus" in res.stderr

@@ -37,14 +37,15 @@ BUDGETS: dict[str, dict[str, dict[str, str]]] = {
     },
 }
 #: Report order: the paper's order; experiments not listed come after, by name.
-ORDER = ("fig8", "table3", "table5", "compare", "table6", "table7")
+ORDER = ("fig8", "table3", "table5", "compare", "rl_variants", "table6", "table7")
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "report",
         help="run every experiment with a small budget into DIR/report.md",
-        description="Run all experiments (fig8, table3, table5, compare, table6, table7 -- "
+        description="Run all experiments (fig8, table3, table5, compare, rl_variants, table6, "
+        "table7 -- "
         "whatever exists) with small budgets into DIR/NAME/ and write DIR/report.md with "
         "their tables and pictures.",
     )

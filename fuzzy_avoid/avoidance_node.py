@@ -181,13 +181,17 @@ class AvoidanceNode:
 
         self.cmd_pub = self.node.create_publisher(Twist, CMD_VEL, CMD_QOS)
         self.reached_pub = self.node.create_publisher(PoseStamped, GOAL_REACHED, POSE_QOS)
+        # odom before the sonars: when a pose and the scan it belongs to are ready in the
+        # same wait, the executor runs callbacks in creation order, so the decision uses the
+        # pose of its own scan and not the one before (a one-step lag makes goal seeking
+        # overshoot and zigzag).
+        self._odom_sub = self.node.create_subscription(Odometry, ODOM, self._on_odom,
+                                                       SENSOR_SUB_QOS)
         self._subs = [
             self.node.create_subscription(Range, topic, partial(self._on_range, k),
                                           SENSOR_SUB_QOS)
             for k, topic in enumerate(SONAR_TOPICS)
         ]
-        self._odom_sub = self.node.create_subscription(Odometry, ODOM, self._on_odom,
-                                                       SENSOR_SUB_QOS)
         self._goal_sub = self.node.create_subscription(PoseStamped, GOAL_POSE, self._on_goal,
                                                        POSE_QOS)
         self._reload_srv = self.node.create_service(Trigger, RELOAD_SERVICE, self._on_reload)

@@ -274,6 +274,29 @@ def test_navigation_to_a_goal_and_arrival(ros: RosHarness, start_node: Any,
     assert probe.cmds[2].linear.x == 0.0
 
 
+def test_a_scan_is_decided_with_the_pose_published_with_it(ros: RosHarness,
+                                                            start_node: Any) -> None:
+    # A simulator publishes odom and then the 24 sonars of one stamp.  When they are all
+    # waiting at once, the decision must use that odom, not the previous pose: a one-step
+    # lag makes goal seeking overshoot and zigzag.
+    node = start_node(goal_tolerance=0.2)
+    probe = Probe(ros)
+    probe.wait_connected()
+    ros.spin_until(lambda: probe.goal_pub.get_subscription_count() > 0, what="goal sub")
+    free = [math.inf] * 24
+    probe.odom(0.0, 0.0, math.pi / 2)  # facing +y; the goal is to the right
+    goal = probe.PoseStamped()
+    goal.header.frame_id = "map"
+    goal.pose.position.x, goal.pose.position.y = 3.0, 0.0
+    probe.goal_pub.publish(goal)
+    ros.spin_until(lambda: node.goal is not None and node.pose is not None, what="goal+odom")
+    probe.odom(0.0, 0.0, 0.0)  # now facing the goal ...
+    probe.scan(free, stamp=1.0)  # ... and the scan taken there, all before the node spins
+    time.sleep(0.5)
+    probe.wait_cmds(1)
+    assert probe.cmds[0].angular.z == pytest.approx(0.0, abs=1e-9)  # not the -30° of +y
+
+
 def test_goal_in_unknown_frame_is_ignored(ros: RosHarness, start_node: Any) -> None:
     node = start_node()
     probe = Probe(ros)

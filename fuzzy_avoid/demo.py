@@ -267,9 +267,10 @@ def stage_navigate(launch: Launcher, out: Path, rule_base: Path) -> NavResult:
     start = world.start("start")
     goal = world.goal("goal")
     sp = shortest_path(Obstacles.from_world(world), start[:2], goal)
+    shortest = sp.length_to_region(GOAL_TOLERANCE)
     _say(f"3/4 navigate: avoidance (trained rule base + navigator) in the unseen course "
          f"'{course}' ({world.obstacle_count} obstacles), goal ({goal[0]:.2f}, {goal[1]:.2f}); "
-         f"shortest path {sp.length:.2f} m")
+         f"shortest path {shortest:.2f} m to the goal region")
     sim = launch.start("sim_node-navigate", "sim_node", sim_params(course, start="start"))
     avoid = launch.start("avoidance", "fuzzy_avoid.avoidance_node", {
         "rule_base": str(rule_base), "goal_tolerance": GOAL_TOLERANCE,
@@ -278,7 +279,13 @@ def stage_navigate(launch: Launcher, out: Path, rule_base: Path) -> NavResult:
         t0 = time.monotonic()
         _wait("navigate (connecting)", obs.connected, [sim, avoid], timeout=60.0,
               idle=obs.spin_for)
+        # The avoidance node drives as soon as it gets scans, before it has the goal: send
+        # the goal, then put the robot back at the course's start and measure from there.
         obs.send_goal(goal)
+        obs.spin_for(0.05)
+        obs.restart_at(start[:2])
+        _wait("navigate (reset to the start)", obs.measuring, [sim, avoid], timeout=30.0,
+              idle=obs.spin_for)
         _wait("navigate",
               lambda: obs.reached or obs.sim_time() > NAV_TIME_LIMIT or obs.stuck(),
               [sim, avoid], timeout=600.0, idle=obs.spin_for,
@@ -288,7 +295,7 @@ def stage_navigate(launch: Launcher, out: Path, rule_base: Path) -> NavResult:
             world=course, arrived=obs.reached, collisions=obs.collisions,
             path_length=obs.path, sim_time=obs.sim_time(), stuck=obs.stuck(),
             wall_time=time.monotonic() - t0,
-            shortest=sp.length_to_region(GOAL_TOLERANCE), trajectory=list(obs.xy),
+            shortest=shortest, trajectory=list(obs.xy),
         )
     launch.stop(avoid)
     launch.stop(sim)
@@ -306,9 +313,10 @@ class _Observer:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import Range
+        from std_srvs.srv import Trigger
 
         from fuzzy_avoid.avoidance_node import GOAL_REACHED
-        from fuzzy_avoid.interfaces import BUMPER, GOAL_POSE, ODOM
+        from fuzzy_avoid.interfaces import BUMPER, GOAL_POSE, ODOM, RESET_SERVICE
         from fuzzy_avoid.ros_common import POSE_QOS
 
         self.context = rclpy.Context()
@@ -325,6 +333,8 @@ class _Observer:
         self.node.create_subscription(Odometry, ODOM, self._on_odom, every_message)
         self.node.create_subscription(Range, BUMPER, self._on_bumper, every_message)
         self.node.create_subscription(PoseStamped, GOAL_REACHED, self._on_reached, POSE_QOS)
+        self.reset_client = self.node.create_client(Trigger, RESET_SERVICE)
+        self._from: tuple[float, float] | None = None  # measure from the first odom here
         self.xy: list[tuple[float, float]] = []
         self.path = 0.0
         self.collisions = 0
@@ -367,9 +377,42 @@ class _Observer:
         self._t0 = None
         self._moved_at = 0.0
 
+    def restart_at(self, start: Sequence[float]) -> None:
+        """Call the simulator's ``reset`` (robot back to ``start``, its start pose) and
+        measure path, time and collisions from the first odometry there."""
+        from std_srvs.srv import Trigger
+
+        if not self.reset_client.wait_for_service(timeout_sec=10.0):
+            raise DemoError("navigate: the simulator's reset service did not appear")
+        self._from = (float(start[0]), float(start[1]))
+        self.reached = False
+        self.path = 0.0
+        self.xy = []
+        self.collisions = 0
+        self._t0 = None
+        self._t = 0.0
+        self._moved_at = 0.0
+        future = self.reset_client.call_async(Trigger.Request())
+        end = time.monotonic() + 10.0
+        while not future.done():
+            if time.monotonic() > end:
+                raise DemoError("navigate: the simulator did not answer the reset call")
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def measuring(self) -> bool:
+        """The robot has been seen back at the start since :meth:`restart_at`."""
+        self.spin()
+        return self._from is None
+
     def _on_odom(self, msg: Any) -> None:
         x, y = msg.pose.pose.position.x, msg.pose.pose.position.y
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        if self._from is not None:
+            if math.hypot(x - self._from[0], y - self._from[1]) > 1e-6:
+                return  # still a message from before the reset
+            self._from = None
+            self.xy = []
+            self._t0 = t
         if self._goal_sent:
             if self._t0 is None:
                 self._t0 = t
@@ -384,7 +427,8 @@ class _Observer:
 
     def _on_bumper(self, msg: Any) -> None:
         key = (msg.header.stamp.sec, msg.header.stamp.nanosec)
-        if msg.range == -math.inf and key not in self._bump_stamps and self._goal_sent:
+        if (msg.range == -math.inf and key not in self._bump_stamps and self._goal_sent
+                and self._from is None):
             self._bump_stamps.add(key)
             self.collisions += 1
 

@@ -28,8 +28,13 @@ def test_quick_demo_runs_every_stage(ros_domain: int, tmp_path: Path) -> None:
     assert "FAILED" not in res.stdout + res.stderr, res.stdout[-3000:] + res.stderr[-3000:]
     for stage in ("1/4 record", "2/4 train", "3/4 navigate", "4/4 report", "summary:"):
         assert stage in res.stdout
-    assert re.search(r"navigation over ROS in course_\d: .*\d+ collisions, path [\d.]+ m",
-                     res.stdout)
+    nav = re.search(r"navigation over ROS in course_\d: (.*), \d+ collisions, path ([\d.]+) m "
+                    r"\(shortest ([\d.]+) m", res.stdout)
+    assert nav, res.stdout[-3000:]
+    if nav.group(1) == "reached the goal":
+        # Measured from the course's start: no path to the goal region is shorter than the
+        # visibility-graph one (up to its 2 cm clearance margin).
+        assert float(nav.group(2)) >= 0.99 * float(nav.group(3)), nav.group(0)
     assert (out / "bags" / "demonstration" / "metadata.yaml").is_file()
     rb = json.loads((out / "trained_rulebase.json").read_text())
     assert "trainer" in json.dumps(rb["provenance"])

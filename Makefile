@@ -34,7 +34,8 @@ lint: venv
 	$(BIN)/mypy
 
 bench: venv
-	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+	@fail=; for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || fail="$$fail $$b"; done; \
+	if [ -n "$$fail" ]; then echo "== exited non-zero (a target missed, or an error):$$fail"; exit 1; fi
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

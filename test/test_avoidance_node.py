@@ -243,19 +243,26 @@ def test_reload_good_and_bad_files(ros: RosHarness, start_node: Any, rulebase_io
         (0.1, 0.2 / TIME_STEP))  # the running rule base was kept
 
 
-def test_navigation_to_a_goal_and_arrival(ros: RosHarness, start_node: Any,
-                                          rulebase_io: Any) -> None:
+def navigating(ros: RosHarness, start_node: Any, goal_xy: tuple[float, float]) -> tuple[Any, Probe]:
+    """An avoidance node with goal ``goal_xy`` (frame map) and the robot at the origin
+    facing +y, both received; and the probe that plays the robot."""
     node = start_node(goal_tolerance=0.2)
     probe = Probe(ros)
     probe.wait_connected()
     ros.spin_until(lambda: probe.goal_pub.get_subscription_count() > 0, what="goal sub")
-    free = [math.inf] * 24
-    probe.odom(0.0, 0.0, math.pi / 2)  # facing +y; the goal is to the right
+    probe.odom(0.0, 0.0, math.pi / 2)
     goal = probe.PoseStamped()
     goal.header.frame_id = "map"
-    goal.pose.position.x, goal.pose.position.y = 2.0, 0.2
+    goal.pose.position.x, goal.pose.position.y = goal_xy
     probe.goal_pub.publish(goal)
     ros.spin_until(lambda: node.goal is not None and node.pose is not None, what="goal+odom")
+    return node, probe
+
+
+def test_navigation_to_a_goal_and_arrival(ros: RosHarness, start_node: Any,
+                                          rulebase_io: Any) -> None:
+    node, probe = navigating(ros, start_node, (2.0, 0.2))  # facing +y, the goal to the right
+    free = [math.inf] * 24
     probe.scan(free, stamp=1.0)
     probe.wait_cmds(1)
     # Goal direction free all the way: pure goal seeking, turning right at the 30° limit.
@@ -279,19 +286,10 @@ def test_a_scan_is_decided_with_the_pose_published_with_it(ros: RosHarness,
     # A simulator publishes odom and then the 24 sonars of one stamp.  When they are all
     # waiting at once, the decision must use that odom, not the previous pose: a one-step
     # lag makes goal seeking overshoot and zigzag.
-    node = start_node(goal_tolerance=0.2)
-    probe = Probe(ros)
-    probe.wait_connected()
-    ros.spin_until(lambda: probe.goal_pub.get_subscription_count() > 0, what="goal sub")
-    free = [math.inf] * 24
-    probe.odom(0.0, 0.0, math.pi / 2)  # facing +y; the goal is to the right
-    goal = probe.PoseStamped()
-    goal.header.frame_id = "map"
-    goal.pose.position.x, goal.pose.position.y = 3.0, 0.0
-    probe.goal_pub.publish(goal)
-    ros.spin_until(lambda: node.goal is not None and node.pose is not None, what="goal+odom")
-    probe.odom(0.0, 0.0, 0.0)  # now facing the goal ...
-    probe.scan(free, stamp=1.0)  # ... and the scan taken there, all before the node spins
+    _node, probe = navigating(ros, start_node, (3.0, 0.0))  # facing +y, the goal to the right
+    # Now facing the goal, and the scan taken there: all sent before the node spins.
+    probe.odom(0.0, 0.0, 0.0)
+    probe.scan([math.inf] * 24, stamp=1.0)
     time.sleep(0.5)
     probe.wait_cmds(1)
     assert probe.cmds[0].angular.z == pytest.approx(0.0, abs=1e-9)  # not the -30° of +y

@@ -1,8 +1,9 @@
 """`fuzzy-avoid report -o DIR`: every experiment with a small budget, in one report.md.
 
 Runs each experiment module found in :mod:`fuzzy_avoid.experiments` (whatever exists:
-fig8, table3, table5, compare, table6, table7, ...) through the CLI into ``DIR/NAME/`` and
-writes ``DIR/report.md``: a summary table (experiment, budget, status, time), then each
+fig8, table3, table5, compare, rl_variants, table6, table7, ...) through the CLI into
+``DIR/NAME/`` and writes ``DIR/report.md``: a summary table (experiment, budget, status,
+time), then each
 experiment's own Markdown with its pictures embedded (paths relative to DIR).
 
 Budgets: ``--budget small`` (default, a few minutes) or ``tiny`` (the demo's, about a
@@ -44,10 +45,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "report",
         help="run every experiment with a small budget into DIR/report.md",
-        description="Run all experiments (fig8, table3, table5, compare, rl_variants, table6, "
-        "table7 -- "
-        "whatever exists) with small budgets into DIR/NAME/ and write DIR/report.md with "
-        "their tables and pictures.",
+        description="Run all experiments (fig8, table3, table5, compare, rl_variants, "
+        "table6, table7 -- whatever exists) with small budgets into DIR/NAME/ and write "
+        "DIR/report.md with their tables and pictures.",
     )
     p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
     p.add_argument("--budget", choices=("tiny", "small", "full"), default="small",

@@ -3,8 +3,8 @@
 Runs each experiment module found in :mod:`fuzzy_avoid.experiments` (whatever exists:
 fig8, table3, table5, compare, rl_variants, table6, table7, ...) through the CLI into
 ``DIR/NAME/`` and writes ``DIR/report.md``: a summary table (experiment, budget, status,
-time), then each
-experiment's own Markdown with its pictures embedded (paths relative to DIR).
+time), then each experiment's own Markdown with its pictures embedded (paths relative to
+DIR).
 
 Budgets: ``--budget small`` (default, a few minutes) or ``tiny`` (the demo's, about a
 minute), or ``full`` (the experiments' own defaults, i.e. the paper's sizes where they are

@@ -510,12 +510,39 @@ def stage_report(out: Path, rule_base: Path, quick: bool = False) -> tuple[list[
 # ------------------------------------------------------------------------------- main
 
 
+#: Written into the output directory first: a directory holding it is a previous demo's
+#: output, which the next demo may replace.
+MARKER = ".fuzzy_avoid_demo"
+
+
+def prepare_output(output: Path) -> None:
+    """Make ``output`` an empty directory for this run.
+
+    A previous demo's output (it holds :data:`MARKER`) is replaced, so ``make demo`` can be
+    run again; any other non-empty directory is refused rather than touched.
+    """
+    import shutil
+
+    from fuzzy_avoid.cli import CliError
+
+    if output.exists():
+        if not output.is_dir():
+            raise CliError(f"demo output {output} exists and is not a directory")
+        if (output / MARKER).is_file():
+            shutil.rmtree(output)
+        elif any(output.iterdir()):
+            raise CliError(f"demo output {output} exists and was not written by the demo; "
+                           "give an empty or new directory with -o")
+    output.mkdir(parents=True, exist_ok=True)
+    (output / MARKER).write_text("fuzzy-avoid demo output: the next demo run replaces it\n")
+
+
 def run_demo(output: Path, *, budget: str = "normal") -> int:
-    """Run the demo into ``output``; returns an exit code."""
+    """Run the demo into ``output`` (see :func:`prepare_output`); returns an exit code."""
     from domain_coordinator import domain_id
 
     steps, rl_steps = BUDGETS[budget]
-    output.mkdir(parents=True, exist_ok=True)
+    prepare_output(output)
     logs = output / "logs"
     logs.mkdir(exist_ok=True)
     t_start = time.monotonic()

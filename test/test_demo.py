@@ -44,3 +44,27 @@ def test_quick_demo_runs_every_stage(ros_domain: int, tmp_path: Path) -> None:
     assert (out / "courses" / "table6.json").is_file()
     logs = sorted(p.name for p in (out / "logs").iterdir())
     assert any("avoidance" in n for n in logs) and any("trainer" in n for n in logs)
+
+
+def test_output_of_a_previous_demo_is_replaced_and_other_directories_are_kept(
+        tmp_path: Path) -> None:
+    from fuzzy_avoid.cli import CliError
+    from fuzzy_avoid.demo import MARKER, prepare_output
+
+    out = tmp_path / "demo_out"
+    prepare_output(out)  # new directory
+    (out / "bags").mkdir()
+    (out / "bags" / "old.mcap").write_bytes(b"x")
+    prepare_output(out)  # a previous demo's output: replaced, empty but for the marker
+    assert sorted(p.name for p in out.iterdir()) == [MARKER]
+
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("precious")
+    with pytest.raises(CliError, match="not written by the demo"):
+        prepare_output(mine)
+    assert (mine / "thesis.tex").read_text() == "precious"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    prepare_output(empty)  # an empty directory is fine
+    assert (empty / MARKER).is_file()

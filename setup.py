@@ -75,7 +75,7 @@ setup(
         include=[PACKAGE, f"{PACKAGE}.*", "sim_node", "sim_node.*", "teleop", "teleop.*"]
     ),
     package_data={
-        PACKAGE: ["data/*.json", "py.typed"],
+        PACKAGE: ["data/*.json", "data/baselines/*.json", "data/baselines/README.md", "py.typed"],
         "sim_node": ["worlds/*.yaml", "py.typed"],
         "teleop": ["py.typed"],
     },

@@ -73,14 +73,25 @@ def _check_prefix(prefix_path: Path, env_extra: dict[str, str] | None = None) ->
         assert run.stdout.startswith(f"{name} -- ")
 
 
+_DATA_PROBE = """
+from fuzzy_avoid.rulebase_io import load_rulebase
+from fuzzy_avoid.baselines import BASELINES, available
+from fuzzy_avoid.experiments.table3 import shipped_bags
+from sim_node.world import world_names
+controllers, missing = available()
+print(len(load_rulebase('default').steer), len(controllers), len(BASELINES), sorted(missing),
+      len(world_names()), len(shipped_bags()))
+"""
+
+
 def _check_default_rulebase(python: Path, env_extra: dict[str, str] | None = None) -> None:
-    """The shipped default rule base is package data: it loads from the installed copy."""
-    probe = "from fuzzy_avoid.rulebase_io import load_rulebase as f; print(len(f('default').steer))"
+    """The package data comes with the installed copy: the default rule base, every
+    baseline controller of Tables VI/VII, the 14 shipped worlds and the two shipped bags."""
     res = subprocess.run(
-        [str(python), "-c", probe], capture_output=True, text=True, timeout=60, cwd="/",
+        [str(python), "-c", _DATA_PROBE], capture_output=True, text=True, timeout=60, cwd="/",
         env=dict(os.environ, **(env_extra or {})),
     )
-    assert res.stdout.strip() == "243", res.stderr
+    assert res.stdout.split() == ["243", "5", "5", "[]", "14", "2"], res.stdout + res.stderr
 
 
 def test_pip_install_into_fresh_venv(tmp_path: Path) -> None:

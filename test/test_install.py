@@ -78,20 +78,29 @@ from fuzzy_avoid.rulebase_io import load_rulebase
 from fuzzy_avoid.baselines import BASELINES, available
 from fuzzy_avoid.experiments.table3 import shipped_bags
 from sim_node.world import world_names
+import fuzzy_avoid, sim_node
 controllers, missing = available()
 print(len(load_rulebase('default').steer), len(controllers), len(BASELINES), sorted(missing),
       len(world_names()), len(shipped_bags()))
+print(fuzzy_avoid.__file__)
+print(sim_node.__file__)
 """
 
 
-def _check_default_rulebase(python: Path, env_extra: dict[str, str] | None = None) -> None:
-    """The package data comes with the installed copy: the default rule base, every
-    baseline controller of Tables VI/VII, the 14 shipped worlds and the two shipped bags."""
+def _check_default_rulebase(python: Path, installed: Path,
+                            env_extra: dict[str, str] | None = None) -> None:
+    """The package data comes with the installed copy (imported from under ``installed``):
+    the default rule base, every baseline controller of Tables VI/VII, the 14 shipped
+    worlds and the two shipped bags."""
     res = subprocess.run(
         [str(python), "-c", _DATA_PROBE], capture_output=True, text=True, timeout=60, cwd="/",
         env=dict(os.environ, **(env_extra or {})),
     )
-    assert res.stdout.split() == ["243", "5", "5", "[]", "14", "2"], res.stdout + res.stderr
+    lines = res.stdout.splitlines()
+    assert len(lines) == 3, res.stdout + res.stderr
+    assert lines[0].split() == ["243", "5", "5", "[]", "14", "2"], res.stdout + res.stderr
+    for module in lines[1:]:
+        assert Path(module).resolve().is_relative_to(installed.resolve()), (module, installed)
 
 
 def test_pip_install_into_fresh_venv(tmp_path: Path) -> None:
@@ -104,7 +113,7 @@ def test_pip_install_into_fresh_venv(tmp_path: Path) -> None:
     )
     shutil.rmtree(src)  # a real install does not depend on the source tree
     _check_prefix(venv)
-    _check_default_rulebase(venv / "bin" / "python")
+    _check_default_rulebase(venv / "bin" / "python", venv)
     assert (venv / "bin" / "fuzzy-avoid").is_file()
 
 
@@ -117,7 +126,7 @@ def test_pip_editable_install(tmp_path: Path) -> None:
         check=True, timeout=600,
     )
     _check_prefix(venv)
-    _check_default_rulebase(venv / "bin" / "python")
+    _check_default_rulebase(venv / "bin" / "python", src)
     # Editable: a change in the source is seen without reinstalling.
     marker = src / "fuzzy_avoid" / "_editable_probe.py"
     marker.write_text("VALUE = 42\n")
@@ -149,4 +158,9 @@ def test_colcon_build(tmp_path: Path) -> None:
         "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
     }
     _check_prefix(prefix, env)
-    _check_default_rulebase(Path(sys.executable), env)
+    _check_default_rulebase(Path(sys.executable), prefix, env)
+    # The user CLI sits next to the nodes: `ros2 run fuzzy_avoid fuzzy-avoid --help`.
+    cli = prefix / "lib" / "fuzzy_avoid" / "fuzzy-avoid"
+    run = subprocess.run([str(cli), "--version"], env=dict(os.environ, **env),
+                         capture_output=True, text=True, timeout=60, cwd="/")
+    assert run.returncode == 0 and run.stdout.startswith("fuzzy-avoid "), run.stderr

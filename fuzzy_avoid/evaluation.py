@@ -28,6 +28,16 @@ than half remain, so long tails cost little.
 
 Controllers implement :class:`Controller`: ``act(ranges (N, 24)) -> (speed (N,), steer (N,))``
 on raw REP 117 scans; :class:`FuzzyController` wraps a rule base.
+
+Two readings of the paper's noise model (§VI-C: "a Gaussian distribution with mean d, the
+actual distance, and standard deviation n x d") are supported, because the text does not
+say which distance d is and the results differ greatly:
+
+* ``readings`` (the default, the simulator's ``noise``): every sonar reading l is drawn
+  with sigma = n l, then eq. (1) takes the minimum of three noisy readings per group;
+* ``inputs`` (:class:`InputNoise`): the readings are exact and each of the five inputs
+  d_i of eq. (1) -- the paper's own symbol d -- is drawn with sigma = n d_i and clipped
+  to [d_min, d_max]; only rule-base controllers have such inputs.
 """
 
 from __future__ import annotations
@@ -38,7 +48,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .constants import ROBOT_RADIUS, TIME_STEP, Y2_MAX
+from .constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX
 from .navigator import NavigatorParams, navigate
 from .rulebase import RuleBase, infer_raw
 from .sensing import group_distances
@@ -71,6 +81,36 @@ class FuzzyController:
     def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
         d, _ = group_distances(ranges, unusable="very_near")
         y = infer_raw(self._x, self._b, np.ascontiguousarray(d.reshape(-1, 5)))
+        return y[:, 0], y[:, 1]
+
+
+class InputNoise:
+    """A rule-base controller whose five inputs d_i get Gaussian noise, sigma = n d_i.
+
+    The ``inputs`` noise model (module docstring): eq. (1) on the exact readings, then
+    d_i' = d_i (1 + n z), z ~ N(0, 1) per input and step, clipped to [d_min, d_max].
+    """
+
+    def __init__(self, inner: FuzzyController, noise: float, seed: int | None = 0) -> None:
+        if not (np.isfinite(noise) and noise >= 0):
+            raise ValueError(f"noise must be a finite number >= 0, got {noise!r}")
+        self.inner = inner
+        self.name = inner.name
+        self.rule_base = inner.rule_base
+        self.noise = float(noise)
+        self._rng = np.random.default_rng(seed)
+
+    def inputs(self, ranges: FloatArray) -> FloatArray:
+        """The noisy inputs d' (N, 5) for scans (N, 24) (draws from the generator)."""
+        d, _ = group_distances(ranges, unusable="very_near")
+        d = np.ascontiguousarray(d.reshape(-1, 5))
+        if self.noise:
+            d = np.clip(d * (1.0 + self.noise * self._rng.standard_normal(d.shape)),
+                        D_MIN, D_MAX)
+        return d
+
+    def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
+        y = infer_raw(self.inner._x, self.inner._b, self.inputs(ranges))
         return y[:, 0], y[:, 1]
 
 
@@ -306,6 +346,7 @@ __all__ = [
     "ROBOT_RADIUS",
     "Controller",
     "FuzzyController",
+    "InputNoise",
     "NavigationRuns",
     "PathMetrics",
     "motion_profile",

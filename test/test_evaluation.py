@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from fuzzy_avoid.baselines import BASELINES, PotentialField, available, controller
+from fuzzy_avoid.constants import D_MAX, D_MIN
 from fuzzy_avoid.evaluation import (
     FuzzyController,
+    InputNoise,
     NavigationRuns,
     motion_profile,
     path_metrics,
@@ -132,6 +134,30 @@ def test_fuzzy_controller_matches_the_rule_base() -> None:
     d, _ = group_distances(ranges, unusable="very_near")
     expected = rb.infer(d)
     assert np.allclose(speed, expected[:, 0]) and np.allclose(steer, expected[:, 1])
+
+
+def test_input_noise_model_perturbs_the_five_inputs_by_n_d() -> None:
+    rb = paper_initial()
+    plain = FuzzyController(rb, "p")
+    rng = np.random.default_rng(1)
+    ranges = rng.uniform(0.05, 2.5, (50, 24))
+    ranges[0, :3] = np.nan
+    # n = 0: exactly the rule base on eq. (1) of the exact readings.
+    s0, v0 = InputNoise(plain, 0.0).act(ranges)
+    s1, v1 = plain.act(ranges)
+    assert np.array_equal(s0, s1) and np.array_equal(v0, v1)
+    # n = 0.1 at d = 1.2 m (no clipping within 10 sigma): d' / d - 1 has mean 0, std n.
+    mid = np.full((20000, 24), 1.0)  # l = 1 m -> d = R_v + 1 = 1.2 m
+    d = InputNoise(plain, 0.1, seed=3).inputs(mid)
+    rel = d / 1.2 - 1.0
+    assert abs(rel.mean()) < 0.003 and rel.std() == pytest.approx(0.1, rel=0.02)
+    assert abs(np.corrcoef(rel[:, 0], rel[:, 1])[0, 1]) < 0.03  # independent per input
+    # Large noise stays within [d_min, d_max]; the same seed gives the same draws.
+    big = InputNoise(plain, 5.0, seed=4).inputs(ranges)
+    assert big.min() >= D_MIN and big.max() <= D_MAX
+    assert np.array_equal(big, InputNoise(plain, 5.0, seed=4).inputs(ranges))
+    with pytest.raises(ValueError, match="noise"):
+        InputNoise(plain, -0.1)
 
 
 def test_potential_field_turns_away_and_slows_down() -> None:

@@ -52,6 +52,27 @@ def test_table7_writes_tables_and_figures(tmp_path: Path,
     capsys.readouterr()
 
 
+def test_table7_inputs_noise_model(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    lab = tmp_path / "lab.yaml"
+    lab.write_text(LAB)
+    out = tmp_path / "out"
+    code = main(["experiment", "table7", "-o", str(out), "--quiet", "--world", str(lab),
+                 "--runs", "10", "--noise", "0,0.4", "--noise-model", "inputs",
+                 "--controllers", "potential-field,paper-initial"])
+    assert code == 0
+    assert "potential-field" in capsys.readouterr().err  # skipped: no d_i inputs
+    data = json.loads((out / "table7.json").read_text())
+    assert data["provenance"]["parameters"]["noise_model"] == "inputs"
+    assert list(data["results"]) == ["paper-initial"]
+    assert "potential-field" in data["missing"]
+    rows = data["results"]["paper-initial"]
+    assert [r["noise"] for r in rows] == [0.0, 0.4]
+    assert all(r["noise_model"] == "inputs" for r in rows)
+    # Noise on the inputs changes what the rule base does.
+    assert rows[0]["SSI_rad"] != rows[1]["SSI_rad"]
+    assert "noise model `inputs`" in (out / "table7.md").read_text()
+
+
 def test_table7_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     lab = tmp_path / "lab.yaml"
     lab.write_text(LAB)

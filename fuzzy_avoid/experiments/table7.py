@@ -3,8 +3,10 @@
 §VI-C: the navigation task s1 -> g1 in laboratory L4 (world ``lab_l4``), R runs (the paper:
 1000) for each noise ratio n = 0, 0.1, ..., 0.6, where every sonar reading is drawn from a
 Gaussian with mean d (the true distance) and standard deviation n d.  All R runs of one
-noise level step together on the batch simulator (:mod:`fuzzy_avoid.evaluation`).  Per
-noise level:
+noise level step together on the batch simulator (:mod:`fuzzy_avoid.evaluation`).  With
+``--noise-model inputs`` the readings are exact and the noise is put on the five inputs d_i
+of eq. (1) instead (the other reading of the paper's text, see
+:mod:`fuzzy_avoid.evaluation`; rule-base controllers only).  Per noise level:
 
 * SI (Definition 1): the share of runs that reach the goal without collision (a run that
   has not arrived within the time limit counts as a failure too);
@@ -37,6 +39,14 @@ PAPER: dict[float, tuple[float, float, float]] = {
     0.5: (0.0523, 0.79, 0.982),
     0.6: (0.0602, 0.98, 0.973),
 }
+#: Where the noise goes (fuzzy_avoid.evaluation): every sonar reading, or the five inputs.
+NOISE_MODELS = ("readings", "inputs")
+#: How each model is described in the Markdown.
+MODEL_TEXT = {
+    "readings": "Gaussian noise on every sonar reading, sigma = n l",
+    "inputs": "exact readings, Gaussian noise on the five inputs d_i of eq. (1), "
+              "sigma = n d_i, clipped to [d_min, d_max]",
+}
 DEFAULT_RUNS = 1000
 DEFAULT_MAX_STEPS = 2000
 
@@ -62,16 +72,21 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--goal", default="g1")
     p.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS,
                    help=f"time limit per run in steps of 0.3 s (default {DEFAULT_MAX_STEPS})")
+    p.add_argument("--noise-model", choices=NOISE_MODELS, default="readings",
+                   help="readings (default): sigma = n l on every sonar reading; inputs: "
+                   "exact readings, sigma = n d_i on the five inputs of eq. (1) (rule bases "
+                   "only)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_run)
 
 
 def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int,
-            start: str, goal: str, max_steps: int, seed: int,
+            start: str, goal: str, max_steps: int, seed: int, noise_model: str = "readings",
             progress: Any = None) -> dict[str, list[dict[str, Any]]]:
-    """SI/SSI/VSI summaries per controller and noise level."""
-    from fuzzy_avoid.evaluation import run_navigation
+    """SI/SSI/VSI summaries per controller and noise level (``noise_model``: where the
+    noise goes, :data:`NOISE_MODELS`; ``inputs`` needs rule-base controllers)."""
+    from fuzzy_avoid.evaluation import InputNoise, run_navigation
 
     out: dict[str, list[dict[str, Any]]] = {}
     done = 0
@@ -84,10 +99,17 @@ def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int
                 if progress is not None:
                     progress(base + k)
 
-            res = run_navigation(world, c, runs=runs, start=start, goal=goal, noise=n,
-                                 seed=seed + 1000 * ci + ni, max_steps=max_steps,
-                                 progress=tick)
+            run_seed = seed + 1000 * ci + ni
+            if noise_model == "inputs":
+                res = run_navigation(world, InputNoise(c, n, seed=run_seed), runs=runs,
+                                     start=start, goal=goal, noise=0.0, seed=run_seed,
+                                     max_steps=max_steps, progress=tick)
+            else:
+                res = run_navigation(world, c, runs=runs, start=start, goal=goal, noise=n,
+                                     seed=run_seed, max_steps=max_steps, progress=tick)
             summary = res.summary()
+            summary["noise"] = float(n)  # under the inputs model the simulator's is 0
+            summary["noise_model"] = noise_model
             summary["VSI_cm_per_s"] = 100.0 * summary["VSI_m_per_s"]
             out[c.name].append(summary)
             done += runs
@@ -98,14 +120,15 @@ def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int
 
 def markdown(results: dict[str, list[dict[str, Any]]], missing: dict[str, str], runs: int,
              world: str, start: str, goal: str, max_steps: int,
-             fig11: dict[str, Any] | None = None) -> str:
+             fig11: dict[str, Any] | None = None, noise_model: str = "readings") -> str:
     from fuzzy_avoid.baselines import BASELINES
     from fuzzy_avoid.experiments.common import markdown_table
 
     out = ["# Table VII — robustness to sensor noise", ""]
     out.append(
         f"Task {start} -> {goal} in `{world}`, {runs} runs per noise level and controller "
-        f"on the batch simulator (Gaussian sonar noise, sigma = n d), navigator of "
+        f"on the batch simulator (noise model `{noise_model}`: {MODEL_TEXT[noise_model]}), "
+        "navigator of "
         f"`fuzzy_avoid.navigator`, time limit {max_steps} steps of 0.3 s (a timeout counts "
         "as a failure for SI). SSI in rad per step, VSI in cm/s per step (as the paper)."
     )
@@ -238,10 +261,16 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError("--noise: give ratios >= 0, e.g. 0,0.1,0.2", 2)
     names = [s.strip() for s in args.controllers.split(",")] if args.controllers else None
     controllers, missing = available(names)
+    if args.noise_model == "inputs":
+        from fuzzy_avoid.evaluation import FuzzyController
+
+        for c in [c for c in controllers if not isinstance(c, FuzzyController)]:
+            missing[c.name] = "the inputs noise model needs the five inputs of a rule base"
+        controllers = [c for c in controllers if isinstance(c, FuzzyController)]
     if not controllers:
         raise CliError("no controller to measure: " + "; ".join(missing.values()))
-    for why in missing.values():
-        print(f"table7: skipping: {why}", file=sys.stderr)
+    for name, why in missing.items():
+        print(f"table7: skipping {name}: {why}", file=sys.stderr)
     world = load_world(args.world)
     world.start(args.start)
     world.goal(args.goal)
@@ -251,14 +280,15 @@ def _run(args: argparse.Namespace) -> int:
     bar = Progress(total, "table7", enabled=not args.quiet)
     results = measure(world, controllers, noise, runs=args.runs, start=args.start,
                       goal=args.goal, max_steps=args.max_steps, seed=args.seed,
-                      progress=lambda d: bar.update(d))
+                      noise_model=args.noise_model, progress=lambda d: bar.update(d))
     bar.close(total)
     f12 = plot_fig12(results, out / "table7_fig12.png")
     f11 = fig11(world, controllers[0], args.start, args.goal, args.max_steps,
                 out / "table7_fig11.png")
     params = {"runs": args.runs, "noise": noise, "world": args.world, "start": args.start,
               "goal": args.goal, "max_steps": args.max_steps, "seed": args.seed,
-              "controllers": [c.name for c in controllers], "goal_tolerance_m": 0.2}
+              "controllers": [c.name for c in controllers], "goal_tolerance_m": 0.2,
+              "noise_model": args.noise_model}
     data = {"results": results, "fig11": f11, "missing": missing,
             "controller_provenance": {c.name: getattr(getattr(c, "rule_base", None),
                                                       "provenance", {"method": c.name})
@@ -266,7 +296,7 @@ def _run(args: argparse.Namespace) -> int:
             "pictures": [f12.name, "table7_fig11.png"],
             "paper": {f"{k:.1f}": v for k, v in PAPER.items()}}
     md_text = markdown(results, missing, args.runs, args.world, args.start, args.goal,
-                       args.max_steps, f11)
+                       args.max_steps, f11, args.noise_model)
     _, md = write_results(out, "table7", data, md_text, params)
     print(md)
     return 0

@@ -120,7 +120,8 @@ def main() -> int:
           f"{t_naive / t_single:6.1f}x faster than the naive loop")
     print(f"  list of 5 floats   {t_single_list * 1e6:8.2f} us/call")
     print(f"  naive 243-rule loop{t_naive * 1e6:9.1f} us/call")
-    print(f"  target <= {SINGLE_TARGET_US:g} us: {verdict(t_single <= SINGLE_TARGET_US)}")
+    ok = t_single * 1e6 <= SINGLE_TARGET_US
+    print(f"  target <= {SINGLE_TARGET_US:g} us: {verdict(ok)}")
 
     t_batch = best_time(lambda: rb.infer(batch), 1, repeat=5)
     rate = len(batch) / t_batch
@@ -130,6 +131,7 @@ def main() -> int:
     print(f"  vectorised  {rate / 1e6:8.2f} M inferences/s   "
           f"{rate / naive_rate:8.0f}x the naive loop")
     print(f"  naive loop  {naive_rate / 1e6:8.4f} M inferences/s")
+    ok &= rate >= BATCH_TARGET_PER_S
     print(f"  target >= {BATCH_TARGET_PER_S / 1e6:g} M/s: {verdict(rate >= BATCH_TARGET_PER_S)}")
 
     xb, b = rb.breakpoints, rb.centres
@@ -150,10 +152,12 @@ def main() -> int:
     print(f"  naive central differences     {t_grad_naive * 1e3:8.2f} ms/call   "
           f"({t_grad_naive / t_grad:.0f}x slower)")
     print(f"  160 000 calls (one 8000-pair on-line run): {160_000 * t_grad:.1f} s")
-    print(f"  target <= {GRADIENT_TARGET_US:g} us: {verdict(t_grad <= GRADIENT_TARGET_US)}")
+    ok &= t_grad * 1e6 <= GRADIENT_TARGET_US
+    print(f"  target <= {GRADIENT_TARGET_US:g} us: {verdict(t_grad * 1e6 <= GRADIENT_TARGET_US)}")
     if not math.isfinite(worst) or worst > 1e-12:
         print("FAIL: the fast paths disagree with the naive implementation", file=sys.stderr)
-    return 0
+        return 1
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -11,7 +11,9 @@ for the cmd_vel the scan causes; scans go one at a time.  Rounds alternate betwe
 nodes so that load changes on the machine hit both.  Memory is VmRSS of the node process
 (the ROS wheels' bootstrapper re-executes in place, so the PID is the node's) after the run.
 
-    python bench/bench_avoidance.py [--scans 500] [--rounds 2] [--strict]
+    python bench/bench_avoidance.py [--scans 500] [--rounds 2]
+
+Exits 1 when a target is missed, like the other benchmarks.
 """
 
 from __future__ import annotations
@@ -209,7 +211,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--warmup", type=int, default=50)
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--rule-base", default="default")
-    ap.add_argument("--strict", action="store_true", help="exit 1 if a target is missed")
     args = ap.parse_args(argv)
 
     from domain_coordinator import domain_id
@@ -259,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
         if name != "minimal":
             ok &= p99 <= 1.5 * base_p99 and m <= 1.5 * base_rss
     print(f"targets (p99 <= 1.5x, RSS <= 1.5x of the minimal node): {'met' if ok else 'MISSED'}")
-    return 1 if args.strict and not ok else 0
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ per-step numpy overhead paid per robot), timed on a sample of runs and extrapola
 same 7000 runs -- so the ratio says what the batch simulator buys.
 
     python bench/bench_table7.py [--runs 1000] [--controller default] [--sample 20]
+
+Exits 1 when the target is missed (with --runs >= 1000), like the other benchmarks.
 """
 
 from __future__ import annotations
@@ -22,7 +24,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--world", default="lab_l4")
     ap.add_argument("--sample", type=int, default=20,
                     help="single-robot runs timed for the baseline (spread over the noise)")
-    ap.add_argument("--strict", action="store_true", help="exit 1 if the target is missed")
     args = ap.parse_args(argv)
 
     from fuzzy_avoid.baselines import controller
@@ -61,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     ok = batch <= 300.0 if args.runs >= 1000 else None
     if ok is not None:
         print(f"target (<= 300 s for 7 x 1000 runs): {'met' if ok else 'MISSED'}")
-    return 1 if args.strict and ok is False else 0
+    return 1 if ok is False else 0
 
 
 if __name__ == "__main__":

@@ -324,7 +324,7 @@ class _Observer:
         self.node = rclpy.create_node("demo_observer", context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.PoseStamped = PoseStamped
+        self.PoseStamped, self.Trigger = PoseStamped, Trigger
         self.goal_pub = self.node.create_publisher(PoseStamped, GOAL_POSE, POSE_QOS)
         # Reliable and deep: the simulator in lockstep runs at ~100 steps/s and every odom
         # and bumper message counts (path length, collisions).
@@ -372,16 +372,10 @@ class _Observer:
         msg.pose.orientation.w = 1.0
         self.goal_pub.publish(msg)
         self._goal_sent = True
-        self.path = 0.0
-        self.xy = self.xy[-1:]
-        self._t0 = None
-        self._moved_at = 0.0
 
     def restart_at(self, start: Sequence[float]) -> None:
         """Call the simulator's ``reset`` (robot back to ``start``, its start pose) and
         measure path, time and collisions from the first odometry there."""
-        from std_srvs.srv import Trigger
-
         if not self.reset_client.wait_for_service(timeout_sec=10.0):
             raise DemoError("navigate: the simulator's reset service did not appear")
         self._from = (float(start[0]), float(start[1]))
@@ -392,7 +386,7 @@ class _Observer:
         self._t0 = None
         self._t = 0.0
         self._moved_at = 0.0
-        future = self.reset_client.call_async(Trigger.Request())
+        future = self.reset_client.call_async(self.Trigger.Request())
         end = time.monotonic() + 10.0
         while not future.done():
             if time.monotonic() > end:
@@ -410,9 +404,7 @@ class _Observer:
         if self._from is not None:
             if math.hypot(x - self._from[0], y - self._from[1]) > 1e-6:
                 return  # still a message from before the reset
-            self._from = None
-            self.xy = []
-            self._t0 = t
+            self._from = None  # restart_at cleared the measurement; it starts here
         if self._goal_sent:
             if self._t0 is None:
                 self._t0 = t

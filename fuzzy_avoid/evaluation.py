@@ -78,14 +78,18 @@ class FuzzyController:
         self._x = np.asarray(rule_base.breakpoints)
         self._b = np.asarray(rule_base.centres)
 
-    def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def inputs(self, ranges: FloatArray) -> FloatArray:
+        """The five inputs d (N, 5) of eq. (1) for scans (N, 24)."""
         d, _ = group_distances(ranges, unusable="very_near")
-        y = infer_raw(self._x, self._b, np.ascontiguousarray(d.reshape(-1, 5)))
+        return np.ascontiguousarray(d.reshape(-1, 5))
+
+    def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
+        y = infer_raw(self._x, self._b, self.inputs(ranges))
         return y[:, 0], y[:, 1]
 
 
-class InputNoise:
-    """A rule-base controller whose five inputs d_i get Gaussian noise, sigma = n d_i.
+class InputNoise(FuzzyController):
+    """The rule base of ``inner`` with Gaussian noise on its five inputs, sigma = n d_i.
 
     The ``inputs`` noise model (module docstring): eq. (1) on the exact readings, then
     d_i' = d_i (1 + n z), z ~ N(0, 1) per input and step, clipped to [d_min, d_max].
@@ -94,24 +98,17 @@ class InputNoise:
     def __init__(self, inner: FuzzyController, noise: float, seed: int | None = 0) -> None:
         if not (np.isfinite(noise) and noise >= 0):
             raise ValueError(f"noise must be a finite number >= 0, got {noise!r}")
-        self.inner = inner
-        self.name = inner.name
-        self.rule_base = inner.rule_base
+        super().__init__(inner.rule_base, inner.name)
         self.noise = float(noise)
         self._rng = np.random.default_rng(seed)
 
     def inputs(self, ranges: FloatArray) -> FloatArray:
         """The noisy inputs d' (N, 5) for scans (N, 24) (draws from the generator)."""
-        d, _ = group_distances(ranges, unusable="very_near")
-        d = np.ascontiguousarray(d.reshape(-1, 5))
+        d = super().inputs(ranges)
         if self.noise:
             d = np.clip(d * (1.0 + self.noise * self._rng.standard_normal(d.shape)),
                         D_MIN, D_MAX)
         return d
-
-    def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
-        y = infer_raw(self.inner._x, self.inner._b, self.inputs(ranges))
-        return y[:, 0], y[:, 1]
 
 
 @dataclass

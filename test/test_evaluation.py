@@ -122,14 +122,19 @@ def test_batch_is_reproducible_and_runs_are_independent(tmp_path: Path) -> None:
     assert len(set(quiet.path_length.round(9))) == 1  # no noise: identical runs
 
 
-def test_fuzzy_controller_matches_the_rule_base() -> None:
-    rb = paper_initial()
-    c = FuzzyController(rb, "p")
-    rng = np.random.default_rng(0)
-    ranges = rng.uniform(0.05, 2.5, (6, 24))
+def _scans_with_rep117(n: int, seed: int) -> np.ndarray:
+    """n random scans; the first three have a NaN, a +inf and a -inf group."""
+    ranges = np.random.default_rng(seed).uniform(0.05, 2.5, (n, 24))
     ranges[0, :3] = np.nan
     ranges[1, 3:6] = np.inf
     ranges[2, 6:9] = -np.inf
+    return ranges
+
+
+def test_fuzzy_controller_matches_the_rule_base() -> None:
+    rb = paper_initial()
+    c = FuzzyController(rb, "p")
+    ranges = _scans_with_rep117(6, seed=0)
     speed, steer = c.act(ranges)
     d, _ = group_distances(ranges, unusable="very_near")
     expected = rb.infer(d)
@@ -139,9 +144,7 @@ def test_fuzzy_controller_matches_the_rule_base() -> None:
 def test_input_noise_model_perturbs_the_five_inputs_by_n_d() -> None:
     rb = paper_initial()
     plain = FuzzyController(rb, "p")
-    rng = np.random.default_rng(1)
-    ranges = rng.uniform(0.05, 2.5, (50, 24))
-    ranges[0, :3] = np.nan
+    ranges = _scans_with_rep117(50, seed=1)
     # n = 0: exactly the rule base on eq. (1) of the exact readings.
     s0, v0 = InputNoise(plain, 0.0).act(ranges)
     s1, v1 = plain.act(ranges)

@@ -193,6 +193,31 @@ class ManagedNode(Protocol):
         """True when the node has finished its job and wants to exit."""
 
 
+#: How long shutdown waits for reliable subscribers to acknowledge the last messages (s).
+FINAL_DELIVERY_TIMEOUT = 2.0
+
+
+def _deliver_last_messages(node: Node, timeout: float) -> None:
+    """Wait, at most ``timeout`` s in all, until reliable subscribers have every message.
+
+    A node's last words are usually a zero Twist from ``close()``; destroying the node at
+    once can drop it on the wire, and a robot that never hears it keeps driving.
+    """
+    import time
+
+    from rclpy.duration import Duration
+
+    end = time.monotonic() + timeout
+    for pub in list(node.publishers):
+        left = end - time.monotonic()
+        if left <= 0:
+            return
+        try:
+            pub.wait_for_all_acked(Duration(seconds=left))
+        except Exception:  # noqa: BLE001 -- shutting down: never fail here
+            return
+
+
 def _split_argv(argv: Sequence[str]) -> tuple[list[str], list[str]]:
     args = list(argv)
     if "--ros-args" in args:
@@ -269,6 +294,8 @@ def run(
             except Exception as exc:  # noqa: BLE001 -- report, keep shutting down
                 sys.stderr.write(f"{spec.executable}: error while closing: {exc}\n")
                 code = code or 1
+            if context.ok():
+                _deliver_last_messages(managed.node, FINAL_DELIVERY_TIMEOUT)
             managed.node.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)

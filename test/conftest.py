@@ -94,7 +94,7 @@ class RosHarness:
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
 
-    def spin_until(self, condition: Callable[[], bool], timeout: float = 10.0,
+    def spin_until(self, condition: Callable[[], bool], timeout: float = 30.0,
                    what: str = "condition") -> None:
         """Spin until ``condition()`` is true; fail the test after ``timeout`` seconds."""
         end = time.monotonic() + timeout

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -60,7 +60,7 @@ class Probe:
         self.reload = self.node.create_client(Trigger, "reload")
         self.Odometry, self.PoseStamped, self.Trigger = Odometry, PoseStamped, Trigger
 
-    def wait_connected(self, timeout: float = 20.0) -> None:
+    def wait_connected(self, timeout: float = 30.0) -> None:
         self.ros.spin_until(
             lambda: all(p.get_subscription_count() > 0 for p in self.pubs)
             and self.node.count_publishers("cmd_vel") > 0,
@@ -80,7 +80,7 @@ class Probe:
             msg.header.frame_id = frames[k] if frames else SONAR_FRAMES[k]
             self.pubs[k].publish(msg)
 
-    def wait_cmds(self, n: int, timeout: float = 10.0) -> None:
+    def wait_cmds(self, n: int, timeout: float = 30.0) -> None:
         self.ros.spin_until(lambda: len(self.cmds) >= n, timeout=timeout,
                             what=f"{n} cmd_vel messages (got {len(self.cmds)})")
 
@@ -93,9 +93,9 @@ class Probe:
         self.odom_pub.publish(msg)
 
     def call_reload(self) -> Any:
-        assert self.reload.wait_for_service(timeout_sec=10.0)
+        assert self.reload.wait_for_service(timeout_sec=30.0)
         future = self.reload.call_async(self.Trigger.Request())
-        self.ros.spin_until(future.done, timeout=10.0, what="the reload response")
+        self.ros.spin_until(future.done, timeout=30.0, what="the reload response")
         return future.result()
 
 
@@ -346,23 +346,33 @@ def test_process_watchdog_stops_warns_and_resumes(ros: RosHarness,
     values = [1.2] * 24
     t = 1.0
 
-    def feed(seconds: float, skip: Sequence[int] = ()) -> None:
+    def feed_until(condition: Callable[[], bool], what: str, skip: Sequence[int] = (),
+                   timeout: float = 60.0) -> None:
+        """Publish a scan every 0.1 s (sonars in ``skip`` silent) until ``condition``."""
         nonlocal t
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
+        end = time.monotonic() + timeout
+        while not condition():
+            assert time.monotonic() < end, f"timed out after {timeout} s waiting for {what}"
             probe.scan(values, stamp=t, skip=skip)
             t += TIME_STEP
             ros.spin_for(0.1)
 
-    feed(1.0)
-    ros.spin_for(0.2)
+    feed_until(lambda: len(probe.cmds) >= 3, "three decisions")
+    assert all(c.linear.x > 0 for c in probe.cmds)
+    # Sonar 5 goes silent: no scan is complete, so after any late answer to the scans
+    # before, only the watchdog's zero Twists may follow -- repeated while it lasts.
     fresh = len(probe.cmds)
-    assert fresh >= 3 and all(c.linear.x > 0 for c in probe.cmds)
-    feed(2.0, skip=[5])  # sonar 5 goes silent
-    stale = probe.cmds[fresh:]
-    assert stale and all(c.linear.x == 0.0 and c.angular.z == 0.0 for c in stale)
-    feed(1.0)  # back
-    assert probe.cmds[-1].linear.x > 0
+
+    def zeros_after(start: int) -> list[int]:
+        return [i for i in range(start, len(probe.cmds))
+                if probe.cmds[i].linear.x == 0.0 and probe.cmds[i].angular.z == 0.0]
+
+    feed_until(lambda: len(zeros_after(fresh)) >= 2, "the watchdog's zero Twists", skip=[5])
+    first_zero = zeros_after(fresh)[0]
+    assert all(c.linear.x > 0 for c in probe.cmds[fresh:first_zero])  # late answers
+    assert zeros_after(first_zero) == list(range(first_zero, len(probe.cmds)))
+    stopped = len(probe.cmds)
+    feed_until(lambda: any(c.linear.x > 0 for c in probe.cmds[stopped:]), "the robot resuming")
     assert proc.stop() == 0
     _, err = proc.output()
     assert "s05" in err and "sensor_timeout" in err and "resuming" in err

@@ -21,19 +21,27 @@ pytestmark = pytest.mark.ros
 def test_lockstep_demonstration_gives_exact_pairs(ros: RosHarness, procs: ProcessLauncher,
                                                   tmp_path: Path) -> None:
     from nav_msgs.msg import Odometry
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     from fuzzy_avoid.bags import read_pairs
-    from fuzzy_avoid.ros_common import SENSOR_SUB_QOS
     from teleop.bagtools import scan_bag
     from teleop.demonstrator import avoid_steer
 
     poses: list[tuple[float, float]] = []
     listener = ros.node("odom_listener")
-    listener.create_subscription(
+    # Reliable and deep: in lockstep the run is over in seconds, and this process may be
+    # starved of CPU beside it; every pose must still arrive.
+    every_pose = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2000,
+                            reliability=ReliabilityPolicy.RELIABLE)
+    odom_sub = listener.create_subscription(
         Odometry, "odom", lambda m: poses.append((m.pose.pose.position.x,
-                                                  m.pose.pose.position.y)), SENSOR_SUB_QOS)
+                                                  m.pose.pose.position.y)), every_pose)
     sim = procs.start([*exe("sim_node"), "--ros-args", "-p", "world:=rooms",
                        "-p", "lockstep:=true", "-p", "start:=corridor"], name="sim_node")
+    # The lockstep simulator re-publishes its first scan while it waits: once a pose has
+    # arrived the listener is matched and sees every step that follows.
+    ros.spin_until(lambda: odom_sub.get_publisher_count() > 0 and len(poses) > 0,
+                   timeout=60, what="the simulator's first odom")
     bag = tmp_path / "demo"
     teleop = procs.start([*exe("teleop"), "--ros-args", "-p", "source:=demonstrator",
                           "-p", "world:=rooms", "-p", "max_steps:=300",

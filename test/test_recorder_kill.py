@@ -141,13 +141,14 @@ def test_full_disk_stops_the_robot_and_keeps_what_was_recorded(
                        preexec_fn=_limit_file_size)
     ros.spin_until(lambda: proc.popen.poll() is not None, timeout=120,
                    what="teleop to stop when the bag cannot grow")
-    ros.spin_for(0.5)
     assert proc.popen.returncode == 1
+    # The robot was stopped: the zero Twist was delivered before the process ended.
+    ros.spin_until(lambda: bool(cmds.values) and cmds.values[-1] == (0.0, 0.0), timeout=30,
+                   what="the zero Twist after the failed write")
     _, err = proc.output()
     match = re.search(r"teleop: error: writing \S+ failed: file too large .*the (\d+) "
                       r"messages written before are kept \(run `fuzzy-avoid bag recover", err)
     assert match, err
-    assert cmds.values and cmds.values[-1] == (0.0, 0.0), cmds.values[-5:]  # robot stopped
     scan = scan_bag(bag)
     assert not scan.closed, scan
     assert scan.files[0].problem is None, scan.files[0]  # cut back to a clean record
@@ -177,9 +178,10 @@ def test_sigterm_and_sighup_close_the_bag_cleanly(
         os.kill(proc.pid, sig)
         ros.spin_until(lambda p=proc: p.popen.poll() is not None, timeout=30,
                        what=f"teleop to exit on {sig.name}")
-        ros.spin_for(0.3)
         assert proc.popen.returncode == 0, proc.output()[1]
-        assert cmds.values[-1] == (0.0, 0.0)
+        # The last command is a stop: it was delivered before the process ended.
+        ros.spin_until(lambda: cmds.values[-1] == (0.0, 0.0), timeout=30,
+                       what=f"the zero Twist teleop sends on {sig.name}")
         assert scan_bag(bag).closed
         with Reader(bag) as reader:
             counts = {c.topic: c.msgcount for c in reader.connections}

@@ -180,7 +180,12 @@ def test_keyboard_drives_records_and_restores_the_terminal(
                        what="teleop's cmd_vel publisher")
         ros.spin_until(lambda: "REC" in proc.text() and "s01 0.60" in proc.text(),
                        timeout=20, what="the screen showing the recording and the sonars")
-        ros.spin_for(1.0)  # let the recorder subscribe to everything (0.5 s discovery)
+        # The recorder subscribes to each topic once it has seen its publisher: every
+        # sonar, odom, and cmd_vel (teleop's own; our listener holds two subscriptions).
+        ros.spin_until(lambda: all(p.get_subscription_count() > 0
+                                   for p in (*scanner.pubs, scanner.odom))
+                       and cmds.node.count_subscribers("cmd_vel") >= 3,
+                       timeout=30, what="the recorder subscribing to every topic")
 
         spin_while_typing(ros, proc, b"i", 1.2)  # forward
         ros.spin_until(lambda: (0.15, 0.0) in cmds.values, what="forward command")
@@ -198,13 +203,14 @@ def test_keyboard_drives_records_and_restores_the_terminal(
 
         proc.type(b",")  # one press, no repeat: held for key_timeout, then one zero
         ros.spin_until(lambda: len(cmds.values) > n_after_stop and cmds.values[-1] == (0, 0),
-                       timeout=10, what="the key timeout stop")
+                       timeout=30, what="the key timeout stop")
         held = cmds.values[n_after_stop:-1]
         assert len(held) >= 2 and all(v == pytest.approx((-0.165, 0.0)) for v in held)
 
         proc.type(b"\x03")  # Ctrl-C on the terminal
         code = proc.popen.wait(timeout=20)
-        ros.spin_for(0.5)
+        ros.spin_until(lambda: "\x1b[?1049l" in proc.text(), timeout=30,
+                       what="the alternate screen to be left")
         screen = proc.text()
         err = (tmp_path / "teleop.err").read_text()
         assert code == 0, err
@@ -214,7 +220,6 @@ def test_keyboard_drives_records_and_restores_the_terminal(
     assert "\x1b[?1049h" in screen and "\x1b[?1049l" in screen  # alternate screen left
     assert "@" in screen and "speed 0.15 m/s" in screen and "turn 1.10 rad/s" in screen
     assert f"bag {bag} closed" in err
-    assert cmds.values[-1] == (0.0, 0.0)  # Ctrl-C sent a zero Twist
 
     # The bag: rosbag2 v9 + MCAP, readable by rosbags and mcap, exactly what was sent.
     store = get_typestore(Stores.ROS2_JAZZY)
@@ -227,8 +232,13 @@ def test_keyboard_drives_records_and_restores_the_terminal(
         sonar = [store.deserialize_cdr(d, c.msgtype) for c, _, d in reader.messages()
                  if c.topic == "/sonar/s01"]
         offered = topics["/cmd_vel"].ext.offered_qos_profiles
+    # teleop waited for our reliable listener to acknowledge its last commands before it
+    # ended; they may still wait in our reader's queue.
+    ros.spin_until(lambda: len(cmds.raw) >= len(recorded) and len(cmds.values) >= len(recorded),
+                   what=f"the {len(recorded)} recorded commands at the listener")
     assert recorded == cmds.raw  # the CDR bytes as published, none missing, none extra
     assert [(m.linear.x, m.angular.z) for m in decoded] == cmds.values
+    assert cmds.values[-1] == (0.0, 0.0)  # Ctrl-C sent a zero Twist
     assert len(sonar) >= 10 and all(m.range == pytest.approx(0.6) for m in sonar)
     assert offered and offered[0].reliability.name == "RELIABLE"
     with (bag / "drive_0.mcap").open("rb") as fh:
@@ -302,12 +312,22 @@ def test_keyboard_drives_the_real_simulator_and_the_trainer_reads_the_bag(
         start = poses[-1]
         screen = proc.text()
         assert screen.count("#") > 50  # walls and furniture around the robot
-        spin_while_typing(ros, proc, b"i", 3.0)  # drive forward for ~10 steps
-        ros.spin_for(1.0)
+        # The recorder has subscribed to the sonars and cmd_vel (beside sim_node).
+        ros.spin_until(lambda: listener.count_subscribers("cmd_vel") >= 2
+                       and all(listener.count_subscribers(f"sonar/s{k:02d}") >= 1
+                               for k in range(1, 25)),
+                       timeout=30, what="teleop's recorder subscribing")
+
+        def moved() -> float:
+            return float(np.hypot(poses[-1][0] - start[0], poses[-1][1] - start[1]))
+
+        deadline = time.monotonic() + 60
+        while moved() < 0.45:  # hold 'i': ~10 commands of 0.3 s at 0.15 m/s
+            assert time.monotonic() < deadline, f"the robot moved only {moved():.2f} m"
+            spin_while_typing(ros, proc, b"i", 0.3)
+        ros.spin_for(1.0)  # key timeout: teleop sends its stop
         proc.type(b"\x03")
         assert proc.popen.wait(timeout=20) == 0, (tmp_path / "teleop.err").read_text()
-    moved = np.hypot(poses[-1][0] - start[0], poses[-1][1] - start[1])
-    assert moved > 0.15  # the robot drove (0.15 m/s)
     pairs = read_pairs([bag])
     assert len(pairs) >= 5
     assert np.all(np.abs(pairs.y2d[:-1]) < 1e-9)  # straight ahead ('i'), then the stop

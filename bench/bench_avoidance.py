@@ -95,8 +95,8 @@ class ProbeNode:
         from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import Range
 
-        from fuzzy_avoid.interfaces import SONAR_FRAMES, SONAR_TOPICS
-        from fuzzy_avoid.ros_common import CMD_QOS, POSE_QOS, SENSOR_PUB_QOS
+        from fuzzy_avoid.core.interfaces import SONAR_FRAMES, SONAR_TOPICS
+        from fuzzy_avoid.ros.qos import CMD_QOS, POSE_QOS, SENSOR_PUB_QOS
 
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain)
@@ -222,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     targets = {
         "minimal": [sys.executable, "-c", MINIMAL_NODE, "minimal"],
-        "avoidance": [sys.executable, "-m", "fuzzy_avoid.avoidance_node", "--ros-args", "-p",
+        "avoidance": [sys.executable, "-m", "fuzzy_avoid.ros.avoidance_node", "--ros-args", "-p",
                       f"rule_base:={args.rule_base}", "-p", "sensor_timeout:=1000.0"],
     }
     lat: dict[str, list[float]] = {"minimal": [], "avoidance": [], "avoidance+navigator": []}

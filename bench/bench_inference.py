@@ -29,8 +29,8 @@ from collections.abc import Callable  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from fuzzy_avoid import rulebase as rbmod  # noqa: E402
-from fuzzy_avoid.rulebase import RuleBase, gradients_one, paper_initial  # noqa: E402
+from fuzzy_avoid.core import rulebase as rbmod  # noqa: E402
+from fuzzy_avoid.core.rulebase import RuleBase, gradients_one, paper_initial  # noqa: E402
 
 SINGLE_TARGET_US = 15.0
 BATCH_TARGET_PER_S = 3e6

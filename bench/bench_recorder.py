@@ -1,4 +1,4 @@
-"""Recorder throughput: teleop.recorder vs rosbags' own rosbag2 MCAP writer, same run.
+"""Recorder throughput: fuzzy_avoid.bag.writer vs rosbags' own rosbag2 MCAP writer, same run.
 
 Writes the same stream -- a demonstration of 3000 decision steps, each 24 sonar Range
 messages, one Odometry and one Twist (78 000 messages, real CDR bytes) -- with
@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from teleop.recorder import BagRecorder, TopicSpec, qos_profile_dict
+from fuzzy_avoid.bag.writer import BagRecorder, TopicSpec, qos_profile_dict
 
 STEPS = 3000
 SONARS = [f"/sonar/s{k:02d}" for k in range(1, 25)]

@@ -4,7 +4,7 @@ Measures, in one run on this machine:
 
 * the full in-process loop of ``fuzzy-avoid train-rl`` (scan, eq. 1, learner step, simulator
   step, trace recording) for ``--steps`` steps (default 100 000) in ``rl_arena``;
-* the learner step alone, vectorised (fuzzy_avoid.reinforcement) against a baseline that
+* the learner step alone, vectorised (fuzzy_avoid.core.reinforcement) against a baseline that
   implements the same step with a per-rule Python loop (eqs. 8-18 over the 243 rules, as
   one would transcribe the paper), on the same recorded inputs.
 
@@ -21,9 +21,9 @@ import time
 
 import numpy as np
 
-from fuzzy_avoid.reinforcement import ReinforcementLearner, RLParams
-from fuzzy_avoid.rl_training import RLTraining
-from fuzzy_avoid.rulebase import paper_initial
+from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
+from fuzzy_avoid.core.rulebase import paper_initial
+from fuzzy_avoid.training.in_process import RLTraining
 from sim_node.world import load_world
 
 TARGET_SECONDS = 60.0
@@ -118,7 +118,7 @@ def main() -> int:
     print(f"  collisions during the run: {int(tr.collisions()[0])}")
 
     # learner alone: vectorised vs per-rule loop, on recorded distances and collisions
-    from fuzzy_avoid.sensing import group_distances
+    from fuzzy_avoid.core.sensing import group_distances
 
     sample = min(2000, tr.trace.length)
     from sim_node.sim import BatchSimulator

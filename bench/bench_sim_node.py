@@ -68,8 +68,8 @@ def role_echo() -> int:
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import Range
 
-    from fuzzy_avoid.interfaces import SONAR_FRAMES, SONAR_TOPICS
-    from fuzzy_avoid.ros_common import CMD_QOS, SENSOR_PUB_QOS
+    from fuzzy_avoid.core.interfaces import SONAR_FRAMES, SONAR_TOPICS
+    from fuzzy_avoid.ros.qos import CMD_QOS, SENSOR_PUB_QOS
 
     context = rclpy.Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
@@ -132,8 +132,8 @@ def role_controller(steps: int, warmup: int, timeout: float) -> int:
     from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import Range
 
-    from fuzzy_avoid.interfaces import SONAR_TOPICS
-    from fuzzy_avoid.ros_common import CMD_QOS, SENSOR_SUB_QOS
+    from fuzzy_avoid.core.interfaces import SONAR_TOPICS
+    from fuzzy_avoid.ros.qos import CMD_QOS, SENSOR_SUB_QOS
 
     context = rclpy.Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)

@@ -29,9 +29,9 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from fuzzy_avoid import rulebase as rbmod  # noqa: E402
-from fuzzy_avoid.rulebase import paper_initial  # noqa: E402
-from fuzzy_avoid.supervised import Settings, train_online  # noqa: E402
+from fuzzy_avoid.core import rulebase as rbmod  # noqa: E402
+from fuzzy_avoid.core.rulebase import paper_initial  # noqa: E402
+from fuzzy_avoid.core.supervised import Settings, train_online  # noqa: E402
 
 PAIRS = 8000
 TARGET_S = 30.0
@@ -39,7 +39,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def pairs() -> tuple[np.ndarray, np.ndarray, str]:
-    from fuzzy_avoid.bags import read_pairs
+    from fuzzy_avoid.bag.reader import read_pairs
     from fuzzy_avoid.experiments.table3 import shipped_bags
 
     bags = shipped_bags()

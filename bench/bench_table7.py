@@ -26,8 +26,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="single-robot runs timed for the baseline (spread over the noise)")
     args = ap.parse_args(argv)
 
-    from fuzzy_avoid.baselines import controller
-    from fuzzy_avoid.evaluation import run_navigation
+    from fuzzy_avoid.experiments.baselines import controller
+    from fuzzy_avoid.experiments.evaluation import run_navigation
     from fuzzy_avoid.experiments.table7 import DEFAULT_MAX_STEPS, NOISE, measure
     from sim_node.world import load_world
 

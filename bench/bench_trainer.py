@@ -30,9 +30,9 @@ import sys, time, rclpy
 from functools import partial
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Range
-from fuzzy_avoid.interfaces import BUMPER, CMD_VEL, SONAR_TOPICS
-from fuzzy_avoid.ros_common import CMD_QOS, SENSOR_SUB_QOS
-from fuzzy_avoid.scan_assembler import ScanAssembler
+from fuzzy_avoid.core.interfaces import BUMPER, CMD_VEL, SONAR_TOPICS
+from fuzzy_avoid.ros.qos import CMD_QOS, SENSOR_SUB_QOS
+from fuzzy_avoid.core.scan_assembler import ScanAssembler
 
 steps = int(sys.argv[1])
 rclpy.init()
@@ -121,7 +121,7 @@ def main() -> int:
         started = time.monotonic()
         try:
             trainer = subprocess.run(
-                [sys.executable, "-m", "fuzzy_avoid.trainer_node", "--ros-args", "-p",
+                [sys.executable, "-m", "fuzzy_avoid.ros.trainer_node", "--ros-args", "-p",
                  f"output:={d / 'rb.json'}", "-p", f"rl_steps:={args.steps}", "-p",
                  "init:=paper-initial", "-p", "checkpoint_every:=0", "-p", "log_every:=1000"],
                 env=env, capture_output=True, text=True, timeout=900)

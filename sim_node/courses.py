@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fuzzy_avoid.constants import ROBOT_RADIUS
+from fuzzy_avoid.core.constants import ROBOT_RADIUS
 
 BOUNDS = (0.0, 0.0, 11.0, 7.0)
 START_X, LINE_Y = 1.0, 3.5

@@ -14,9 +14,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from fuzzy_avoid.constants import L_MAX, ROBOT_RADIUS
-
-from .world import World
+from fuzzy_avoid.core.constants import L_MAX, ROBOT_RADIUS
+from sim_node.world import World
 
 Complex = NDArray[np.complex128]
 Floats = NDArray[np.float64]

@@ -21,12 +21,11 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from fuzzy_avoid.constants import L_MAX, L_MIN, ROBOT_RADIUS
-from fuzzy_avoid.interfaces import MAP_FRAME
-from fuzzy_avoid.sensing import SONAR_ANGLES
-
-from .sonar import HALF_FOV
-from .world import World
+from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS
+from fuzzy_avoid.core.interfaces import MAP_FRAME
+from fuzzy_avoid.core.sensing import SONAR_ANGLES
+from sim_node.sonar import HALF_FOV
+from sim_node.world import World
 
 HEIGHT = 0.3
 

@@ -1,6 +1,6 @@
 """`ros2 run fuzzy_avoid sim_node`: the simulator as a ROS node (a thin shell over sim.py).
 
-Topics, frames and conventions are those of :mod:`fuzzy_avoid.interfaces`:
+Topics, frames and conventions are those of :mod:`fuzzy_avoid.core.interfaces`:
 
 * every step publishes one *scan*: ``clock`` (lockstep only), ``odom``, ``bumper`` and the 24
   ``sonar/sNN`` Range messages, all with the same stamp; ``bumper`` is ``-inf`` when the
@@ -43,8 +43,8 @@ import time
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from fuzzy_avoid.constants import L_MAX, L_MIN, SONAR_FOV, TIME_STEP
-from fuzzy_avoid.interfaces import (
+from fuzzy_avoid.core.constants import L_MAX, L_MIN, SONAR_FOV, TIME_STEP
+from fuzzy_avoid.core.interfaces import (
     BASE_FRAME,
     BUMPER,
     CLOCK,
@@ -58,7 +58,7 @@ from fuzzy_avoid.interfaces import (
     SONAR_TOPICS,
     WORLD_MARKERS,
 )
-from fuzzy_avoid.node_support import (
+from fuzzy_avoid.ros.node_support import (
     NodeSpec,
     Param,
     ParameterError,
@@ -66,14 +66,13 @@ from fuzzy_avoid.node_support import (
     declare_parameters,
     run,
 )
-
-from .sim import COLLISION_POLICIES, MAX_SPEED, MAX_STEER
+from sim_node.sim import COLLISION_POLICIES, MAX_SPEED, MAX_STEER
 
 if TYPE_CHECKING:
     from rclpy.context import Context
 
-    from .sim import Simulator
-    from .world import Pose, World
+    from sim_node.sim import Simulator
+    from sim_node.world import Pose, World
 
 #: Shortest wall-clock interval between two world_markers messages (s): <= 10 Hz.
 MARKER_PERIOD = 0.1
@@ -150,7 +149,7 @@ SPEC = NodeSpec(
 
 def parse_start(text: str, world: World) -> Pose | str | None:
     """The ``start`` parameter: None (world default), a start name, or a pose 'x,y,theta'."""
-    from .world import Pose
+    from sim_node.world import Pose
 
     text = text.strip()
     if not text:
@@ -183,7 +182,7 @@ def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
 
 
 class SimNode:
-    """The node object :func:`fuzzy_avoid.node_support.run` spins (see the module docstring).
+    """The node object :func:`fuzzy_avoid.ros.node_support.run` spins (see the module docstring).
 
     ``overrides`` sets parameters directly (in-process tests); normally they come from
     ``--ros-args -p``.
@@ -202,10 +201,9 @@ class SimNode:
         from std_srvs.srv import Trigger
         from visualization_msgs.msg import MarkerArray
 
-        from fuzzy_avoid.ros_common import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_PUB_QOS
-
-        from .sim import Simulator
-        from .world import WorldError, load_world
+        from fuzzy_avoid.ros.qos import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_PUB_QOS
+        from sim_node.sim import Simulator
+        from sim_node.world import WorldError, load_world
 
         self.exit_code = 0
         self._Time = Time
@@ -279,7 +277,7 @@ class SimNode:
                            if self.lockstep else None)
         self.markers_on: bool = v["markers"]
         if self.markers_on:
-            from .markers import MarkerBuilder
+            from sim_node.markers import MarkerBuilder
 
             self._markers = MarkerBuilder(self.world)
             self._marker_pub = self.node.create_publisher(MarkerArray, WORLD_MARKERS,
@@ -451,7 +449,7 @@ class SimNode:
         if not all(math.isfinite(val) for val in (x, y, yaw)):
             self.log.warning(f"{INITIAL_POSE}: ignored a pose with NaN/inf")
             return
-        from .world import Pose
+        from sim_node.world import Pose
 
         try:
             self._move_to(Pose(x, y, yaw), INITIAL_POSE)

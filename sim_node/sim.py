@@ -34,10 +34,9 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.constants import L_MAX, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP, Y2_MAX
-
-from .alloc import keep_freed_memory
-from .geometry import (
+from fuzzy_avoid.core.constants import L_MAX, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP, Y2_MAX
+from sim_node.alloc import keep_freed_memory
+from sim_node.geometry import (
     CentreDistances,
     WorldGeometry,
     centre_distances,
@@ -46,8 +45,8 @@ from .geometry import (
     segment_segment_distance,
     world_geometry,
 )
-from .sonar import apply_rep117, dense_scan, ragged_scan
-from .world import Pose, World, WorldError
+from sim_node.sonar import apply_rep117, dense_scan, ragged_scan
+from sim_node.world import Pose, World, WorldError
 
 #: Largest |speed| (m/s) a command may ask for; larger values are clamped.
 MAX_SPEED = 0.5

@@ -1,7 +1,7 @@
 """The 24-sonar ring: exact cone readings against a world, REP 117, Gaussian noise.
 
 Sonar k (1..24) sits on the robot's rim at R_v along its axis, which points at
-``fuzzy_avoid.sensing.SONAR_ANGLES[k-1]`` in ``base_link``; its cone is 15 deg wide.  A
+``fuzzy_avoid.core.sensing.SONAR_ANGLES[k-1]`` in ``base_link``; its cone is 15 deg wide.  A
 reading is the distance from the sensor to the nearest obstacle point inside the cone
 (walls, polygon edges, discs), in closed form -- no ray fan.
 
@@ -48,10 +48,9 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.constants import L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT, SONAR_FOV
-from fuzzy_avoid.sensing import SONAR_ANGLES
-
-from .geometry import (
+from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT, SONAR_FOV
+from fuzzy_avoid.core.sensing import SONAR_ANGLES
+from sim_node.geometry import (
     CentreDistances,
     Complex,
     Floats,
@@ -60,7 +59,7 @@ from .geometry import (
     centre_distances_1,
     world_geometry,
 )
-from .world import Pose, World
+from sim_node.world import Pose, World
 
 #: Half the cone angle of one sonar (7.5 deg).
 HALF_FOV = SONAR_FOV / 2.0

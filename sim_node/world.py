@@ -30,7 +30,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.constants import ROBOT_RADIUS
+from fuzzy_avoid.core.constants import ROBOT_RADIUS
 
 #: Where the shipped world files live.
 WORLDS_DIR = Path(__file__).resolve().parent / "worlds"

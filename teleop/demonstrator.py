@@ -54,8 +54,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.constants import D_MIN, ROBOT_RADIUS, SUPERVISED_SPEED, Y2_MAX
-from fuzzy_avoid.sensing import group_distances
+from fuzzy_avoid.core.constants import D_MIN, ROBOT_RADIUS, SUPERVISED_SPEED, Y2_MAX
+from fuzzy_avoid.core.sensing import group_distances
 
 FloatArray = NDArray[np.float64]
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fuzzy_avoid.constants import TIME_STEP, Y2_MAX
+from fuzzy_avoid.core.constants import TIME_STEP, Y2_MAX
 
 #: Largest speed the scale keys may reach (the simulator's MAX_SPEED), m/s.
 MAX_SPEED = 0.5

@@ -12,7 +12,7 @@ The rclpy shell around the ROS-free parts of :mod:`teleop`:
   It plans travel goals on the ``world`` file and follows them with ``odom``; obstacle
   avoidance comes from the sonars only.  ``max_steps`` ends the run (the bag is closed,
   then the robot is stopped).
-* ``record:=DIR``: a rosbag2 MCAP bag (:mod:`teleop.recorder`) of ``topics``, subscribed
+* ``record:=DIR``: a rosbag2 MCAP bag (:mod:`fuzzy_avoid.bag.writer`) of ``topics``, subscribed
   *raw* (the CDR bytes as received, no decode/re-encode) as soon as each topic has a
   publisher, with a QoS adapted to the offers (as ``ros2 bag record`` does) and the offered
   QoS stored per topic.  Timestamps are the middleware's reception times.
@@ -35,8 +35,9 @@ from dataclasses import dataclass
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
-from fuzzy_avoid.constants import TIME_STEP
-from fuzzy_avoid.interfaces import (
+from fuzzy_avoid.bag.writer import COMPRESSIONS, BagRecorder, RecorderError, TopicSpec
+from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.core.interfaces import (
     BUMPER,
     CMD_VEL,
     DEFAULT_RECORD_TOPICS,
@@ -49,16 +50,8 @@ from fuzzy_avoid.interfaces import (
     SONAR_TOPICS,
     WORLD_MARKERS,
 )
-from fuzzy_avoid.node_support import (
-    NodeSpec,
-    Param,
-    StartupError,
-    declare_parameters,
-    run,
-)
-
-from .keys import MAX_SPEED, MAX_TURN, KeyCommand, decode_keys
-from .recorder import COMPRESSIONS, BagRecorder, RecorderError, TopicSpec
+from fuzzy_avoid.ros.node_support import NodeSpec, Param, StartupError, declare_parameters, run
+from teleop.keys import MAX_SPEED, MAX_TURN, KeyCommand, decode_keys
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -179,7 +172,7 @@ def qos_to_dict(qos: Any) -> dict[str, Any]:
     """An rclpy QoSProfile as rosbag2 stores an offered profile (version-9 form)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, ReliabilityPolicy
 
-    from .recorder import duration_dict, qos_profile_dict
+    from fuzzy_avoid.bag.writer import duration_dict, qos_profile_dict
 
     def name(enum: Any, value: Any) -> str:
         try:
@@ -240,7 +233,7 @@ class _Topic:
 
 
 class TeleopNode:
-    """The node object :func:`fuzzy_avoid.node_support.run` spins (see the module docstring).
+    """The node object :func:`fuzzy_avoid.ros.node_support.run` spins (see the module docstring).
 
     ``overrides`` sets parameters directly (in-process tests); ``stdin_fd``/``stdout`` pick
     the terminal (default: the process's own).
@@ -253,10 +246,9 @@ class TeleopNode:
         from rclpy.node import Node
         from rclpy.parameter import Parameter
 
-        from fuzzy_avoid.ros_common import CMD_QOS
-        from fuzzy_avoid.scan_assembler import ScanAssembler
-
-        from .screen import WorldView
+        from fuzzy_avoid.core.scan_assembler import ScanAssembler
+        from fuzzy_avoid.ros.qos import CMD_QOS
+        from teleop.screen import WorldView
 
         self._Twist = Twist
         self.exit_code = 0
@@ -288,7 +280,7 @@ class TeleopNode:
         self.stdout = stdout if stdout is not None else sys.stdout
         self._stdin_fd = stdin_fd
         if self.source == "keyboard":
-            from .terminal import Terminal
+            from teleop.terminal import Terminal
 
             if not Terminal.available(stdin_fd):
                 raise StartupError("source 'keyboard' needs a terminal on stdin "
@@ -316,7 +308,7 @@ class TeleopNode:
         if self.demonstrator is not None and self.demonstrator.wander == "episodes":
             from geometry_msgs.msg import PoseWithCovarianceStamped
 
-            from fuzzy_avoid.ros_common import POSE_QOS
+            from fuzzy_avoid.ros.qos import POSE_QOS
 
             self._PoseCov = PoseWithCovarianceStamped
             self.pose_pub = self.node.create_publisher(PoseWithCovarianceStamped,
@@ -352,7 +344,7 @@ class TeleopNode:
         self.node.create_timer(1.0 / self.rate, self._on_control)
         self.progress = None
         if self.source == "keyboard":
-            from .terminal import Terminal
+            from teleop.terminal import Terminal
 
             self.node.create_timer(KEY_PERIOD, self._on_keys)
             self.terminal = Terminal(stdin_fd, self.stdout, full_screen=v["screen"])
@@ -375,7 +367,7 @@ class TeleopNode:
     # ------------------------------------------------------------------ set-up helpers
 
     def _make_demonstrator(self, world: str, seed: int, wander: str, episode_steps: int) -> Any:
-        from .demonstrator import Demonstrator
+        from teleop.demonstrator import Demonstrator
 
         world_obj = None
         if world.strip():
@@ -393,7 +385,7 @@ class TeleopNode:
         return Demonstrator(world_obj, seed=seed, wander=wander, episode_steps=episode_steps)
 
     def _custom_data(self) -> dict[str, str]:
-        from .recorder import default_custom_data
+        from fuzzy_avoid.bag.writer import default_custom_data
 
         keys: tuple[str, ...] = ("source", "speed", "turn", "rate", "key_timeout", "time_step")
         if self.source == "demonstrator":
@@ -527,7 +519,7 @@ class TeleopNode:
                                  episodes=self.teleports + 1, collisions=self.collisions)
 
     def _on_markers(self, msg: Any, _received: int) -> None:
-        from .screen import world_from_markers
+        from teleop.screen import world_from_markers
 
         self.world_view = world_from_markers(msg.markers, self.world_view)
 
@@ -664,7 +656,7 @@ class TeleopNode:
             return
         import numpy as np
 
-        from .screen import ViewState, render
+        from teleop.screen import ViewState, render
 
         size = os.get_terminal_size(self.stdout.fileno()) if hasattr(
             self.stdout, "fileno") else os.terminal_size((80, 24))

@@ -22,10 +22,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from fuzzy_avoid.constants import L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT
-from fuzzy_avoid.sensing import SONAR_ANGLES, group_distances
-
-from .keys import HELP_LINES
+from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT
+from fuzzy_avoid.core.sensing import SONAR_ANGLES, group_distances
+from teleop.keys import HELP_LINES
 
 #: Metres per column and per row of the view.
 COL_M = 0.12

@@ -1,7 +1,7 @@
 """The operator's terminal: key input without Enter or echo, and full-screen drawing.
 
 :class:`Terminal` switches the tty to "cbreak" mode (no line buffering, no echo, but
-Ctrl-C still raises SIGINT, which :func:`fuzzy_avoid.node_support.run` turns into a clean
+Ctrl-C still raises SIGINT, which :func:`fuzzy_avoid.ros.node_support.run` turns into a clean
 stop), switches to the alternate screen and hides the cursor.  :meth:`Terminal.restore`
 undoes all of it; it is idempotent, called by the node's ``close()`` on every exit path and
 registered with :mod:`atexit` as a last resort.  (After a SIGKILL nothing can run: type

@@ -218,8 +218,8 @@ def exe(name: str) -> list[str]:
     modules = {
         "sim_node": "sim_node",
         "teleop": "teleop",
-        "trainer": "fuzzy_avoid.trainer_node",
-        "avoidance": "fuzzy_avoid.avoidance_node",
+        "trainer": "fuzzy_avoid.ros.trainer_node",
+        "avoidance": "fuzzy_avoid.ros.avoidance_node",
         "fuzzy-avoid": "fuzzy_avoid",
     }
     return [sys.executable, "-m", modules[name]]

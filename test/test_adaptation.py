@@ -1,16 +1,11 @@
-"""The Table I fuzzy controller for η and α (fuzzy_avoid.adaptation)."""
+"""The Table I fuzzy controller for η and α (fuzzy_avoid.core.adaptation)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from fuzzy_avoid.adaptation import (
-    LABELS5,
-    TABLE_I,
-    AdaptationController,
-    five_sets,
-)
+from fuzzy_avoid.core.adaptation import LABELS5, TABLE_I, AdaptationController, five_sets
 
 E = 0.005
 

@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 from conftest import ProcessLauncher, RosHarness, exe
-from fuzzy_avoid.constants import TIME_STEP
-from fuzzy_avoid.interfaces import SONAR_FRAMES, SONAR_TOPICS
-from fuzzy_avoid.sensing import group_distances
+from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.core.interfaces import SONAR_FRAMES, SONAR_TOPICS
+from fuzzy_avoid.core.sensing import group_distances
 
 pytestmark = pytest.mark.ros
 
@@ -45,7 +45,7 @@ class Probe:
         from sensor_msgs.msg import Range
         from std_srvs.srv import Trigger
 
-        from fuzzy_avoid.ros_common import CMD_QOS, POSE_QOS, SENSOR_PUB_QOS
+        from fuzzy_avoid.ros.qos import CMD_QOS, POSE_QOS, SENSOR_PUB_QOS
 
         self.ros = ros
         self.Range = Range
@@ -101,7 +101,7 @@ class Probe:
 
 @pytest.fixture
 def rulebase_io() -> Any:
-    from fuzzy_avoid import rulebase_io
+    from fuzzy_avoid.files import rulebase_json as rulebase_io
 
     return rulebase_io
 
@@ -111,7 +111,7 @@ def start_node(ros: RosHarness) -> Iterator[Any]:
     made: list[Any] = []
 
     def start(**overrides: Any) -> Any:
-        from fuzzy_avoid.avoidance_node import AvoidanceNode
+        from fuzzy_avoid.ros.avoidance_node import AvoidanceNode
 
         params = {"rule_base": "paper-initial", "sensor_timeout": 60.0, **overrides}
         node = AvoidanceNode(ros.context, overrides=params)

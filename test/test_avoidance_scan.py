@@ -1,4 +1,4 @@
-"""When 24 separate Range readings make a complete scan (fuzzy_avoid.scan_assembler)."""
+"""When 24 separate Range readings make a complete scan (fuzzy_avoid.core.scan_assembler)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from fuzzy_avoid.scan_assembler import ScanAssembler
+from fuzzy_avoid.core.scan_assembler import ScanAssembler
 
 
 def _feed(asm: ScanAssembler, stamp: float, now: float, values: list[float] | None = None,

@@ -1,4 +1,4 @@
-"""`fuzzy-avoid bag info|recover` on bags written by teleop.recorder (no ROS needed)."""
+"""`fuzzy-avoid bag info|recover` on bags written by fuzzy_avoid.bag.writer (no ROS needed)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from test_recorder import T0, FakeClock, range_cdr, twist_cdr
 
 from conftest import exe
-from fuzzy_avoid.cli import main
-from teleop.recorder import BagRecorder, TopicSpec, qos_profile_dict
+from fuzzy_avoid.bag.writer import BagRecorder, TopicSpec, qos_profile_dict
+from fuzzy_avoid.cli.main import main
 
 STEPS = 40
 

@@ -1,4 +1,4 @@
-"""fuzzy_avoid.bags on real bag files: rosbags-written MCAP and sqlite3 bags, bare MCAP,
+"""fuzzy_avoid.bag.reader on real bag files: rosbags-written MCAP and sqlite3 bags, bare MCAP,
 namespaced topics, the pairing rule, and every named error on a real malformed file."""
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ from test_bags_support import (
     write_rosbag,
 )
 
-from fuzzy_avoid.bags import BagError, bag_info, iter_bag_messages, read_pairs
-from fuzzy_avoid.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX, Y2_MIN
+from fuzzy_avoid.bag.reader import BagError, bag_info, iter_bag_messages, read_pairs
+from fuzzy_avoid.core.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX, Y2_MIN
 
 
 def _assert_pairs(ps, rec, rows=None) -> None:  # type: ignore[no-untyped-def]

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from fuzzy_avoid.constants import L_MAX, L_MIN, SONAR_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
-from fuzzy_avoid.sensing import group_distances
+from fuzzy_avoid.core.constants import L_MAX, L_MIN, SONAR_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
+from fuzzy_avoid.core.sensing import group_distances
 
 RANGE = "sensor_msgs/msg/Range"
 TWIST = "geometry_msgs/msg/Twist"

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.cli import main
+from fuzzy_avoid.cli.main import main
 from fuzzy_avoid.experiments import _rl_common as rc
 
 
@@ -56,7 +56,7 @@ def test_zigzag_measure() -> None:
 
 
 def test_greedy_replay_of_the_initial_rule_base_matches_inference() -> None:
-    from fuzzy_avoid.rulebase import paper_initial
+    from fuzzy_avoid.core.rulebase import paper_initial
     from sim_node.sim import Simulator
     from sim_node.world import load_world
 
@@ -66,7 +66,7 @@ def test_greedy_replay_of_the_initial_rule_base_matches_inference() -> None:
     rep = rc.greedy_replay(world, np.array(rb.breakpoints),
                            np.stack([rb.speed, rb.steer])[None], start, 50)
     sim = Simulator(world, start=tuple(start[0]), collision_policy="backtrack")
-    from fuzzy_avoid.sensing import group_distances
+    from fuzzy_avoid.core.sensing import group_distances
 
     for t in range(50):
         d, _ = group_distances(sim.scan())
@@ -121,7 +121,7 @@ def test_supervised_start_is_trained_once_and_cached(tmp_path: Path,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
     from test_bags_support import messages_of, recording, write_rosbag
 
-    import fuzzy_avoid.trainer_core as core
+    import fuzzy_avoid.training.online as core
 
     bags = tmp_path / "bags"
     bags.mkdir()

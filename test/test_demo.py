@@ -48,8 +48,8 @@ def test_quick_demo_runs_every_stage(ros_domain: int, tmp_path: Path) -> None:
 
 def test_output_of_a_previous_demo_is_replaced_and_other_directories_are_kept(
         tmp_path: Path) -> None:
-    from fuzzy_avoid.cli import CliError
-    from fuzzy_avoid.demo import MARKER, prepare_output
+    from fuzzy_avoid.cli.main import CliError
+    from fuzzy_avoid.ros.demo import MARKER, prepare_output
 
     out = tmp_path / "demo_out"
     prepare_output(out)  # new directory

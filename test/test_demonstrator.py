@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_avoid.constants import D_MAX, D_MIN, SUPERVISED_SPEED, Y2_MAX
+from fuzzy_avoid.core.constants import D_MAX, D_MIN, SUPERVISED_SPEED, Y2_MAX
 from teleop.demonstrator import (
     DEFAULT_PARAMS,
     Demonstrator,

@@ -23,8 +23,8 @@ def test_lockstep_demonstration_gives_exact_pairs(ros: RosHarness, procs: Proces
     from nav_msgs.msg import Odometry
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    from fuzzy_avoid.bags import read_pairs
-    from teleop.bagtools import scan_bag
+    from fuzzy_avoid.bag.inspect import scan_bag
+    from fuzzy_avoid.bag.reader import read_pairs
     from teleop.demonstrator import avoid_steer
 
     poses: list[tuple[float, float]] = []

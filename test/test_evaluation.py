@@ -1,4 +1,4 @@
-"""Navigation runs on the batch simulator (fuzzy_avoid.evaluation) and the baselines."""
+"""Navigation runs on the batch simulator (fuzzy_avoid.experiments.evaluation) and the baselines."""
 
 from __future__ import annotations
 
@@ -8,9 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.baselines import BASELINES, PotentialField, available, controller
-from fuzzy_avoid.constants import D_MAX, D_MIN
-from fuzzy_avoid.evaluation import (
+from fuzzy_avoid.core.constants import D_MAX, D_MIN
+from fuzzy_avoid.core.navigator import NavigatorParams
+from fuzzy_avoid.core.rulebase import paper_initial
+from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.experiments.baselines import BASELINES, PotentialField, available, controller
+from fuzzy_avoid.experiments.evaluation import (
     FuzzyController,
     InputNoise,
     NavigationRuns,
@@ -18,10 +21,7 @@ from fuzzy_avoid.evaluation import (
     path_metrics,
     run_navigation,
 )
-from fuzzy_avoid.navigator import NavigatorParams
-from fuzzy_avoid.rulebase import paper_initial
-from fuzzy_avoid.sensing import group_distances
-from fuzzy_avoid.visibility import Obstacles, shortest_path
+from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
 
 EMPTY = """
 name: empty

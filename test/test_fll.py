@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid import fll
-from fuzzy_avoid.constants import RULE_COUNT, X_MAX, X_MIN
-from fuzzy_avoid.rulebase import MIN_WIDTH, RuleBase, paper_initial, paper_initial_breakpoints
+from fuzzy_avoid.core.constants import RULE_COUNT, X_MAX, X_MIN
+from fuzzy_avoid.core.rulebase import MIN_WIDTH, RuleBase, paper_initial, paper_initial_breakpoints
+from fuzzy_avoid.files import fll
 
 fl = pytest.importorskip("fuzzylite", reason="pyfuzzylite is a dev extra: pip install -e .[dev]")
 
@@ -197,7 +197,7 @@ def test_fuzzylite_computes_the_same_outputs(seed: int) -> None:
 
 
 def test_fuzzylite_on_paper_initial_and_default_rulebases() -> None:
-    from fuzzy_avoid.rulebase_io import load_rulebase
+    from fuzzy_avoid.files.rulebase_json import load_rulebase
 
     rng = np.random.default_rng(7)
     d = rng.uniform(0.3, 2.3, (300, 5))

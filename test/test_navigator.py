@@ -1,4 +1,4 @@
-"""The navigator's fusion rule (fuzzy_avoid.navigator), checked value by value."""
+"""The navigator's fusion rule (fuzzy_avoid.core.navigator), checked value by value."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_avoid.constants import D_MIN, L_MAX, ROBOT_RADIUS, Y2_MAX
-from fuzzy_avoid.navigator import (
+from fuzzy_avoid.core.constants import D_MIN, L_MAX, ROBOT_RADIUS, Y2_MAX
+from fuzzy_avoid.core.navigator import (
     Navigator,
     NavigatorParams,
     fusion_weight,
@@ -18,7 +18,7 @@ from fuzzy_avoid.navigator import (
     navigate,
     wrap_angle,
 )
-from fuzzy_avoid.sensing import SONAR_ANGLES
+from fuzzy_avoid.core.sensing import SONAR_ANGLES
 
 FREE = np.full(24, np.inf)
 
@@ -129,7 +129,7 @@ def test_params_are_validated() -> None:
 
 
 def test_corridor_free_distance_geometry() -> None:
-    from fuzzy_avoid.navigator import corridor_free_distance
+    from fuzzy_avoid.core.navigator import corridor_free_distance
 
     free = np.full(24, np.inf)
     side = free.copy()

@@ -1,4 +1,4 @@
-"""teleop.recorder and teleop.bagtools without ROS: what a bag holds, crash safety, errors."""
+"""The bag writer and inspector without ROS: what a bag holds, crash safety, errors."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ from typing import Any
 import pytest
 import yaml
 
-from teleop.bagtools import BagToolError, recover_bag, scan_bag
-from teleop.recorder import (
+from fuzzy_avoid.bag.inspect import BagToolError, recover_bag, scan_bag
+from fuzzy_avoid.bag.writer import (
     BagRecorder,
     RecorderError,
     TopicSpec,

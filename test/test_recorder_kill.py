@@ -3,8 +3,8 @@
 The recording process is the demonstrator (no map) answering the scans of an in-test fake
 robot (24 sonars + odom at 20 Hz).  After a few seconds the process gets SIGKILL; then:
 
-* the unrecovered bag is read as it is (by :mod:`teleop.bagtools` and by the training
-  reader :func:`fuzzy_avoid.bags.read_pairs`);
+* the unrecovered bag is read as it is (by :mod:`fuzzy_avoid.bag.inspect` and by the training
+  reader :func:`fuzzy_avoid.bag.reader.read_pairs`);
 * the loss is measured: the time from the newest message in the bag to the kill, and the
   number of messages the fake robot published before the kill that the bag does not hold
   (counting from the first message the recorder subscribed to);
@@ -39,8 +39,8 @@ def test_sigkill_loses_at_most_one_second_and_recovers(
         ros: RosHarness, procs: ProcessLauncher, tmp_path: Path) -> None:
     from rosbags.rosbag2 import Reader
 
-    from fuzzy_avoid.bags import read_pairs
-    from teleop.bagtools import scan_bag
+    from fuzzy_avoid.bag.inspect import scan_bag
+    from fuzzy_avoid.bag.reader import read_pairs
 
     scanner = FakeScanner(ros, rate=20.0)
     cmds = CmdListener(ros)
@@ -71,7 +71,7 @@ def test_sigkill_loses_at_most_one_second_and_recovers(
 
     # Messages the robot published before the kill that the bag lacks, counted from the
     # moment the recorder heard every robot topic (before that: discovery, not the kill).
-    from fuzzy_avoid.bags import iter_bag_messages
+    from fuzzy_avoid.bag.reader import iter_bag_messages
 
     robot_topics = {topic for _, topic in sent}
     _, messages = iter_bag_messages(bag)
@@ -131,7 +131,7 @@ def test_full_disk_stops_the_robot_and_keeps_what_was_recorded(
 
     from rosbags.rosbag2 import Reader
 
-    from teleop.bagtools import scan_bag
+    from fuzzy_avoid.bag.inspect import scan_bag
 
     FakeScanner(ros, rate=50.0)
     cmds = CmdListener(ros)
@@ -164,7 +164,7 @@ def test_sigterm_and_sighup_close_the_bag_cleanly(
         ros: RosHarness, procs: ProcessLauncher, tmp_path: Path) -> None:
     from rosbags.rosbag2 import Reader
 
-    from teleop.bagtools import scan_bag
+    from fuzzy_avoid.bag.inspect import scan_bag
 
     FakeScanner(ros, rate=20.0)
     cmds = CmdListener(ros)

@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_avoid.reinforcement import (
+from fuzzy_avoid.core.reinforcement import (
     R_FAIL,
     R_OK,
     ReinforcementLearner,
@@ -25,7 +25,7 @@ from fuzzy_avoid.reinforcement import (
     external_reinforcement,
     spg_sigma,
 )
-from fuzzy_avoid.rulebase import paper_initial
+from fuzzy_avoid.core.rulebase import paper_initial
 
 TWO_RULES = np.array([0.8, 2.2, 2.2, 2.2, 2.2])  # rules 80 and 161, mu = 0.5 each
 ALL_FAR = np.array([2.2, 2.2, 2.2, 2.2, 2.2])  # rule 242, mu = 1
@@ -437,8 +437,8 @@ def test_bad_inputs_are_refused_with_a_clear_message() -> None:
 
 
 def test_single_input_fast_path_equals_rulebase_firing_strengths() -> None:
-    from fuzzy_avoid.reinforcement import _FrozenFiring
-    from fuzzy_avoid.rulebase import firing_strengths
+    from fuzzy_avoid.core.reinforcement import _FrozenFiring
+    from fuzzy_avoid.core.rulebase import firing_strengths
 
     rng = np.random.default_rng(8)
     x = np.sort(rng.uniform(0.3, 2.2, size=(7, 5)), axis=0)  # a valid, learned-looking set

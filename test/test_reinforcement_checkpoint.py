@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.reinforcement import (
+from fuzzy_avoid.core.reinforcement import (
     CheckpointError,
     ReinforcementLearner,
     RLParams,
@@ -17,7 +17,7 @@ from fuzzy_avoid.reinforcement import (
     load_checkpoint,
     save_checkpoint,
 )
-from fuzzy_avoid.rulebase import paper_initial
+from fuzzy_avoid.core.rulebase import paper_initial
 
 
 def _inputs(steps: int, n: int, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
@@ -135,7 +135,7 @@ def test_a_failed_write_leaves_the_previous_checkpoint(tmp_path: Path,
     path = save_checkpoint(tmp_path / "c", lrn)
     lrn.step(np.full(5, 2.0))
 
-    import fuzzy_avoid.reinforcement as rl
+    import fuzzy_avoid.core.reinforcement as rl
 
     def boom(*_a: object, **_k: object) -> None:
         raise OSError("disk full")

@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_avoid.reinforcement import ReinforcementLearner, RLParams
-from fuzzy_avoid.rulebase import paper_initial
+from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
+from fuzzy_avoid.core.rulebase import paper_initial
 
 
 class LoopLearner:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from fuzzy_avoid.cli import main
-from fuzzy_avoid.commands.report import budget_args, experiment_names
+from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.report import budget_args, experiment_names
 
 
 def test_experiment_names_in_paper_order() -> None:

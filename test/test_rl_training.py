@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.reinforcement import RLParams
-from fuzzy_avoid.rl_training import RLTraining
-from fuzzy_avoid.rulebase import paper_initial
+from fuzzy_avoid.core.reinforcement import RLParams
+from fuzzy_avoid.core.rulebase import paper_initial
+from fuzzy_avoid.training.in_process import RLTraining
 
 BOX = """
 name: tight_box
@@ -72,7 +72,7 @@ def test_batch_checkpoint_restores_every_state_array_exactly(world, tmp_path: Pa
     batch runs can drift apart by 1e-16 even without a checkpoint.  What the checkpoint
     itself must guarantee is checked here: everything is restored bit for bit.
     """
-    from fuzzy_avoid.rl_training import _SIM_ARRAYS
+    from fuzzy_avoid.training.in_process import _SIM_ARRAYS
 
     tr = RLTraining.create(paper_initial(), world, n=3, seed=5, noise=0.05,
                            taus=np.linspace(0.0, 1.0, 3))
@@ -164,7 +164,7 @@ def _spinner():  # type: ignore[no-untyped-def]
 
 
 def test_trapped_robot_is_relocated_and_starts_a_new_trial(tmp_path: Path) -> None:
-    from fuzzy_avoid.rl_training import Relocation
+    from fuzzy_avoid.training.in_process import Relocation
     from sim_node.world import load_world
 
     path = tmp_path / "open_field.yaml"
@@ -188,7 +188,7 @@ def test_trapped_robot_is_relocated_and_starts_a_new_trial(tmp_path: Path) -> No
 
 
 def test_resume_with_relocation_is_bit_identical(tmp_path: Path) -> None:
-    from fuzzy_avoid.rl_training import Relocation
+    from fuzzy_avoid.training.in_process import Relocation
     from sim_node.world import load_world
 
     path = tmp_path / "open_field.yaml"

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from conftest import exe
-from fuzzy_avoid.cli import main
-from fuzzy_avoid.rulebase_io import load_rulebase
+from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.files.rulebase_json import load_rulebase
 
 BOX = """
 name: cli_box

@@ -1,4 +1,4 @@
-"""The fuzzy system core (fuzzy_avoid.rulebase) against literal, naive implementations.
+"""The fuzzy system core (fuzzy_avoid.core.rulebase) against literal, naive implementations.
 
 The references here are written straight from the paper (eqs. 2-4) with Python loops over
 the 243 rules and the printed piecewise cases, independent of the tensor-product code.
@@ -12,8 +12,8 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from fuzzy_avoid import rulebase as R  # noqa: N812  (short alias for a heavily used module)
-from fuzzy_avoid.constants import RULE_COUNT, SUPERVISED_SPEED, X_MAX, X_MIN, Y2_MAX, Y2_MIN
+from fuzzy_avoid.core import rulebase as R  # noqa: N812  (short alias for a heavily used module)
+from fuzzy_avoid.core.constants import RULE_COUNT, SUPERVISED_SPEED, X_MAX, X_MIN, Y2_MAX, Y2_MIN
 
 # ----------------------------------------------------------------------------- references
 

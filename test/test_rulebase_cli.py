@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid import fll
-from fuzzy_avoid.rulebase import paper_initial, paper_initial_breakpoints
-from fuzzy_avoid.rulebase_io import load_rulebase, save_rulebase
+from fuzzy_avoid.core.rulebase import paper_initial, paper_initial_breakpoints
+from fuzzy_avoid.files import fll
+from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
 
 
 def run(*args: str, stdin: str | None = None, cwd: Path | None = None

@@ -43,7 +43,7 @@ def test_default_rulebase_ships_in_the_wheel(tmp_path: Path) -> None:
         zf.extractall(site)
     shutil.rmtree(src)  # an install does not depend on the source tree
     probe = (
-        "import fuzzy_avoid, fuzzy_avoid.rulebase_io as io; print(fuzzy_avoid.__file__); "
+        "import fuzzy_avoid, fuzzy_avoid.files.rulebase_json as io; print(fuzzy_avoid.__file__); "
         "rb = io.load_rulebase('default'); print(len(rb.steer)); "
         "print(io.default_rulebase_resource())"
     )

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from conftest import REPO
-from fuzzy_avoid import rulebase_io as io
-from fuzzy_avoid.constants import RULE_COUNT, X_MAX, X_MIN
-from fuzzy_avoid.rulebase import RuleBase, paper_initial, rule_label_text
+from fuzzy_avoid.core.constants import RULE_COUNT, X_MAX, X_MIN
+from fuzzy_avoid.core.rulebase import RuleBase, paper_initial, rule_label_text
+from fuzzy_avoid.files import rulebase_json as io
 
 # ----------------------------------------------------------------------------- helpers
 
@@ -130,7 +130,7 @@ def test_default_is_found_from_any_directory() -> None:
     """importlib.resources, not the working directory: run from / in a fresh interpreter."""
     res = subprocess.run(
         [sys.executable, "-c",
-         "from fuzzy_avoid.rulebase_io import load_rulebase; "
+         "from fuzzy_avoid.files.rulebase_json import load_rulebase; "
          "print(len(load_rulebase('default').speed))"],
         capture_output=True, text=True, timeout=60, cwd="/",
     )

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_avoid.constants import D_MIN, L_MAX, L_MIN, ROBOT_RADIUS
-from fuzzy_avoid.interfaces import SONAR_TOPICS, sonar_index_of_topic
-from fuzzy_avoid.sensing import GROUP_SONARS, SONAR_ANGLES, clean_ranges, group_distances
+from fuzzy_avoid.core.constants import D_MIN, L_MAX, L_MIN, ROBOT_RADIUS
+from fuzzy_avoid.core.interfaces import SONAR_TOPICS, sonar_index_of_topic
+from fuzzy_avoid.core.sensing import GROUP_SONARS, SONAR_ANGLES, clean_ranges, group_distances
 
 
 def test_sonar_bearings_follow_design() -> None:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_avoid.constants import ROBOT_RADIUS
+from fuzzy_avoid.core.constants import ROBOT_RADIUS
 from sim_node.sim import (
     MAX_SPEED,
     MAX_STEER,

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from conftest import ProcessLauncher, RosHarness, exe
-from fuzzy_avoid.constants import L_MAX, L_MIN, SONAR_FOV
-from fuzzy_avoid.interfaces import SONAR_FRAMES, SONAR_TOPICS
+from fuzzy_avoid.core.constants import L_MAX, L_MIN, SONAR_FOV
+from fuzzy_avoid.core.interfaces import SONAR_FRAMES, SONAR_TOPICS
 from sim_node.sim import Simulator
 from sim_node.world import load_world
 
@@ -52,7 +52,7 @@ class Probe:
         from std_srvs.srv import Trigger
         from visualization_msgs.msg import MarkerArray
 
-        from fuzzy_avoid.ros_common import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_SUB_QOS
+        from fuzzy_avoid.ros.qos import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_SUB_QOS
 
         self.ros = ros
         self.node = ros.node("sim_probe")

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_avoid.constants import L_MAX, L_MIN, ROBOT_RADIUS
-from fuzzy_avoid.sensing import SONAR_ANGLES
+from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS
+from fuzzy_avoid.core.sensing import SONAR_ANGLES
 from sim_node.sonar import HALF_FOV, nearest_in_cones, sensor_poses, sonar_ranges
 from sim_node.world import World, load_world, parse_world
 

@@ -1,4 +1,4 @@
-"""fuzzy_avoid.supervised: DR / GDR / GDRFPA, ρ and unit invariance, projection, on-line ESE."""
+"""core.supervised: DR / GDR / GDRFPA, ρ and unit invariance, projection, on-line ESE."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from test_supervised_support import drive, held_out_blocks
 
-from fuzzy_avoid.constants import J_CONVERGED, X_MAX, X_MIN, Y2_MAX, Y2_MIN
-from fuzzy_avoid.rulebase import coverage_gaps, infer_raw, paper_initial
-from fuzzy_avoid.supervised import (
+from fuzzy_avoid.core.constants import J_CONVERGED, X_MAX, X_MIN, Y2_MAX, Y2_MIN
+from fuzzy_avoid.core.rulebase import coverage_gaps, infer_raw, paper_initial
+from fuzzy_avoid.core.supervised import (
     ALPHA_BOUNDS,
     ETA_BOUNDS,
     MIN_GAP,

@@ -10,9 +10,9 @@ import pytest
 from test_bags_support import messages_of, recording_of, write_rosbag
 from test_supervised_support import drive
 
-from fuzzy_avoid.cli import main
+from fuzzy_avoid.cli.main import main
 from fuzzy_avoid.experiments import table3
-from fuzzy_avoid.rulebase_io import load_rulebase
+from fuzzy_avoid.files.rulebase_json import load_rulebase
 
 
 def test_table3_on_a_bag(tmp_path: Path) -> None:

@@ -33,8 +33,8 @@ class FakeScanner:
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import Range
 
-        from fuzzy_avoid.interfaces import ODOM, SONAR_TOPICS
-        from fuzzy_avoid.ros_common import SENSOR_PUB_QOS
+        from fuzzy_avoid.core.interfaces import ODOM, SONAR_TOPICS
+        from fuzzy_avoid.ros.qos import SENSOR_PUB_QOS
 
         self.node = ros.node("fake_robot")
         self._Range, self._Odometry = Range, Odometry
@@ -72,7 +72,7 @@ class CmdListener:
     def __init__(self, ros: RosHarness) -> None:
         from geometry_msgs.msg import Twist
 
-        from fuzzy_avoid.ros_common import CMD_QOS
+        from fuzzy_avoid.ros.qos import CMD_QOS
 
         self.node = ros.node("cmd_listener")
         self.values: list[tuple[float, float]] = []
@@ -294,8 +294,8 @@ def test_keyboard_drives_the_real_simulator_and_the_trainer_reads_the_bag(
     """Two terminals: sim_node (real time) and teleop; drive with keys; read_pairs the bag."""
     from nav_msgs.msg import Odometry
 
-    from fuzzy_avoid.bags import read_pairs
-    from fuzzy_avoid.ros_common import SENSOR_SUB_QOS
+    from fuzzy_avoid.bag.reader import read_pairs
+    from fuzzy_avoid.ros.qos import SENSOR_SUB_QOS
 
     poses: list[tuple[float, float]] = []
     listener = ros.node("odom_listener")

@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from fuzzy_avoid.constants import TIME_STEP, Y2_MAX
+from fuzzy_avoid.core.constants import TIME_STEP, Y2_MAX
 from teleop.keys import MAX_SPEED, MAX_TURN, KeyCommand, decode_keys
 from teleop.screen import COL_M, ROW_M, ViewState, WorldView, render, world_from_markers
 from teleop.terminal import Terminal, TerminalError

@@ -12,9 +12,9 @@ import pytest
 from test_bags_support import messages_of, recording, recording_of, write_rosbag
 from test_supervised_support import drive
 
-from fuzzy_avoid.cli import main
-from fuzzy_avoid.rulebase import paper_initial
-from fuzzy_avoid.rulebase_io import load_rulebase
+from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.core.rulebase import paper_initial
+from fuzzy_avoid.files.rulebase_json import load_rulebase
 
 
 @pytest.fixture(scope="module")

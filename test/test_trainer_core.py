@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.bags import BagError
-from fuzzy_avoid.reinforcement import RLParams
-from fuzzy_avoid.rl_training import RLTraining, derive_seeds
-from fuzzy_avoid.rulebase import paper_initial
-from fuzzy_avoid.rulebase_io import load_rulebase
-from fuzzy_avoid.trainer_core import OnlineTrainer, supervised_from_bags
+from fuzzy_avoid.bag.reader import BagError
+from fuzzy_avoid.core.reinforcement import RLParams
+from fuzzy_avoid.core.rulebase import paper_initial
+from fuzzy_avoid.files.rulebase_json import load_rulebase
+from fuzzy_avoid.training.in_process import RLTraining, derive_seeds
+from fuzzy_avoid.training.online import OnlineTrainer, supervised_from_bags
 
 BOX = """
 name: core_box
@@ -87,7 +87,7 @@ def test_save_and_resume_continue_exactly(world, tmp_path: Path) -> None:  # typ
 
 
 def test_resume_refuses_other_checkpoints(world, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    from fuzzy_avoid.reinforcement import CheckpointError
+    from fuzzy_avoid.core.reinforcement import CheckpointError
 
     tr = RLTraining.create(paper_initial(), world, seed=0)
     tr.run(5)
@@ -117,7 +117,7 @@ def test_a_bad_bag_fails_before_any_training(tmp_path: Path,
                                              monkeypatch: pytest.MonkeyPatch) -> None:
     from test_bags_support import messages_of, recording, write_rosbag
 
-    import fuzzy_avoid.supervised as supervised
+    import fuzzy_avoid.core.supervised as supervised
 
     good = write_rosbag(tmp_path / "good", messages_of(recording(50)))
     bad = tmp_path / "bad"

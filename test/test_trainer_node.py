@@ -1,6 +1,6 @@
 """The `trainer` node as a process: supervised phase from a bag, RL over DDS in lockstep
 against a small simulator run in the test (the library Simulator behind the topics of
-fuzzy_avoid.interfaces), checkpoints, SIGINT, resume, simulator loss, bad inputs."""
+fuzzy_avoid.core.interfaces), checkpoints, SIGINT, resume, simulator loss, bad inputs."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from conftest import ProcessLauncher, RosHarness, exe
-from fuzzy_avoid.constants import TIME_STEP
+from fuzzy_avoid.core.constants import TIME_STEP
 
 WORLD = """
 name: node_box
@@ -37,8 +37,8 @@ class LockstepSim:
         from geometry_msgs.msg import Twist
         from sensor_msgs.msg import Range
 
-        from fuzzy_avoid.interfaces import BUMPER, CMD_VEL, SONAR_FRAMES, SONAR_TOPICS
-        from fuzzy_avoid.ros_common import CMD_QOS, SENSOR_PUB_QOS
+        from fuzzy_avoid.core.interfaces import BUMPER, CMD_VEL, SONAR_FRAMES, SONAR_TOPICS
+        from fuzzy_avoid.ros.qos import CMD_QOS, SENSOR_PUB_QOS
         from sim_node.sim import Simulator
         from sim_node.world import load_world
 
@@ -162,7 +162,7 @@ def test_bad_bag_fails_before_training(ros_domain: int, procs: ProcessLauncher,
 def test_supervised_then_lockstep_rl_then_resume(ros: RosHarness, procs: ProcessLauncher,
                                                  tmp_path: Path, world_path: Path,
                                                  bag: Path) -> None:
-    from fuzzy_avoid.rulebase_io import load_rulebase
+    from fuzzy_avoid.files.rulebase_json import load_rulebase
 
     sim = LockstepSim(ros, world_path)
     out = tmp_path / "trained.json"
@@ -202,7 +202,7 @@ def test_supervised_then_lockstep_rl_then_resume(ros: RosHarness, procs: Process
 @pytest.mark.ros
 def test_sigint_saves_and_simulator_loss_stops(ros: RosHarness, procs: ProcessLauncher,
                                                tmp_path: Path, world_path: Path) -> None:
-    from fuzzy_avoid.rulebase_io import load_rulebase
+    from fuzzy_avoid.files.rulebase_json import load_rulebase
 
     sim = LockstepSim(ros, world_path)
     out = tmp_path / "rl.json"
@@ -239,9 +239,9 @@ def test_learning_over_ros_matches_in_process(ros: RosHarness, procs: ProcessLau
                                               tmp_path: Path, world_path: Path) -> None:
     """Same seed, same world: the learner over DDS makes the in-process learner's decisions
     (up to float32 ranges in Range messages and angular.z = y2/ΔT round trips)."""
-    from fuzzy_avoid.rulebase import paper_initial
-    from fuzzy_avoid.rulebase_io import load_rulebase
-    from fuzzy_avoid.trainer_core import OnlineTrainer
+    from fuzzy_avoid.core.rulebase import paper_initial
+    from fuzzy_avoid.files.rulebase_json import load_rulebase
+    from fuzzy_avoid.training.online import OnlineTrainer
     from sim_node.sim import Simulator
 
     sim = LockstepSim(ros, world_path)
@@ -271,7 +271,7 @@ def test_learning_over_ros_matches_in_process(ros: RosHarness, procs: ProcessLau
 @pytest.mark.ros
 def test_trainer_against_sim_node_in_lockstep(ros_domain: int, procs: ProcessLauncher,
                                               tmp_path: Path, world_path: Path) -> None:
-    from fuzzy_avoid.rulebase_io import load_rulebase
+    from fuzzy_avoid.files.rulebase_json import load_rulebase
 
     procs.start([*exe("sim_node"), "--ros-args", "-p", f"world:={world_path}", "-p",
                  "lockstep:=true", "-p", "collision_policy:=backtrack", "-p", "markers:=false"],

@@ -1,4 +1,4 @@
-"""Shortest paths for the disc robot (fuzzy_avoid.visibility) against closed-form answers."""
+"""Shortest paths for the disc robot (experiments.visibility) against closed-form answers."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_avoid.visibility import (
+from fuzzy_avoid.experiments.visibility import (
     Obstacles,
     PlanningError,
     ShortestPath,

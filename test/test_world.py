@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.constants import ROBOT_RADIUS
+from fuzzy_avoid.core.constants import ROBOT_RADIUS
 from sim_node.world import Pose, WorldError, load_world, parse_world, world_names
 
 GOOD = """

@@ -1,1 +1,9 @@
-"""The paper's experiments (`fuzzy-avoid experiment NAME`), one module each; see common.py."""
+"""The paper's experiments (`fuzzy-avoid experiment NAME`), one module each; see common.py.
+
+Beside them the measuring instruments they share: :mod:`.evaluation` (navigation runs on
+the batch simulator), :mod:`.baselines` (the controllers compared) and :mod:`.visibility`
+(shortest paths).
+"""
+
+#: The experiment modules, in the order a report runs them.
+EXPERIMENTS = ("fig8", "table3", "table5", "compare", "rl_variants", "table6", "table7")

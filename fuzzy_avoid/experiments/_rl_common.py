@@ -2,7 +2,7 @@
 
 * the initial rule base: ``supervised`` (the default) trains one on the shipped
   demonstration bags with the supervised phase (cached in the output directory), anything
-  else goes to :func:`fuzzy_avoid.rulebase_io.load_rulebase`;
+  else goes to :func:`fuzzy_avoid.files.rulebase_json.load_rulebase`;
 * batch learning runs on the library simulator with a progress line;
 * the measures of §V-B: collisions over learning, steps until a long collision-free
   stretch, trapped runs, and a zigzag measure of the learned behaviour (greedy replay).
@@ -21,10 +21,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from fuzzy_avoid.reinforcement import RLParams, centres_from_weights, recommended_action
-from fuzzy_avoid.rl_training import RLTraining, revisit_fraction
-from fuzzy_avoid.rulebase import RuleBase, firing_strengths
-from fuzzy_avoid.sensing import group_distances
+from fuzzy_avoid.core.reinforcement import RLParams, centres_from_weights, recommended_action
+from fuzzy_avoid.core.rulebase import RuleBase, firing_strengths
+from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.training.in_process import RLTraining, revisit_fraction
 
 FloatArray = NDArray[np.float64]
 
@@ -67,7 +67,7 @@ def _supervised_key(bags: Sequence[Path]) -> str:
     """Hash of what the supervised start depends on: the bags and the learning code."""
     import hashlib
 
-    import fuzzy_avoid.supervised as supervised
+    import fuzzy_avoid.core.supervised as supervised
 
     h = hashlib.sha256()
     for bag in bags:
@@ -89,7 +89,7 @@ def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, s
     the bags and of the supervised-learning code); a copy goes to
     ``out_dir/supervised_init.json`` so the results directory says what was used.
     """
-    from fuzzy_avoid.rulebase_io import load_rulebase, save_rulebase
+    from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
 
     if spec != "supervised":
         return load_rulebase(spec), spec
@@ -107,8 +107,8 @@ def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, s
         except Exception:  # noqa: BLE001 -- a bad cache entry is simply recomputed
             rb = None
     if rb is None:
-        from fuzzy_avoid.rulebase import paper_initial
-        from fuzzy_avoid.trainer_core import supervised_from_bags
+        from fuzzy_avoid.core.rulebase import paper_initial
+        from fuzzy_avoid.training.online import supervised_from_bags
 
         if log is not None:
             log(f"supervised phase on {len(bags)} shipped bag(s) (cached in {cache})")

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from fuzzy_avoid import __version__
-from fuzzy_avoid.fileio import atomic_write_text
+from fuzzy_avoid.files.atomic import atomic_write_text
 
 
 def git_commit() -> str | None:

@@ -68,12 +68,12 @@ def _run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from fuzzy_avoid.cli import CliError
+    from fuzzy_avoid.cli.main import CliError
+    from fuzzy_avoid.core.reinforcement import RLParams
+    from fuzzy_avoid.core.rulebase import paper_initial
     from fuzzy_avoid.experiments import _rl_common as rc
     from fuzzy_avoid.experiments.common import markdown_table, write_results
-    from fuzzy_avoid.reinforcement import RLParams
-    from fuzzy_avoid.rl_plots import plot_curves, plot_trajectory
-    from fuzzy_avoid.rulebase import paper_initial
+    from fuzzy_avoid.plots.rl import plot_curves, plot_trajectory
     from sim_node.world import load_world
 
     if args.runs < 1 or args.steps < 1 or args.replay_steps < 2:

@@ -1,7 +1,7 @@
 """`fuzzy-avoid experiment fig8`: the single-pair learning curves of §V-A (Fig. 8).
 
 The pair d¹ = (43.7, 43.7, 156.2, 156.2, 76.2) cm, y2d¹ = -0.2094 rad, from the initial
-parameters of Table II (b_2j evenly over ±30°, :func:`fuzzy_avoid.rulebase.paper_initial`),
+parameters of Table II (b_2j evenly over ±30°, :func:`fuzzy_avoid.core.rulebase.paper_initial`),
 trained by DR, GDR and GDRFPA until J ≤ 1.389e-6: at η = α = 0.2 (the figure; the paper
 reports 13 / 27 / 53 iterations and 75.11 / 154.09 / 299.95 ms) and over the grid
 η, α ∈ {0.05, 0.1, 0.2, 0.5} (the paper: "GDRFPA is not sensitive to the initial value
@@ -54,8 +54,8 @@ def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
 
     import numpy as np
 
-    from fuzzy_avoid.rulebase import paper_initial
-    from fuzzy_avoid.supervised import Learner, Settings
+    from fuzzy_avoid.core.rulebase import paper_initial
+    from fuzzy_avoid.core.supervised import Learner, Settings
 
     rb = paper_initial()
     d = np.array(D1_CM) / 100.0
@@ -95,19 +95,19 @@ def _spread(values: list[int]) -> dict[str, float]:
 def _run(args: argparse.Namespace) -> int:
     import sys
 
-    from fuzzy_avoid.adaptation import AdaptationController
-    from fuzzy_avoid.cli import CliError
-    from fuzzy_avoid.constants import J_CONVERGED
-    from fuzzy_avoid.experiments.common import markdown_table, write_results
-    from fuzzy_avoid.supervised import (
+    from fuzzy_avoid.cli.main import CliError
+    from fuzzy_avoid.core.adaptation import AdaptationController
+    from fuzzy_avoid.core.constants import J_CONVERGED
+    from fuzzy_avoid.core.supervised import (
         ALPHA_BOUNDS,
         ETA_BOUNDS,
         MIN_GAP,
         PAPER_LITERAL_CENTRE_GAIN,
     )
+    from fuzzy_avoid.experiments.common import markdown_table, write_results
 
     default_gain = PAPER_LITERAL_CENTRE_GAIN
-    from fuzzy_avoid.supervised_plots import plot_fig8
+    from fuzzy_avoid.plots.supervised import plot_fig8
 
     if args.repeats < 1:
         raise CliError("--repeats must be >= 1", 2)
@@ -198,7 +198,7 @@ def _run(args: argparse.Namespace) -> int:
                             f"{variant_spread[a]['max']:.0f}",
                             f"{variant_spread[a]['std']:.1f}"] for a in ORDER]), "",
            "Our descent runs in normalised parameters (x̄, b̄ in [0, 1]; see "
-           "`fuzzy_avoid.supervised`), with the breakpoints kept ordered and overlapping by "
+           "`fuzzy_avoid.core.supervised`), with the breakpoints kept ordered and overlapping by "
            f"{MIN_GAP} of the range.  The paper does not give its gradients, its "
            "normalisation of b_2j, nor how the initial b_2j map to rules, so iteration "
            "counts are comparable in their order, not one to one.  Times: this machine, "

@@ -77,19 +77,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from fuzzy_avoid.bags import read_pairs
-    from fuzzy_avoid.cli import CliError
-    from fuzzy_avoid.experiments.common import markdown_table, write_results
-    from fuzzy_avoid.progress import Progress
-    from fuzzy_avoid.rulebase_io import load_rulebase, save_rulebase
-    from fuzzy_avoid.supervised import (
+    from fuzzy_avoid.bag.reader import read_pairs
+    from fuzzy_avoid.cli.main import CliError
+    from fuzzy_avoid.core.supervised import (
         Settings,
         ese_to_degrees,
         held_out_mask,
         steering_error_deg,
         train_online,
     )
-    from fuzzy_avoid.supervised_plots import plot_learning_curve
+    from fuzzy_avoid.experiments.common import markdown_table, write_results
+    from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
+    from fuzzy_avoid.plots.supervised import plot_learning_curve
+    from fuzzy_avoid.progress import Progress
 
     if args.max_samples < 1:
         raise CliError("--max-samples must be >= 1", 2)

@@ -2,9 +2,9 @@
 
 §VI-B: on each course ``course_k`` (k obstacles between the start ``start`` and the goal
 ``goal``) the robot navigates once, without sensor noise, with the navigator of
-:mod:`fuzzy_avoid.navigator` and one obstacle-avoidance controller.  Measured against the
-shortest path of the disc robot (:mod:`fuzzy_avoid.visibility`, obstacles grown by R_v plus
-a 2 cm margin):
+:mod:`fuzzy_avoid.core.navigator` and one obstacle-avoidance controller.  Measured against the
+shortest path of the disc robot (:mod:`fuzzy_avoid.experiments.visibility`, obstacles grown
+by R_v plus a 2 cm margin):
 
 * p_a -- length of the path travelled (sum of the step lengths), p_e -- the shortest path
   to the goal region (the robot stops once within the goal tolerance, so the shortest path
@@ -16,8 +16,8 @@ a 2 cm margin):
 
 The paper's Table VI has nine rows with 9, 8, 7, 6, 5, 4, 3, 2 and 0 obstacles; we run
 course_0 ... course_9 (course_1 has no paper row).  Every controller of
-:mod:`fuzzy_avoid.baselines` is measured the same way.  Outputs: ``table6.md`` (the default
-rule base beside the paper, then every controller), ``table6.json``,
+:mod:`fuzzy_avoid.experiments.baselines` is measured the same way.  Outputs: ``table6.md``
+(the default rule base beside the paper, then every controller), ``table6.json``,
 ``table6_courses.png`` (all trajectories over the shortest paths) and one
 ``table6_course_K.png`` per course.
 """
@@ -74,9 +74,9 @@ def _cm(v: float) -> str:
 def measure(controllers: list[Any], courses: list[str], *, max_steps: int,
             margin: float, progress: Any = None) -> list[dict[str, Any]]:
     """Run every controller on every course; one JSON-able dict per course."""
-    from fuzzy_avoid.evaluation import path_metrics, run_navigation
-    from fuzzy_avoid.navigator import NavigatorParams
-    from fuzzy_avoid.visibility import Obstacles, shortest_path
+    from fuzzy_avoid.core.navigator import NavigatorParams
+    from fuzzy_avoid.experiments.evaluation import path_metrics, run_navigation
+    from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
     from sim_node.world import load_world
 
     params = NavigatorParams()
@@ -127,13 +127,13 @@ def _cells(r: dict[str, Any]) -> list[str]:
 
 def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, str],
              margin: float, max_steps: int) -> str:
-    from fuzzy_avoid.baselines import BASELINES
+    from fuzzy_avoid.experiments.baselines import BASELINES
     from fuzzy_avoid.experiments.common import markdown_table
 
     out = ["# Table VI — navigation under various obstacle courses", ""]
     out.append(
         "One run per course and controller, no sensor noise, navigator of "
-        "`fuzzy_avoid.navigator` (goal tolerance 0.2 m), time limit "
+        "`fuzzy_avoid.core.navigator` (goal tolerance 0.2 m), time limit "
         f"{max_steps} steps of 0.3 s. p_e: shortest path of the robot's centre with "
         f"clearance R_v + {margin * 100:.0f} cm (tangent visibility graph) to the goal "
         "region (the robot stops within 0.2 m of the goal). Lengths in m, "
@@ -203,9 +203,9 @@ def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, st
 def plots(rows: list[dict[str, Any]], names: list[str], out: Path) -> list[Path]:
     import numpy as np
 
-    from fuzzy_avoid.experiments import _navplot as nvp
-    from fuzzy_avoid.navigator import GOAL_TOLERANCE
-    from fuzzy_avoid.visibility import ShortestPath
+    from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
+    from fuzzy_avoid.experiments.visibility import ShortestPath
+    from fuzzy_avoid.plots import navigation as nvp
     from sim_node.world import load_world
 
     plt = nvp.pyplot()
@@ -245,11 +245,11 @@ def plots(rows: list[dict[str, Any]], names: list[str], out: Path) -> list[Path]
 def _run(args: argparse.Namespace) -> int:
     import sys
 
-    from fuzzy_avoid.baselines import available
-    from fuzzy_avoid.cli import CliError
+    from fuzzy_avoid.cli.main import CliError
+    from fuzzy_avoid.experiments.baselines import available
     from fuzzy_avoid.experiments.common import write_results
+    from fuzzy_avoid.experiments.visibility import DEFAULT_MARGIN
     from fuzzy_avoid.progress import Progress
-    from fuzzy_avoid.visibility import DEFAULT_MARGIN
 
     if args.max_steps < 1:
         raise CliError("--max-steps must be >= 1", 2)

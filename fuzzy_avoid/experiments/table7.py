@@ -3,10 +3,10 @@
 §VI-C: the navigation task s1 -> g1 in laboratory L4 (world ``lab_l4``), R runs (the paper:
 1000) for each noise ratio n = 0, 0.1, ..., 0.6, where every sonar reading is drawn from a
 Gaussian with mean d (the true distance) and standard deviation n d.  All R runs of one
-noise level step together on the batch simulator (:mod:`fuzzy_avoid.evaluation`).  With
+noise level step together on the batch simulator (:mod:`fuzzy_avoid.experiments.evaluation`).  With
 ``--noise-model inputs`` the readings are exact and the noise is put on the five inputs d_i
 of eq. (1) instead (the other reading of the paper's text, see
-:mod:`fuzzy_avoid.evaluation`; rule-base controllers only).  Per noise level:
+:mod:`fuzzy_avoid.experiments.evaluation`; rule-base controllers only).  Per noise level:
 
 * SI (Definition 1): the share of runs that reach the goal without collision (a run that
   has not arrived within the time limit counts as a failure too);
@@ -15,7 +15,7 @@ of eq. (1) instead (the other reading of the paper's text, see
 * VSI (Definition 3, m/s; cm/s beside the paper): the mean over runs of each run's mean
   |v_t - v_(t-1)|, the absolute velocity change per step.
 
-Every controller of :mod:`fuzzy_avoid.baselines` is measured the same way.  Outputs:
+Every controller of :mod:`fuzzy_avoid.experiments.baselines` is measured the same way.  Outputs:
 ``table7.md`` (each controller beside the paper's Table VII), ``table7.json``,
 ``table7_fig12.png`` (SI, SSI, VSI against n) and ``table7_fig11.png`` (one run of the first
 controller without noise: its path over the shortest path, and velocity, acceleration,
@@ -39,7 +39,7 @@ PAPER: dict[float, tuple[float, float, float]] = {
     0.5: (0.0523, 0.79, 0.982),
     0.6: (0.0602, 0.98, 0.973),
 }
-#: Where the noise goes (fuzzy_avoid.evaluation): every sonar reading, or the five inputs.
+#: Where the noise goes (:mod:`.evaluation`): every sonar reading, or the five inputs.
 NOISE_MODELS = ("readings", "inputs")
 #: How each model is described in the Markdown.
 MODEL_TEXT = {
@@ -86,7 +86,7 @@ def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int
             progress: Any = None) -> dict[str, list[dict[str, Any]]]:
     """SI/SSI/VSI summaries per controller and noise level (``noise_model``: where the
     noise goes, :data:`NOISE_MODELS`; ``inputs`` needs rule-base controllers)."""
-    from fuzzy_avoid.evaluation import InputNoise, run_navigation
+    from fuzzy_avoid.experiments.evaluation import InputNoise, run_navigation
 
     out: dict[str, list[dict[str, Any]]] = {}
     done = 0
@@ -121,7 +121,7 @@ def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int
 def markdown(results: dict[str, list[dict[str, Any]]], missing: dict[str, str], runs: int,
              world: str, start: str, goal: str, max_steps: int,
              fig11: dict[str, Any] | None = None, noise_model: str = "readings") -> str:
-    from fuzzy_avoid.baselines import BASELINES
+    from fuzzy_avoid.experiments.baselines import BASELINES
     from fuzzy_avoid.experiments.common import markdown_table
 
     out = ["# Table VII — robustness to sensor noise", ""]
@@ -129,7 +129,7 @@ def markdown(results: dict[str, list[dict[str, Any]]], missing: dict[str, str], 
         f"Task {start} -> {goal} in `{world}`, {runs} runs per noise level and controller "
         f"on the batch simulator (noise model `{noise_model}`: {MODEL_TEXT[noise_model]}), "
         "navigator of "
-        f"`fuzzy_avoid.navigator`, time limit {max_steps} steps of 0.3 s (a timeout counts "
+        f"`fuzzy_avoid.core.navigator`, time limit {max_steps} steps of 0.3 s (a timeout counts "
         "as a failure for SI). SSI in rad per step, VSI in cm/s per step (as the paper)."
     )
     names = list(results)
@@ -175,7 +175,7 @@ def markdown(results: dict[str, list[dict[str, Any]]], missing: dict[str, str], 
 
 
 def plot_fig12(results: dict[str, list[dict[str, Any]]], path: Path) -> Path:
-    from fuzzy_avoid.experiments import _navplot as nvp
+    from fuzzy_avoid.plots import navigation as nvp
 
     plt = nvp.pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
@@ -202,10 +202,10 @@ def fig11(world: Any, controller: Any, start: str, goal: str, max_steps: int,
     """One noise-free run: path over the shortest path + v, a, omega, alpha over time."""
     import numpy as np
 
-    from fuzzy_avoid.evaluation import motion_profile, path_metrics, run_navigation
-    from fuzzy_avoid.experiments import _navplot as nvp
-    from fuzzy_avoid.navigator import GOAL_TOLERANCE
-    from fuzzy_avoid.visibility import Obstacles, shortest_path
+    from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
+    from fuzzy_avoid.experiments.evaluation import motion_profile, path_metrics, run_navigation
+    from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
+    from fuzzy_avoid.plots import navigation as nvp
 
     runs = run_navigation(world, controller, runs=1, start=start, goal=goal,
                           max_steps=max_steps, record=True)
@@ -245,8 +245,8 @@ def fig11(world: Any, controller: Any, start: str, goal: str, max_steps: int,
 def _run(args: argparse.Namespace) -> int:
     import sys
 
-    from fuzzy_avoid.baselines import available
-    from fuzzy_avoid.cli import CliError
+    from fuzzy_avoid.cli.main import CliError
+    from fuzzy_avoid.experiments.baselines import available
     from fuzzy_avoid.experiments.common import write_results
     from fuzzy_avoid.progress import Progress
     from sim_node.world import load_world
@@ -262,7 +262,7 @@ def _run(args: argparse.Namespace) -> int:
     names = [s.strip() for s in args.controllers.split(",")] if args.controllers else None
     controllers, missing = available(names)
     if args.noise_model == "inputs":
-        from fuzzy_avoid.evaluation import FuzzyController
+        from fuzzy_avoid.experiments.evaluation import FuzzyController
 
         for c in [c for c in controllers if not isinstance(c, FuzzyController)]:
             missing[c.name] = "the inputs noise model needs the five inputs of a rule base"

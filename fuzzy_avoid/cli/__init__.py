@@ -1,0 +1,5 @@
+"""The ``fuzzy-avoid`` command line: argument parsing only, one module per command."""
+
+from fuzzy_avoid.cli.main import main
+
+__all__ = ["main"]

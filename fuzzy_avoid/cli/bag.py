@@ -1,0 +1,158 @@
+"""`fuzzy-avoid bag info|recover`: look into demonstration bags, repair unclosed ones.
+
+* ``bag info DIR`` -- topics with types and message counts, time span, storage details,
+  whether the bag was closed cleanly, and how many training pairs
+  :func:`fuzzy_avoid.bag.reader.read_pairs` extracts (with the skipped commands by reason);
+  ``--json`` prints the same as one JSON object.
+* ``bag recover DIR`` -- rebuilds what a clean close would have written (MCAP summary and
+  indexes, the ``rosbag2`` metadata record, ``metadata.yaml``) for a bag whose recorder was
+  killed; the original file is kept as ``*.mcap.unrecovered`` unless ``--no-backup``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "bag",
+        help="inspect or recover rosbag2 MCAP demonstration bags",
+        description="Inspect demonstration bags (topics, counts, duration, training pairs) "
+        "or rebuild the index and metadata of a bag whose recorder was killed.",
+    )
+    bag_sub = p.add_subparsers(dest="bag_command", metavar="ACTION")
+    info = bag_sub.add_parser(
+        "info", help="topics, types, counts, duration and training pairs of a bag",
+        description="Print what a bag holds and how many (d, y2d) training pairs "
+        "fuzzy_avoid.bag.reader.read_pairs extracts from it.")
+    info.add_argument("bag", type=Path, help="rosbag2 directory (or a .mcap file)")
+    info.add_argument("--time-step", type=float, default=None,
+                      help="decision period for the pairs, s (default 0.3)")
+    info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.set_defaults(func=_info)
+    rec = bag_sub.add_parser(
+        "recover", help="rebuild summary, index and metadata.yaml of an unclosed bag",
+        description="Rebuild what a clean close would have written (MCAP summary and "
+        "indexes, metadata.yaml) from a bag whose recorder was killed. Everything up to "
+        "the last complete record is kept; an incomplete last record is dropped.")
+    rec.add_argument("bag", type=Path, help="rosbag2 directory")
+    rec.add_argument("--no-backup", action="store_true",
+                     help="do not keep the original file as *.mcap.unrecovered")
+    rec.set_defaults(func=_recover)
+    p.set_defaults(func=lambda _args: _usage(p))
+
+
+def _usage(parser: argparse.ArgumentParser) -> int:
+    parser.print_help()
+    return 2
+
+
+def _pairs(path: Path, time_step: float | None) -> dict[str, Any]:
+    """Training pairs the bag gives (or why it gives none)."""
+    from fuzzy_avoid.bag.reader import BagError, read_pairs
+    from fuzzy_avoid.core.constants import TIME_STEP
+
+    step = TIME_STEP if time_step is None else time_step
+    try:
+        pairs = read_pairs([path], time_step=step)
+    except BagError as exc:
+        return {"pairs": 0, "time_step": step, "reason": " ".join(str(exc).split())}
+    return {
+        "pairs": len(pairs),
+        "time_step": step,
+        "skipped": {k: v for k, v in pairs.skipped.items() if v},
+        "clipped": pairs.clipped,
+        "summary": pairs.summary(),
+    }
+
+
+def _info(args: argparse.Namespace) -> int:
+    import json
+    from datetime import UTC, datetime
+
+    from fuzzy_avoid.bag.inspect import scan_bag
+
+    if args.time_step is not None and not args.time_step > 0:
+        from fuzzy_avoid.cli.main import CliError
+
+        raise CliError(f"--time-step must be > 0, got {args.time_step}", code=2)
+    scan = scan_bag(args.bag)
+    pairs = _pairs(args.bag, args.time_step)
+    start = scan.start_ns
+    report: dict[str, Any] = {
+        "bag": str(scan.path),
+        "closed": scan.closed,
+        "storage": "mcap",
+        "metadata_yaml": scan.metadata_yaml is not None,
+        "files": [
+            {"path": f.path.name, "bytes": f.size, "closed": f.closed,
+             "compression": f.compression, "messages": f.message_count,
+             "profile": f.profile, "library": f.library,
+             **({"problem": f.problem} if f.problem else {})}
+            for f in scan.files
+        ],
+        "start_ns": start,
+        "start": None if start is None else
+        datetime.fromtimestamp(start / 1e9, UTC).isoformat(timespec="milliseconds"),
+        "duration_s": round(scan.duration_s, 3),
+        "messages": scan.message_count,
+        "topics": [
+            {"name": t.name, "type": t.msgtype, "count": t.count,
+             "offered_qos": len(t.offered_qos)}
+            for t in sorted(scan.topics.values(), key=lambda t: t.name)
+        ],
+        "custom_data": scan.custom_data,
+        "training_pairs": pairs,
+    }
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    size = sum(f.size for f in scan.files)
+    state = "closed cleanly" if scan.closed else (
+        "NOT CLOSED (recorder killed?): showing what is readable; "
+        f"run `fuzzy-avoid bag recover {scan.path}`")
+    lines = [
+        f"bag:        {scan.path}",
+        f"state:      {state}",
+        f"storage:    mcap, {len(scan.files)} file(s), {size / 1e6:.2f} MB, chunks "
+        f"{','.join(sorted({f.compression for f in scan.files}))}"
+        + ("" if scan.metadata_yaml is not None else "; no metadata.yaml"),
+    ]
+    lines += [f"problem:    {f.path.name}: {f.problem}" for f in scan.files if f.problem]
+    lines += [
+        f"start:      {report['start'] or '-'}",
+        f"duration:   {scan.duration_s:.3f} s",
+        f"messages:   {scan.message_count}",
+        "topics:",
+    ]
+    width = max((len(t["name"]) for t in report["topics"]), default=5)
+    twidth = max((len(t["type"]) for t in report["topics"]), default=4)
+    for t in report["topics"]:
+        lines.append(f"  {t['name']:<{width}}  {t['type']:<{twidth}}  {t['count']:>8}")
+    for key, value in scan.custom_data.items():
+        lines.append(f"custom:     {key}: {value}")
+    if "reason" in pairs:
+        lines.append(f"training pairs: 0 ({pairs['reason']})")
+    else:
+        lines.append(f"training pairs: {pairs['pairs']} (read_pairs, time step "
+                     f"{pairs['time_step']:g} s): {pairs['summary']}")
+    print("\n".join(lines))
+    return 0
+
+
+def _recover(args: argparse.Namespace) -> int:
+    from fuzzy_avoid.bag.inspect import recover_bag
+
+    report = recover_bag(args.bag, keep_original=not args.no_backup)
+    if not report.recovered:
+        print(f"{report.bag}: nothing to do, {report.note} ({report.message_count} messages)")
+        return 0
+    print(f"{report.bag}: {report.note}; {report.message_count} messages indexed")
+    for dropped in report.dropped_tail:
+        print(f"  dropped: {dropped}")
+    if report.backups:
+        print("  original kept as " + ", ".join(b.name for b in report.backups))
+    return 0

@@ -1,0 +1,177 @@
+"""`fuzzy-avoid train-rl`: reinforcement learning in-process on the library simulator."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "train-rl",
+        help="fine-tune a rule base by reinforcement learning in the simulator (§III-C)",
+        description="Reinforcement learning of the output centres (modified Sutton-Barto "
+        "model with the stochastic perturbation generator, Table IV parameters) on the "
+        "library simulator, in-process.  At a collision the robot backtracks four steps and "
+        "reverses its heading; a new trial starts.  Writes the learned rule base (with "
+        "provenance), a trajectory picture like Fig. 9, and checkpoints to resume from.",
+    )
+    p.add_argument("--init", required=True, metavar="FILE",
+                   help="initial rule base: a file, 'default' or 'paper-initial'")
+    p.add_argument("--world", default="rl_arena", help="world name or file (default rl_arena)")
+    p.add_argument("--start", default=None, metavar="NAME",
+                   help="named start pose of the world (default: its first)")
+    p.add_argument("--steps", type=int, required=True, metavar="N",
+                   help="learning steps in total (a resumed run continues up to N)")
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.json",
+                   help="where to write the learned rule base")
+    p.add_argument("--tau", type=float, default=None,
+                   help="SPG threshold tau of eq. 18 (default Table IV: 0.25)")
+    p.add_argument("--psi", type=float, default=None, help="psi of eq. 18 (default 1.0)")
+    p.add_argument("--eligibility", choices=("printed", "perturbation"), default=None,
+                   help="eq. 16 with the applied action y' (printed, default) or the "
+                   "perturbation y' - y (classic ASE)")
+    p.add_argument("--no-spg", action="store_true",
+                   help="no stochastic perturbation (the original Sutton-Barto model)")
+    p.add_argument("--noise", type=float, default=0.0,
+                   help="sonar noise n (sigma = n d) in the simulator (default 0)")
+    p.add_argument("--relocate-trapped", action="store_true",
+                   help="move a robot trapped in a small loop (or colliding back and forth) "
+                   "to a random free pose, as the paper did by hand (§V-B)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--checkpoint-every", type=int, default=0, metavar="K",
+                   help="write a checkpoint every K steps (default: only at the end / on "
+                   "interrupt)")
+    p.add_argument("--checkpoint", type=Path, default=None, metavar="CKPT",
+                   help="checkpoint path (default: OUT with .ckpt.json)")
+    p.add_argument("--resume", type=Path, default=None, metavar="CKPT",
+                   help="continue the run saved in this checkpoint")
+    p.add_argument("--png", type=Path, default=None,
+                   help="trajectory picture (default: OUT with .png; 'none' to skip)")
+    p.add_argument("--json", action="store_true",
+                   help="print a JSON summary (collisions, steps, final ||Δω||) on stdout")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import json
+    import signal
+    import sys
+    from types import FrameType
+
+    import numpy as np
+
+    from fuzzy_avoid.cli.main import CliError
+    from fuzzy_avoid.core.reinforcement import RLParams
+    from fuzzy_avoid.experiments.common import provenance
+    from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
+    from fuzzy_avoid.plots.rl import plot_trajectory
+    from fuzzy_avoid.progress import Progress
+    from fuzzy_avoid.training.in_process import Relocation, RLTraining
+    from sim_node.world import load_world
+
+    if args.steps < 1:
+        raise CliError("--steps must be >= 1", 2)
+    if args.checkpoint_every < 0:
+        raise CliError("--checkpoint-every must be >= 0", 2)
+    out: Path = args.output
+    ckpt: Path = args.checkpoint or (args.resume if args.resume else
+                                     out.with_suffix(".ckpt.json"))
+    prov = provenance()
+    if args.resume:
+        training, _ = RLTraining.resume(args.resume)
+        training.meta.setdefault("commands", []).append(prov["command"])
+        given = [name for name in ("tau", "psi", "eligibility") if getattr(args, name) is not None]
+        if given or args.no_spg:
+            print(f"train-rl: resuming {args.resume}: the run's parameters come from the "
+                  f"checkpoint; ignoring --{', --'.join(given or ['no-spg'])}", file=sys.stderr)
+    else:
+        changes: dict[str, object] = {}
+        for name in ("tau", "psi", "eligibility"):
+            if getattr(args, name) is not None:
+                changes[name] = getattr(args, name)
+        if args.no_spg:
+            changes["spg"] = False
+        try:
+            params = RLParams(**changes)  # type: ignore[arg-type]
+        except ValueError as exc:
+            raise CliError(str(exc), 2) from None
+        if args.noise < 0:
+            raise CliError("--noise must be >= 0", 2)
+        init = load_rulebase(args.init)
+        world = load_world(args.world)
+        start = world.start(args.start) if args.start else world.default_start
+        training = RLTraining.create(
+            init, world, params=params, seed=args.seed, starts=[tuple(start)],
+            noise=args.noise, relocation=Relocation() if args.relocate_trapped else None,
+            meta={"init": str(args.init), "start": args.start or next(iter(world.starts)),
+                  "commands": [prov["command"]]},
+        )
+    remaining = args.steps - training.steps
+    if remaining < 0:
+        raise CliError(f"{args.resume}: the checkpoint is already at step {training.steps}, "
+                       f"beyond --steps {args.steps}", 2)
+
+    stop = {"signal": 0}
+
+    def _on_signal(signum: int, _frame: FrameType | None) -> None:
+        stop["signal"] = signum
+
+    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    progress = Progress(args.steps, "train-rl", enabled=not args.quiet)
+    window = 500
+
+    def on_step(tr: RLTraining) -> None:
+        t = tr.steps
+        if args.checkpoint_every and t % args.checkpoint_every == 0:
+            tr.save(ckpt)
+        if t % 50 == 0 or t == args.steps:
+            recent = tr.trace.r[-window:, 0] if tr.trace.length else np.zeros(1)
+            last = tr.learner.last
+            dw = float(np.hypot(*last.dw_norm[0])) if last is not None else 0.0
+            progress.update(t, collisions=int(tr.collisions()[0]),
+                            mean_r=float(recent.mean()), dw=dw)
+
+    try:
+        training.run(remaining, on_step=on_step, stop=lambda: bool(stop["signal"]))
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    summary = {**training.summary(), "relocations": int(training.relocations[0])}
+    progress.close(training.steps, collisions=summary["collisions"])
+    training.save(ckpt)
+
+    rb = training.learner.rulebase(0, provenance={
+        "made_by": "fuzzy-avoid train-rl",
+        "command": prov["command"],
+        "commands": training.meta.get("commands", [prov["command"]]),
+        "init": training.meta.get("init"),
+        "world": training.meta.get("world"),
+        "start": training.meta.get("start"),
+        "seed": training.meta.get("seed"),
+        "noise": training.meta.get("noise"),
+        "relocated_trapped": int(training.relocations[0]),
+        "fuzzy_avoid_version": prov["fuzzy_avoid_version"],
+        "git_commit": prov["git_commit"],
+        "date": prov["date"],
+        "checkpoint": str(ckpt),
+    })
+    save_rulebase(rb, out)
+    png = None
+    if args.png is None or str(args.png).lower() != "none":
+        png = args.png or out.with_suffix(".png")
+        plot_trajectory(training.world, training.trace.poses[:, 0],
+                        training.trace.collided[:, 0], png, moved=training.trace.moved[:, 0],
+                        title=f"train-rl in {training.meta.get('world')}: {training.steps} "
+                        f"steps, {summary['collisions']} collisions, tau "
+                        f"{float(training.learner.tau[0]):g}")
+    interrupted = bool(stop["signal"])
+    if args.json:
+        print(json.dumps({**summary, "output": str(out), "checkpoint": str(ckpt),
+                          "png": str(png) if png else None, "interrupted": interrupted}))
+    if interrupted:
+        print(f"train-rl: interrupted at step {training.steps}; saved {out} and {ckpt} "
+              f"(continue with --resume {ckpt} --steps {args.steps})", file=sys.stderr)
+        return 130
+    return 0

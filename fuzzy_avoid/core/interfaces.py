@@ -1,0 +1,77 @@
+"""Names and conventions shared by every node (ROS-free, so tests and bag code can use them).
+
+Topics are relative names, so a namespace or a remap works (DESIGN.md):
+
+========================  ===================================  =============================
+topic                     type                                 who
+========================  ===================================  =============================
+``sonar/s01`` .. ``s24``  ``sensor_msgs/msg/Range``            sim_node (or a real driver)
+``cmd_vel``               ``geometry_msgs/msg/Twist``          teleop, trainer, avoidance
+``odom``                  ``nav_msgs/msg/Odometry``            sim_node
+``bumper``                ``sensor_msgs/msg/Range``            sim_node, once per step
+``clock``                 ``rosgraph_msgs/msg/Clock``          sim_node, lockstep mode
+``goal_pose``             ``geometry_msgs/msg/PoseStamped``    RViz, tests, the demo
+``initialpose``           ``geometry_msgs/msg/PoseWithCovarianceStamped``  RViz
+``world_markers``         ``visualization_msgs/msg/MarkerArray``  sim_node
+========================  ===================================  =============================
+
+Services (``std_srvs/srv/Trigger``): ``reset`` (sim_node), ``reload`` (avoidance).
+
+Conventions:
+
+* ``cmd_vel``: linear.x = v (m/s), angular.z = Δθ/ΔT (rad/s), so a controller's steering
+  per step y2 is angular.z · ΔT.
+* A *scan* is the 24 sonar readings of one decision step.  The simulator stamps all 24
+  (and ``odom`` and ``bumper``) of a scan with the same time; real drivers may not.
+* ``bumper`` is a contact sensor in REP 117 form (``min_range == max_range == 0``):
+  ``-inf`` when the step that led to this scan ended in a collision (the scan then shows
+  the pose *after* the collision policy acted, e.g. after backtracking), ``+inf`` otherwise.
+  It carries the scan's stamp, which is how a learner ties the collision to the step.
+* Lockstep (``sim_node`` parameter ``lockstep``): the simulator publishes a scan, waits for
+  the next ``cmd_vel``, steps once by ΔT, publishes ``clock`` and the next scan.  While it
+  waits it re-publishes the current scan (same stamp) now and then, so a controller that
+  starts late still gets one; a controller answers each stamp at most once.
+* Frames (REP 103/105): ``base_link`` for the robot, ``sonar_NN`` for sonar NN, ``odom``
+  for odometry (its origin is the world origin in the simulator), ``map`` for the world
+  and its markers.
+"""
+
+from __future__ import annotations
+
+from fuzzy_avoid.core.constants import SONAR_COUNT
+
+SONAR_TOPICS: tuple[str, ...] = tuple(f"sonar/s{k:02d}" for k in range(1, SONAR_COUNT + 1))
+SONAR_FRAMES: tuple[str, ...] = tuple(f"sonar_{k:02d}" for k in range(1, SONAR_COUNT + 1))
+CMD_VEL = "cmd_vel"
+ODOM = "odom"
+BUMPER = "bumper"
+CLOCK = "clock"
+GOAL_POSE = "goal_pose"
+INITIAL_POSE = "initialpose"
+WORLD_MARKERS = "world_markers"
+RESET_SERVICE = "reset"
+RELOAD_SERVICE = "reload"
+
+BASE_FRAME = "base_link"
+ODOM_FRAME = "odom"
+MAP_FRAME = "map"
+
+RANGE_TYPE = "sensor_msgs/msg/Range"
+TWIST_TYPE = "geometry_msgs/msg/Twist"
+ODOM_TYPE = "nav_msgs/msg/Odometry"
+CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+POSE_STAMPED_TYPE = "geometry_msgs/msg/PoseStamped"
+POSE_COV_TYPE = "geometry_msgs/msg/PoseWithCovarianceStamped"
+MARKER_ARRAY_TYPE = "visualization_msgs/msg/MarkerArray"
+
+#: What a demonstration recording holds by default: the sonars, the commands, odometry.
+DEFAULT_RECORD_TOPICS: tuple[str, ...] = (*SONAR_TOPICS, CMD_VEL, ODOM)
+
+
+def sonar_index_of_topic(topic: str) -> int | None:
+    """1-based sonar index of a topic name ending in ``sonar/sNN`` (any namespace), else None."""
+    head, sep, tail = topic.rpartition("sonar/s")
+    if not sep or (head and not head.endswith("/")) or len(tail) != 2 or not tail.isdigit():
+        return None
+    k = int(tail)
+    return k if 1 <= k <= SONAR_COUNT else None

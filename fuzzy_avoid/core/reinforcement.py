@@ -1,0 +1,668 @@
+"""Reinforcement learning of the output centres: the modified Sutton-Barto model (§III-C).
+
+The paper's fine-learning phase, eqs. (8)-(18), with Table IV as defaults, vectorised over
+N independent learners (one per simulation run; N = 1 is the normal case).  Input
+membership functions are frozen; both output centre sets (speed b_1j, steering b_2j) are
+tuned through eq. (17).  numpy only: the in-process loop (:mod:`fuzzy_avoid.training.in_process`),
+the experiments and the ``trainer`` node all drive the same :class:`ReinforcementLearner`.
+
+One call of :meth:`ReinforcementLearner.step` is one learning step t.  It receives the new
+state's five group distances d(t) and whether the transition into it ended in a collision,
+and, using only time-t quantities on the right-hand sides as printed, computes
+
+* mu_j(t) (eq. 4, frozen breakpoints) and the external reinforcement r(t) (eq. 9);
+* the predictions p_m(t) = G(sum_j v_mj(t) mu_j(t)) (eq. 13) and the internal
+  reinforcement r^_m(t) = r(t) + gamma p_m(t) - p_m(t-1) (eq. 12);
+* the centres b_mj(t) from omega_mj(t) (eq. 17), the recommended action y_m(t) (eq. 3)
+  and the applied action y'_m(t) ~ N(y_m(t), sigma_m(t)) (SPG, eq. 18);
+* omega(t+1) (eq. 15), v(t+1) (eq. 14), e(t+1) (eq. 16) and mu_bar(t+1) (eq. 8);
+
+and returns y'(t), the action to apply for the next ΔT.
+
+Decisions where the printed equations are ambiguous (DESIGN.md); each has a test:
+
+* **G's sign.**  G(x) = 2/(1 + exp(xi x)) - 1 = -tanh(xi x / 2) is *decreasing*.  Kept as
+  printed in eq. (13).  With eq. (14) applied literally, a positive TD error raises v and
+  so *lowers* p -- the critic moves away from its target and the predictions run off to
+  +-1 with the wrong sign (``test_reinforcement.py`` shows it on a hand-computed step).  By
+  default eq. (14)'s increment is therefore taken along the sign of G' (= -1):
+  v(t+1) = v(t) - beta r^ mu_bar, which moves p toward r + gamma p'.  ``critic_update=
+  "printed"`` gives the literal form for comparison.
+* **Eq. (16).**  ``eligibility="printed"`` (default) uses the applied action y'_m(t) as
+  printed; ``"perturbation"`` uses the classic ASE form (y'_m(t) - y_m(t)).  Only the
+  printed form learns without the SPG (the "original Sutton-Barto" baseline of §V-B.2),
+  and Table V's SE_1/SE_2 ratio matches it.  Which learns better was measured
+  (``fuzzy-avoid experiment rl-variants``; 100 000-step runs in rl_arena): the printed
+  form drifts -- p < 1, so in safe states r^ = 0.05 (1 - p) > 0 for ever, and with e
+  proportional to y' that pushes every rule further in the direction it already acts:
+  the robot ends up turning hard and fast (mean |y2| in replay 19 deg vs 6 deg) and is
+  trapped in loops more often.  From a weak supervised start the perturbation form
+  learned clearly better (its collisions per 25 000 steps fell from 183 to 105-130 while the
+  printed form's stayed at 540-590); from the shipped bags' good start both are nearly
+  collision-free.  The shipped default rule base was trained with the perturbation form.
+* **mu_mj in eq. (16)** is mu_j: one firing strength per rule, shared by both outputs.
+* **Eq. (17)** is 0/0 while every omega_mj of output m is 0: then b_mj = b_m.  b_1 is the
+  Table IV constant 0.15 m/s for every rule; b_2 is the initial rule base's B_2j.
+* **Eq. (9)** gives the same r(t) to both ACEs; V_max = b_1 + f_1/(k + 1) (the largest
+  speed eq. (17) allows), so the danger distance is d_min + V_max ΔT = 0.3825 m.  r = -1
+  also when the step ended in a collision.
+* **psi** (eq. 18) has no value in Table IV.  Default 1.0: r^ lies in about [-2, 2]
+  (|r| <= 1, |p| <= 1); psi = 1 makes the largest perturbation after the worst surprise
+  (r^ ~ -2, tau = 0) a_2 e^2 ~ 0.46 rad, i.e. about the whole steering range of one step
+  (0.52 rad), while a well-predicted step (r^ ~ 0) gets sigma = a_m (1 - tau).  Larger psi
+  saturates the steering clip after any mild surprise; smaller psi makes sigma barely
+  depend on r^ (the SPG degenerates into constant noise).  Measured (rl-variants):
+  since r^ is near 0 most of the time, the mean sigma_2 hardly moves with psi (2.67-2.73
+  deg for psi = 0.5, 1, 2); psi only changes the response to surprises, and no setting
+  was clearly better in collisions.
+* **Applied actions** are clipped to what the robot can do, speed to [0, V_max], steering
+  to [y2_min, y2_max], and eq. (16) uses the clipped value ("the actual action applied").
+
+Trial boundaries (§V-B: at a collision the simulator backtracks four steps and reverses
+the heading; a new trial begins).  At the step that reports the collision, r = -1 and the
+collided state is terminal: r^ = r - p(t-1) (no gamma p(t) term, as in Barto et al.
+1983), and the weights are updated with the traces of the ending trial -- this is the
+failure signal that blames the rules used at k, k-1, k-2, ...  Then the eligibilities e
+and the rule traces mu_bar are zeroed: the backtracked, reversed pose is not a successor
+of the steps before the collision, so the next TD error must not be credited to them.
+p(t-1) for the next step is the prediction of the backtracked state (the state the new
+trial starts in), so the first TD error of the new trial has the right baseline.  r^ is
+*not* reset: the first action of the new trial is perturbed according to the failure
+(eq. 18: a large perturbation after a bad action).  Weights, counters and the RNG carry
+on.  At the very first step (t = 0) p(t-1) = 0 and all traces are zero (§V-B).
+
+Checkpoints (:func:`save_checkpoint` / :func:`load_checkpoint`) hold the learner's whole
+state -- weights, traces, eligibilities, predictions, the last r^, the RNG state, step and
+collision counters, accumulated statistics -- as ``STEM.json`` (parameters, counters, RNG
+state, caller's metadata) plus ``STEM.STEP.npz`` (arrays; ``np.savez``, read back with
+``allow_pickle=False``).  The .npz is written first under a step-specific name, then the
+JSON, which names it and its SHA-256, is renamed into place: the JSON is the commit
+point, so a crash at any moment leaves the previous checkpoint or the new one, never a
+mixture.  A resumed learner continues bit for bit as an uninterrupted one would.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fuzzy_avoid.core.constants import D_MIN, RULE_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
+from fuzzy_avoid.core.rulebase import MIN_WIDTH, RuleBase, firing_strengths
+from fuzzy_avoid.files.atomic import atomic_write_bytes, atomic_write_text
+
+FloatArray = NDArray[np.float64]
+
+#: Format tag of checkpoint files, bumped on any incompatible change.
+CHECKPOINT_FORMAT = "fuzzy_avoid.rl_checkpoint/1"
+
+#: Smallest normal float: the floor of eq. (17)'s denominator (see centres_from_weights).
+_TINY = float(np.finfo(np.float64).tiny)
+
+#: External reinforcement of eq. (9): failure and "otherwise".
+R_FAIL = -1.0
+R_OK = 0.05
+
+Eligibility = Literal["printed", "perturbation"]
+CriticUpdate = Literal["gradient", "printed"]
+
+
+class CheckpointError(ValueError):
+    """A checkpoint is missing, corrupt or inconsistent; the message names the file."""
+
+
+@dataclass(frozen=True)
+class RLParams:
+    """Table IV (converted to SI) plus the choices the paper leaves open.
+
+    Speeds in m/s, steering per step in rad.  ``tau`` is the default exploration
+    threshold; a learner may be given one tau per run instead (Table V sweeps it).
+    """
+
+    a1: float = 0.03  # SPG scale for speed (3 cm/s)
+    a2: float = math.pi / 50  # SPG scale for steering (rad)
+    lam: float = 0.5  # lambda, rule-trace decay (eq. 8)
+    b1: float = 0.15  # initial speed centre b_1 (15 cm/s), all rules
+    beta: float = 0.8  # ACE learning rate (eq. 14)
+    alpha: float = 0.8  # ASE learning rate (eq. 15)
+    tau: float = 0.25  # SPG threshold (eq. 18)
+    delta: float = 0.85  # eligibility decay (eq. 16)
+    gamma: float = 0.95  # discount rate (eqs. 10-12)
+    f1: float = 0.15  # range of the speed centres (15 cm/s)
+    f2: float = math.pi / 5  # range of the steering centres (rad)
+    k: float = 0.2  # eq. (17)
+    xi: float = 1.5  # slope of G (eq. 13)
+    psi: float = 1.0  # eq. (18); not in Table IV, see the module docstring
+    eligibility: Eligibility = "printed"  # eq. (16): y' (printed) or y' - y (classic)
+    critic_update: CriticUpdate = "gradient"  # eq. (14) along sign(G') or literally
+    spg: bool = True  # False: y' = y (the original Sutton-Barto model, no perturbation)
+    v_init: float = 0.01  # ACE weights start uniform in [-v_init, v_init] ("small nonzero")
+    time_step: float = TIME_STEP  # ΔT of eq. (9)
+
+    def __post_init__(self) -> None:
+        checks = [
+            ("a1", self.a1 >= 0), ("a2", self.a2 >= 0), ("lam", 0 <= self.lam < 1),
+            ("b1", self.b1 > 0), ("beta", self.beta > 0), ("alpha", 0 < self.alpha <= 1),
+            ("tau", 0 <= self.tau <= 1), ("delta", 0 <= self.delta < 1),
+            ("gamma", 0 < self.gamma < 1), ("f1", self.f1 > 0), ("f2", self.f2 > 0),
+            ("k", self.k > 0), ("xi", self.xi > 0), ("psi", self.psi >= 0),
+            ("v_init", self.v_init >= 0), ("time_step", self.time_step > 0),
+        ]
+        for name, ok in checks:
+            value = getattr(self, name)
+            if not (ok and math.isfinite(value)):
+                raise ValueError(f"RL parameter {name} = {value!r} is out of range")
+        if self.eligibility not in ("printed", "perturbation"):
+            raise ValueError(f"RL parameter eligibility must be 'printed' or 'perturbation', "
+                             f"got {self.eligibility!r}")
+        if self.critic_update not in ("gradient", "printed"):
+            raise ValueError(f"RL parameter critic_update must be 'gradient' or 'printed', "
+                             f"got {self.critic_update!r}")
+
+    @property
+    def v_max(self) -> float:
+        """Upper bound of the speed: the largest b_1j eq. (17) allows, b_1 + f_1/(k+1)."""
+        return self.b1 + self.f1 / (self.k + 1.0)
+
+    @property
+    def danger_distance(self) -> float:
+        """Eq. (9): r = -1 when some group distance is below d_min + V_max ΔT (m)."""
+        return D_MIN + self.v_max * self.time_step
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], where: str = "parameters") -> RLParams:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"{where}: unknown RL parameter(s) {', '.join(unknown)}")
+        return cls(**dict(data))
+
+
+# -- the equations, on raw arrays (each is tested on a hand-computed step) -------------------
+
+
+def bistable(x: ArrayLike, xi: float) -> FloatArray:
+    """G(x) = 2/(1 + exp(xi x)) - 1 (eq. 13), computed as -tanh(xi x/2) (no overflow)."""
+    return -np.tanh(0.5 * xi * np.asarray(x, dtype=np.float64))
+
+
+def external_reinforcement(d: FloatArray, collided: NDArray[np.bool_],
+                           danger_distance: float) -> FloatArray:
+    """Eq. (9): -1 if min_i d_i < d_min + V_max ΔT or the step collided, else 0.05. (N,)"""
+    fail = collided | (d.min(axis=1) < danger_distance)
+    return np.where(fail, R_FAIL, R_OK)
+
+
+def centres_from_weights(base: FloatArray, w: FloatArray, f: FloatArray, k: float) -> FloatArray:
+    """Eq. (17): b_mj = b_m + omega_mj f_m / (k max_j |omega_mj| + |omega_mj|).
+
+    ``base`` (2, 243), ``w`` (N, 2, 243), ``f`` (2,); returns (N, 2, 243).  Where every
+    omega_mj of an output is 0 the fraction is 0/0; it is defined as 0 (b_mj = b_m).  (The
+    denominator is 0 only there: otherwise it is at least k max_j |omega_mj| > 0, so
+    flooring it at the smallest normal float changes nothing else.)
+    """
+    aw = np.abs(w)
+    den = aw.max(axis=2, keepdims=True)
+    den *= k
+    den = den + aw
+    np.maximum(den, _TINY, out=den)
+    frac = np.divide(w, den, out=den)
+    frac *= f[None, :, None]
+    frac += base[None]
+    return frac
+
+
+def spg_sigma(rhat: FloatArray, a: FloatArray, tau: FloatArray, psi: float) -> FloatArray:
+    """Eq. (18): sigma_m = a_m (exp(-psi r^_m) - tau) where that is positive, else 0.
+
+    ``rhat`` (N, 2), ``a`` (2,), ``tau`` (N,).  The exponent is capped at 50 (e^50 is far
+    beyond any clip) so an absurd r^ cannot overflow.
+    """
+    g = np.exp(np.minimum(-psi * rhat, 50.0)) - tau[:, None]
+    return np.where(g > 0.0, a[None, :] * g, 0.0)
+
+
+def recommended_action(mu: FloatArray, b: FloatArray) -> FloatArray:
+    """Eq. (3) with the learner's centres: y_m = sum_j mu_j b_mj / sum_j mu_j, (N, 2).
+
+    Where no rule fires the output is (0, 0), as in :mod:`fuzzy_avoid.core.rulebase`.
+    """
+    num = np.matmul(b, mu[:, :, None])[:, :, 0]
+    den = mu.sum(axis=1)
+    if (den > 0.0).all():
+        return num / den[:, None]
+    return np.where(den[:, None] > 0.0, num / np.where(den > 0.0, den, 1.0)[:, None], 0.0)
+
+
+# -- the learner ---------------------------------------------------------------------------
+
+
+@dataclass
+class StepStats:
+    """What one step produced, per run: for progress lines, Table V and tests."""
+
+    r: FloatArray  # (N,) external reinforcement r(t)
+    rhat: FloatArray  # (N, 2) internal reinforcement r^_m(t)
+    p: FloatArray  # (N, 2) predictions p_m(t)
+    y: FloatArray  # (N, 2) recommended action y_m(t)
+    applied: FloatArray  # (N, 2) applied action y'_m(t)
+    sigma: FloatArray  # (N, 2) SPG standard deviation sigma_m(t)
+    dw_norm: FloatArray  # (N, 2) ||omega_m(t+1) - omega_m(t)||
+
+
+@dataclass
+class _State:
+    """Every array that evolves; what a checkpoint stores."""
+
+    w: FloatArray  # (N, 2, 243) ASE weights omega_mj
+    v: FloatArray  # (N, 2, 243) ACE weights v_mj
+    e: FloatArray  # (N, 2, 243) eligibilities e_mj
+    mubar: FloatArray  # (N, 243) rule traces mu_bar_j
+    p_prev: FloatArray  # (N, 2) p_m(t-1)
+    rhat: FloatArray  # (N, 2) last internal reinforcement (the SPG uses it)
+    collisions: NDArray[np.int64]  # (N,) collisions reported so far
+    trial_steps: NDArray[np.int64]  # (N,) steps since the current trial began
+    se: FloatArray  # (N, 2) sum over steps of ||Δω_m|| (Table V's SE_m)
+    r_sum: FloatArray  # (N,) sum of r(t)
+
+
+#: Names of the :class:`_State` arrays, in checkpoint order.
+_STATE_ARRAYS = ("w", "v", "e", "mubar", "p_prev", "rhat", "collisions", "trial_steps", "se",
+                 "r_sum")
+
+
+class _FrozenFiring:
+    """Eqs. (2) and (4) for the frozen breakpoints of the RL phase: mu (N, 243).
+
+    The ramp slopes are computed once.  For one input (the normal case: one robot) the
+    15 membership degrees are computed on plain floats -- numpy's per-call overhead
+    dominates at that size -- with exactly the operations of
+    :func:`fuzzy_avoid.core.rulebase.memberships`; batches use that function itself.
+    """
+
+    def __init__(self, x: FloatArray) -> None:
+        self.x = x
+        inv = 1.0 / np.maximum(
+            np.stack([x[2] - x[0], x[3] - x[1], x[5] - x[3], x[6] - x[4]]), MIN_WIDTH)
+        self.cols = [(float(x[1, i]), float(x[2, i]), float(x[4, i]), float(x[5, i]),
+                      float(inv[0, i]), float(inv[1, i]), float(inv[2, i]), float(inv[3, i]))
+                     for i in range(x.shape[1])]
+
+    def __call__(self, d: FloatArray) -> FloatArray:
+        if d.shape[0] != 1:
+            return firing_strengths(self.x, d)
+        ms = []
+        for (x2, x3, x5, x6, i_vn, i_up, i_down, i_fr), v in zip(self.cols, d[0].tolist(),
+                                                                  strict=True):
+            vn = (x3 - v) * i_vn
+            vn = 1.0 if vn > 1.0 else (0.0 if vn < 0.0 else vn)
+            nr = min((v - x2) * i_up, (x6 - v) * i_down)
+            nr = 0.0 if nr < 0.0 else (1.0 if nr > 1.0 else nr)
+            fr = (v - x5) * i_fr
+            fr = 1.0 if fr > 1.0 else (0.0 if fr < 0.0 else fr)
+            ms.append((vn, nr, fr))
+        w = np.multiply.outer(ms[0], ms[1]).ravel()
+        for m in ms[2:]:
+            w = np.multiply.outer(w, m).ravel()
+        return w[None, :]
+
+
+class ReinforcementLearner:
+    """N independent learners tuning the output centres of one initial rule base.
+
+    ``init`` gives the frozen breakpoints and the steering bases B_2j (b_1 is the Table IV
+    constant).  ``taus`` optionally gives one SPG threshold per run (else ``params.tau``).
+    ``seed`` seeds the learner's own RNG (v's small initial values and the SPG noise).
+    """
+
+    def __init__(self, init: RuleBase, n: int = 1, params: RLParams | None = None, *,
+                 seed: int | None = None, taus: ArrayLike | None = None) -> None:
+        if n < 1:
+            raise ValueError(f"need at least one run, got n = {n}")
+        self.init = init
+        self.n = int(n)
+        self.params = p = params if params is not None else RLParams()
+        self.seed = seed
+        self.t = 0
+        self.tau = self._check_taus(taus)
+        self.x = np.array(init.breakpoints, dtype=np.float64)
+        self._firing = _FrozenFiring(self.x)
+        self.base = np.stack([np.full(RULE_COUNT, p.b1), np.array(init.steer)])
+        self._f = np.array([p.f1, p.f2])
+        self._a = np.array([p.a1, p.a2])
+        self._lo = np.array([0.0, Y2_MIN])
+        self._hi = np.array([p.v_max, Y2_MAX])
+        self.rng = np.random.default_rng(seed)
+        shape = (self.n, 2, RULE_COUNT)
+        self.state = _State(
+            w=np.zeros(shape),
+            v=self.rng.uniform(-p.v_init, p.v_init, size=shape),
+            e=np.zeros(shape),
+            mubar=np.zeros((self.n, RULE_COUNT)),
+            p_prev=np.zeros((self.n, 2)),
+            rhat=np.zeros((self.n, 2)),
+            collisions=np.zeros(self.n, dtype=np.int64),
+            trial_steps=np.zeros(self.n, dtype=np.int64),
+            se=np.zeros((self.n, 2)),
+            r_sum=np.zeros(self.n),
+        )
+        self.last: StepStats | None = None
+
+    def _check_taus(self, taus: ArrayLike | None) -> FloatArray:
+        if taus is None:
+            return np.full(self.n, self.params.tau)
+        arr = np.array(taus, dtype=np.float64).reshape(-1)
+        if arr.size == 1:
+            arr = np.full(self.n, float(arr[0]))
+        if arr.shape != (self.n,):
+            raise ValueError(f"taus must be one value or {self.n} values, got {arr.size}")
+        if not ((arr >= 0) & (arr <= 1)).all():
+            raise ValueError(f"every tau must be in [0, 1], got {arr.tolist()}")
+        return arr
+
+    # -- one learning step ----------------------------------------------------------------
+
+    def step(self, d: ArrayLike, collided: ArrayLike | None = None) -> FloatArray:
+        """One learning step on the new state d(t) (N, 5) m; returns y'(t) (N, 2).
+
+        ``collided[i]`` says that run i's transition into d(t) ended in a collision (the
+        simulator has already backtracked; d is the backtracked pose's state).  For
+        N = 1, d may be (5,) and the result is then (2,).  :attr:`last` holds the step's
+        :class:`StepStats`.
+        """
+        dd = np.asarray(d, dtype=np.float64)
+        single = dd.ndim == 1
+        dd = dd.reshape(self.n, -1) if single else dd
+        if dd.shape != (self.n, 5):
+            raise ValueError(f"d must have shape ({self.n}, 5), got {np.shape(d)}")
+        if not np.isfinite(dd).all():
+            raise ValueError("d must be finite group distances in metres (eq. 1)")
+        if collided is None:
+            hit = np.zeros(self.n, dtype=bool)
+        else:
+            hit = np.asarray(collided, dtype=bool).reshape(-1)
+            if hit.shape != (self.n,):
+                raise ValueError(f"collided must have {self.n} entries, got {hit.size}")
+        out = self._step(dd, hit)
+        return out[0] if single else out
+
+    def _step(self, d: FloatArray, hit: NDArray[np.bool_]) -> FloatArray:
+        p, s = self.params, self.state
+        mu = self._firing(d)  # (N, 243), eq. 4
+        mu3 = mu[:, :, None]
+        r = external_reinforcement(d, hit, p.danger_distance)  # eq. 9
+        pred = bistable(np.matmul(s.v, mu3)[:, :, 0], p.xi)  # eq. 13, p(t)
+        rhat = r[:, None] + p.gamma * pred - s.p_prev  # eq. 12
+        if hit.any():  # a collided state is terminal: no gamma p(t) term
+            rhat[hit] = r[hit, None] - s.p_prev[hit]
+
+        b = centres_from_weights(self.base, s.w, self._f, p.k)  # eq. 17, from omega(t)
+        y = recommended_action(mu, b)  # eq. 3
+        noise = self.rng.standard_normal((self.n, 2))  # drawn every step: stable streams
+        sigma = (spg_sigma(rhat, self._a, self.tau, p.psi) if p.spg  # eq. 18
+                 else np.zeros((self.n, 2)))
+        applied = np.minimum(np.maximum(y + sigma * noise, self._lo), self._hi)
+
+        dw = (p.alpha * rhat)[:, :, None] * s.e  # eq. 15
+        s.w += dw
+        dw_norm = np.sqrt(np.matmul(dw[:, :, None, :], dw[:, :, :, None])[:, :, 0, 0])
+        sign = -1.0 if p.critic_update == "gradient" else 1.0  # sign of G' (see docstring)
+        s.v += ((sign * p.beta) * rhat)[:, :, None] * s.mubar[:, None, :]  # eq. 14
+
+        if hit.any():  # a new trial starts: forget the ended trial's traces
+            s.e[hit] = 0.0
+            s.mubar[hit] = 0.0
+        act = applied if p.eligibility == "printed" else applied - y
+        s.e *= p.delta
+        s.e += ((1.0 - p.delta) * act)[:, :, None] * mu[:, None, :]  # eq. 16
+        s.mubar *= p.lam
+        s.mubar += (1.0 - p.lam) * mu  # eq. 8
+        s.p_prev = pred
+        s.rhat = rhat
+
+        s.collisions += hit
+        s.trial_steps += 1
+        s.trial_steps[hit] = 0
+        s.se += dw_norm
+        s.r_sum += r
+        self.t += 1
+        self.last = StepStats(r=r, rhat=rhat, p=pred, y=y, applied=applied, sigma=sigma,
+                              dw_norm=dw_norm)
+        return applied
+
+    def new_trial(self, runs: ArrayLike) -> None:
+        """Start a fresh trial for ``runs`` (indices or a mask) without a failure signal.
+
+        For a robot moved to a new configuration by hand (the paper does this when a robot
+        is trapped in a loop): like the very first step, traces and eligibilities are zero
+        and p(t-1) = 0, so the next TD error credits nothing before the move.  Weights,
+        counters and the RNG carry on.
+        """
+        idx = np.asarray(runs)
+        idx = np.flatnonzero(idx) if idx.dtype == bool else idx.astype(np.intp).ravel()
+        s = self.state
+        s.e[idx] = 0.0
+        s.mubar[idx] = 0.0
+        s.p_prev[idx] = 0.0
+        s.trial_steps[idx] = 0
+
+    # -- results --------------------------------------------------------------------------
+
+    def centres(self) -> FloatArray:
+        """Current b_mj of every run (eq. 17), shape (N, 2, 243)."""
+        return centres_from_weights(self.base, self.state.w, self._f, self.params.k)
+
+    def rulebase(self, run: int = 0, provenance: Mapping[str, Any] | None = None) -> RuleBase:
+        """Run ``run``'s current rule base: frozen breakpoints, centres of eq. (17).
+
+        Speed centres lie in [b_1 - f_1/(k+1), b_1 + f_1/(k+1)]; steering centres within
+        f_2/(k+1) of B_2j.
+        """
+        b = self.centres()[run]
+        prov: dict[str, Any] = {
+            "made_by": "fuzzy_avoid.reinforcement",
+            "rl_steps": self.t,
+            "rl_collisions": int(self.state.collisions[run]),
+            "rl_parameters": self.params.to_dict(),
+            "rl_tau": float(self.tau[run]),
+            "init_provenance": dict(self.init.provenance),
+        }
+        prov.update(provenance or {})
+        return RuleBase(breakpoints=self.x, speed=b[0], steer=b[1], provenance=prov)
+
+    # -- checkpoints ----------------------------------------------------------------------
+
+    def state_arrays(self) -> dict[str, NDArray[Any]]:
+        """Every array of the learner's state, plus the frozen inputs it was built from."""
+        arrays: dict[str, NDArray[Any]] = {
+            name: np.array(getattr(self.state, name)) for name in _STATE_ARRAYS
+        }
+        arrays["tau"] = self.tau.copy()
+        arrays["init_breakpoints"] = self.x.copy()
+        arrays["init_speed"] = np.array(self.init.speed)
+        arrays["init_steer"] = np.array(self.init.steer)
+        return arrays
+
+    def state_meta(self) -> dict[str, Any]:
+        """The JSON-able part of the state: parameters, counters, RNG state."""
+        return {
+            "n": self.n,
+            "t": self.t,
+            "seed": self.seed,
+            "params": self.params.to_dict(),
+            "rng": _jsonable_rng_state(self.rng.bit_generator.state),
+            "init_provenance": dict(self.init.provenance),
+        }
+
+    @classmethod
+    def from_state(cls, meta: Mapping[str, Any], arrays: Mapping[str, NDArray[Any]],
+                   where: str = "checkpoint") -> ReinforcementLearner:
+        """Rebuild a learner exactly as it was when :meth:`state_meta`/`state_arrays` ran."""
+        try:
+            params = RLParams.from_dict(meta["params"], where)
+            n = int(meta["n"])
+            init = RuleBase(
+                breakpoints=arrays["init_breakpoints"], speed=arrays["init_speed"],
+                steer=arrays["init_steer"], provenance=dict(meta.get("init_provenance", {})),
+            )
+            learner = cls(init, n, params, seed=meta.get("seed"), taus=arrays["tau"])
+            for name in _STATE_ARRAYS:
+                current = getattr(learner.state, name)
+                value = np.array(arrays[name], dtype=current.dtype)
+                if value.shape != current.shape:
+                    raise CheckpointError(
+                        f"{where}: array {name} has shape {value.shape}, expected "
+                        f"{current.shape}"
+                    )
+                setattr(learner.state, name, value)
+            learner.t = int(meta["t"])
+            learner.rng.bit_generator.state = meta["rng"]
+        except KeyError as exc:
+            raise CheckpointError(f"{where}: missing field {exc.args[0]!r}") from None
+        except (TypeError, ValueError) as exc:
+            if isinstance(exc, CheckpointError):
+                raise
+            raise CheckpointError(f"{where}: {exc}") from None
+        return learner
+
+    def copy(self) -> ReinforcementLearner:
+        """An independent learner in exactly this state (same future, same RNG stream)."""
+        return ReinforcementLearner.from_state(
+            json.loads(json.dumps(self.state_meta())), self.state_arrays()
+        )
+
+
+def _jsonable_rng_state(state: Mapping[str, Any]) -> dict[str, Any]:
+    """numpy's bit-generator state with numpy scalars turned into Python ints."""
+    def conv(v: Any) -> Any:
+        if isinstance(v, Mapping):
+            return {k: conv(x) for k, x in v.items()}
+        if isinstance(v, np.integer):
+            return int(v)
+        return v
+    return conv(state)
+
+
+# -- checkpoint files ------------------------------------------------------------------------
+
+
+def checkpoint_paths(path: str | Path) -> Path:
+    """The JSON file of a checkpoint given as ``STEM``, ``STEM.json`` or ``STEM.npz``."""
+    p = Path(path)
+    if p.suffix in (".json", ".npz"):
+        p = p.with_suffix("")
+        if p.suffix and p.suffix[1:].isdigit():  # STEM.STEP.npz
+            p = p.with_suffix("")
+    return p.with_name(p.name + ".json")
+
+
+def save_checkpoint(path: str | Path, learner: ReinforcementLearner, *,
+                    extra: Mapping[str, Any] | None = None,
+                    extra_arrays: Mapping[str, NDArray[Any]] | None = None) -> Path:
+    """Write the learner's whole state (plus the caller's ``extra`` data) atomically.
+
+    ``extra`` must be JSON-able; ``extra_arrays`` are stored in the .npz with an ``x_``
+    prefix.  Returns the JSON path (the commit point; see the module docstring).
+    """
+    json_path = checkpoint_paths(path)
+    stem = json_path.with_suffix("")
+    arrays = learner.state_arrays()
+    for key, value in (extra_arrays or {}).items():
+        arrays[f"x_{key}"] = np.asarray(value)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    data = buf.getvalue()
+    npz_path = stem.with_name(f"{stem.name}.{learner.t}.npz")
+    previous = _previous_npz(json_path)
+    atomic_write_bytes(npz_path, data)
+    doc = {
+        "format": CHECKPOINT_FORMAT,
+        "arrays": npz_path.name,
+        "arrays_sha256": hashlib.sha256(data).hexdigest(),
+        "learner": learner.state_meta(),
+        "extra": dict(extra or {}),
+    }
+    try:
+        atomic_write_text(json_path, json.dumps(doc, indent=1) + "\n")
+    except BaseException:
+        if previous != npz_path:  # the old checkpoint stays valid; drop the orphan arrays
+            npz_path.unlink(missing_ok=True)
+        raise
+    if previous is not None and previous != npz_path:
+        previous.unlink(missing_ok=True)
+    return json_path
+
+
+def _previous_npz(json_path: Path) -> Path | None:
+    try:
+        doc = json.loads(json_path.read_text())
+        return json_path.with_name(str(doc["arrays"]))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def load_checkpoint(path: str | Path) -> tuple[ReinforcementLearner, dict[str, Any],
+                                                 dict[str, NDArray[Any]]]:
+    """Read a checkpoint: (learner, extra, extra_arrays).  Errors name the file."""
+    json_path = checkpoint_paths(path)
+    try:
+        doc = json.loads(json_path.read_text())
+    except FileNotFoundError:
+        raise CheckpointError(f"{json_path}: no such checkpoint") from None
+    except (OSError, ValueError) as exc:
+        raise CheckpointError(f"{json_path}: not a readable checkpoint ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{json_path}: not a {CHECKPOINT_FORMAT} file")
+    npz_path = json_path.with_name(str(doc.get("arrays", "")))
+    try:
+        data = npz_path.read_bytes()
+    except OSError as exc:
+        raise CheckpointError(f"{npz_path}: arrays of checkpoint {json_path.name} "
+                              f"unreadable ({exc.strerror or exc})") from None
+    if hashlib.sha256(data).hexdigest() != doc.get("arrays_sha256"):
+        raise CheckpointError(f"{npz_path}: does not match {json_path.name} (SHA-256 differs)")
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+            arrays = {k: npz[k] for k in npz.files}
+    except (OSError, ValueError) as exc:
+        raise CheckpointError(f"{npz_path}: corrupt arrays ({exc})") from None
+    learner = ReinforcementLearner.from_state(doc.get("learner", {}), arrays, str(json_path))
+    extra_arrays = {k[2:]: v for k, v in arrays.items() if k.startswith("x_")}
+    extra = doc.get("extra", {})
+    return learner, dict(extra) if isinstance(extra, dict) else {}, extra_arrays
+
+
+def with_params(params: RLParams, **changes: Any) -> RLParams:
+    """``params`` with some fields changed (validated)."""
+    return replace(params, **changes)
+
+
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "R_FAIL",
+    "R_OK",
+    "CheckpointError",
+    "RLParams",
+    "ReinforcementLearner",
+    "StepStats",
+    "bistable",
+    "centres_from_weights",
+    "checkpoint_paths",
+    "external_reinforcement",
+    "load_checkpoint",
+    "recommended_action",
+    "save_checkpoint",
+    "spg_sigma",
+    "with_params",
+]

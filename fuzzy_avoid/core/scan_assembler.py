@@ -1,0 +1,126 @@
+"""Collect 24 individual sonar readings into complete scans (ROS-free).
+
+Every consumer of the sonar ring over ROS (the ``avoidance`` node, the ``trainer`` node)
+receives 24 separate ``sensor_msgs/msg/Range`` messages per decision step and must decide
+when it has "a scan".  The rule (DESIGN.md): **a scan is complete when every sonar has a
+reading newer than the previous decision.**
+
+What "newer" means here, so that both the simulator and real drivers work:
+
+* a reading counts for the next decision only if it arrived after the previous decision was
+  taken (:meth:`ScanAssembler.take`), and
+* it is not a *repeat*: a reading whose stamp is non-zero and equal to the stamp of the
+  reading of the same sonar that the previous decision used.  The simulator in lockstep
+  re-publishes the current scan with the same stamp while it waits for a command; those
+  repeats must not trigger a second decision for the same stamp.  Stamps are compared for
+  equality, not order, so a simulator reset that restarts its clock does not freeze us;
+  a zero stamp (a driver that does not stamp) falls back to arrival order.
+
+Readings are stored raw (REP 117 values, NaN, anything a driver sends); turning them into
+distances is :mod:`fuzzy_avoid.core.sensing`'s job.  Times are whatever clock the caller uses
+(the nodes use ``time.monotonic()`` for arrival and the header stamp in seconds).
+
+Hot path: :meth:`add` does a few list operations and no numpy, since it runs 24 times per
+step inside an rclpy callback.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from fuzzy_avoid.core.constants import SONAR_COUNT
+
+
+@dataclass(frozen=True)
+class Scan:
+    """One complete scan as taken for a decision.
+
+    ``ranges``: the 24 raw readings (index 0 = sonar 1); ``stamp``: the newest header stamp
+    among them (seconds); ``first_arrival`` / ``last_arrival``: arrival times of the oldest
+    and newest reading used, in the caller's clock.
+    """
+
+    ranges: tuple[float, ...]
+    stamp: float
+    first_arrival: float
+    last_arrival: float
+
+
+class ScanAssembler:
+    """Per-sonar latest reading + freshness bookkeeping; see the module docstring.
+
+    Usage: ``if asm.add(k, value, stamp, now): scan = asm.take(now)`` -- :meth:`add` returns
+    True exactly when the reading just added completes a scan.
+    """
+
+    __slots__ = ("_arrival", "_count", "_fresh", "_n_fresh", "_stamp", "_used_stamp",
+                 "_value", "heard")
+
+    def __init__(self, count: int = SONAR_COUNT) -> None:
+        if count < 1:
+            raise ValueError(f"a scan needs at least one sonar, got {count}")
+        self._count = count
+        self._value: list[float] = [math.nan] * count
+        self._stamp: list[float] = [0.0] * count
+        self._used_stamp: list[float | None] = [None] * count
+        self._arrival: list[float] = [-math.inf] * count
+        self._fresh: list[bool] = [False] * count
+        self._n_fresh = 0
+        #: True once any reading has arrived (the watchdog is armed from then on).
+        self.heard = False
+
+    @property
+    def count(self) -> int:
+        """Number of sonars in a scan."""
+        return self._count
+
+    def add(self, index: int, value: float, stamp: float, now: float) -> bool:
+        """Store sonar ``index``'s (0-based) reading; True if the scan is now complete.
+
+        A repeat (see module docstring) refreshes nothing but the sensor's liveness time, so
+        the watchdog does not fire while a lockstep simulator waits for us.
+        """
+        if not 0 <= index < self._count:
+            raise IndexError(f"sonar index {index} outside 0..{self._count - 1}")
+        self.heard = True
+        self._arrival[index] = now
+        if stamp != 0.0 and stamp == self._used_stamp[index]:
+            return False
+        self._value[index] = value
+        self._stamp[index] = stamp
+        if not self._fresh[index]:
+            self._fresh[index] = True
+            self._n_fresh += 1
+        return self._n_fresh == self._count
+
+    def complete(self) -> bool:
+        """True when every sonar has a fresh reading."""
+        return self._n_fresh == self._count
+
+    def take(self) -> Scan:
+        """The current readings as a :class:`Scan`; starts collecting the next one."""
+        arrivals = self._arrival
+        scan = Scan(
+            ranges=tuple(self._value),
+            stamp=max(self._stamp),
+            first_arrival=min(arrivals),
+            last_arrival=max(arrivals),
+        )
+        self._used_stamp = list(self._stamp)
+        self._fresh = [False] * self._count
+        self._n_fresh = 0
+        return scan
+
+    def missing(self) -> list[int]:
+        """1-based numbers of the sonars without a fresh reading for the next scan."""
+        return [i + 1 for i, fresh in enumerate(self._fresh) if not fresh]
+
+    def stale(self, now: float, timeout: float) -> list[int]:
+        """1-based numbers of the sonars not heard from for longer than ``timeout``."""
+        limit = now - timeout
+        return [i + 1 for i, t in enumerate(self._arrival) if t < limit]
+
+    def oldest_arrival(self) -> float:
+        """Arrival time of the sonar heard from longest ago (-inf if one was never heard)."""
+        return min(self._arrival)

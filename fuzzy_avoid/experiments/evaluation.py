@@ -1,0 +1,352 @@
+"""Running a controller with the navigator on the batch simulator, and measuring the paths.
+
+This is the measuring instrument of §VI (Tables VI and VII): N independent runs of one
+navigation task (start -> goal in a world) at once on :class:`sim_node.sim.BatchSimulator`,
+each run driven by
+
+    scan -> controller (avoidance: speed, steering) -> navigator (fusion with goal seeking)
+         -> simulator step
+
+exactly as the ``avoidance`` node does over ROS (same :func:`fuzzy_avoid.core.navigator.navigate`,
+same REP 117 handling).  A run ends at the first of: arrival (within the goal tolerance),
+collision (the robot disc touches an obstacle: a failure), or ``max_steps`` (a timeout:
+also a failure).
+
+Per run it records: steps, time (steps x dT), path length p_a (sum of the step lengths
+actually travelled), arrival / collision / timeout, smallest clearance, and the sums that
+the smoothness indices of §VI-C need:
+
+* SSI contribution: mean |y2| over the run's steps -- the "absolute average steering angle"
+  (rad per step) of Definition 2;
+* VSI contribution: mean |v_t - v_(t-1)| over consecutive steps of the run -- the "absolute
+  average of the velocity change" (m/s per step) of Definition 3; the first step's start
+  from rest and the final stop are not changes of the run's motion and are not counted.
+
+Trajectories (poses, commands) are kept on request (Table VI, Fig. 11); Table VII only
+needs the per-run sums.  Robots that have finished are dropped from the batch when fewer
+than half remain, so long tails cost little.
+
+Controllers implement :class:`Controller`: ``act(ranges (N, 24)) -> (speed (N,), steer (N,))``
+on raw REP 117 scans; :class:`FuzzyController` wraps a rule base.
+
+Two readings of the paper's noise model (§VI-C: "a Gaussian distribution with mean d, the
+actual distance, and standard deviation n x d") are supported, because the text does not
+say which distance d is and the results differ greatly:
+
+* ``readings`` (the default, the simulator's ``noise``): every sonar reading l is drawn
+  with sigma = n l, then eq. (1) takes the minimum of three noisy readings per group;
+* ``inputs`` (:class:`InputNoise`): the readings are exact and each of the five inputs
+  d_i of eq. (1) -- the paper's own symbol d -- is drawn with sigma = n d_i and clipped
+  to [d_min, d_max]; only rule-base controllers have such inputs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fuzzy_avoid.core.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX
+from fuzzy_avoid.core.navigator import NavigatorParams, navigate
+from fuzzy_avoid.core.rulebase import RuleBase, infer_raw
+from fuzzy_avoid.core.sensing import group_distances
+
+FloatArray = NDArray[np.float64]
+
+#: The simulator's speed limit (m/s); commands are clamped to it (sim_node.sim.MAX_SPEED).
+MAX_SPEED = 0.5
+
+
+class Controller(Protocol):
+    """An obstacle-avoidance module: raw scans in, (speed m/s, steering rad/step) out."""
+
+    name: str
+
+    def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Commands for N scans (N, 24) -> speed (N,), steer (N,)."""
+        ...
+
+
+class FuzzyController:
+    """A rule base as a :class:`Controller`: eq. (1) groups (unusable -> very near), eq. (3)."""
+
+    def __init__(self, rule_base: RuleBase, name: str = "fuzzy") -> None:
+        self.rule_base = rule_base
+        self.name = name
+        self._x = np.asarray(rule_base.breakpoints)
+        self._b = np.asarray(rule_base.centres)
+
+    def inputs(self, ranges: FloatArray) -> FloatArray:
+        """The five inputs d (N, 5) of eq. (1) for scans (N, 24)."""
+        d, _ = group_distances(ranges, unusable="very_near")
+        return np.ascontiguousarray(d.reshape(-1, 5))
+
+    def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
+        y = infer_raw(self._x, self._b, self.inputs(ranges))
+        return y[:, 0], y[:, 1]
+
+
+class InputNoise(FuzzyController):
+    """The rule base of ``inner`` with Gaussian noise on its five inputs, sigma = n d_i.
+
+    The ``inputs`` noise model (module docstring): eq. (1) on the exact readings, then
+    d_i' = d_i (1 + n z), z ~ N(0, 1) per input and step, clipped to [d_min, d_max].
+    """
+
+    def __init__(self, inner: FuzzyController, noise: float, seed: int | None = 0) -> None:
+        if not (np.isfinite(noise) and noise >= 0):
+            raise ValueError(f"noise must be a finite number >= 0, got {noise!r}")
+        super().__init__(inner.rule_base, inner.name)
+        self.noise = float(noise)
+        self._rng = np.random.default_rng(seed)
+
+    def inputs(self, ranges: FloatArray) -> FloatArray:
+        """The noisy inputs d' (N, 5) for scans (N, 24) (draws from the generator)."""
+        d = super().inputs(ranges)
+        if self.noise:
+            d = np.clip(d * (1.0 + self.noise * self._rng.standard_normal(d.shape)),
+                        D_MIN, D_MAX)
+        return d
+
+
+@dataclass
+class NavigationRuns:
+    """Results of N runs of one task (arrays of shape (N,) unless said otherwise)."""
+
+    controller: str
+    world: str
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    noise: float
+    seed: int | None
+    time_step: float
+    max_steps: int
+    steps: NDArray[np.int64]
+    arrived: NDArray[np.bool_]
+    collided: NDArray[np.bool_]
+    path_length: FloatArray
+    min_clearance: FloatArray
+    mean_abs_steer: FloatArray
+    mean_abs_dv: FloatArray
+    #: per run, (T_i + 1, 3) poses and (T_i, 2) commands (speed, steer), when recorded
+    trajectories: list[FloatArray] = field(default_factory=list)
+    commands: list[FloatArray] = field(default_factory=list)
+
+    @property
+    def runs(self) -> int:
+        return len(self.steps)
+
+    @property
+    def timed_out(self) -> NDArray[np.bool_]:
+        return ~self.arrived & ~self.collided
+
+    @property
+    def time(self) -> FloatArray:
+        """Seconds until the end of each run."""
+        return self.steps * self.time_step
+
+    def safety_index(self) -> float:
+        """SI (Definition 1): the share of runs that reach the goal without collision."""
+        return float(np.mean(self.arrived & ~self.collided))
+
+    def steering_smoothness(self) -> float:
+        """SSI (Definition 2), rad: the mean over runs of each run's mean |y2|."""
+        return float(np.nanmean(self.mean_abs_steer))
+
+    def velocity_smoothness(self) -> float:
+        """VSI (Definition 3), m/s: the mean over runs of each run's mean |dv|."""
+        return float(np.nanmean(self.mean_abs_dv))
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-able figures of this batch (SI units)."""
+        ok = self.arrived & ~self.collided
+        return {
+            "controller": self.controller,
+            "world": self.world,
+            "noise": self.noise,
+            "runs": self.runs,
+            "SI": self.safety_index(),
+            "SSI_rad": self.steering_smoothness(),
+            "VSI_m_per_s": self.velocity_smoothness(),
+            "arrived": int(self.arrived.sum()),
+            "collisions": int(self.collided.sum()),
+            "timeouts": int(self.timed_out.sum()),
+            "mean_time_s_arrived": float(self.time[ok].mean()) if ok.any() else None,
+            "mean_path_m_arrived": float(self.path_length[ok].mean()) if ok.any() else None,
+            "min_clearance_m": float(self.min_clearance.min()),
+        }
+
+
+def _clamp(speed: FloatArray, steer: FloatArray) -> tuple[FloatArray, FloatArray]:
+    v = np.clip(np.nan_to_num(speed, nan=0.0), -MAX_SPEED, MAX_SPEED)
+    s = np.clip(np.nan_to_num(steer, nan=0.0), -Y2_MAX, Y2_MAX)
+    return v, s
+
+
+def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
+                   start: str | tuple[float, float, float] = "start",
+                   goal: str | tuple[float, float] = "goal", noise: float = 0.0,
+                   seed: int | None = 0, max_steps: int = 1000,
+                   params: NavigatorParams | None = None, record: bool = False,
+                   time_step: float = TIME_STEP, progress: Any = None) -> NavigationRuns:
+    """Run ``runs`` independent navigations from ``start`` to ``goal`` in ``world``.
+
+    ``start``/``goal`` are names in the world file or explicit (x, y, theta) / (x, y).
+    ``noise`` is the sonar noise ratio n (sigma = n d).  ``record`` keeps trajectories.
+    ``progress(done_runs)`` is called now and then if given.
+    """
+    from sim_node.sim import BatchSimulator
+
+    params = params or NavigatorParams(time_step=time_step)
+    pose0 = np.asarray(world.start(start) if isinstance(start, str) else start, dtype=float)
+    g = np.asarray(world.goal(goal) if isinstance(goal, str) else goal, dtype=float)
+    rng = np.random.default_rng(seed)
+
+    def make(starts: FloatArray) -> Any:
+        return BatchSimulator(world, len(starts), time_step=time_step, noise=noise,
+                              seed=int(rng.integers(2**63 - 1)), starts=starts,
+                              collision_policy="stop")
+
+    n = int(runs)
+    steps = np.zeros(n, dtype=np.int64)
+    arrived = np.zeros(n, dtype=bool)
+    collided = np.zeros(n, dtype=bool)
+    path = np.zeros(n)
+    sum_steer = np.zeros(n)
+    sum_dv = np.zeros(n)
+    n_dv = np.zeros(n, dtype=np.int64)
+    last_v = np.full(n, np.nan)
+    min_clear = np.full(n, np.inf)
+    traj: list[list[FloatArray]] = [[pose0.copy()] for _ in range(n)] if record else []
+    cmds: list[list[tuple[float, float]]] = [[] for _ in range(n)] if record else []
+
+    ids = np.arange(n)  # run index of each robot in the current batch
+    active = np.ones(n, dtype=bool)  # per batch robot: still running
+    sim = make(np.tile(pose0, (n, 1)))
+    for _step in range(max_steps):
+        if not active.any():
+            break
+        poses = sim.poses
+        ai = ids[active]
+        min_clear[ai] = np.minimum(min_clear[ai], sim.clearance()[active])
+        ranges = sim.scan()
+        va, sa = controller.act(ranges)
+        cmd = navigate(poses, np.broadcast_to(g, (len(ids), 2)), ranges, va, sa, params)
+        arrive = active & cmd.arrived
+        arrived[ids[arrive]] = True
+        active &= ~arrive
+        v, s = _clamp(cmd.speed, cmd.steer)
+        v = np.where(active, v, 0.0)
+        s = np.where(active, s, 0.0)
+        hit = sim.step(v, s)
+        new = sim.poses
+        mi = ids[active]
+        va_, sa_ = v[active], s[active]
+        steps[mi] += 1
+        sum_steer[mi] += np.abs(sa_)
+        prev = last_v[mi]
+        has_prev = ~np.isnan(prev)
+        sum_dv[mi[has_prev]] += np.abs(va_[has_prev] - prev[has_prev])
+        n_dv[mi[has_prev]] += 1
+        last_v[mi] = va_
+        path[mi] += np.hypot(new[active, 0] - poses[active, 0], new[active, 1] - poses[active, 1])
+        if record:
+            for j in np.flatnonzero(active):
+                traj[ids[j]].append(new[j].copy())
+                cmds[ids[j]].append((float(v[j]), float(s[j])))
+        crashed = active & hit
+        collided[ids[crashed]] = True
+        active &= ~crashed
+        if len(ids) >= 64 and active.sum() < 0.5 * len(ids):
+            # Drop finished robots: a new batch of the running ones at their poses.
+            ids = ids[active]
+            if len(ids):
+                sim = make(new[active])
+            active = np.ones(len(ids), dtype=bool)
+        if progress is not None:
+            progress(int(n - active.sum()))
+    # whatever is left has timed out
+    n_dv_safe = np.maximum(n_dv, 1)
+    mean_dv = np.where(n_dv > 0, sum_dv / n_dv_safe, 0.0)
+    mean_steer = np.where(steps > 0, sum_steer / np.maximum(steps, 1), 0.0)
+    return NavigationRuns(
+        controller=controller.name, world=str(getattr(world, "name", "?")),
+        start=(float(pose0[0]), float(pose0[1]), float(pose0[2])),
+        goal=(float(g[0]), float(g[1])), noise=float(noise), seed=seed,
+        time_step=time_step, max_steps=max_steps, steps=steps, arrived=arrived,
+        collided=collided, path_length=path, min_clearance=min_clear,
+        mean_abs_steer=mean_steer, mean_abs_dv=mean_dv,
+        trajectories=[np.array(t) for t in traj] if record else [],
+        commands=[np.array(c, dtype=float).reshape(-1, 2) for c in cmds] if record else [],
+    )
+
+
+@dataclass(frozen=True)
+class PathMetrics:
+    """Table VI figures of one run against the shortest path (SI units)."""
+
+    p_a: float
+    p_e: float
+    e_r: float
+    mean_d_ae: float
+    max_d_ae: float
+    time: float
+    arrived: bool
+    collided: bool
+    min_clearance: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"p_a_m": self.p_a, "p_e_m": self.p_e, "E_r": self.e_r,
+                "mean_d_ae_m": self.mean_d_ae, "max_d_ae_m": self.max_d_ae,
+                "time_s": self.time, "arrived": self.arrived, "collided": self.collided,
+                "min_clearance_m": self.min_clearance}
+
+
+def path_metrics(runs: NavigationRuns, index: int, shortest: Any,
+                 goal_tolerance: float | None = None) -> PathMetrics:
+    """p_a, p_e, E_r = (p_a - p_e)/p_e, mean/max d_ae (§VI-B) of recorded run ``index``.
+
+    The robot stops as soon as it is within the goal tolerance, so p_e is the shortest
+    length to that goal region (:meth:`ShortestPath.length_to_region`), not to the goal
+    point: otherwise an empty course would show a negative E_r.  d_ae is the distance of
+    the robot's position at each time step from the shortest path (to the goal point).
+    """
+    tol = NavigatorParams().goal_tolerance if goal_tolerance is None else goal_tolerance
+    traj = runs.trajectories[index]
+    dev = shortest.deviation(traj[:, :2])
+    p_a = float(runs.path_length[index])
+    p_e = float(shortest.length_to_region(tol))
+    return PathMetrics(p_a=p_a, p_e=p_e, e_r=(p_a - p_e) / p_e, mean_d_ae=float(dev.mean()),
+                       max_d_ae=float(dev.max()), time=float(runs.time[index]),
+                       arrived=bool(runs.arrived[index]), collided=bool(runs.collided[index]),
+                       min_clearance=float(runs.min_clearance[index]))
+
+
+def motion_profile(commands: FloatArray, time_step: float = TIME_STEP) -> dict[str, FloatArray]:
+    """Fig. 11's curves from one run's commands (T, 2): v, a, omega, angular acceleration.
+
+    v_t = speed command of step t (m/s), omega_t = y2_t / dT (rad/s); accelerations are the
+    step-to-step differences over dT (starting from rest).
+    """
+    c = np.asarray(commands, dtype=float).reshape(-1, 2)
+    v = c[:, 0]
+    w = c[:, 1] / time_step
+    a = np.diff(np.concatenate([[0.0], v])) / time_step
+    alpha = np.diff(np.concatenate([[0.0], w])) / time_step
+    t = np.arange(1, len(c) + 1) * time_step
+    return {"t": t, "v": v, "a": a, "omega": w, "alpha": alpha}
+
+
+__all__ = [
+    "ROBOT_RADIUS",
+    "Controller",
+    "FuzzyController",
+    "InputNoise",
+    "NavigationRuns",
+    "PathMetrics",
+    "motion_profile",
+    "path_metrics",
+    "run_navigation",
+]

@@ -1,0 +1,1 @@
+"""The project's file formats: rule-base JSON, fuzzylite FLL, learner checkpoints, atomic writes."""

@@ -1,0 +1,1 @@
+"""Every matplotlib picture of the package (Agg backend, files only)."""

@@ -1,0 +1,398 @@
+"""`ros2 run fuzzy_avoid avoidance`: a learned rule base as a drop-in obstacle-avoidance node.
+
+Sonars in, ``cmd_vel`` out, once per complete scan (:mod:`fuzzy_avoid.core.scan_assembler`:
+every sonar has a reading newer than the previous decision).  Per scan:
+
+1. REP 117 and eq. (1) via :func:`fuzzy_avoid.core.sensing.group_distances` with
+   ``unusable="very_near"``: +inf = free (l_max), -inf = blocked (l_min), NaN = unusable,
+   and a group with no usable reading counts as very near (d_min) -- the safe reading;
+2. the rule base gives (speed v, steering per step y2);
+3. with a goal (``goal_pose``) and odometry (``odom``), :mod:`fuzzy_avoid.core.navigator` fuses
+   goal seeking with that avoidance command, stops within ``goal_tolerance`` of the goal and
+   reports arrival on ``goal_reached`` (and in the log);
+4. ``cmd_vel`` = (linear.x = v, angular.z = y2 / time_step).
+
+Safety: a watchdog stops the robot (zero Twist, repeated while it lasts, throttled warning)
+when any sonar has been silent for more than ``sensor_timeout`` (armed from the first reading
+on), and the node resumes when every sonar is fresh again.  No Range content can make it
+raise: values are cleaned by REP 117 rules, and any unexpected error in a decision publishes
+a zero Twist and logs.  ``reload`` (std_srvs/Trigger) re-reads the ``rule_base`` parameter's
+file; a bad file is refused and the running rule base kept.
+
+Lean on purpose (it sits in a robot's control loop): no matplotlib, no bag libraries; the hot
+path is 24 small callbacks and one scalar inference.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from functools import partial
+from typing import TYPE_CHECKING, Any
+
+from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.core.interfaces import (
+    CMD_VEL,
+    GOAL_POSE,
+    MAP_FRAME,
+    ODOM,
+    RELOAD_SERVICE,
+    SONAR_FRAMES,
+    SONAR_TOPICS,
+)
+from fuzzy_avoid.ros.node_support import (
+    NodeSpec,
+    Param,
+    ParameterError,
+    StartupError,
+    declare_parameters,
+    run,
+)
+
+if TYPE_CHECKING:
+    from rclpy.context import Context
+
+    from fuzzy_avoid.core.rulebase import RuleBase
+
+#: Topic on which arrival at a goal is reported (the goal reached, as a PoseStamped).
+GOAL_REACHED = "goal_reached"
+#: Seconds between two repeats of the same warning.
+WARN_PERIOD = 5.0
+
+
+def _finite_positive(value: float) -> str | None:
+    return None if math.isfinite(value) and value > 0 else "must be a finite number > 0"
+
+
+def _not_empty(value: str) -> str | None:
+    return None if value.strip() else "must name a rule-base file or 'default'/'paper-initial'"
+
+
+SPEC = NodeSpec(
+    executable="avoidance",
+    node_name="avoidance",
+    summary="drop-in fuzzy obstacle avoidance: 24 sonars in, cmd_vel out",
+    description="""
+        Serves a learned rule base (Ye, Yung & Wang 2003) as a reactive controller: one
+        cmd_vel per complete scan of the 24 sonars (REP 117; a group with no usable reading
+        counts as very near). With a goal on goal_pose and odometry on odom it navigates:
+        goal seeking fused with obstacle avoidance (fuzzy_avoid.core.navigator), stopping within
+        goal_tolerance and reporting arrival on goal_reached. A watchdog publishes a zero
+        Twist while any sonar is older than sensor_timeout. The reload service re-reads
+        the rule_base file; a bad file is refused and the running rule base kept.
+    """,
+    params=(
+        Param("rule_base", "default",
+              "Rule-base JSON file, or 'default' (shipped, trained) or 'paper-initial'.",
+              check=_not_empty),
+        Param("time_step", TIME_STEP,
+              "Decision period dT (s): angular.z = steering per step / time_step.",
+              check=_finite_positive),
+        Param("sensor_timeout", round(3 * TIME_STEP, 6),
+              "A sonar silent for longer than this (s) stops the robot until data is fresh.",
+              check=_finite_positive),
+        Param("goal_tolerance", 0.2,
+              "Arrival radius (m) around a goal_pose goal.", check=_finite_positive),
+    ),
+    interfaces=(
+        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (sensor-data QoS)",
+        "sub  odom                    nav_msgs/msg/Odometry (for navigation)",
+        "sub  goal_pose               geometry_msgs/msg/PoseStamped (frame odom or map)",
+        "pub  cmd_vel                 geometry_msgs/msg/Twist",
+        "pub  goal_reached            geometry_msgs/msg/PoseStamped (the goal, on arrival)",
+        "srv  reload                  std_srvs/srv/Trigger (re-read rule_base)",
+    ),
+)
+
+
+def load_rule_base(source: str) -> RuleBase:
+    """Load a rule base by path or built-in name; errors name the source (one line)."""
+    from fuzzy_avoid.files.rulebase_json import load_rulebase
+
+    return load_rulebase(source)
+
+
+def _describe(rb: RuleBase, source: str) -> str:
+    made_by = rb.provenance.get("made_by") or rb.provenance.get("method") or "unknown"
+    return f"'{source}' (made by {made_by})"
+
+
+class AvoidanceNode:
+    """The node object :func:`fuzzy_avoid.ros.node_support.run` spins (see module docstring).
+
+    ``overrides`` sets parameters directly (in-process tests); normally they come from
+    ``--ros-args -p``.
+    """
+
+    def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
+                 overrides: dict[str, Any] | None = None) -> None:
+        from geometry_msgs.msg import PoseStamped, Twist
+        from nav_msgs.msg import Odometry
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+        from sensor_msgs.msg import Range
+        from std_srvs.srv import Trigger
+
+        from fuzzy_avoid.core.navigator import NavigatorParams, navigate
+        from fuzzy_avoid.core.scan_assembler import ScanAssembler
+        from fuzzy_avoid.core.sensing import group_distances
+        from fuzzy_avoid.ros.qos import CMD_QOS, POSE_QOS, SENSOR_SUB_QOS
+
+        self._group_distances = group_distances
+        self._navigate = navigate
+        self._Twist = Twist
+        self._PoseStamped = PoseStamped
+        self._Parameter = Parameter
+        self.exit_code = 0
+        params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
+        self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
+        self.log = self.node.get_logger()
+        values = declare_parameters(self.node, SPEC)
+        self.time_step: float = values["time_step"]
+        self.sensor_timeout: float = values["sensor_timeout"]
+        try:
+            self.nav_params = NavigatorParams(goal_tolerance=values["goal_tolerance"],
+                                              time_step=self.time_step)
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from exc
+        self.source: str = values["rule_base"]
+        try:
+            self.rule_base = load_rule_base(self.source)
+        except Exception as exc:
+            raise StartupError(f"parameter 'rule_base': cannot load '{self.source}': "
+                               f"{' '.join(str(exc).split())}") from exc
+
+        self.assembler = ScanAssembler()
+        self.decisions = 0
+        self._stale = False
+        self._warned: dict[str, float] = {}
+        self._bad_frames: set[int] = set()
+        # Navigation state.
+        self.goal: tuple[float, float] | None = None
+        self.goal_frame = ""
+        self.arrived = False
+        self.pose: tuple[float, float, float] | None = None
+        self.pose_time = -math.inf
+        self.odom_frame = ""
+        self._goal_started = 0.0
+        self._goal_path = 0.0
+        self._last_xy: tuple[float, float] | None = None
+
+        self.cmd_pub = self.node.create_publisher(Twist, CMD_VEL, CMD_QOS)
+        self.reached_pub = self.node.create_publisher(PoseStamped, GOAL_REACHED, POSE_QOS)
+        # odom before the sonars: when a pose and the scan it belongs to are ready in the
+        # same wait, the executor runs callbacks in creation order, so the decision uses the
+        # pose of its own scan and not the one before (a one-step lag makes goal seeking
+        # overshoot and zigzag).
+        self._odom_sub = self.node.create_subscription(Odometry, ODOM, self._on_odom,
+                                                       SENSOR_SUB_QOS)
+        self._subs = [
+            self.node.create_subscription(Range, topic, partial(self._on_range, k),
+                                          SENSOR_SUB_QOS)
+            for k, topic in enumerate(SONAR_TOPICS)
+        ]
+        self._goal_sub = self.node.create_subscription(PoseStamped, GOAL_POSE, self._on_goal,
+                                                       POSE_QOS)
+        self._reload_srv = self.node.create_service(Trigger, RELOAD_SERVICE, self._on_reload)
+        self.node.add_on_set_parameters_callback(self._on_set_parameters)
+        period = min(self.time_step, self.sensor_timeout / 2.0)
+        self._watchdog = self.node.create_timer(period, self._on_watchdog)
+        self.log.info(f"serving rule base {_describe(self.rule_base, self.source)}; "
+                      f"dT {self.time_step} s, sensor_timeout {self.sensor_timeout} s")
+
+    # ------------------------------------------------------------------ sonar path
+
+    def _on_range(self, index: int, msg: Any) -> None:
+        now = time.monotonic()
+        try:
+            stamp = msg.header.stamp
+            value = float(msg.range)
+            t = stamp.sec + 1e-9 * stamp.nanosec
+            if msg.header.frame_id != SONAR_FRAMES[index] and index not in self._bad_frames:
+                self._bad_frames.add(index)
+                self.log.warning(
+                    f"{SONAR_TOPICS[index]}: frame_id '{msg.header.frame_id}' (expected "
+                    f"'{SONAR_FRAMES[index]}'); using the reading by its topic"
+                )
+            if self.assembler.add(index, value, t, now):
+                self._decide(now)
+        except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
+            self._warn("range", f"{SONAR_TOPICS[index]}: ignored a reading: {exc}")
+
+    def _decide(self, now: float) -> None:
+        scan = self.assembler.take()
+        if now - scan.first_arrival > self.sensor_timeout:
+            self._stop_stale(now)
+            return
+        try:
+            speed, steer = self._command(scan.ranges)
+        except Exception as exc:  # noqa: BLE001 -- stop safely, keep serving
+            self._warn("decide", f"decision failed, stopping: {type(exc).__name__}: {exc}")
+            speed, steer = 0.0, 0.0
+        if self._stale:
+            self._stale = False
+            self.log.info("all sonars fresh again: resuming")
+        self.decisions += 1
+        self._publish(speed, steer / self.time_step)
+
+    def _command(self, ranges: Sequence[float]) -> tuple[float, float]:
+        """(speed m/s, steering per step rad) for one raw scan."""
+        d, _ = self._group_distances(ranges, unusable="very_near")
+        y = self.rule_base.infer(d)
+        speed, steer = float(y[0]), float(y[1])
+        if self.goal is None:
+            return speed, steer
+        if self.arrived:
+            return 0.0, 0.0
+        if self.pose is None or time.monotonic() - self.pose_time > self.sensor_timeout:
+            self._warn("odom", "a goal is set but odom is missing or stale: stopping")
+            return 0.0, 0.0
+        cmd = self._navigate([self.pose], [self.goal], [ranges], [speed], [steer], self.nav_params)
+        if bool(cmd.arrived[0]):
+            self._report_arrival()
+            return 0.0, 0.0
+        return float(cmd.speed[0]), float(cmd.steer[0])
+
+    def _publish(self, linear: float, angular: float) -> None:
+        msg = self._Twist()
+        msg.linear.x = linear
+        msg.angular.z = angular
+        self.cmd_pub.publish(msg)
+
+    # ------------------------------------------------------------------ watchdog
+
+    def _on_watchdog(self) -> None:
+        if not self.assembler.heard:
+            return
+        now = time.monotonic()
+        if self.assembler.stale(now, self.sensor_timeout):
+            self._stop_stale(now)
+
+    def _stop_stale(self, now: float) -> None:
+        stale = self.assembler.stale(now, self.sensor_timeout)
+        self._stale = True
+        self._publish(0.0, 0.0)
+        names = ", ".join(f"s{k:02d}" for k in stale) or "none"
+        self._warn("stale", f"sonar data older than sensor_timeout {self.sensor_timeout} s "
+                            f"(silent: {names}): publishing zero cmd_vel")
+
+    def _warn(self, key: str, text: str) -> None:
+        now = time.monotonic()
+        if now - self._warned.get(key, -math.inf) >= WARN_PERIOD:
+            self._warned[key] = now
+            self.log.warning(text)
+
+    # ------------------------------------------------------------------ navigation
+
+    def _on_odom(self, msg: Any) -> None:
+        try:
+            p = msg.pose.pose.position
+            q = msg.pose.pose.orientation
+            x, y = float(p.x), float(p.y)
+            yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+            if not all(math.isfinite(v) for v in (x, y, yaw)):
+                self._warn("odom-bad", "odom: ignored a non-finite pose")
+                return
+            self.pose = (x, y, yaw)
+            self.pose_time = time.monotonic()
+            self.odom_frame = msg.header.frame_id
+            if self.goal is not None and not self.arrived:
+                if self._last_xy is not None:
+                    self._goal_path += math.hypot(x - self._last_xy[0], y - self._last_xy[1])
+                self._last_xy = (x, y)
+        except Exception as exc:  # noqa: BLE001
+            self._warn("odom-bad", f"odom: ignored a message: {exc}")
+
+    def _on_goal(self, msg: Any) -> None:
+        try:
+            x, y = float(msg.pose.position.x), float(msg.pose.position.y)
+            frame = msg.header.frame_id
+        except Exception as exc:  # noqa: BLE001
+            self.log.warning(f"{GOAL_POSE}: ignored a message: {exc}")
+            return
+        if not (math.isfinite(x) and math.isfinite(y)):
+            self.log.warning(f"{GOAL_POSE}: ignored a goal with non-finite position")
+            return
+        if frame not in ("", MAP_FRAME, self.odom_frame or "odom"):
+            self.log.warning(
+                f"{GOAL_POSE}: ignored a goal in frame '{frame}': give it in the odometry "
+                f"frame ('{self.odom_frame or 'odom'}') or '{MAP_FRAME}' (taken to coincide "
+                "with odometry, as in the simulator)"
+            )
+            return
+        self.goal = (x, y)
+        self.goal_frame = frame
+        self.arrived = False
+        self._goal_started = time.monotonic()
+        self._goal_path = 0.0
+        self._last_xy = None if self.pose is None else (self.pose[0], self.pose[1])
+        self.log.info(f"navigating to goal ({x:.3f}, {y:.3f}) in frame '{frame or 'odom'}'")
+
+    def _report_arrival(self) -> None:
+        assert self.goal is not None
+        self.arrived = True
+        msg = self._PoseStamped()
+        msg.header.frame_id = self.goal_frame
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y = self.goal
+        msg.pose.orientation.w = 1.0
+        self.reached_pub.publish(msg)
+        self.log.info(
+            f"goal ({self.goal[0]:.3f}, {self.goal[1]:.3f}) reached: path "
+            f"{self._goal_path:.2f} m in {time.monotonic() - self._goal_started:.1f} s"
+        )
+
+    # ------------------------------------------------------------------ reload, params
+
+    def _on_reload(self, _request: Any, response: Any) -> Any:
+        source = self.node.get_parameter("rule_base").value
+        if not isinstance(source, str) or not source.strip():
+            response.success = False
+            response.message = (f"refused: parameter 'rule_base' must be a string, got "
+                                f"{source!r}; keeping {_describe(self.rule_base, self.source)}")
+            return response
+        try:
+            rb = load_rule_base(source)
+        except Exception as exc:  # noqa: BLE001 -- report, keep the running rule base
+            response.success = False
+            response.message = (f"refused '{source}': {' '.join(str(exc).split())}; keeping "
+                                f"{_describe(self.rule_base, self.source)}")
+            self.log.warning(response.message)
+            return response
+        self.rule_base, self.source = rb, source
+        response.success = True
+        response.message = f"loaded rule base {_describe(rb, source)}"
+        self.log.info(response.message)
+        return response
+
+    def _on_set_parameters(self, params: list[Any]) -> Any:
+        from rcl_interfaces.msg import SetParametersResult
+
+        for p in params:
+            if p.name == "rule_base":
+                if not isinstance(p.value, str) or not p.value.strip():
+                    return SetParametersResult(
+                        successful=False, reason="rule_base must be a non-empty string")
+            elif p.name in ("time_step", "sensor_timeout", "goal_tolerance"):
+                return SetParametersResult(
+                    successful=False, reason=f"{p.name} is read at start-up only; restart "
+                    "the node to change it")
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def done(self) -> bool:
+        return False
+
+    def close(self) -> None:
+        """Leave the robot stopped."""
+        self._publish(0.0, 0.0)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return run(SPEC, lambda context, ros_args: AvoidanceNode(context, ros_args), argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

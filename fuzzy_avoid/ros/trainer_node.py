@@ -1,0 +1,333 @@
+"""`ros2 run fuzzy_avoid trainer`: supervised learning from bags, then on-line RL over ROS.
+
+A thin rclpy shell around :mod:`fuzzy_avoid.training.online`:
+
+1. **Supervised phase** (at start-up, before spinning): the pairs of the ``bags`` are read
+   (a bad bag fails here, naming it, before anything is trained) and the rule base is
+   trained by the on-line GDRFPA scheme from ``init``.  The result is saved to ``output``
+   at once.  With no bags, RL starts from ``init`` itself.
+2. **Reinforcement phase** against a running ``sim_node``: every complete scan -- the 24
+   sonars and the ``bumper`` with the same stamp (:mod:`fuzzy_avoid.core.interfaces`) -- is one
+   learning step; the perturbed action goes out on ``cmd_vel``.  Sonars and bumper are
+   received with the sensor-data QoS.  With the simulator in lockstep the node answers
+   each scan exactly once (repeats of an answered stamp are not new steps; if the
+   simulator keeps repeating an answered scan for ``resend_after`` seconds -- our command
+   was lost, e.g. before discovery completed -- the same command is sent again, which is
+   not a second decision).
+
+The learner's state is checkpointed every ``checkpoint_every`` steps, at the end and on
+SIGINT/SIGTERM (atomically), together with the rule base; with ``resume`` (default) a
+restart continues from the checkpoint (the bags are not re-read).  If no complete scan
+arrives for ``sim_timeout`` seconds after the simulator was heard, the node stops the
+robot, saves, says so and exits with code 1.
+"""
+
+from __future__ import annotations
+
+import math
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from functools import partial
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.core.interfaces import BUMPER, CMD_VEL, SONAR_TOPICS
+from fuzzy_avoid.ros.node_support import (
+    NodeSpec,
+    Param,
+    ParameterError,
+    StartupError,
+    declare_parameters,
+    non_negative,
+    positive,
+    run,
+)
+
+if TYPE_CHECKING:
+    from rclpy.context import Context
+
+    from fuzzy_avoid.training.online import OnlineTrainer
+
+
+def _not_empty(value: str) -> str | None:
+    return None if value.strip() else "must be given (a path for the learned rule base)"
+
+
+def _in_unit(value: float) -> str | None:
+    return None if 0.0 <= value <= 1.0 else "must be in [0, 1]"
+
+
+SPEC = NodeSpec(
+    executable="trainer",
+    node_name="trainer",
+    summary="supervised learning from bags, then on-line reinforcement learning against sim_node",
+    description="""
+        First the supervised phase: the pairs of the bags are read (a bad bag fails before
+        anything is trained) and the rule base is trained by the on-line GDRFPA scheme
+        from 'init'; the result is saved to 'output' at once. Then reinforcement learning
+        (modified Sutton-Barto model with the SPG) against a running sim_node: every
+        complete scan (24 sonars + bumper with one stamp) is one learning step and gets
+        one perturbed cmd_vel; in lockstep each scan is answered once. Checkpoint and
+        rule base are saved every 'checkpoint_every' steps, at the end and on
+        SIGINT/SIGTERM; a restart resumes from the checkpoint. If the simulator goes
+        silent for 'sim_timeout' s the robot is stopped, everything saved, exit code 1.
+        """,
+    params=(
+        Param("bags", [], "Demonstration bags (rosbag2 directories or .mcap/.db3 files) "
+              "for the supervised phase. Empty: reinforcement learning starts from 'init'."),
+        Param("init", "paper-initial", "Rule base the supervised phase starts from (or RL, "
+              "without bags): a file, 'paper-initial' or 'default'."),
+        Param("rl_steps", 10000, "Reinforcement-learning steps in total (a resumed run "
+              "continues up to this); 0 = supervised phase only.", non_negative),
+        Param("output", "", "Where to save the learned rule base (JSON).", _not_empty),
+        Param("checkpoint", "", "Learner checkpoint (default: output with .ckpt.json)."),
+        Param("resume", True, "Continue from the checkpoint if it exists."),
+        Param("checkpoint_every", 1000, "Save checkpoint and rule base every N steps "
+              "(0: only at the end and on shutdown).", non_negative),
+        Param("tau", 0.25, "SPG threshold tau of eq. (18) (Table IV: 0.25).", _in_unit),
+        Param("psi", 1.0, "psi of eq. (18).", non_negative),
+        Param("eligibility", "printed", "Eq. (16) with the applied action (printed) or the "
+              "perturbation y' - y.", choices=("printed", "perturbation")),
+        Param("spg", True, "Stochastic perturbation generator on (false: original "
+              "Sutton-Barto)."),
+        Param("seed", 0, "Seed of the learner's random generator."),
+        Param("time_step", TIME_STEP, "Decision period ΔT (s): angular.z = y2 / ΔT.",
+              positive),
+        Param("sim_timeout", 5.0, "Seconds without a complete scan after which the "
+              "simulator counts as gone (stop, save, exit 1).", positive),
+        Param("resend_after", 0.5, "Seconds an answered scan may be repeated before the "
+              "same command is sent again (lost command in lockstep).", positive),
+        Param("log_every", 1000, "Log a progress line every N steps.", positive),
+    ),
+    interfaces=(
+        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range  (sensor-data QoS)",
+        "sub  bumper                  sensor_msgs/msg/Range  (-inf: the step collided)",
+        "pub  cmd_vel                 geometry_msgs/msg/Twist (perturbed action)",
+    ),
+)
+
+#: Index of the bumper in the scan assembler (after the 24 sonars).
+BUMPER_INDEX = len(SONAR_TOPICS)
+
+
+def _command_line() -> str:
+    """The command that started this process, as a user would type it."""
+    args = sys.argv[1:]
+    return shlex.join(["ros2", "run", "fuzzy_avoid", "trainer", *args])
+
+
+class TrainerNode:
+    """The node object :func:`fuzzy_avoid.ros.node_support.run` spins (module docstring)."""
+
+    def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
+                 overrides: dict[str, Any] | None = None) -> None:
+        from geometry_msgs.msg import Twist
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+        from sensor_msgs.msg import Range
+
+        from fuzzy_avoid.core.scan_assembler import ScanAssembler
+        from fuzzy_avoid.ros.qos import CMD_QOS, SENSOR_SUB_QOS
+
+        self.exit_code = 0
+        self._Twist = Twist
+        params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
+        self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
+        self.log = self.node.get_logger()
+        v = declare_parameters(self.node, SPEC)
+        v["bags"] = [b for b in v["bags"] if b.strip()]
+        self.values = v
+        self.rl_steps: int = v["rl_steps"]
+        self.time_step: float = v["time_step"]
+        self.sim_timeout: float = v["sim_timeout"]
+        self.resend_after: float = v["resend_after"]
+        self.checkpoint_every: int = v["checkpoint_every"]
+        self.log_every: int = v["log_every"]
+        output = Path(v["output"]).expanduser()
+        checkpoint = (Path(v["checkpoint"]).expanduser() if v["checkpoint"]
+                      else output.with_suffix(".ckpt.json"))
+        self.trainer = self._make_trainer(v, output, checkpoint)
+
+        self.assembler = ScanAssembler(BUMPER_INDEX + 1)
+        self._finished = False
+        self._saved_final = False
+        self._last_scan = time.monotonic()
+        self._answered_stamp: float | None = None
+        self._answered_at = 0.0
+        self._last_cmd = (0.0, 0.0)
+        self._waiting_logged = 0.0
+        self.cmd_pub = self.node.create_publisher(Twist, CMD_VEL, CMD_QOS)
+        self._subs = [
+            self.node.create_subscription(Range, topic, partial(self._on_reading, k),
+                                          SENSOR_SUB_QOS)
+            for k, topic in enumerate((*SONAR_TOPICS, BUMPER))
+        ]
+        self._watchdog = self.node.create_timer(min(0.5, self.sim_timeout / 4),
+                                                self._on_watchdog)
+        if self.trainer.steps >= self.rl_steps:
+            self._finish(f"{self.trainer.steps} of {self.rl_steps} reinforcement steps done")
+        else:
+            self.log.info(f"reinforcement learning: step {self.trainer.steps} of "
+                          f"{self.rl_steps}; waiting for scans on sonar/s01..s24 + {BUMPER}")
+
+    # -- start-up ---------------------------------------------------------------------------
+
+    def _make_trainer(self, v: dict[str, Any], output: Path, checkpoint: Path
+                      ) -> OnlineTrainer:
+        from fuzzy_avoid.bag.reader import BagError
+        from fuzzy_avoid.core.reinforcement import CheckpointError, RLParams, checkpoint_paths
+        from fuzzy_avoid.files.rulebase_json import load_rulebase
+        from fuzzy_avoid.training.online import OnlineTrainer, supervised_from_bags
+
+        ck_json = checkpoint_paths(checkpoint)
+        if v["resume"] and ck_json.exists():
+            try:
+                trainer = OnlineTrainer.resume(ck_json, output=output)
+            except CheckpointError as exc:
+                raise StartupError(f"parameter 'checkpoint': {exc}") from exc
+            trainer.meta.setdefault("commands", []).append(_command_line())
+            self.log.info(f"resuming from {ck_json} at step {trainer.steps} "
+                          f"({trainer.collisions} collisions so far); bags not re-read")
+            return trainer
+        try:
+            params = RLParams(tau=v["tau"], psi=v["psi"], eligibility=v["eligibility"],
+                              spg=v["spg"], time_step=v["time_step"])
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from exc
+        try:
+            init = load_rulebase(v["init"])
+        except Exception as exc:
+            raise StartupError(f"parameter 'init': cannot load '{v['init']}': "
+                               f"{' '.join(str(exc).split())}") from exc
+        meta: dict[str, Any] = {"command": _command_line(), "commands": [_command_line()],
+                                "init": v["init"], "bags": list(v["bags"]),
+                                "simulator": "sim_node over ROS"}
+        if v["bags"]:
+            self.log.info(f"supervised phase: reading {len(v['bags'])} bag(s)")
+            started = time.monotonic()
+
+            def progress(n: int, ese: float) -> None:
+                if n % 2000 == 0:
+                    self.log.info(f"supervised: {n} pairs, ESE {ese:.4g}")
+
+            try:
+                init, summary = supervised_from_bags(v["bags"], init, progress=progress,
+                                                     time_step=v["time_step"])
+            except BagError as exc:
+                raise StartupError(f"parameter 'bags': {exc}") from exc
+            meta["supervised"] = summary
+            self.log.info(f"supervised phase done in {time.monotonic() - started:.1f} s: "
+                          f"{summary['pairs']} pairs, ESE {summary['final_ese']:.4g} "
+                          f"({summary['final_error_deg']:.2f} deg)")
+        trainer = OnlineTrainer.start(init, output=output, checkpoint=checkpoint,
+                                      params=params, seed=v["seed"], meta=meta)
+        ck, out = trainer.save("supervised" if v["bags"] else "initial")
+        self.log.info(f"saved {out} and {ck} (step 0)")
+        return trainer
+
+    # -- scans ------------------------------------------------------------------------------
+
+    def _on_reading(self, index: int, msg: Any) -> None:
+        if self._finished:
+            return
+        now = time.monotonic()
+        try:
+            stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            if self.assembler.add(index, float(msg.range), stamp, now):
+                self._decide(now)
+            elif (stamp == self._answered_stamp and stamp != 0.0
+                  and now - self._answered_at > self.resend_after):
+                self._answered_at = now  # the simulator still waits: our command was lost
+                self._publish(*self._last_cmd)
+        except Exception as exc:  # noqa: BLE001 -- stop and save, never lose the learner
+            self.log.error(f"learning step failed: {type(exc).__name__}: {exc}")
+            self.exit_code = 1
+            self._finish("stopped after an error")
+
+    def _decide(self, now: float) -> None:
+        scan = self.assembler.take()
+        bumper = scan.ranges[BUMPER_INDEX]
+        collided = math.isinf(bumper) and bumper < 0
+        speed, steer = self.trainer.decide(scan.ranges[:BUMPER_INDEX], collided)
+        self._last_cmd = (speed, steer / self.time_step)
+        self._publish(*self._last_cmd)
+        self._answered_stamp = scan.stamp
+        self._answered_at = now
+        self._last_scan = now
+        t = self.trainer.steps
+        if t % self.log_every == 0:
+            s = self.trainer.status()
+            self.log.info(f"step {t}/{self.rl_steps}: collisions {s['collisions']}, mean r "
+                          f"{s['mean_r']:.3f}, |dw| {s['dw']:.3g}, {s['rate']:.0f} steps/s")
+        if self.checkpoint_every and t % self.checkpoint_every == 0 and t < self.rl_steps:
+            self.trainer.save("reinforcement (in progress)")
+        if t >= self.rl_steps:
+            self._finish(f"{t} reinforcement steps done")
+
+    def _publish(self, linear: float, angular: float) -> None:
+        msg = self._Twist()
+        msg.linear.x = float(linear)
+        msg.angular.z = float(angular)
+        self.cmd_pub.publish(msg)
+
+    # -- watchdog, end ------------------------------------------------------------------------
+
+    def _on_watchdog(self) -> None:
+        if self._finished:
+            return
+        now = time.monotonic()
+        if not self.assembler.heard:
+            if now - self._waiting_logged > 10.0:
+                self._waiting_logged = now
+                self.log.info("waiting for the simulator (no sonar reading yet)")
+            self._last_scan = now
+            return
+        if now - self._last_scan > self.sim_timeout:
+            missing = self.assembler.missing()
+            names = ", ".join("bumper" if k == BUMPER_INDEX + 1 else f"s{k:02d}"
+                              for k in missing[:6])
+            self.log.error(
+                f"simulator gone: no complete scan for {now - self._last_scan:.1f} s "
+                f"(missing: {names}{' ...' if len(missing) > 6 else ''}); stopping the robot")
+            self.exit_code = 1
+            self._finish("stopped: simulator gone")
+
+    def _finish(self, why: str) -> None:
+        """Stop the robot, save everything, and let run() end the spin loop."""
+        if self._finished:
+            return
+        self._finished = True
+        self._publish(0.0, 0.0)
+        self._save_final(why)
+
+    def _save_final(self, why: str) -> None:
+        if self._saved_final:
+            return
+        self._saved_final = True
+        done = self.trainer.steps >= self.rl_steps
+        ck, out = self.trainer.save("reinforcement" if done else
+                                    f"reinforcement (stopped at step {self.trainer.steps})")
+        rate = self.trainer.status()["rate"]
+        self.log.info(f"{why}; saved {out} and {ck} at step {self.trainer.steps} "
+                      f"({self.trainer.collisions} collisions; {rate:.1f} learning steps/s)")
+
+    def done(self) -> bool:
+        return self._finished
+
+    def close(self) -> None:
+        """SIGINT/SIGTERM or the end: stop the robot and save (the context is still valid)."""
+        if not self._finished:
+            self._finished = True
+            self._publish(0.0, 0.0)
+            self._save_final("shutting down")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return run(SPEC, lambda context, ros_args: TrainerNode(context, ros_args), argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Training sessions (ROS-free): the trainer node's core, and reinforcement learning in-process."""

@@ -1,0 +1,161 @@
+"""The ``trainer`` node's method without ROS: supervised phase from bags, then on-line RL.
+
+:func:`supervised_from_bags` is the coarse phase (§III-A/B, §V-A): demonstration pairs
+from bags (:func:`fuzzy_avoid.bag.reader.read_pairs`, which fails on the first bad bag before
+anything is trained) and the on-line GDRFPA scheme (:func:`fuzzy_avoid.core.supervised.
+train_online`).
+
+:class:`OnlineTrainer` is the fine phase as a scan-in, command-out object: every complete
+scan (24 raw REP 117 readings plus the simulator's bumper) is one learning step of a
+:class:`~fuzzy_avoid.core.reinforcement.ReinforcementLearner` (N = 1), which returns the
+perturbed action to apply.  It saves the learned rule base (with provenance) and an exact
+checkpoint of the learner, both atomically, and resumes from that checkpoint.  The node
+(:mod:`fuzzy_avoid.ros.trainer_node`) only moves messages; tests drive this class directly
+with the library simulator.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fuzzy_avoid.core.reinforcement import (
+    CheckpointError,
+    ReinforcementLearner,
+    RLParams,
+    checkpoint_paths,
+    load_checkpoint,
+    save_checkpoint,
+)
+from fuzzy_avoid.core.rulebase import RuleBase
+from fuzzy_avoid.core.sensing import group_distances
+
+#: Checkpoint ``extra`` tag of the trainer node.
+TRAINER_KIND = "fuzzy_avoid.trainer/1"
+
+
+def supervised_from_bags(bags: Sequence[str], init: RuleBase, *,
+                         progress: Callable[[int, float], None] | None = None,
+                         time_step: float = 0.3) -> tuple[RuleBase, dict[str, Any]]:
+    """Supervised learning on the pairs of ``bags``; returns (rule base, summary).
+
+    Raises :class:`fuzzy_avoid.bag.reader.BagError` naming the first bad bag, or when the bags
+    hold no usable pair -- in both cases before any training.
+    """
+    from fuzzy_avoid.bag.reader import BagError, read_pairs
+    from fuzzy_avoid.core.supervised import train_online
+
+    pairs = read_pairs(list(bags), time_step=time_step)
+    if len(pairs) == 0:
+        raise BagError(f"no training pairs in {', '.join(map(str, bags))}: {pairs.summary()}")
+    result = train_online(init, pairs.d, pairs.y2d, progress=progress,
+                          provenance={"supervised_bags": [str(b) for b in bags],
+                                      "supervised_pairs": len(pairs)})
+    summary = {"bags": [str(b) for b in bags], "pairs_read": pairs.summary(),
+               "warnings": list(pairs.warnings), **result.summary()}
+    return result.rulebase, summary
+
+
+class OnlineTrainer:
+    """One RL learner answering scans, with saving and exact resume.
+
+    ``meta`` is JSON-able provenance (bags, supervised summary, init, command...) that is
+    stored in the checkpoint and in every saved rule base.
+    """
+
+    def __init__(self, learner: ReinforcementLearner, *, output: Path, checkpoint: Path,
+                 meta: Mapping[str, Any]) -> None:
+        if learner.n != 1:
+            raise ValueError("the trainer drives one robot")
+        self.learner = learner
+        self.output = Path(output)
+        self.checkpoint = checkpoint_paths(checkpoint)
+        self.meta = dict(meta)
+        self.recent_r: deque[float] = deque(maxlen=500)
+        self.first_decision: float | None = None  # monotonic time of this session's first
+        self.t0 = learner.t
+
+    @classmethod
+    def start(cls, init: RuleBase, *, output: Path, checkpoint: Path,
+              params: RLParams | None = None, seed: int | None = 0,
+              meta: Mapping[str, Any] | None = None) -> OnlineTrainer:
+        learner = ReinforcementLearner(init, 1, params or RLParams(), seed=seed)
+        return cls(learner, output=output, checkpoint=checkpoint,
+                   meta={"seed": seed, **dict(meta or {})})
+
+    @classmethod
+    def resume(cls, checkpoint: Path, *, output: Path) -> OnlineTrainer:
+        """Continue from a trainer checkpoint (CheckpointError if it is not one)."""
+        learner, extra, _ = load_checkpoint(checkpoint)
+        if extra.get("kind") != TRAINER_KIND:
+            raise CheckpointError(f"{checkpoint_paths(checkpoint)}: not a trainer checkpoint")
+        return cls(learner, output=output, checkpoint=checkpoint,
+                   meta=dict(extra.get("meta", {})))
+
+    # -- the learning step --------------------------------------------------------------------
+
+    def decide(self, ranges: Sequence[float], collided: bool) -> tuple[float, float]:
+        """One learning step on a raw scan; returns (speed m/s, steering per step rad).
+
+        ``collided`` says that the step that led to this scan ended in a collision (the
+        simulator's bumper).  Unusable (NaN) readings count as very near, as in the
+        avoidance node.
+        """
+        if self.first_decision is None:
+            self.first_decision = time.monotonic()
+            self.t0 = self.learner.t
+        d, _ = group_distances(np.asarray(ranges, dtype=np.float64), unusable="very_near")
+        out = self.learner.step(d[None, :], [bool(collided)])
+        last = self.learner.last
+        assert last is not None
+        self.recent_r.append(float(last.r[0]))
+        return float(out[0, 0]), float(out[0, 1])
+
+    @property
+    def steps(self) -> int:
+        return self.learner.t
+
+    @property
+    def collisions(self) -> int:
+        return int(self.learner.state.collisions[0])
+
+    def status(self) -> dict[str, Any]:
+        """Figures for a progress log line."""
+        last = self.learner.last
+        dw = float(math.hypot(*last.dw_norm[0])) if last is not None else 0.0
+        done = self.steps - self.t0
+        elapsed = 0.0 if self.first_decision is None else time.monotonic() - self.first_decision
+        return {
+            "steps": self.steps,
+            "collisions": self.collisions,
+            "mean_r": float(np.mean(self.recent_r)) if self.recent_r else 0.0,
+            "dw": dw,
+            # learning steps per second of this session, after its first decision
+            "rate": (done - 1) / elapsed if done > 1 and elapsed > 0 else 0.0,
+        }
+
+    # -- saving -----------------------------------------------------------------------------
+
+    def rulebase(self, stage: str) -> RuleBase:
+        """The current rule base with provenance; ``stage`` says how far training got."""
+        return self.learner.rulebase(0, provenance={
+            "made_by": "fuzzy_avoid trainer",
+            "stage": stage,
+            **self.meta,
+            "checkpoint": str(self.checkpoint),
+        })
+
+    def save(self, stage: str) -> tuple[Path, Path]:
+        """Write the checkpoint, then the rule base (both atomically); returns both paths."""
+        from fuzzy_avoid.files.rulebase_json import save_rulebase
+
+        ck = save_checkpoint(self.checkpoint, self.learner,
+                             extra={"kind": TRAINER_KIND, "meta": self.meta})
+        save_rulebase(self.rulebase(stage), self.output)
+        return ck, self.output

@@ -10,10 +10,10 @@ depending on the simulator package.
 from __future__ import annotations
 
 import numpy as np
-from test_bags_support import steering_law
 
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, SUPERVISED_SPEED, TIME_STEP
 from fuzzy_avoid.core.sensing import SONAR_ANGLES, group_distances
+from support.bags import steering_law
 
 ROOM = (6.0, 5.0)
 PILLARS = np.array([[2.0, 2.0, 0.35], [4.2, 3.1, 0.5], [4.5, 1.0, 0.3], [1.5, 3.9, 0.3]])

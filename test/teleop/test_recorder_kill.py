@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 import pytest
-from test_teleop_pty import CmdListener, FakeScanner
+from support.fake_robot import CmdListener, FakeScanner
 
 from conftest import ProcessLauncher, RosHarness, exe
 

@@ -97,7 +97,7 @@ def test_resume_refuses_other_checkpoints(world, tmp_path: Path) -> None:  # typ
 
 
 def test_supervised_phase_learns_from_bags(tmp_path: Path) -> None:
-    from test_bags_support import messages_of, recording, write_rosbag
+    from support.bags import messages_of, recording, write_rosbag
 
     rec = recording(300, seed=2)
     bag = write_rosbag(tmp_path / "demo", messages_of(rec))
@@ -115,7 +115,7 @@ def test_supervised_phase_learns_from_bags(tmp_path: Path) -> None:
 
 def test_a_bad_bag_fails_before_any_training(tmp_path: Path,
                                              monkeypatch: pytest.MonkeyPatch) -> None:
-    from test_bags_support import messages_of, recording, write_rosbag
+    from support.bags import messages_of, recording, write_rosbag
 
     import fuzzy_avoid.core.supervised as supervised
 

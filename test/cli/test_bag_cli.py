@@ -7,7 +7,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from test_recorder import T0, FakeClock, range_cdr, twist_cdr
+from support.bag_messages import T0, FakeClock, range_cdr, twist_cdr
 
 from conftest import exe
 from fuzzy_avoid.bag.writer import BagRecorder, TopicSpec, qos_profile_dict

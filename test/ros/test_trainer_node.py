@@ -108,7 +108,7 @@ def world_path(tmp_path: Path) -> Path:
 
 @pytest.fixture
 def bag(tmp_path: Path) -> Path:
-    from test_bags_support import messages_of, recording, write_rosbag
+    from support.bags import messages_of, recording, write_rosbag
 
     return write_rosbag(tmp_path / "demo_bag", messages_of(recording(200, seed=3)))
 

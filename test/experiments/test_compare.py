@@ -119,7 +119,7 @@ def test_rl_variants_end_to_end(tmp_path: Path) -> None:
 
 def test_supervised_start_is_trained_once_and_cached(tmp_path: Path,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    from test_bags_support import messages_of, recording, write_rosbag
+    from support.bags import messages_of, recording, write_rosbag
 
     import fuzzy_avoid.training.online as core
 

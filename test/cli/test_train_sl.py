@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_bags_support import messages_of, recording, recording_of, write_rosbag
-from test_supervised_support import drive
+from support.bags import messages_of, recording, recording_of, write_rosbag
+from support.drive import drive
 
 from fuzzy_avoid.cli.main import main
 from fuzzy_avoid.core.rulebase import paper_initial

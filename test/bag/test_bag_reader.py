@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_bags_support import (
+from support.bags import (
     CMD_DELAY_NS,
     RANGE,
     STEP_NS,

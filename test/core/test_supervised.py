@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from test_supervised_support import drive, held_out_blocks
+from support.drive import drive, held_out_blocks
 
 from fuzzy_avoid.core.constants import J_CONVERGED, X_MAX, X_MIN, Y2_MAX, Y2_MIN
 from fuzzy_avoid.core.rulebase import coverage_gaps, infer_raw, paper_initial

@@ -1,5 +1,5 @@
 """`python -m fuzzy_avoid` is the `fuzzy-avoid` command."""
 
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 
 raise SystemExit(main())

@@ -24,6 +24,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from fuzzy_avoid.core.constants import ROBOT_RADIUS
 
@@ -121,7 +122,6 @@ SEEDS = dict.fromkeys(range(10), 2003)
 
 def write_courses(directory: Path) -> list[Path]:
     """Write course_0 ... course_9 into ``directory``; returns the paths."""
-    import yaml
 
     out = []
     for k in range(10):

@@ -43,6 +43,17 @@ import time
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
+from nav_msgs.msg import Odometry
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Range
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, SONAR_FOV, TIME_STEP
 from fuzzy_avoid.core.interfaces import (
     BASE_FRAME,
@@ -58,15 +69,12 @@ from fuzzy_avoid.core.interfaces import (
     SONAR_TOPICS,
     WORLD_MARKERS,
 )
-from fuzzy_avoid.ros.node_support import (
-    NodeSpec,
-    Param,
-    ParameterError,
-    StartupError,
-    declare_parameters,
-    run,
-)
-from sim_node.sim import COLLISION_POLICIES, MAX_SPEED, MAX_STEER
+from fuzzy_avoid.errors import ParameterError, StartupError, WorldError
+from fuzzy_avoid.ros.node_support import NodeSpec, Param, declare_parameters, run
+from fuzzy_avoid.ros.qos import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_PUB_QOS
+from sim_node.markers import MarkerBuilder
+from sim_node.sim import COLLISION_POLICIES, MAX_SPEED, MAX_STEER, Simulator
+from sim_node.world import Pose, load_world
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -149,7 +157,6 @@ SPEC = NodeSpec(
 
 def parse_start(text: str, world: World) -> Pose | str | None:
     """The ``start`` parameter: None (world default), a start name, or a pose 'x,y,theta'."""
-    from sim_node.world import Pose
 
     text = text.strip()
     if not text:
@@ -190,20 +197,6 @@ class SimNode:
 
     def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
                  overrides: dict[str, Any] | None = None) -> None:
-        from builtin_interfaces.msg import Time
-        from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
-        from nav_msgs.msg import Odometry
-        from rclpy.event_handler import PublisherEventCallbacks
-        from rclpy.node import Node
-        from rclpy.parameter import Parameter
-        from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import Range
-        from std_srvs.srv import Trigger
-        from visualization_msgs.msg import MarkerArray
-
-        from fuzzy_avoid.ros.qos import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_PUB_QOS
-        from sim_node.sim import Simulator
-        from sim_node.world import WorldError, load_world
 
         self.exit_code = 0
         self._Time = Time
@@ -277,8 +270,6 @@ class SimNode:
                            if self.lockstep else None)
         self.markers_on: bool = v["markers"]
         if self.markers_on:
-            from sim_node.markers import MarkerBuilder
-
             self._markers = MarkerBuilder(self.world)
             self._marker_pub = self.node.create_publisher(MarkerArray, WORLD_MARKERS,
                                                           LATCHED_QOS)
@@ -449,7 +440,6 @@ class SimNode:
         if not all(math.isfinite(val) for val in (x, y, yaw)):
             self.log.warning(f"{INITIAL_POSE}: ignored a pose with NaN/inf")
             return
-        from sim_node.world import Pose
 
         try:
             self._move_to(Pose(x, y, yaw), INITIAL_POSE)

@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import L_MAX, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP, Y2_MAX
+from fuzzy_avoid.errors import InputError, WorldError
 from sim_node.alloc import keep_freed_memory
 from sim_node.geometry import (
     CentreDistances,
@@ -46,7 +47,7 @@ from sim_node.geometry import (
     world_geometry,
 )
 from sim_node.sonar import apply_rep117, dense_scan, ragged_scan
-from sim_node.world import Pose, World, WorldError
+from sim_node.world import Pose, World
 
 #: Largest |speed| (m/s) a command may ask for; larger values are clamped.
 MAX_SPEED = 0.5
@@ -100,11 +101,11 @@ def kinematics(poses: ArrayLike, speed: ArrayLike, steer: ArrayLike,
 
 def _check_common(time_step: float, noise: float, policy: str) -> None:
     if not (isinstance(time_step, (int, float)) and math.isfinite(time_step) and time_step > 0):
-        raise ValueError(f"time_step must be a finite number > 0, got {time_step!r}")
+        raise InputError(f"time_step must be a finite number > 0, got {time_step!r}")
     if not (isinstance(noise, (int, float)) and math.isfinite(noise) and noise >= 0):
-        raise ValueError(f"noise must be a finite number >= 0, got {noise!r}")
+        raise InputError(f"noise must be a finite number >= 0, got {noise!r}")
     if policy not in COLLISION_POLICIES:
-        raise ValueError(
+        raise InputError(
             f"collision_policy must be one of {', '.join(COLLISION_POLICIES)}, got {policy!r}"
         )
 
@@ -116,7 +117,7 @@ def _resolve_pose(world: World, start: Pose | Sequence[float] | str | None, what
         return world.start(start)
     vals = [float(v) for v in start]
     if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
-        raise ValueError(f"{what} must be (x, y, theta) with finite values, got {start!r}")
+        raise InputError(f"{what} must be (x, y, theta) with finite values, got {start!r}")
     return Pose(vals[0], vals[1], _wrap(vals[2]))
 
 
@@ -127,7 +128,7 @@ def _check_free(world: World, poses: Floats, what: str) -> None:
         i = int(bad[0])
         x, y = poses[i, 0], poses[i, 1]
         label = what if len(poses) == 1 else f"{what}[{i}]"
-        raise ValueError(
+        raise InputError(
             f"{label}: the robot at ({x:.3f}, {y:.3f}) touches an obstacle of world "
             f"'{world.name}' (clearance {clearance[i]:.3f} m <= R_v = {ROBOT_RADIUS} m)"
         )
@@ -137,7 +138,7 @@ def _clamp_commands(speed: ArrayLike, steer: ArrayLike, n: int) -> tuple[Floats,
     v = np.broadcast_to(np.asarray(speed, dtype=np.float64), (n,))
     s = np.broadcast_to(np.asarray(steer, dtype=np.float64), (n,))
     if not (np.isfinite(v).all() and np.isfinite(s).all()):
-        raise ValueError("speed and steer must be finite (got NaN or inf)")
+        raise InputError("speed and steer must be finite (got NaN or inf)")
     return np.clip(v, -MAX_SPEED, MAX_SPEED), np.clip(s, -MAX_STEER, MAX_STEER)
 
 
@@ -227,7 +228,7 @@ class Simulator:
         """Move one time step with speed v (m/s) and steering y2 (rad), both clamped."""
         v, s = float(speed), float(steer)
         if not (math.isfinite(v) and math.isfinite(s)):
-            raise ValueError(f"speed and steer must be finite, got {speed!r}, {steer!r}")
+            raise InputError(f"speed and steer must be finite, got {speed!r}, {steer!r}")
         v = min(max(v, -MAX_SPEED), MAX_SPEED)
         s = min(max(s, -MAX_STEER), MAX_STEER)
         x, y, theta = self._pose
@@ -290,7 +291,7 @@ class BatchSimulator:
                  starts: ArrayLike | str | None = None,
                  collision_policy: CollisionPolicy | str = "stop") -> None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise ValueError(f"n must be a positive integer, got {n!r}")
+            raise InputError(f"n must be a positive integer, got {n!r}")
         _check_common(time_step, noise, collision_policy)
         keep_freed_memory()  # large temporaries every step: see sim_node/alloc.py
         self.world = world
@@ -319,7 +320,7 @@ class BatchSimulator:
         if arr.shape == (3,):
             arr = np.tile(arr, (self.n, 1))
         if arr.shape != (self.n, 3) or not np.isfinite(arr).all():
-            raise ValueError(f"starts must be a name, None, (3,) or ({self.n}, 3) finite "
+            raise InputError(f"starts must be a name, None, (3,) or ({self.n}, 3) finite "
                              f"poses, got shape {arr.shape}")
         arr = arr.copy()
         arr[:, 2] = wrap_angle(arr[:, 2])
@@ -417,7 +418,7 @@ class BatchSimulator:
             raw = np.asarray(indices)
             idx = np.flatnonzero(raw) if raw.dtype == bool else raw.astype(np.intp).ravel()
         if len(idx) and (idx.min() < 0 or idx.max() >= self.n):
-            raise ValueError(f"robot indices must be in 0..{self.n - 1}")
+            raise InputError(f"robot indices must be in 0..{self.n - 1}")
         if poses is None:
             target = self.starts[idx]
         else:
@@ -425,7 +426,7 @@ class BatchSimulator:
             if target.shape == (3,):
                 target = np.tile(target, (len(idx), 1))
             if target.shape != (len(idx), 3) or not np.isfinite(target).all():
-                raise ValueError(f"poses must have shape ({len(idx)}, 3) and be finite, "
+                raise InputError(f"poses must have shape ({len(idx)}, 3) and be finite, "
                                  f"got {target.shape}")
             target = target.copy()
             target[:, 2] = wrap_angle(target[:, 2])

@@ -50,6 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT, SONAR_FOV
 from fuzzy_avoid.core.sensing import SONAR_ANGLES
+from fuzzy_avoid.errors import InputError
 from sim_node.geometry import (
     CentreDistances,
     Complex,
@@ -125,7 +126,7 @@ def as_poses(poses: ArrayLike | Pose) -> tuple[Floats, bool]:
     if arr.shape == (3,):
         return arr[None, :], True
     if arr.ndim != 2 or arr.shape[1] != 3:
-        raise ValueError(f"poses must have shape (3,) or (N, 3), got {arr.shape}")
+        raise InputError(f"poses must have shape (3,) or (N, 3), got {arr.shape}")
     return arr, False
 
 
@@ -138,7 +139,7 @@ def sonar_ranges(world: World, poses: ArrayLike | Pose, noise: float = 0.0,
     """
     arr, single = as_poses(poses)
     if not np.isfinite(arr).all():
-        raise ValueError("poses must be finite")
+        raise InputError("poses must be finite")
     geo = world_geometry(world)
     if single:
         x, y, theta = (float(v) for v in arr[0])
@@ -170,7 +171,7 @@ def apply_rep117(raw: Floats, noise: float = 0.0,
     d = raw
     if noise:
         if noise < 0 or not math.isfinite(noise):
-            raise ValueError(f"noise must be a finite number >= 0, got {noise!r}")
+            raise InputError(f"noise must be a finite number >= 0, got {noise!r}")
         gen = rng if rng is not None else np.random.default_rng()
         z = gen.standard_normal(raw.shape)
         echo = raw <= _LMAX

@@ -28,9 +28,11 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
+import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import ROBOT_RADIUS
+from fuzzy_avoid.errors import InputError, WorldError
 
 #: Where the shipped world files live.
 WORLDS_DIR = Path(__file__).resolve().parent / "worlds"
@@ -38,10 +40,6 @@ WORLDS_DIR = Path(__file__).resolve().parent / "worlds"
 _TOP_KEYS = ("name", "description", "bounds", "walls", "circles", "polygons", "boxes",
              "starts", "goals")
 _EPS = 1e-9
-
-
-class WorldError(ValueError):
-    """A world cannot be loaded; the message names the file and the field."""
 
 
 class Pose(NamedTuple):
@@ -114,7 +112,7 @@ class World:
         single = pts.ndim == 1
         pts = np.atleast_2d(pts)
         if pts.shape[-1] != 2:
-            raise ValueError(f"points must have shape (N, 2), got {pts.shape}")
+            raise InputError(f"points must have shape (N, 2), got {pts.shape}")
         dist = _points_to_segments(pts, self.segments).min(axis=1, initial=np.inf)
         if len(self.circles):
             cd = np.hypot(pts[:, None, 0] - self.circles[None, :, 0],
@@ -240,7 +238,6 @@ def load_world(name_or_path: str | Path) -> World:
 
 def parse_world(text: str, label: str = "<string>", default_name: str = "world") -> World:
     """Parse and validate world YAML ``text``; ``label`` names the file in errors."""
-    import yaml
 
     try:
         data = yaml.safe_load(text)

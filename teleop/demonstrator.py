@@ -56,6 +56,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import D_MIN, ROBOT_RADIUS, SUPERVISED_SPEED, Y2_MAX
 from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
@@ -92,7 +93,7 @@ def avoid_steer(d: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArr
     """The careful operator's steering per step y2 (rad) from group distances d (..., 5)."""
     dd = np.asarray(d, dtype=np.float64)
     if dd.shape[-1:] != (5,):
-        raise ValueError(f"d must have 5 group distances in its last axis, got {dd.shape}")
+        raise InputError(f"d must have 5 group distances in its last axis, got {dd.shape}")
     p = proximity(dd, params)
     left = 0.5 * p[..., 0] + p[..., 1]
     right = p[..., 3] + 0.5 * p[..., 4]
@@ -308,7 +309,7 @@ class Demonstrator:
                  start_clearance: float = 0.6, goal_patience: int = 900,
                  goal_radius: float = 0.5) -> None:
         if wander not in WANDER_MODES:
-            raise ValueError(f"wander must be one of {', '.join(WANDER_MODES)}, got {wander!r}")
+            raise InputError(f"wander must be one of {', '.join(WANDER_MODES)}, got {wander!r}")
         if world is None:
             wander = "none"
         self.params = params

@@ -25,6 +25,7 @@ messages written before are kept.
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import signal
@@ -35,7 +36,27 @@ from dataclasses import dataclass
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
-from fuzzy_avoid.bag.writer import COMPRESSIONS, BagRecorder, RecorderError, TopicSpec
+import numpy as np
+from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+from rclpy.serialization import deserialize_message
+
+from fuzzy_avoid.bag.writer import (
+    COMPRESSIONS,
+    BagRecorder,
+    TopicSpec,
+    default_custom_data,
+    duration_dict,
+    qos_profile_dict,
+)
 from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.interfaces import (
     BUMPER,
@@ -50,8 +71,15 @@ from fuzzy_avoid.core.interfaces import (
     SONAR_TOPICS,
     WORLD_MARKERS,
 )
-from fuzzy_avoid.ros.node_support import NodeSpec, Param, StartupError, declare_parameters, run
+from fuzzy_avoid.core.scan_assembler import ScanAssembler
+from fuzzy_avoid.errors import RecorderError, StartupError
+from fuzzy_avoid.progress import Progress
+from fuzzy_avoid.ros.node_support import NodeSpec, Param, declare_parameters, run
+from fuzzy_avoid.ros.qos import CMD_QOS, POSE_QOS
+from teleop.demonstrator import Demonstrator
 from teleop.keys import MAX_SPEED, MAX_TURN, KeyCommand, decode_keys
+from teleop.screen import ViewState, WorldView, render, world_from_markers
+from teleop.terminal import Terminal
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -170,9 +198,6 @@ SPEC = NodeSpec(
 
 def qos_to_dict(qos: Any) -> dict[str, Any]:
     """An rclpy QoSProfile as rosbag2 stores an offered profile (version-9 form)."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, ReliabilityPolicy
-
-    from fuzzy_avoid.bag.writer import duration_dict, qos_profile_dict
 
     def name(enum: Any, value: Any) -> str:
         try:
@@ -196,7 +221,6 @@ def qos_to_dict(qos: Any) -> dict[str, Any]:
 def adapted_qos(offers: Sequence[Any]) -> Any:
     """The subscription QoS ``ros2 bag record`` would request for these publisher offers:
     reliable only if every publisher is, transient-local only if every publisher is."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     reliable = bool(offers) and all(
         int(o.reliability) == int(ReliabilityPolicy.RELIABLE) for o in offers)
@@ -212,7 +236,6 @@ def adapted_qos(offers: Sequence[Any]) -> Any:
 
 def message_class(msgtype: str) -> Any:
     """'pkg/msg/Name' -> the Python message class (ImportError/AttributeError if unknown)."""
-    import importlib
 
     pkg, kind, name = msgtype.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
@@ -242,13 +265,6 @@ class TeleopNode:
     def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
                  overrides: dict[str, Any] | None = None, stdin_fd: int | None = None,
                  stdout: Any = None) -> None:
-        from geometry_msgs.msg import Twist
-        from rclpy.node import Node
-        from rclpy.parameter import Parameter
-
-        from fuzzy_avoid.core.scan_assembler import ScanAssembler
-        from fuzzy_avoid.ros.qos import CMD_QOS
-        from teleop.screen import WorldView
 
         self._Twist = Twist
         self.exit_code = 0
@@ -279,12 +295,9 @@ class TeleopNode:
         self.terminal = None
         self.stdout = stdout if stdout is not None else sys.stdout
         self._stdin_fd = stdin_fd
-        if self.source == "keyboard":
-            from teleop.terminal import Terminal
-
-            if not Terminal.available(stdin_fd):
-                raise StartupError("source 'keyboard' needs a terminal on stdin "
-                                   "(run it in a terminal, or use -p source:=demonstrator)")
+        if self.source == "keyboard" and not Terminal.available(stdin_fd):
+            raise StartupError("source 'keyboard' needs a terminal on stdin "
+                               "(run it in a terminal, or use -p source:=demonstrator)")
 
         # What it sees (screen, demonstrator).
         self.assembler = ScanAssembler()
@@ -306,9 +319,6 @@ class TeleopNode:
         self.cmd_pub = self.node.create_publisher(Twist, CMD_VEL, CMD_QOS)
         self.pose_pub = None
         if self.demonstrator is not None and self.demonstrator.wander == "episodes":
-            from geometry_msgs.msg import PoseWithCovarianceStamped
-
-            from fuzzy_avoid.ros.qos import POSE_QOS
 
             self._PoseCov = PoseWithCovarianceStamped
             self.pose_pub = self.node.create_publisher(PoseWithCovarianceStamped,
@@ -344,14 +354,10 @@ class TeleopNode:
         self.node.create_timer(1.0 / self.rate, self._on_control)
         self.progress = None
         if self.source == "keyboard":
-            from teleop.terminal import Terminal
-
             self.node.create_timer(KEY_PERIOD, self._on_keys)
             self.terminal = Terminal(stdin_fd, self.stdout, full_screen=v["screen"])
             self.terminal.enter()  # last: nothing after this can fail and skip close()
         else:
-            from fuzzy_avoid.progress import Progress
-
             self.progress = Progress(self.max_steps or None, "teleop demonstrator",
                                      interval=5.0)
             self.node.create_timer(0.1, self._on_pending)
@@ -367,8 +373,6 @@ class TeleopNode:
     # ------------------------------------------------------------------ set-up helpers
 
     def _make_demonstrator(self, world: str, seed: int, wander: str, episode_steps: int) -> Any:
-        from teleop.demonstrator import Demonstrator
-
         world_obj = None
         if world.strip():
             try:
@@ -385,8 +389,6 @@ class TeleopNode:
         return Demonstrator(world_obj, seed=seed, wander=wander, episode_steps=episode_steps)
 
     def _custom_data(self) -> dict[str, str]:
-        from fuzzy_avoid.bag.writer import default_custom_data
-
         keys: tuple[str, ...] = ("source", "speed", "turn", "rate", "key_timeout", "time_step")
         if self.source == "demonstrator":
             keys += ("world", "wander", "episode_steps", "seed", "max_steps")
@@ -462,8 +464,6 @@ class TeleopNode:
                 self._fail(str(exc))
                 return
         if topic.on_message is not None:
-            from rclpy.serialization import deserialize_message
-
             try:
                 msg = deserialize_message(data, topic.msg_class)
             except Exception:  # noqa: BLE001 -- a malformed message is only not shown
@@ -519,8 +519,6 @@ class TeleopNode:
                                  episodes=self.teleports + 1, collisions=self.collisions)
 
     def _on_markers(self, msg: Any, _received: int) -> None:
-        from teleop.screen import world_from_markers
-
         self.world_view = world_from_markers(msg.markers, self.world_view)
 
     def _on_bumper(self, msg: Any, _received: int) -> None:
@@ -654,9 +652,6 @@ class TeleopNode:
     def _draw(self) -> None:
         if not self.screen_on:
             return
-        import numpy as np
-
-        from teleop.screen import ViewState, render
 
         size = os.get_terminal_size(self.stdout.fileno()) if hasattr(
             self.stdout, "fileno") else os.terminal_size((80, 24))

@@ -20,12 +20,10 @@ import sys
 import termios
 from typing import Any, TextIO
 
+from fuzzy_avoid.errors import TerminalError
+
 ENTER_SCREEN = "\x1b[?1049h\x1b[?25l\x1b[2J"  # alternate screen, hide cursor, clear
 LEAVE_SCREEN = "\x1b[?25h\x1b[?1049l"  # show cursor, main screen
-
-
-class TerminalError(RuntimeError):
-    """The keyboard source needs a terminal and stdin is not one."""
 
 
 class Terminal:

@@ -22,6 +22,11 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from mcap.exceptions import EndOfFile
+from mcap.reader import SeekingReader
+from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.writer import CompressionType, Writer
 
 from fuzzy_avoid.bag.writer import (
     CUSTOM_DATA_RECORD,
@@ -31,10 +36,8 @@ from fuzzy_avoid.bag.writer import (
     library_identifier,
     parse_offered_qos,
 )
-
-
-class BagToolError(ValueError):
-    """The path is not a bag, or cannot be read/repaired; the message names the file."""
+from fuzzy_avoid.errors import BagError
+from fuzzy_avoid.files.atomic import atomic_write_text
 
 
 @dataclass
@@ -105,10 +108,10 @@ def bag_files(path: str | os.PathLike[str]) -> tuple[Path, list[Path], dict[str,
     """(bag directory or file, its MCAP files, parsed metadata.yaml or None)."""
     p = Path(path)
     if not p.exists():
-        raise BagToolError(f"{p}: no such bag directory or file")
+        raise BagError(f"{p}: no such bag directory or file")
     if p.is_file():
         if p.suffix != ".mcap":
-            raise BagToolError(f"{p}: not an MCAP file (expected a rosbag2 directory or .mcap)")
+            raise BagError(f"{p}: not an MCAP file (expected a rosbag2 directory or .mcap)")
         return p, [p], None
     meta = read_metadata_yaml(p)
     files: list[Path] = []
@@ -118,7 +121,7 @@ def bag_files(path: str | os.PathLike[str]) -> tuple[Path, list[Path], dict[str,
     if not files:
         files = sorted(p.glob("*.mcap"))
     if not files:
-        raise BagToolError(f"{p}: no .mcap file in this directory (not an MCAP bag)")
+        raise BagError(f"{p}: no .mcap file in this directory (not an MCAP bag)")
     return p, files, meta
 
 
@@ -130,10 +133,10 @@ def read_metadata_yaml(bag_dir: Path) -> dict[str, Any] | None:
     try:
         loaded = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
     except (OSError, yaml.YAMLError) as exc:
-        raise BagToolError(f"{meta_path}: unreadable metadata ({exc})") from None
+        raise BagError(f"{meta_path}: unreadable metadata ({exc})") from None
     info = loaded.get("rosbag2_bagfile_information") if isinstance(loaded, dict) else None
     if not isinstance(info, dict):
-        raise BagToolError(f"{meta_path}: no 'rosbag2_bagfile_information' mapping")
+        raise BagError(f"{meta_path}: no 'rosbag2_bagfile_information' mapping")
     return info
 
 
@@ -149,15 +152,13 @@ def scan_bag(path: str | os.PathLike[str]) -> BagScan:
 
 
 def _scan_file(path: Path, topics: dict[str, TopicScan], custom: dict[str, str]) -> FileScan:
-    from mcap.reader import SeekingReader
-
     size = path.stat().st_size
     with path.open("rb") as fh:
         try:
             reader = SeekingReader(fh)
             header = reader.get_header()
         except Exception as exc:  # noqa: BLE001 -- any failure here means "not MCAP"
-            raise BagToolError(f"{path}: not a readable MCAP file ({exc})") from None
+            raise BagError(f"{path}: not a readable MCAP file ({exc})") from None
         summary = None
         with contextlib.suppress(Exception):  # an unclosed file has no footer
             summary = reader.get_summary()
@@ -223,9 +224,6 @@ def _stream_records(path: Path, scan: FileScan,
     Metadata) and ("message", (schema, channel, Message)) in file order; a truncated or
     corrupt tail ends the stream and is described in ``scan.problem``.
     """
-    from mcap.exceptions import EndOfFile
-    from mcap.records import Channel, Chunk, Footer, Header, Message, Metadata, Schema
-    from mcap.stream_reader import StreamReader, breakup_chunk
 
     schemas: dict[int, Any] = {}
     channels: dict[int, Any] = {}
@@ -303,7 +301,7 @@ def recover_bag(path: str | os.PathLike[str], *, keep_original: bool = True) -> 
     """Rebuild the index, summary and metadata.yaml of an unclosed bag directory."""
     bag_dir = Path(path)
     if bag_dir.is_file():
-        raise BagToolError(f"{bag_dir}: give the bag directory, not the .mcap file")
+        raise BagError(f"{bag_dir}: give the bag directory, not the .mcap file")
     bag_dir, files, _ = bag_files(bag_dir)
     scan = scan_bag(bag_dir)
     if scan.closed:
@@ -339,7 +337,6 @@ def recover_bag(path: str | os.PathLike[str], *, keep_original: bool = True) -> 
     info["relative_file_paths"] = [f.name for f in files]
     if len(files) > 1:
         info["files"] = [_file_entry(f) for f in files]
-    from fuzzy_avoid.files.atomic import atomic_write_text
 
     written = atomic_write_text(bag_dir / "metadata.yaml", dump_yaml(metadata))
     os.chmod(written, 0o644)
@@ -349,8 +346,6 @@ def recover_bag(path: str | os.PathLike[str], *, keep_original: bool = True) -> 
 
 
 def _file_entry(path: Path) -> dict[str, Any]:
-    from mcap.reader import SeekingReader
-
     with path.open("rb") as fh:
         summary = SeekingReader(fh).get_summary()
     stats = summary.statistics if summary is not None else None
@@ -385,7 +380,6 @@ def _add_count(topics: dict[str, tuple[TopicSpec, int]], spec: TopicSpec, n: int
 
 def _topics_from_closed(path: Path, topics: dict[str, tuple[TopicSpec, int]]
                         ) -> tuple[int, int | None, int | None]:
-    from mcap.reader import SeekingReader
 
     with path.open("rb") as fh:
         summary = SeekingReader(fh).get_summary()
@@ -403,8 +397,6 @@ def _rewrite(fscan: FileScan, topics: dict[str, tuple[TopicSpec, int]],
              custom: dict[str, str], keep_original: bool,
              backups: list[Path]) -> tuple[int, int | None, int | None]:
     """Copy the readable records of an unclosed file into a complete MCAP file."""
-    from mcap.reader import SeekingReader
-    from mcap.writer import CompressionType, Writer
 
     src = fscan.path
     tmp = src.with_name(src.name + ".recovering")
@@ -470,11 +462,11 @@ def _rewrite(fscan: FileScan, topics: dict[str, tuple[TopicSpec, int]],
         summary = SeekingReader(fh).get_summary()
         if summary is None or summary.statistics is None or summary.statistics.message_count != n:
             tmp.unlink(missing_ok=True)
-            raise BagToolError(f"{src}: recovered copy did not read back; original left as is")
+            raise BagError(f"{src}: recovered copy did not read back; original left as is")
     if keep_original:
         backup = src.with_name(src.name + ".unrecovered")
         if backup.exists():
-            raise BagToolError(f"{backup} exists; move it away before recovering again")
+            raise BagError(f"{backup} exists; move it away before recovering again")
         os.replace(src, backup)
         backups.append(backup)
     os.replace(tmp, src)

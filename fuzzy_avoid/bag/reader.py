@@ -35,12 +35,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
 
+import lz4.frame
 import numpy as np
+import yaml
+from mcap.exceptions import InvalidMagic, McapError
+from mcap.records import Channel, Chunk, Footer, Header, Message, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
 from numpy.typing import NDArray
+from rosbags.rosbag2 import Reader
+from rosbags.rosbag2.errors import ReaderError
+from rosbags.rosbag2.metadata import parse_qos
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from fuzzy_avoid.core.constants import GROUP_COUNT, SONAR_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
 from fuzzy_avoid.core.interfaces import RANGE_TYPE, TWIST_TYPE, sonar_index_of_topic
 from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.errors import BagError, InputError
 
 FloatArray = NDArray[np.float64]
 
@@ -61,10 +71,6 @@ SKIP_REASONS: dict[str, str] = {
 
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _CMD_VEL = "cmd_vel"
-
-
-class BagError(ValueError):
-    """A bag cannot be used: the message names the path and the problem, on one line."""
 
 
 @dataclass(frozen=True)
@@ -207,8 +213,6 @@ def _open_directory(path: Path) -> _Source:
 
 
 def _read_metadata(meta_path: Path) -> dict[str, Any] | None:
-    import yaml
-
     try:
         doc = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, yaml.YAMLError):
@@ -233,8 +237,6 @@ def _open_mcap_file(path: Path) -> _Source:
 
 def _open_with_rosbags(path: Path, *, storage: str, report_path: Path | None = None) -> _Source:
     """Open with ``rosbags``' reader (needs an intact bag); BagError if it cannot."""
-    from rosbags.rosbag2 import Reader
-    from rosbags.rosbag2.errors import ReaderError
 
     shown = report_path or path
     try:
@@ -331,10 +333,8 @@ def _decompress(data: bytes, compression: str, size: int) -> bytes:
             from backports import zstd
         return bytes(zstd.decompress(data))
     if compression == "lz4":
-        import lz4.frame
-
         return bytes(lz4.frame.decompress(data))
-    raise ValueError(f"unsupported chunk compression {compression!r}")
+    raise InputError(f"unsupported chunk compression {compression!r}")
 
 
 def _scan_mcap(
@@ -345,9 +345,6 @@ def _scan_mcap(
     Stops quietly at the first record that is cut off or damaged (noting why in
     ``result.stop_reason``); fills ``result`` with channels and per-channel counts.
     """
-    from mcap.exceptions import InvalidMagic, McapError
-    from mcap.records import Channel, Chunk, Footer, Header, Message, Schema
-    from mcap.stream_reader import StreamReader, breakup_chunk
 
     schemas: dict[int, Any] = {}
     reader = StreamReader(fh, emit_chunks=True, record_size_limit=1 << 30)
@@ -423,7 +420,6 @@ def _channel_qos(metadata: dict[str, str]) -> tuple[Any, ...]:
     text = metadata.get("offered_qos_profiles") if metadata else None
     if not text:
         return ()
-    from rosbags.rosbag2.metadata import parse_qos
 
     try:
         return tuple(parse_qos(text))
@@ -503,8 +499,6 @@ class _Decoder:
     """Deserialise CDR with the bag's own message definition when it has one (else Jazzy's)."""
 
     def __init__(self) -> None:
-        from rosbags.typesys import Stores, get_typestore
-
         self._default = get_typestore(Stores.ROS2_JAZZY)
         self._stores: dict[tuple[str, str], Any] = {}
 
@@ -514,8 +508,6 @@ class _Decoder:
         if store is None:
             store = self._default
             if topic.msgdef and topic.msgdef_format == "ros2msg":
-                from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
                 try:
                     custom = get_typestore(Stores.EMPTY)
                     custom.register(get_types_from_msg(topic.msgdef, topic.msgtype))
@@ -664,7 +656,7 @@ def read_pairs(
     as they were recovered; their warnings are in ``PairSet.warnings``.
     """
     if not math.isfinite(time_step) or time_step <= 0:
-        raise ValueError(f"time_step must be a positive number of seconds, got {time_step}")
+        raise InputError(f"time_step must be a positive number of seconds, got {time_step}")
     seq = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
     if not seq:
         raise BagError("no bags given")

@@ -51,6 +51,11 @@ from pathlib import Path
 from typing import Any, BinaryIO
 
 import yaml
+from mcap.writer import CompressionType, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from fuzzy_avoid import __version__
+from fuzzy_avoid.errors import InputError, RecorderError
 
 #: Version of metadata.yaml written (rosbag2 Jazzy).
 METADATA_VERSION = 9
@@ -70,10 +75,6 @@ CUSTOM_DATA_RECORD = "fuzzy_avoid"
 
 #: rmw's "infinite" duration, as rosbag2 writes it: 2**63 - 1 ns.
 INFINITE_DURATION = {"sec": 9223372036, "nsec": 854775807}
-
-
-class RecorderError(RuntimeError):
-    """Recording cannot start or continue; the message names the bag and what to do."""
 
 
 def qos_profile_dict(
@@ -129,7 +130,6 @@ def message_definition(msgtype: str) -> tuple[str, str]:
     Returns ``("", "")`` for a type the store does not know (a custom message on a real
     robot): rosbag2 can still play such a topic, only decoders without the type miss it.
     """
-    from rosbags.typesys import Stores, get_typestore
 
     store = _typestore(get_typestore, Stores.ROS2_JAZZY)
     if msgtype not in store.types:
@@ -191,7 +191,6 @@ def library_identifier() -> str:
         mcap_version = version("mcap")
     except PackageNotFoundError:  # pragma: no cover - mcap is a hard dependency
         mcap_version = "?"
-    from fuzzy_avoid import __version__
 
     return f"fuzzy_avoid teleop recorder {__version__}; mcap-python {mcap_version}"
 
@@ -260,7 +259,6 @@ class BagRecorder:
 
     def open(self) -> None:
         """Create the bag directory and the MCAP file; RecorderError if that is impossible."""
-        from mcap.writer import CompressionType, Writer
 
         if self.path.exists() or self.path.is_symlink():
             raise RecorderError(f"bag {self.path} already exists; not overwriting it")
@@ -548,7 +546,7 @@ def parse_offered_qos(text: str) -> tuple[dict[str, Any], ...]:
         return ()
     loaded = yaml.safe_load(text)
     if not isinstance(loaded, list):
-        raise ValueError("offered_qos_profiles is not a YAML list")
+        raise InputError("offered_qos_profiles is not a YAML list")
     return tuple(dict(item) for item in loaded if isinstance(item, dict))
 
 
@@ -563,7 +561,6 @@ def _reason(exc: OSError) -> str:
 def default_custom_data(extra: Mapping[str, str] | None = None,
                         argv: Sequence[str] | None = None) -> dict[str, str]:
     """custom_data that says how a bag was made (the recorder and its command line)."""
-    from fuzzy_avoid import __version__
 
     data = {"recorded_by": f"fuzzy_avoid {__version__} teleop"}
     if argv:

@@ -1,5 +1,5 @@
 """The ``fuzzy-avoid`` command line: argument parsing only, one module per command."""
 
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 
 __all__ = ["main"]

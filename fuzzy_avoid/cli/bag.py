@@ -12,8 +12,15 @@
 from __future__ import annotations
 
 import argparse
+import json
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
+
+from fuzzy_avoid.bag.inspect import recover_bag, scan_bag
+from fuzzy_avoid.bag.reader import read_pairs
+from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.errors import BagError, CliError
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -52,8 +59,6 @@ def _usage(parser: argparse.ArgumentParser) -> int:
 
 def _pairs(path: Path, time_step: float | None) -> dict[str, Any]:
     """Training pairs the bag gives (or why it gives none)."""
-    from fuzzy_avoid.bag.reader import BagError, read_pairs
-    from fuzzy_avoid.core.constants import TIME_STEP
 
     step = TIME_STEP if time_step is None else time_step
     try:
@@ -70,14 +75,8 @@ def _pairs(path: Path, time_step: float | None) -> dict[str, Any]:
 
 
 def _info(args: argparse.Namespace) -> int:
-    import json
-    from datetime import UTC, datetime
-
-    from fuzzy_avoid.bag.inspect import scan_bag
 
     if args.time_step is not None and not args.time_step > 0:
-        from fuzzy_avoid.cli.main import CliError
-
         raise CliError(f"--time-step must be > 0, got {args.time_step}", code=2)
     scan = scan_bag(args.bag)
     pairs = _pairs(args.bag, args.time_step)
@@ -144,8 +143,6 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _recover(args: argparse.Namespace) -> int:
-    from fuzzy_avoid.bag.inspect import recover_bag
-
     report = recover_bag(args.bag, keep_original=not args.no_backup)
     if not report.recovered:
         print(f"{report.bag}: nothing to do, {report.note} ({report.message_count} messages)")

@@ -18,9 +18,19 @@ run; the exit code is then 1.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import importlib
+import io
+import sys
+import time
 from pathlib import Path
 
+from fuzzy_avoid import __version__
+from fuzzy_avoid.cli.app import build_parser, main
+from fuzzy_avoid.errors import CliError
 from fuzzy_avoid.experiments import EXPERIMENTS
+from fuzzy_avoid.experiments.common import git_commit, markdown_table
+from fuzzy_avoid.files.atomic import atomic_write_text
 
 #: Small budgets for the experiments known when this was written (option -> value).
 BUDGETS: dict[str, dict[str, dict[str, str]]] = {
@@ -65,7 +75,6 @@ def experiment_names() -> list[str]:
 
 def budget_args(name: str, budget: str, accepted: set[str]) -> list[str]:
     """The command-line arguments giving experiment ``name`` its ``budget``."""
-    import importlib
 
     if budget == "full":
         return []
@@ -91,7 +100,6 @@ def _subcommand(parser: argparse.ArgumentParser, name: str) -> argparse.Argument
 
 def _accepted_options(name: str) -> set[str]:
     """Option strings that ``fuzzy-avoid experiment NAME`` accepts."""
-    from fuzzy_avoid.cli.main import build_parser
 
     experiment = _subcommand(build_parser(), "experiment")
     target = _subcommand(experiment, name) if experiment is not None else None
@@ -109,15 +117,6 @@ def _demote(markdown: str) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import contextlib
-    import io
-    import sys
-    import time
-
-    from fuzzy_avoid import __version__
-    from fuzzy_avoid.cli.main import CliError, main
-    from fuzzy_avoid.experiments.common import git_commit, markdown_table
-    from fuzzy_avoid.files.atomic import atomic_write_text
 
     out: Path = args.output
     out.mkdir(parents=True, exist_ok=True)
@@ -182,8 +181,6 @@ class _tee_stderr:  # noqa: N801 -- used as a context manager like contextlib's 
         self.buffer = buffer
 
     def __enter__(self) -> None:
-        import sys
-
         self.old = sys.stderr
         old, buf = self.old, self.buffer
 
@@ -201,6 +198,4 @@ class _tee_stderr:  # noqa: N801 -- used as a context manager like contextlib's 
         sys.stderr = Tee()
 
     def __exit__(self, *exc: object) -> None:
-        import sys
-
         sys.stderr = self.old

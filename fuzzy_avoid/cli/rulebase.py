@@ -8,9 +8,21 @@ the command functions so that ``fuzzy-avoid --help`` stays fast.
 from __future__ import annotations
 
 import argparse
+import csv
+import math
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
+
+import numpy as np
+
+from fuzzy_avoid.core.constants import D_MAX
+from fuzzy_avoid.core.rulebase import coverage_gaps, rule_label_text
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.files import fll
+from fuzzy_avoid.files import rulebase_json as rulebase_io
+from fuzzy_avoid.files.fll import export_fll
+from fuzzy_avoid.files.rulebase_json import save_rulebase
 
 if TYPE_CHECKING:
     import numpy as np
@@ -95,7 +107,6 @@ def _distance(text: str) -> float:
 
 def load_any(source: str) -> tuple[RuleBase, str]:
     """A rule base from a JSON file, an FLL file or a built-in name, and a label for it."""
-    from fuzzy_avoid.files import rulebase_json as rulebase_io
 
     if source in rulebase_io.BUILTIN_NAMES:
         rb = rulebase_io.load_rulebase(source)
@@ -103,8 +114,6 @@ def load_any(source: str) -> tuple[RuleBase, str]:
                  else "built in: fuzzy_avoid.core.rulebase.paper_initial")
         return rb, f"{source} ({where})"
     if Path(source).suffix.lower() == ".fll":
-        from fuzzy_avoid.files import fll
-
         return fll.read_fll(source), source
     return rulebase_io.load_rulebase(source), source
 
@@ -113,9 +122,6 @@ def load_any(source: str) -> tuple[RuleBase, str]:
 
 
 def _show(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from fuzzy_avoid.core.rulebase import coverage_gaps, rule_label_text
 
     rb, label = load_any(args.file)
     out = sys.stdout
@@ -165,8 +171,6 @@ def _print_mapping(value: object, out: TextIO, indent: str) -> None:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from fuzzy_avoid.cli.main import CliError
-
     if args.csv is not None and args.distances:
         raise CliError("give either five distances or --csv, not both", code=2)
     if args.csv is None and len(args.distances) != 5:
@@ -190,12 +194,6 @@ def _read_csv(path: Path) -> tuple[np.ndarray, bool]:
     """Rows of five finite distances; an optional non-numeric header line; blank lines and
     '#' comments skipped.  Every problem names the file and line: nothing is written
     before all rows are read."""
-    import csv
-    import math
-
-    import numpy as np
-
-    from fuzzy_avoid.cli.main import CliError
 
     name = "<stdin>" if str(path) == "-" else str(path)
     try:
@@ -239,8 +237,6 @@ def _is_number(text: str) -> bool:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from fuzzy_avoid.cli.main import CliError
-
     out: Path = args.output
     suffix = out.suffix.lower()
     if suffix not in (".json", ".fll"):
@@ -248,21 +244,14 @@ def _export(args: argparse.Namespace) -> int:
                        f"(rule-base file) or .fll (fuzzylite)", code=2)
     rb, _ = load_any(args.file)
     if suffix == ".json":
-        from fuzzy_avoid.files.rulebase_json import save_rulebase
-
         save_rulebase(rb, out)
     else:
-        from fuzzy_avoid.files.fll import export_fll
-
         export_fll(rb, out)
     print(f"wrote {out}", file=sys.stderr)
     return 0
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.core.constants import D_MAX
-
     out: Path = args.output
     from fuzzy_avoid.plots.rulebase import PLOT_SUFFIXES, plot_rulebase
 

@@ -3,7 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import json
+import signal
+import sys
 from pathlib import Path
+from types import FrameType
+
+import numpy as np
+
+from fuzzy_avoid.core.reinforcement import RLParams
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments.common import provenance
+from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
+from fuzzy_avoid.progress import Progress
+from fuzzy_avoid.training.in_process import Relocation, RLTraining
+from sim_node.world import load_world
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -55,21 +69,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import json
-    import signal
-    import sys
-    from types import FrameType
 
-    import numpy as np
-
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.core.reinforcement import RLParams
-    from fuzzy_avoid.experiments.common import provenance
-    from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
     from fuzzy_avoid.plots.rl import plot_trajectory
-    from fuzzy_avoid.progress import Progress
-    from fuzzy_avoid.training.in_process import Relocation, RLTraining
-    from sim_node.world import load_world
 
     if args.steps < 1:
         raise CliError("--steps must be >= 1", 2)

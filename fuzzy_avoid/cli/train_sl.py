@@ -3,8 +3,25 @@
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+
+from fuzzy_avoid.bag.reader import read_pairs
+from fuzzy_avoid.core.supervised import (
+    Settings,
+    ese_to_degrees,
+    held_out_mask,
+    steering_error_deg,
+    train_online,
+)
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments.common import provenance
+from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
+from fuzzy_avoid.progress import Progress
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -54,23 +71,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import json
-    import sys
-
-    import numpy as np
-
-    from fuzzy_avoid.bag.reader import read_pairs
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.core.supervised import (
-        Settings,
-        ese_to_degrees,
-        held_out_mask,
-        steering_error_deg,
-        train_online,
-    )
-    from fuzzy_avoid.experiments.common import provenance
-    from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
-    from fuzzy_avoid.progress import Progress
 
     if args.max_samples is not None and args.max_samples < 1:
         raise CliError("--max-samples must be >= 1", 2)

@@ -6,6 +6,9 @@ import argparse
 import math
 from pathlib import Path
 
+from fuzzy_avoid.errors import CliError
+from sim_node.world import load_world, world_names, world_path
+
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
@@ -43,8 +46,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _list(_args: argparse.Namespace) -> int:
-    from sim_node.world import load_world, world_names
-
     for name in world_names():
         w = load_world(name)
         xmin, ymin, xmax, ymax = w.bounds
@@ -56,8 +57,6 @@ def _list(_args: argparse.Namespace) -> int:
 
 
 def _show(args: argparse.Namespace) -> int:
-    from sim_node.world import load_world, world_path
-
     w = load_world(args.world)
     print(f"world {w.name} ({world_path(args.world)})")
     if w.description:
@@ -73,8 +72,6 @@ def _show(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from sim_node.world import load_world
-
     for item in args.worlds:
         w = load_world(item)
         print(f"{item}: ok ({w.obstacle_count} obstacles, {len(w.starts)} starts, "
@@ -83,9 +80,7 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from fuzzy_avoid.cli.main import CliError
     from fuzzy_avoid.plots.world import save_world_png
-    from sim_node.world import load_world
 
     if args.output.suffix.lower() != ".png":
         raise CliError(f"{args.output}: the output must be a .png file", code=2)

@@ -43,6 +43,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from fuzzy_avoid.errors import InputError
+
 FloatArray = NDArray[np.float64]
 
 #: The five linguistic values of Fig. 5, in order.
@@ -132,9 +134,9 @@ class AdaptationController:
         for name in ("e", "eta_span", "alpha_span"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value}")
+                raise InputError(f"{name} must be a positive number, got {value}")
         if self.points < 11:
-            raise ValueError(f"points must be at least 11, got {self.points}")
+            raise InputError(f"points must be at least 11, got {self.points}")
         eg, es = _output_sets(self.eta_span, self.points)
         ag, as_ = _output_sets(self.alpha_span, self.points)
         # Only the labels Table I uses: (2 outputs, 3 labels, points).
@@ -169,7 +171,7 @@ class AdaptationController:
     def infer(self, ce: float, cce: float) -> tuple[float, float]:
         """Crisp (Δη, Δα) by centre of area of the clipped, max-aggregated output sets."""
         if not (math.isfinite(ce) and math.isfinite(cce)):
-            raise ValueError(f"CE and CCE must be finite, got {ce}, {cce}")
+            raise InputError(f"CE and CCE must be finite, got {ce}, {cce}")
         s_eta, s_alpha = self.label_strengths(ce, cce)
         levels = np.array([s_eta[list(_USED)], s_alpha[list(_USED)]])[:, :, None]
         agg = np.minimum(self._sets, levels).max(axis=1)  # (2, points)

@@ -1,6 +1,6 @@
 """Names and conventions shared by every node (ROS-free, so tests and bag code can use them).
 
-Topics are relative names, so a namespace or a remap works (DESIGN.md):
+Topics are relative names, so a namespace or a remap works (docs/design.md):
 
 ========================  ===================================  =============================
 topic                     type                                 who

@@ -2,7 +2,7 @@
 
 The paper evaluates its rule base inside "the fuzzy navigator proposed in [18]" with the
 behaviour fusion of [27]; neither is in the text.  This module is our version, the one
-DESIGN.md fixes in outline.  Everything works on N robots at once (arrays with a leading
+docs/design.md fixes in outline.  Everything works on N robots at once (arrays with a leading
 axis N), so the batch evaluation and the ``avoidance`` node run the same code (the node
 with N = 1).
 
@@ -75,6 +75,7 @@ from fuzzy_avoid.core.constants import (
     Y2_MIN,
 )
 from fuzzy_avoid.core.sensing import SONAR_ANGLES, clean_ranges
+from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
@@ -109,22 +110,22 @@ class NavigatorParams:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.goal_tolerance) and self.goal_tolerance > 0):
-            raise ValueError(f"goal_tolerance must be > 0 m, got {self.goal_tolerance}")
+            raise InputError(f"goal_tolerance must be > 0 m, got {self.goal_tolerance}")
         if not 0.0 <= self.rho_near < self.rho_far:
-            raise ValueError(
+            raise InputError(
                 f"need 0 <= rho_near < rho_far, got rho_near={self.rho_near}, "
                 f"rho_far={self.rho_far}"
             )
         if not D_MIN < self.horizon <= D_MAX:
-            raise ValueError(f"horizon must be in (d_min, d_max] = ({D_MIN}, {D_MAX}] m, "
+            raise InputError(f"horizon must be in (d_min, d_max] = ({D_MIN}, {D_MAX}] m, "
                              f"got {self.horizon}")
         if not self.time_step > 0:
-            raise ValueError(f"time_step must be > 0 s, got {self.time_step}")
+            raise InputError(f"time_step must be > 0 s, got {self.time_step}")
         if not self.corridor_half_width > 0:
-            raise ValueError(f"corridor_half_width must be > 0 m, got "
+            raise InputError(f"corridor_half_width must be > 0 m, got "
                              f"{self.corridor_half_width}")
         if not 0.0 <= self.near_stop < self.near_full:
-            raise ValueError(f"need 0 <= near_stop < near_full, got near_stop="
+            raise InputError(f"need 0 <= near_stop < near_full, got near_stop="
                              f"{self.near_stop}, near_full={self.near_full}")
 
 

@@ -19,7 +19,7 @@ and, using only time-t quantities on the right-hand sides as printed, computes
 
 and returns y'(t), the action to apply for the next ΔT.
 
-Decisions where the printed equations are ambiguous (DESIGN.md); each has a test:
+Decisions where the printed equations are ambiguous (docs/design.md); each has a test:
 
 * **G's sign.**  G(x) = 2/(1 + exp(xi x)) - 1 = -tanh(xi x / 2) is *decreasing*.  Kept as
   printed in eq. (13).  With eq. (14) applied literally, a positive TD error raises v and
@@ -71,25 +71,17 @@ trial starts in), so the first TD error of the new trial has the right baseline.
 (eq. 18: a large perturbation after a bad action).  Weights, counters and the RNG carry
 on.  At the very first step (t = 0) p(t-1) = 0 and all traces are zero (§V-B).
 
-Checkpoints (:func:`save_checkpoint` / :func:`load_checkpoint`) hold the learner's whole
-state -- weights, traces, eligibilities, predictions, the last r^, the RNG state, step and
-collision counters, accumulated statistics -- as ``STEM.json`` (parameters, counters, RNG
-state, caller's metadata) plus ``STEM.STEP.npz`` (arrays; ``np.savez``, read back with
-``allow_pickle=False``).  The .npz is written first under a step-specific name, then the
-JSON, which names it and its SHA-256, is renamed into place: the JSON is the commit
-point, so a crash at any moment leaves the previous checkpoint or the new one, never a
-mixture.  A resumed learner continues bit for bit as an uninterrupted one would.
+The learner's state goes to and from checkpoint files through :meth:`ReinforcementLearner.
+state_meta`, :meth:`~ReinforcementLearner.state_arrays` and
+:meth:`~ReinforcementLearner.from_state` (:mod:`fuzzy_avoid.files.checkpoint`).
 """
 
 from __future__ import annotations
 
-import hashlib
-import io
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields, replace
-from pathlib import Path
+from dataclasses import asdict, dataclass, fields
 from typing import Any, Literal
 
 import numpy as np
@@ -97,12 +89,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import D_MIN, RULE_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
 from fuzzy_avoid.core.rulebase import MIN_WIDTH, RuleBase, firing_strengths
-from fuzzy_avoid.files.atomic import atomic_write_bytes, atomic_write_text
+from fuzzy_avoid.errors import CheckpointError, InputError
 
 FloatArray = NDArray[np.float64]
-
-#: Format tag of checkpoint files, bumped on any incompatible change.
-CHECKPOINT_FORMAT = "fuzzy_avoid.rl_checkpoint/1"
 
 #: Smallest normal float: the floor of eq. (17)'s denominator (see centres_from_weights).
 _TINY = float(np.finfo(np.float64).tiny)
@@ -113,10 +102,6 @@ R_OK = 0.05
 
 Eligibility = Literal["printed", "perturbation"]
 CriticUpdate = Literal["gradient", "printed"]
-
-
-class CheckpointError(ValueError):
-    """A checkpoint is missing, corrupt or inconsistent; the message names the file."""
 
 
 @dataclass(frozen=True)
@@ -159,12 +144,12 @@ class RLParams:
         for name, ok in checks:
             value = getattr(self, name)
             if not (ok and math.isfinite(value)):
-                raise ValueError(f"RL parameter {name} = {value!r} is out of range")
+                raise InputError(f"RL parameter {name} = {value!r} is out of range")
         if self.eligibility not in ("printed", "perturbation"):
-            raise ValueError(f"RL parameter eligibility must be 'printed' or 'perturbation', "
+            raise InputError(f"RL parameter eligibility must be 'printed' or 'perturbation', "
                              f"got {self.eligibility!r}")
         if self.critic_update not in ("gradient", "printed"):
-            raise ValueError(f"RL parameter critic_update must be 'gradient' or 'printed', "
+            raise InputError(f"RL parameter critic_update must be 'gradient' or 'printed', "
                              f"got {self.critic_update!r}")
 
     @property
@@ -185,7 +170,7 @@ class RLParams:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
-            raise ValueError(f"{where}: unknown RL parameter(s) {', '.join(unknown)}")
+            raise InputError(f"{where}: unknown RL parameter(s) {', '.join(unknown)}")
         return cls(**dict(data))
 
 
@@ -329,7 +314,7 @@ class ReinforcementLearner:
     def __init__(self, init: RuleBase, n: int = 1, params: RLParams | None = None, *,
                  seed: int | None = None, taus: ArrayLike | None = None) -> None:
         if n < 1:
-            raise ValueError(f"need at least one run, got n = {n}")
+            raise InputError(f"need at least one run, got n = {n}")
         self.init = init
         self.n = int(n)
         self.params = p = params if params is not None else RLParams()
@@ -366,9 +351,9 @@ class ReinforcementLearner:
         if arr.size == 1:
             arr = np.full(self.n, float(arr[0]))
         if arr.shape != (self.n,):
-            raise ValueError(f"taus must be one value or {self.n} values, got {arr.size}")
+            raise InputError(f"taus must be one value or {self.n} values, got {arr.size}")
         if not ((arr >= 0) & (arr <= 1)).all():
-            raise ValueError(f"every tau must be in [0, 1], got {arr.tolist()}")
+            raise InputError(f"every tau must be in [0, 1], got {arr.tolist()}")
         return arr
 
     # -- one learning step ----------------------------------------------------------------
@@ -385,15 +370,15 @@ class ReinforcementLearner:
         single = dd.ndim == 1
         dd = dd.reshape(self.n, -1) if single else dd
         if dd.shape != (self.n, 5):
-            raise ValueError(f"d must have shape ({self.n}, 5), got {np.shape(d)}")
+            raise InputError(f"d must have shape ({self.n}, 5), got {np.shape(d)}")
         if not np.isfinite(dd).all():
-            raise ValueError("d must be finite group distances in metres (eq. 1)")
+            raise InputError("d must be finite group distances in metres (eq. 1)")
         if collided is None:
             hit = np.zeros(self.n, dtype=bool)
         else:
             hit = np.asarray(collided, dtype=bool).reshape(-1)
             if hit.shape != (self.n,):
-                raise ValueError(f"collided must have {self.n} entries, got {hit.size}")
+                raise InputError(f"collided must have {self.n} entries, got {hit.size}")
         out = self._step(dd, hit)
         return out[0] if single else out
 
@@ -554,115 +539,15 @@ def _jsonable_rng_state(state: Mapping[str, Any]) -> dict[str, Any]:
     return conv(state)
 
 
-# -- checkpoint files ------------------------------------------------------------------------
-
-
-def checkpoint_paths(path: str | Path) -> Path:
-    """The JSON file of a checkpoint given as ``STEM``, ``STEM.json`` or ``STEM.npz``."""
-    p = Path(path)
-    if p.suffix in (".json", ".npz"):
-        p = p.with_suffix("")
-        if p.suffix and p.suffix[1:].isdigit():  # STEM.STEP.npz
-            p = p.with_suffix("")
-    return p.with_name(p.name + ".json")
-
-
-def save_checkpoint(path: str | Path, learner: ReinforcementLearner, *,
-                    extra: Mapping[str, Any] | None = None,
-                    extra_arrays: Mapping[str, NDArray[Any]] | None = None) -> Path:
-    """Write the learner's whole state (plus the caller's ``extra`` data) atomically.
-
-    ``extra`` must be JSON-able; ``extra_arrays`` are stored in the .npz with an ``x_``
-    prefix.  Returns the JSON path (the commit point; see the module docstring).
-    """
-    json_path = checkpoint_paths(path)
-    stem = json_path.with_suffix("")
-    arrays = learner.state_arrays()
-    for key, value in (extra_arrays or {}).items():
-        arrays[f"x_{key}"] = np.asarray(value)
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    data = buf.getvalue()
-    npz_path = stem.with_name(f"{stem.name}.{learner.t}.npz")
-    previous = _previous_npz(json_path)
-    atomic_write_bytes(npz_path, data)
-    doc = {
-        "format": CHECKPOINT_FORMAT,
-        "arrays": npz_path.name,
-        "arrays_sha256": hashlib.sha256(data).hexdigest(),
-        "learner": learner.state_meta(),
-        "extra": dict(extra or {}),
-    }
-    try:
-        atomic_write_text(json_path, json.dumps(doc, indent=1) + "\n")
-    except BaseException:
-        if previous != npz_path:  # the old checkpoint stays valid; drop the orphan arrays
-            npz_path.unlink(missing_ok=True)
-        raise
-    if previous is not None and previous != npz_path:
-        previous.unlink(missing_ok=True)
-    return json_path
-
-
-def _previous_npz(json_path: Path) -> Path | None:
-    try:
-        doc = json.loads(json_path.read_text())
-        return json_path.with_name(str(doc["arrays"]))
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
-
-
-def load_checkpoint(path: str | Path) -> tuple[ReinforcementLearner, dict[str, Any],
-                                                 dict[str, NDArray[Any]]]:
-    """Read a checkpoint: (learner, extra, extra_arrays).  Errors name the file."""
-    json_path = checkpoint_paths(path)
-    try:
-        doc = json.loads(json_path.read_text())
-    except FileNotFoundError:
-        raise CheckpointError(f"{json_path}: no such checkpoint") from None
-    except (OSError, ValueError) as exc:
-        raise CheckpointError(f"{json_path}: not a readable checkpoint ({exc})") from None
-    if not isinstance(doc, dict) or doc.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{json_path}: not a {CHECKPOINT_FORMAT} file")
-    npz_path = json_path.with_name(str(doc.get("arrays", "")))
-    try:
-        data = npz_path.read_bytes()
-    except OSError as exc:
-        raise CheckpointError(f"{npz_path}: arrays of checkpoint {json_path.name} "
-                              f"unreadable ({exc.strerror or exc})") from None
-    if hashlib.sha256(data).hexdigest() != doc.get("arrays_sha256"):
-        raise CheckpointError(f"{npz_path}: does not match {json_path.name} (SHA-256 differs)")
-    try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
-            arrays = {k: npz[k] for k in npz.files}
-    except (OSError, ValueError) as exc:
-        raise CheckpointError(f"{npz_path}: corrupt arrays ({exc})") from None
-    learner = ReinforcementLearner.from_state(doc.get("learner", {}), arrays, str(json_path))
-    extra_arrays = {k[2:]: v for k, v in arrays.items() if k.startswith("x_")}
-    extra = doc.get("extra", {})
-    return learner, dict(extra) if isinstance(extra, dict) else {}, extra_arrays
-
-
-def with_params(params: RLParams, **changes: Any) -> RLParams:
-    """``params`` with some fields changed (validated)."""
-    return replace(params, **changes)
-
-
 __all__ = [
-    "CHECKPOINT_FORMAT",
     "R_FAIL",
     "R_OK",
-    "CheckpointError",
     "RLParams",
     "ReinforcementLearner",
     "StepStats",
     "bistable",
     "centres_from_weights",
-    "checkpoint_paths",
     "external_reinforcement",
-    "load_checkpoint",
     "recommended_action",
-    "save_checkpoint",
     "spg_sigma",
-    "with_params",
 ]

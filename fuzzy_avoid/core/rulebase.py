@@ -1,6 +1,6 @@
 """The paper's neural fuzzy system (§II-C, eqs. 2-4): 5 inputs x {VN, NR, FR}, 243 rules.
 
-Conventions (fixed by DESIGN.md, relied on by every other module):
+Conventions (fixed by docs/design.md, relied on by every other module):
 
 * breakpoints ``X`` have shape (7, 5): ``X[r-1, i-1]`` is x_ri in metres, ordered
   x1 <= x3 (VN), x2 <= x4 <= x6 (NR), x5 <= x7 (FR), all in [x_min, x_max];
@@ -46,6 +46,7 @@ from fuzzy_avoid.core.constants import (
     Y2_MAX,
     Y2_MIN,
 )
+from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
@@ -80,12 +81,12 @@ def rule_index(labels: ArrayLike) -> int:
     """Rule number j (0-based) of a label tuple, given as ints or as 'VN'/'NR'/'FR' names."""
     seq: list[Any] = list(np.asarray(labels, dtype=object).ravel())
     if len(seq) != GROUP_COUNT:
-        raise ValueError(f"a rule has {GROUP_COUNT} labels, got {len(seq)}")
+        raise InputError(f"a rule has {GROUP_COUNT} labels, got {len(seq)}")
     if any(isinstance(x, str) and x not in LABELS for x in seq):
-        raise ValueError(f"labels must be 0..2 or one of {LABELS}, got {seq}")
+        raise InputError(f"labels must be 0..2 or one of {LABELS}, got {seq}")
     codes = [LABELS.index(x) if isinstance(x, str) else int(x) for x in seq]
     if any(not 0 <= c < 3 for c in codes):
-        raise ValueError(f"labels must be 0..2 or one of {LABELS}, got {seq}")
+        raise InputError(f"labels must be 0..2 or one of {LABELS}, got {seq}")
     return int(np.ravel_multi_index(codes, (3,) * GROUP_COUNT))
 
 
@@ -310,7 +311,7 @@ def gradients_one(x: FloatArray, b: FloatArray, d: ArrayLike) -> Gradients:
     """
     values = np.asarray(d, dtype=np.float64).ravel().tolist()
     if len(values) != GROUP_COUNT:
-        raise ValueError(f"gradients_one takes {GROUP_COUNT} inputs, got {len(values)}")
+        raise InputError(f"gradients_one takes {GROUP_COUNT} inputs, got {len(values)}")
     min_width = MIN_WIDTH
     ms: list[tuple[float, float, float]] = []
     cols: list[tuple[float, ...]] = []  # per input: d mu / d x_r divided by that mu
@@ -319,7 +320,7 @@ def gradients_one(x: FloatArray, b: FloatArray, d: ArrayLike) -> Gradients:
         zip(x.T.tolist(), values, strict=True)
     ):
         if not math.isfinite(v):
-            raise ValueError(f"input d{i + 1} is {v}: inputs must be finite distances in metres")
+            raise InputError(f"input d{i + 1} is {v}: inputs must be finite distances in metres")
         w = x3 - x1
         i_vn = 1.0 / (w if w > min_width else min_width)
         w = x4 - x2
@@ -433,14 +434,14 @@ def check_inputs(d: ArrayLike) -> tuple[FloatArray, bool]:
     if single:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != GROUP_COUNT:
-        raise ValueError(
+        raise InputError(
             f"inputs must have shape ({GROUP_COUNT},) or (N, {GROUP_COUNT}), got "
             f"{np.asarray(d).shape}"
         )
     if not np.isfinite(arr).all():
         row, col = np.argwhere(~np.isfinite(arr))[0]
         where = f"input d{col + 1}" + ("" if single else f" of row {row}")
-        raise ValueError(f"{where} is {arr[row, col]}: inputs must be finite distances in metres")
+        raise InputError(f"{where} is {arr[row, col]}: inputs must be finite distances in metres")
     return arr, single
 
 
@@ -477,7 +478,7 @@ def paper_initial_steering() -> FloatArray:
 def _frozen(a: ArrayLike, shape: tuple[int, ...], name: str) -> FloatArray:
     arr = np.array(a, dtype=np.float64)
     if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
+        raise InputError(f"{name} must have shape {shape}, got {arr.shape}")
     arr.setflags(write=False)
     return arr
 

@@ -2,7 +2,7 @@
 
 Every consumer of the sonar ring over ROS (the ``avoidance`` node, the ``trainer`` node)
 receives 24 separate ``sensor_msgs/msg/Range`` messages per decision step and must decide
-when it has "a scan".  The rule (DESIGN.md): **a scan is complete when every sonar has a
+when it has "a scan".  The rule (docs/design.md): **a scan is complete when every sonar has a
 reading newer than the previous decision.**
 
 What "newer" means here, so that both the simulator and real drivers work:
@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass
 
 from fuzzy_avoid.core.constants import SONAR_COUNT
+from fuzzy_avoid.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,7 @@ class ScanAssembler:
 
     def __init__(self, count: int = SONAR_COUNT) -> None:
         if count < 1:
-            raise ValueError(f"a scan needs at least one sonar, got {count}")
+            raise InputError(f"a scan needs at least one sonar, got {count}")
         self._count = count
         self._value: list[float] = [math.nan] * count
         self._stamp: list[float] = [0.0] * count

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import D_MIN, GROUP_COUNT, L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT
+from fuzzy_avoid.errors import InputError
 
 #: Bearing of each sonar's axis in base_link, radians in (-pi, pi]; index 0 is sonar 1.
 SONAR_ANGLES: NDArray[np.float64] = np.deg2rad(
@@ -39,7 +40,7 @@ Unusable = Literal["very_near", "nan"]
 def sonar_name(k: int) -> str:
     """Topic-style name of sonar ``k`` (1-based): ``s01`` ... ``s24``."""
     if not 1 <= k <= SONAR_COUNT:
-        raise ValueError(f"sonar index must be 1..{SONAR_COUNT}, got {k}")
+        raise InputError(f"sonar index must be 1..{SONAR_COUNT}, got {k}")
     return f"s{k:02d}"
 
 
@@ -51,7 +52,7 @@ def clean_ranges(ranges: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.boo
     """
     raw = np.asarray(ranges, dtype=np.float64)
     if raw.shape[-1:] != (SONAR_COUNT,):
-        raise ValueError(f"expected {SONAR_COUNT} sonar readings per scan, got shape {raw.shape}")
+        raise InputError(f"expected {SONAR_COUNT} sonar readings per scan, got shape {raw.shape}")
     usable = ~np.isnan(raw)
     cleaned = np.where(raw == np.inf, L_MAX, raw)
     cleaned = np.where(cleaned == -np.inf, L_MIN, cleaned)

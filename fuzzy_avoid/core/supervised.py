@@ -103,6 +103,7 @@ from fuzzy_avoid.core.constants import (
     Y2_MIN,
 )
 from fuzzy_avoid.core.rulebase import RuleBase, gradients_one, infer_raw
+from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 Algorithm = Literal["dr", "gdr", "gdrfpa"]
@@ -131,7 +132,7 @@ class Units:
 
     def __post_init__(self) -> None:
         if not (self.x_max > self.x_min and self.y_max > self.y_min):
-            raise ValueError(f"need x_min < x_max and y_min < y_max, got {self}")
+            raise InputError(f"need x_min < x_max and y_min < y_max, got {self}")
 
     @property
     def x_span(self) -> float:
@@ -177,19 +178,19 @@ class Settings:
 
     def __post_init__(self) -> None:
         if self.algorithm not in ALGORITHMS:
-            raise ValueError(f"algorithm must be one of {ALGORITHMS}, got {self.algorithm!r}")
+            raise InputError(f"algorithm must be one of {ALGORITHMS}, got {self.algorithm!r}")
         if not ETA_BOUNDS[0] <= self.eta <= ETA_BOUNDS[1]:
-            raise ValueError(f"eta must be in [{ETA_BOUNDS[0]}, {ETA_BOUNDS[1]}], got {self.eta}")
+            raise InputError(f"eta must be in [{ETA_BOUNDS[0]}, {ETA_BOUNDS[1]}], got {self.eta}")
         if not ALPHA_BOUNDS[0] <= self.alpha <= ALPHA_BOUNDS[1]:
-            raise ValueError(
+            raise InputError(
                 f"alpha must be in [{ALPHA_BOUNDS[0]}, {ALPHA_BOUNDS[1]}], got {self.alpha}"
             )
         if self.max_iterations < 1:
-            raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+            raise InputError(f"max_iterations must be >= 1, got {self.max_iterations}")
         if not self.j_converged >= 0:
-            raise ValueError(f"j_converged must be >= 0, got {self.j_converged}")
+            raise InputError(f"j_converged must be >= 0, got {self.j_converged}")
         if not (math.isfinite(self.centre_gain) and self.centre_gain > 0):
-            raise ValueError(f"centre_gain must be a positive number, got {self.centre_gain}")
+            raise InputError(f"centre_gain must be a positive number, got {self.centre_gain}")
 
 
 def _offsets(gap: float) -> FloatArray:
@@ -279,11 +280,11 @@ class Learner:
         x = np.array(breakpoints, dtype=np.float64)
         b = np.array(steer, dtype=np.float64)
         if x.shape != (BREAKPOINT_COUNT, GROUP_COUNT):
-            raise ValueError(f"breakpoints must have shape (7, 5), got {x.shape}")
+            raise InputError(f"breakpoints must have shape (7, 5), got {x.shape}")
         if b.shape != (RULE_COUNT,):
-            raise ValueError(f"steer must have shape (243,), got {b.shape}")
+            raise InputError(f"steer must have shape (243,), got {b.shape}")
         if not (np.isfinite(x).all() and np.isfinite(b).all()):
-            raise ValueError("breakpoints and steering centres must be finite")
+            raise InputError("breakpoints and steering centres must be finite")
         self.xn = project_breakpoints((x - units.x_min) / units.x_span).copy()
         # Centres as gradients_one wants them, (243, 2); only column 1 (steering) is used.
         self._b = np.zeros((RULE_COUNT, 2))
@@ -463,11 +464,11 @@ def train_online(
     d_arr = np.asarray(d, dtype=np.float64)
     y_arr = np.asarray(y2d, dtype=np.float64).ravel()
     if d_arr.ndim != 2 or d_arr.shape[1] != GROUP_COUNT or len(d_arr) != len(y_arr):
-        raise ValueError(f"need d (N, 5) and y2d (N,), got {d_arr.shape} and {y_arr.shape}")
+        raise InputError(f"need d (N, 5) and y2d (N,), got {d_arr.shape} and {y_arr.shape}")
     if not (np.isfinite(d_arr).all() and np.isfinite(y_arr).all()):
-        raise ValueError("training pairs must be finite")
+        raise InputError("training pairs must be finite")
     if report_every < 1:
-        raise ValueError(f"report_every must be >= 1, got {report_every}")
+        raise InputError(f"report_every must be >= 1, got {report_every}")
     learner = Learner(rulebase.breakpoints, rulebase.steer, settings=settings)
     n = len(y_arr)
     dn_all = np.ascontiguousarray(learner.normalise_inputs(d_arr))
@@ -534,12 +535,12 @@ def held_out_mask(
     fraction > 0 and there are two blocks or more).
     """
     if not 0.0 <= fraction < 1.0:
-        raise ValueError(f"the held-out fraction must be in [0, 1), got {fraction}")
+        raise InputError(f"the held-out fraction must be in [0, 1), got {fraction}")
     if block < 1:
-        raise ValueError(f"block must be >= 1, got {block}")
+        raise InputError(f"block must be >= 1, got {block}")
     g = np.zeros(n, dtype=np.int64) if groups is None else np.asarray(groups, dtype=np.int64)
     if g.shape != (n,):
-        raise ValueError(f"groups must have shape ({n},), got {g.shape}")
+        raise InputError(f"groups must have shape ({n},), got {g.shape}")
     position = np.zeros(n, dtype=np.int64)
     for value in np.unique(g):
         idx = np.flatnonzero(g == value)

@@ -11,8 +11,10 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import math
+import os
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -21,10 +23,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+import fuzzy_avoid.core.supervised as supervised
 from fuzzy_avoid.core.reinforcement import RLParams, centres_from_weights, recommended_action
-from fuzzy_avoid.core.rulebase import RuleBase, firing_strengths
+from fuzzy_avoid.core.rulebase import RuleBase, firing_strengths, paper_initial
 from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.errors import BaselineMissingError
+from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
+from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.training.in_process import RLTraining, revisit_fraction
+from fuzzy_avoid.training.online import supervised_from_bags
+from sim_node.sim import BatchSimulator
 
 FloatArray = NDArray[np.float64]
 
@@ -57,17 +65,12 @@ def shipped_bags() -> list[Path]:
 
 
 def _cache_dir() -> Path:
-    import os
-
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "fuzzy_avoid"
 
 
 def _supervised_key(bags: Sequence[Path]) -> str:
     """Hash of what the supervised start depends on: the bags and the learning code."""
-    import hashlib
-
-    import fuzzy_avoid.core.supervised as supervised
 
     h = hashlib.sha256()
     for bag in bags:
@@ -89,13 +92,12 @@ def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, s
     the bags and of the supervised-learning code); a copy goes to
     ``out_dir/supervised_init.json`` so the results directory says what was used.
     """
-    from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
 
     if spec != "supervised":
         return load_rulebase(spec), spec
     bags = shipped_bags()
     if not bags:
-        raise FileNotFoundError("no shipped demonstration bags found for --init supervised "
+        raise BaselineMissingError("no shipped demonstration bags found for --init supervised "
                                 "(give --init FILE instead)")
     names = [b.name for b in bags]
     key = _supervised_key(bags)
@@ -107,9 +109,6 @@ def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, s
         except Exception:  # noqa: BLE001 -- a bad cache entry is simply recomputed
             rb = None
     if rb is None:
-        from fuzzy_avoid.core.rulebase import paper_initial
-        from fuzzy_avoid.training.online import supervised_from_bags
-
         if log is not None:
             log(f"supervised phase on {len(bags)} shipped bag(s) (cached in {cache})")
         rb, summary = supervised_from_bags([str(b) for b in bags], paper_initial())
@@ -131,7 +130,6 @@ def run_batch(init: RuleBase, world: Any, *, n: int, steps: int, params: RLParam
               starts: FloatArray | None = None, label: str = "runs",
               quiet: bool = False) -> RLTraining:
     """``n`` learning runs of ``steps`` steps in one batch, with a progress line."""
-    from fuzzy_avoid.progress import Progress
 
     tr = RLTraining.create(init, world, n=n, params=params, seed=seed, taus=taus,
                            starts=starts)
@@ -216,7 +214,6 @@ def greedy_replay(world: Any, x: FloatArray, centres: FloatArray, starts: FloatA
     ``centres`` (N, 2, 243) with the shared frozen breakpoints ``x``.  Collisions are
     backtracked as in training.  Returns poses (T, N, 3), collided (T, N), steer (T, N).
     """
-    from sim_node.sim import BatchSimulator
 
     n = len(centres)
     sim = BatchSimulator(world, n, time_step=time_step, starts=starts,

@@ -38,7 +38,9 @@ from numpy.typing import NDArray
 
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, Y2_MAX, Y2_MIN
 from fuzzy_avoid.core.sensing import SONAR_ANGLES, clean_ranges
+from fuzzy_avoid.errors import BaselineMissingError, InputError
 from fuzzy_avoid.experiments.evaluation import Controller, FuzzyController
+from fuzzy_avoid.files.rulebase_json import load_rulebase
 
 FloatArray = NDArray[np.float64]
 
@@ -53,10 +55,6 @@ BASELINES: dict[str, str] = {
     "reinforcement": "reinforcement learning only (no supervised start)",
     "potential-field": "classical potential field on the sonars (not learned)",
 }
-
-
-class BaselineMissingError(FileNotFoundError):
-    """A baseline's rule-base file has not been produced yet; the message says how."""
 
 
 @dataclass(frozen=True)
@@ -108,7 +106,6 @@ def controller(name: str) -> Controller:
 
     Raises :class:`BaselineMissingError` for a learned baseline whose file does not exist yet.
     """
-    from fuzzy_avoid.files.rulebase_json import load_rulebase
 
     if name == "potential-field":
         return PotentialField()
@@ -125,7 +122,7 @@ def controller(name: str) -> Controller:
     path = Path(name)
     if path.suffix == ".json" or path.exists():
         return FuzzyController(load_rulebase(path), path.stem)
-    raise ValueError(f"unknown controller '{name}' (choose from {', '.join(BASELINES)} or "
+    raise InputError(f"unknown controller '{name}' (choose from {', '.join(BASELINES)} or "
                      "give a rule-base JSON file)")
 
 

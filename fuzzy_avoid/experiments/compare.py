@@ -29,7 +29,17 @@ plot of the collisions over learning.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
+
+import numpy as np
+
+from fuzzy_avoid.core.reinforcement import RLParams
+from fuzzy_avoid.core.rulebase import paper_initial
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments import _rl_common as rc
+from fuzzy_avoid.experiments.common import markdown_table, write_results
+from sim_node.world import load_world
 
 DEFAULT_WORLDS = ("rl_arena", "corridor")
 DEFAULT_RUNS = 6
@@ -64,17 +74,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import sys
 
-    import numpy as np
-
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.core.reinforcement import RLParams
-    from fuzzy_avoid.core.rulebase import paper_initial
-    from fuzzy_avoid.experiments import _rl_common as rc
-    from fuzzy_avoid.experiments.common import markdown_table, write_results
     from fuzzy_avoid.plots.rl import plot_curves, plot_trajectory
-    from sim_node.world import load_world
 
     if args.runs < 1 or args.steps < 1 or args.replay_steps < 2:
         raise CliError("--runs and --steps must be >= 1, --replay-steps >= 2", 2)

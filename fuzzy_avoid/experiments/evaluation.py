@@ -52,6 +52,8 @@ from fuzzy_avoid.core.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2
 from fuzzy_avoid.core.navigator import NavigatorParams, navigate
 from fuzzy_avoid.core.rulebase import RuleBase, infer_raw
 from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.errors import InputError
+from sim_node.sim import BatchSimulator
 
 FloatArray = NDArray[np.float64]
 
@@ -97,7 +99,7 @@ class InputNoise(FuzzyController):
 
     def __init__(self, inner: FuzzyController, noise: float, seed: int | None = 0) -> None:
         if not (np.isfinite(noise) and noise >= 0):
-            raise ValueError(f"noise must be a finite number >= 0, got {noise!r}")
+            raise InputError(f"noise must be a finite number >= 0, got {noise!r}")
         super().__init__(inner.rule_base, inner.name)
         self.noise = float(noise)
         self._rng = np.random.default_rng(seed)
@@ -197,7 +199,6 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
     ``noise`` is the sonar noise ratio n (sigma = n d).  ``record`` keeps trajectories.
     ``progress(done_runs)`` is called now and then if given.
     """
-    from sim_node.sim import BatchSimulator
 
     params = params or NavigatorParams(time_step=time_step)
     pose0 = np.asarray(world.start(start) if isinstance(start, str) else start, dtype=float)

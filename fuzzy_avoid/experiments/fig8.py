@@ -12,8 +12,27 @@ the best of ``--repeats`` runs at η = α = 0.2 and one run per grid cell.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import sys
+import time
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+
+from fuzzy_avoid.core.adaptation import AdaptationController
+from fuzzy_avoid.core.constants import J_CONVERGED
+from fuzzy_avoid.core.rulebase import paper_initial
+from fuzzy_avoid.core.supervised import (
+    ALPHA_BOUNDS,
+    ETA_BOUNDS,
+    MIN_GAP,
+    PAPER_LITERAL_CENTRE_GAIN,
+    Learner,
+    Settings,
+)
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments.common import markdown_table, write_results
 
 D1_CM = (43.7, 43.7, 156.2, 156.2, 76.2)
 Y2D1 = -0.2094
@@ -49,13 +68,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
              rates: bool = False, centre_gain: float | None = None) -> dict[str, Any]:
     """One descent on the Fig. 8 pair: iterations, convergence, best time, J curve."""
-    import dataclasses
-    import time
-
-    import numpy as np
-
-    from fuzzy_avoid.core.rulebase import paper_initial
-    from fuzzy_avoid.core.supervised import Learner, Settings
 
     rb = paper_initial()
     d = np.array(D1_CM) / 100.0
@@ -85,26 +97,12 @@ def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
 
 
 def _spread(values: list[int]) -> dict[str, float]:
-    import numpy as np
-
     a = np.array(values, dtype=np.float64)
     return {"min": float(a.min()), "max": float(a.max()), "mean": float(a.mean()),
             "std": float(a.std()), "max_over_min": float(a.max() / max(a.min(), 1.0))}
 
 
 def _run(args: argparse.Namespace) -> int:
-    import sys
-
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.core.adaptation import AdaptationController
-    from fuzzy_avoid.core.constants import J_CONVERGED
-    from fuzzy_avoid.core.supervised import (
-        ALPHA_BOUNDS,
-        ETA_BOUNDS,
-        MIN_GAP,
-        PAPER_LITERAL_CENTRE_GAIN,
-    )
-    from fuzzy_avoid.experiments.common import markdown_table, write_results
 
     default_gain = PAPER_LITERAL_CENTRE_GAIN
     from fuzzy_avoid.plots.supervised import plot_fig8

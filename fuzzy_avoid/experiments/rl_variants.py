@@ -1,6 +1,6 @@
 """`fuzzy-avoid experiment rl-variants`: the printed-equation choices of the RL phase.
 
-Two decisions the paper leaves open (DESIGN.md), measured rather than argued:
+Two decisions the paper leaves open (docs/design.md), measured rather than argued:
 
 * **eq. (16)**: the eligibility with the applied action y' (as printed) or with the
   perturbation y' - y (the classic ASE form);
@@ -19,7 +19,18 @@ replay collisions, then fewer trapped replays, then fewer late learning collisio
 from __future__ import annotations
 
 import argparse
+import math
+import sys
 from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fuzzy_avoid.core.reinforcement import RLParams
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments import _rl_common as rc
+from fuzzy_avoid.experiments.common import markdown_table, write_results
+from sim_node.world import load_world
 
 ELIGIBILITIES = ("printed", "perturbation")
 PSIS = (0.5, 1.0, 2.0)
@@ -53,18 +64,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import math
-    import sys
-    from typing import Any
 
-    import numpy as np
-
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.core.reinforcement import RLParams
-    from fuzzy_avoid.experiments import _rl_common as rc
-    from fuzzy_avoid.experiments.common import markdown_table, write_results
     from fuzzy_avoid.plots.rl import plot_trajectory
-    from sim_node.world import load_world
 
     if args.runs < 1 or args.steps < 1 or args.replay_steps < 2:
         raise CliError("--runs and --steps must be >= 1, --replay-steps >= 2", 2)

@@ -16,6 +16,21 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from fuzzy_avoid.bag.reader import read_pairs
+from fuzzy_avoid.core.supervised import (
+    Settings,
+    ese_to_degrees,
+    held_out_mask,
+    steering_error_deg,
+    train_online,
+)
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments.common import markdown_table, write_results
+from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
+from fuzzy_avoid.progress import Progress
+
 #: Table III as printed: x_ri in cm, rows i = 1..5, columns r = 1..7.
 PAPER_TABLE3_CM = (
     (44.6, 50.0, 80.5, 94.5, 100.4, 172.5, 188.8),
@@ -75,21 +90,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from fuzzy_avoid.bag.reader import read_pairs
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.core.supervised import (
-        Settings,
-        ese_to_degrees,
-        held_out_mask,
-        steering_error_deg,
-        train_online,
-    )
-    from fuzzy_avoid.experiments.common import markdown_table, write_results
-    from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
     from fuzzy_avoid.plots.supervised import plot_learning_curve
-    from fuzzy_avoid.progress import Progress
 
     if args.max_samples < 1:
         raise CliError("--max-samples must be >= 1", 2)

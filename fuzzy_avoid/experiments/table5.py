@@ -16,7 +16,16 @@ directly.  Both are reported.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
+
+import numpy as np
+
+from fuzzy_avoid.core.reinforcement import RLParams
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments import _rl_common as rc
+from fuzzy_avoid.experiments.common import markdown_table, write_results
+from sim_node.world import load_world
 
 TAUS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
 #: Table V as printed (collisions; average SE_1 in cm/s-based units; average SE_2).
@@ -52,16 +61,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import sys
 
-    import numpy as np
-
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.core.reinforcement import RLParams
-    from fuzzy_avoid.experiments import _rl_common as rc
-    from fuzzy_avoid.experiments.common import markdown_table, write_results
     from fuzzy_avoid.plots.rl import plot_curves, plot_trajectory
-    from sim_node.world import load_world
 
     if args.runs < 1 or args.steps < 1:
         raise CliError("--runs and --steps must be >= 1", 2)

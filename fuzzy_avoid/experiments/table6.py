@@ -25,8 +25,25 @@ course_0 ... course_9 (course_1 has no paper row).  Every controller of
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+
+from fuzzy_avoid.core.navigator import GOAL_TOLERANCE, NavigatorParams
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments.baselines import BASELINES, available
+from fuzzy_avoid.experiments.common import markdown_table, write_results
+from fuzzy_avoid.experiments.evaluation import path_metrics, run_navigation
+from fuzzy_avoid.experiments.visibility import (
+    DEFAULT_MARGIN,
+    Obstacles,
+    ShortestPath,
+    shortest_path,
+)
+from fuzzy_avoid.progress import Progress
+from sim_node.world import load_world
 
 #: Table VI as printed, by number of obstacles: p_a (cm), p_e (cm), E_r (%), ave d_ae (cm),
 #: max d_ae (cm), time (s).
@@ -74,10 +91,6 @@ def _cm(v: float) -> str:
 def measure(controllers: list[Any], courses: list[str], *, max_steps: int,
             margin: float, progress: Any = None) -> list[dict[str, Any]]:
     """Run every controller on every course; one JSON-able dict per course."""
-    from fuzzy_avoid.core.navigator import NavigatorParams
-    from fuzzy_avoid.experiments.evaluation import path_metrics, run_navigation
-    from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
-    from sim_node.world import load_world
 
     params = NavigatorParams()
     rows: list[dict[str, Any]] = []
@@ -127,8 +140,6 @@ def _cells(r: dict[str, Any]) -> list[str]:
 
 def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, str],
              margin: float, max_steps: int) -> str:
-    from fuzzy_avoid.experiments.baselines import BASELINES
-    from fuzzy_avoid.experiments.common import markdown_table
 
     out = ["# Table VI — navigation under various obstacle courses", ""]
     out.append(
@@ -201,12 +212,7 @@ def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, st
 
 
 def plots(rows: list[dict[str, Any]], names: list[str], out: Path) -> list[Path]:
-    import numpy as np
-
-    from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
-    from fuzzy_avoid.experiments.visibility import ShortestPath
     from fuzzy_avoid.plots import navigation as nvp
-    from sim_node.world import load_world
 
     plt = nvp.pyplot()
     paths = []
@@ -243,13 +249,6 @@ def plots(rows: list[dict[str, Any]], names: list[str], out: Path) -> list[Path]
 
 
 def _run(args: argparse.Namespace) -> int:
-    import sys
-
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.experiments.baselines import available
-    from fuzzy_avoid.experiments.common import write_results
-    from fuzzy_avoid.experiments.visibility import DEFAULT_MARGIN
-    from fuzzy_avoid.progress import Progress
 
     if args.max_steps < 1:
         raise CliError("--max-steps must be >= 1", 2)

@@ -25,8 +25,26 @@ angular velocity and angular acceleration over time).
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+
+from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
+from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments.baselines import BASELINES, available
+from fuzzy_avoid.experiments.common import markdown_table, write_results
+from fuzzy_avoid.experiments.evaluation import (
+    FuzzyController,
+    InputNoise,
+    motion_profile,
+    path_metrics,
+    run_navigation,
+)
+from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
+from fuzzy_avoid.progress import Progress
+from sim_node.world import load_world
 
 NOISE = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
 #: Table VII as printed: n -> (SSI rad, VSI cm/s, SI).
@@ -86,7 +104,6 @@ def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int
             progress: Any = None) -> dict[str, list[dict[str, Any]]]:
     """SI/SSI/VSI summaries per controller and noise level (``noise_model``: where the
     noise goes, :data:`NOISE_MODELS`; ``inputs`` needs rule-base controllers)."""
-    from fuzzy_avoid.experiments.evaluation import InputNoise, run_navigation
 
     out: dict[str, list[dict[str, Any]]] = {}
     done = 0
@@ -121,8 +138,6 @@ def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int
 def markdown(results: dict[str, list[dict[str, Any]]], missing: dict[str, str], runs: int,
              world: str, start: str, goal: str, max_steps: int,
              fig11: dict[str, Any] | None = None, noise_model: str = "readings") -> str:
-    from fuzzy_avoid.experiments.baselines import BASELINES
-    from fuzzy_avoid.experiments.common import markdown_table
 
     out = ["# Table VII — robustness to sensor noise", ""]
     out.append(
@@ -200,11 +215,7 @@ def plot_fig12(results: dict[str, list[dict[str, Any]]], path: Path) -> Path:
 def fig11(world: Any, controller: Any, start: str, goal: str, max_steps: int,
           path: Path) -> dict[str, Any]:
     """One noise-free run: path over the shortest path + v, a, omega, alpha over time."""
-    import numpy as np
 
-    from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
-    from fuzzy_avoid.experiments.evaluation import motion_profile, path_metrics, run_navigation
-    from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
     from fuzzy_avoid.plots import navigation as nvp
 
     runs = run_navigation(world, controller, runs=1, start=start, goal=goal,
@@ -243,13 +254,6 @@ def fig11(world: Any, controller: Any, start: str, goal: str, max_steps: int,
 
 
 def _run(args: argparse.Namespace) -> int:
-    import sys
-
-    from fuzzy_avoid.cli.main import CliError
-    from fuzzy_avoid.experiments.baselines import available
-    from fuzzy_avoid.experiments.common import write_results
-    from fuzzy_avoid.progress import Progress
-    from sim_node.world import load_world
 
     if args.runs < 1 or args.max_steps < 1:
         raise CliError("--runs and --max-steps must be >= 1", 2)
@@ -262,8 +266,6 @@ def _run(args: argparse.Namespace) -> int:
     names = [s.strip() for s in args.controllers.split(",")] if args.controllers else None
     controllers, missing = available(names)
     if args.noise_model == "inputs":
-        from fuzzy_avoid.experiments.evaluation import FuzzyController
-
         for c in [c for c in controllers if not isinstance(c, FuzzyController)]:
             missing[c.name] = "the inputs noise model needs the five inputs of a rule base"
         controllers = [c for c in controllers if isinstance(c, FuzzyController)]

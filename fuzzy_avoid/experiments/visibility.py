@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import ROBOT_RADIUS
+from fuzzy_avoid.errors import PlanningError
 
 FloatArray = NDArray[np.float64]
 
@@ -51,10 +52,6 @@ DEFAULT_MARGIN = 0.02
 _EPS = 1e-7
 #: Arc sampling step (m) for the freedom test of arcs.
 _ARC_STEP = 0.01
-
-
-class PlanningError(ValueError):
-    """No collision-free path (or the start or goal is not free); the message says which."""
 
 
 @dataclass(frozen=True)

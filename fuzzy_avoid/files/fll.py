@@ -1,6 +1,6 @@
 """Export a rule base to fuzzylite's FLL (FuzzyLite Language), and read such a file back.
 
-The mapping (DESIGN.md) makes fuzzylite compute exactly what :meth:`RuleBase.infer` does:
+The mapping (docs/design.md) makes fuzzylite compute exactly what :meth:`RuleBase.infer` does:
 
 * inputs ``d1`` .. ``d5`` with ``VN`` = ``Ramp x3 x1`` (falls from 1 at x1 to 0 at x3),
   ``NR`` = ``Triangle x2 x4 x6``, ``FR`` = ``Ramp x5 x7`` -- eq. (2); below x1 a decreasing
@@ -42,6 +42,7 @@ import numpy as np
 
 from fuzzy_avoid.core.constants import BREAKPOINT_COUNT, GROUP_COUNT, LABELS, RULE_COUNT
 from fuzzy_avoid.core.rulebase import MIN_WIDTH, RULE_LABELS, RuleBase, rule_index, rule_label_text
+from fuzzy_avoid.errors import FllError, InputError
 from fuzzy_avoid.files.atomic import atomic_write_text
 
 #: Names used in the exported engine.
@@ -53,10 +54,6 @@ _INPUT_RANGE = (0.0, 2.5)
 #: Output ranges written (widened to the centres if a rule base goes beyond them).
 _OUTPUT_RANGES = ((0.0, 0.5), (-math.pi / 3, math.pi / 3))
 _PROVENANCE_TAG = "provenance: "
-
-
-class FllError(ValueError):
-    """An FLL text that does not describe a fuzzy_avoid rule base; names source and line."""
 
 
 _Fail = Callable[[int, str], FllError]
@@ -85,7 +82,7 @@ def _set_parameters(col: np.ndarray) -> tuple[tuple[float, float], tuple[float, 
 def to_fll(rb: RuleBase, name: str = ENGINE_NAME) -> str:
     """The rule base as FLL text that fuzzylite evaluates to :meth:`RuleBase.infer`."""
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
-        raise ValueError(f"engine name must be an identifier, got {name!r}")
+        raise InputError(f"engine name must be an identifier, got {name!r}")
     x = rb.breakpoints
     provenance = json.dumps(rb.provenance, sort_keys=True, default=_jsonable, allow_nan=False)
     provenance = provenance.replace("#", "\\u0023")

@@ -45,6 +45,7 @@ import numpy as np
 
 from fuzzy_avoid.core.constants import BREAKPOINT_COUNT, GROUP_COUNT, RULE_COUNT, X_MAX, X_MIN
 from fuzzy_avoid.core.rulebase import RuleBase, paper_initial, rule_label_text
+from fuzzy_avoid.errors import FuzzyAvoidError, RuleBaseFileError
 from fuzzy_avoid.files.atomic import atomic_write_text
 
 FORMAT_NAME = "fuzzy_avoid.rulebase"
@@ -71,17 +72,6 @@ _ABOUT = (
 )
 _KEYS_REQUIRED = ("format", "version", "units", "breakpoints", "rules", "provenance")
 _KEYS_OPTIONAL = ("about",)
-
-
-class RuleBaseFileError(ValueError):
-    """A rule-base file (or rule base to save) that is not valid; names file and field."""
-
-    def __init__(self, source: str, field: str | None, problem: str) -> None:
-        self.source = source
-        self.field = field
-        self.problem = problem
-        where = f"{source}: {field}" if field else source
-        super().__init__(f"{where}: {problem}")
 
 
 # ----------------------------------------------------------------------------- writing
@@ -374,7 +364,7 @@ def _kind(v: Any) -> str:
     return f"{type(v).__name__} {v!r}"[:80]
 
 
-class _DuplicateKeyError(Exception):
+class _DuplicateKeyError(FuzzyAvoidError):
     def __init__(self, key: str) -> None:
         super().__init__(key)
         self.key = key

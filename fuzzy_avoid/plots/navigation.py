@@ -9,6 +9,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 
 #: One colour per controller, in the order of fuzzy_avoid.experiments.baselines.BASELINES.
@@ -17,10 +19,7 @@ COLOURS = ("tab:blue", "tab:gray", "tab:green", "tab:orange", "tab:red", "tab:pu
 
 
 def pyplot() -> Any:
-    import matplotlib
-
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     return plt
 

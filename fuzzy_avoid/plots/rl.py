@@ -8,12 +8,17 @@ matplotlib with the Agg backend: no display needed.
 
 from __future__ import annotations
 
+import io
 import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.patches import Circle, Polygon
 from numpy.typing import NDArray
 
 from fuzzy_avoid.files.atomic import atomic_write_bytes
@@ -26,8 +31,6 @@ if TYPE_CHECKING:
 
 def draw_world(ax: Axes, world: World) -> None:
     """Walls and obstacles of ``world`` on ``ax`` (metres, equal aspect)."""
-    from matplotlib.collections import LineCollection
-    from matplotlib.patches import Circle, Polygon
 
     segs = np.asarray(world.segments, dtype=float).reshape(-1, 2, 2)
     ax.add_collection(LineCollection(list(segs), colors="black", linewidths=1.2))
@@ -63,10 +66,8 @@ def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[
     at ``poses[t-1]``, the last pose before the colliding step.  ``moved[t]`` marks a
     relocation after step t (drawn as a break in the line and a hollow marker).
     """
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     poses = np.asarray(poses, dtype=float)
     collided = np.asarray(collided, dtype=bool)
@@ -116,10 +117,8 @@ def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[
 def plot_curves(series: dict[str, NDArray[np.float64]], path: str | Path, *, title: str,
                 xlabel: str, ylabel: str) -> Path:
     """A simple line plot of named series over a common x (their index)."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for name, ys in series.items():
@@ -134,9 +133,6 @@ def plot_curves(series: dict[str, NDArray[np.float64]], path: str | Path, *, tit
 
 
 def _save(fig: Any, path: str | Path) -> Path:
-    import io
-
-    import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)

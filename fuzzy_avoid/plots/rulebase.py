@@ -30,6 +30,7 @@ from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3-D projec
 
 from fuzzy_avoid.core.constants import D_MAX, D_MIN, GROUP_COUNT, LABELS, RULE_COUNT
 from fuzzy_avoid.core.rulebase import RuleBase, coverage_gaps, memberships
+from fuzzy_avoid.errors import InputError
 from fuzzy_avoid.files.atomic import atomic_write_bytes
 
 #: File types the plot can be written as (matplotlib formats, chosen by suffix).
@@ -55,16 +56,16 @@ def plot_rulebase(
     target = Path(path)
     suffix = target.suffix.lower()
     if suffix not in PLOT_SUFFIXES:
-        raise ValueError(f"{target}: plot type {suffix or '(none)'!r} not supported "
+        raise InputError(f"{target}: plot type {suffix or '(none)'!r} not supported "
                          f"(use {', '.join(PLOT_SUFFIXES)})")
     i, j = surface_inputs
     if not (0 <= i < GROUP_COUNT and 0 <= j < GROUP_COUNT and i != j):
-        raise ValueError(f"surface inputs must be two different inputs of d1..d5, got "
+        raise InputError(f"surface inputs must be two different inputs of d1..d5, got "
                          f"d{i + 1}, d{j + 1}")
     if not math.isfinite(others):
-        raise ValueError(f"the fixed distance for the other inputs must be finite, got {others}")
+        raise InputError(f"the fixed distance for the other inputs must be finite, got {others}")
     if resolution < 2:
-        raise ValueError(f"resolution must be at least 2, got {resolution}")
+        raise InputError(f"resolution must be at least 2, got {resolution}")
 
     fig = Figure(figsize=(15, 8.5), layout="constrained")
     FigureCanvasAgg(fig)

@@ -6,9 +6,12 @@ draw, so :mod:`fuzzy_avoid.core.supervised` stays numpy-only.
 
 from __future__ import annotations
 
+import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -21,11 +24,8 @@ PAPER_ESE = 0.002335
 
 
 def _save(fig: object, path: Path) -> Path:
-    import io
-
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)  # type: ignore[attr-defined]
-    import matplotlib.pyplot as plt
 
     plt.close(fig)  # type: ignore[arg-type]
     return atomic_write_bytes(path, buf.getvalue())
@@ -40,10 +40,8 @@ def plot_learning_curve(
     held_out: Mapping[str, float] | None = None,
 ) -> Path:
     """ESE (log) and the steering error it stands for, against pairs seen."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     x = np.asarray(ese_at)
     y = np.asarray(ese, dtype=np.float64)
@@ -77,10 +75,8 @@ def plot_fig8(
     paper: Mapping[str, int],
 ) -> Path:
     """Left: J per iteration of each algorithm (η = α = 0.2). Right: iterations over the grid."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     colours = {"gdrfpa": "tab:green", "gdr": "tab:blue", "dr": "tab:orange"}
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.0, 4.2))

@@ -11,7 +11,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import matplotlib
 import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Polygon
 from numpy.typing import ArrayLike
 
 from fuzzy_avoid.core.constants import ROBOT_RADIUS
@@ -24,8 +28,6 @@ if TYPE_CHECKING:
 def draw_world(ax: Axes, world: World, *, starts: bool = True, goals: bool = True,
                labels: bool = True) -> None:
     """Draw bounds, walls, polygons, circles and (optionally) starts and goals on ``ax``."""
-    from matplotlib.collections import LineCollection
-    from matplotlib.patches import Circle, Polygon
 
     walls = world.segments[: world.wall_count]
     lines = [w.reshape(2, 2) for w in walls]
@@ -57,7 +59,6 @@ def draw_world(ax: Axes, world: World, *, starts: bool = True, goals: bool = Tru
 
 def draw_robot(ax: Axes, pose: Sequence[float], color: str = "tab:blue") -> None:
     """The robot disc (R_v) with a heading line."""
-    from matplotlib.patches import Circle
 
     x, y, theta = (float(v) for v in pose)
     ax.add_patch(Circle((x, y), ROBOT_RADIUS, facecolor="none", edgecolor=color, lw=1.2))
@@ -68,10 +69,8 @@ def draw_robot(ax: Axes, pose: Sequence[float], color: str = "tab:blue") -> None
 def save_world_png(world: World, path: str | Path, *, trajectory: ArrayLike | None = None,
                    title: str | None = None, dpi: int = 120) -> Path:
     """Write a PNG of ``world`` (plus an optional trajectory (T, 2+)) to ``path``."""
-    import matplotlib
 
     matplotlib.use("Agg")
-    from matplotlib.figure import Figure
 
     xmin, ymin, xmax, ymax = world.bounds
     aspect = (ymax - ymin) / (xmax - xmin)

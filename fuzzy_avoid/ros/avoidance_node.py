@@ -31,6 +31,14 @@ from collections.abc import Sequence
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import Range
+from std_srvs.srv import Trigger
+
 from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.interfaces import (
     CMD_VEL,
@@ -41,14 +49,13 @@ from fuzzy_avoid.core.interfaces import (
     SONAR_FRAMES,
     SONAR_TOPICS,
 )
-from fuzzy_avoid.ros.node_support import (
-    NodeSpec,
-    Param,
-    ParameterError,
-    StartupError,
-    declare_parameters,
-    run,
-)
+from fuzzy_avoid.core.navigator import NavigatorParams, navigate
+from fuzzy_avoid.core.scan_assembler import ScanAssembler
+from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.errors import ParameterError, StartupError
+from fuzzy_avoid.files.rulebase_json import load_rulebase
+from fuzzy_avoid.ros.node_support import NodeSpec, Param, declare_parameters, run
+from fuzzy_avoid.ros.qos import CMD_QOS, POSE_QOS, SENSOR_SUB_QOS
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -108,7 +115,6 @@ SPEC = NodeSpec(
 
 def load_rule_base(source: str) -> RuleBase:
     """Load a rule base by path or built-in name; errors name the source (one line)."""
-    from fuzzy_avoid.files.rulebase_json import load_rulebase
 
     return load_rulebase(source)
 
@@ -127,17 +133,6 @@ class AvoidanceNode:
 
     def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
                  overrides: dict[str, Any] | None = None) -> None:
-        from geometry_msgs.msg import PoseStamped, Twist
-        from nav_msgs.msg import Odometry
-        from rclpy.node import Node
-        from rclpy.parameter import Parameter
-        from sensor_msgs.msg import Range
-        from std_srvs.srv import Trigger
-
-        from fuzzy_avoid.core.navigator import NavigatorParams, navigate
-        from fuzzy_avoid.core.scan_assembler import ScanAssembler
-        from fuzzy_avoid.core.sensing import group_distances
-        from fuzzy_avoid.ros.qos import CMD_QOS, POSE_QOS, SENSOR_SUB_QOS
 
         self._group_distances = group_distances
         self._navigate = navigate
@@ -367,8 +362,6 @@ class AvoidanceNode:
         return response
 
     def _on_set_parameters(self, params: list[Any]) -> Any:
-        from rcl_interfaces.msg import SetParametersResult
-
         for p in params:
             if p.name == "rule_base":
                 if not isinstance(p.value, str) or not p.value.strip():

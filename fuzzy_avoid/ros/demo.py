@@ -24,8 +24,10 @@ the trained rule base, the nodes' logs (``logs/``) and ``report/report.md``.
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -34,6 +36,28 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
+
+import numpy as np
+import rclpy
+from domain_coordinator import domain_id
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Range
+from std_srvs.srv import Trigger
+
+from fuzzy_avoid.bag.reader import read_pairs
+from fuzzy_avoid.core.interfaces import BUMPER, GOAL_POSE, ODOM, RESET_SERVICE
+from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
+from fuzzy_avoid.errors import DemoError
+from fuzzy_avoid.experiments.table6 import COURSES as ALL_COURSES
+from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
+from fuzzy_avoid.files.atomic import atomic_write_text
+from fuzzy_avoid.plots import navigation as nvp
+from fuzzy_avoid.ros.avoidance_node import GOAL_REACHED
+from fuzzy_avoid.ros.qos import POSE_QOS
+from sim_node.world import load_world, world_names
 
 #: Budgets of the stages: (demonstration steps, reinforcement steps).
 BUDGETS = {"normal": (3000, 10000), "quick": (300, 300)}
@@ -45,10 +69,6 @@ COURSES = ("course_9", "course_8", "course_7", "course_6", "course_5")
 NAV_TIME_LIMIT = 300.0
 #: The navigation also ends when the robot has not moved for this long (simulated s).
 STUCK_TIME = 20.0
-
-
-class DemoError(RuntimeError):
-    """A stage failed; the message says which and where its log is."""
 
 
 def _say(text: str, stream: TextIO | None = None) -> None:
@@ -200,7 +220,6 @@ def stage_record(launch: Launcher, out: Path, steps: int) -> Path:
         raise DemoError(f"record: teleop exited with code {teleop.popen.returncode}; log "
                         f"{teleop.log}:\n{teleop.tail()}")
     launch.stop(sim)
-    from fuzzy_avoid.bag.reader import read_pairs
 
     pairs = read_pairs([bag])
     _say(f"  record: done in {time.monotonic() - t0:.0f} s: {len(pairs.y2d)} training pairs")
@@ -255,10 +274,6 @@ class NavResult:
 
 
 def stage_navigate(launch: Launcher, out: Path, rule_base: Path) -> NavResult:
-    from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
-    from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
-    from sim_node.world import load_world, world_names
-
     names = set(world_names())
     course = next((c for c in COURSES if c in names), None)
     if course is None:
@@ -307,17 +322,6 @@ class _Observer:
     """The demo's own rclpy node: sends the goal, follows odom, bumper and arrival."""
 
     def __init__(self) -> None:
-        import rclpy
-        from geometry_msgs.msg import PoseStamped
-        from nav_msgs.msg import Odometry
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import Range
-        from std_srvs.srv import Trigger
-
-        from fuzzy_avoid.core.interfaces import BUMPER, GOAL_POSE, ODOM, RESET_SERVICE
-        from fuzzy_avoid.ros.avoidance_node import GOAL_REACHED
-        from fuzzy_avoid.ros.qos import POSE_QOS
 
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
@@ -428,8 +432,6 @@ class _Observer:
         self.reached = True
 
     def close(self) -> None:
-        import rclpy
-
         self.executor.shutdown()
         self.node.destroy_node()
         if self.context.ok():
@@ -446,10 +448,6 @@ def _ros_observer() -> Iterator[_Observer]:
 
 
 def _plot_navigation(world: Any, sp: Any, result: NavResult, path: Path) -> None:
-    import numpy as np
-
-    from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
-    from fuzzy_avoid.plots import navigation as nvp
 
     plt = nvp.pyplot()
     fig, ax = plt.subplots(figsize=(8, 5.5))
@@ -469,21 +467,16 @@ def stage_report(out: Path, rule_base: Path, quick: bool = False) -> tuple[list[
 
     ``quick``: the trained rule base alone on the courses, and only Table VII in the report.
     """
-    from fuzzy_avoid.cli.main import main
-    from fuzzy_avoid.experiments.table6 import COURSES as ALL_COURSES
-    from sim_node.world import world_names
 
     _say("4/4 report: the trained rule base on every course (batch simulator), then "
          "`fuzzy-avoid report --budget tiny`")
     have = set(world_names())
     courses = [c for c in ALL_COURSES if c in have]
     others = "" if quick else ",default,potential-field"
-    code6 = main(["experiment", "table6", "-o", str(out / "courses"), "--quiet",
-                  "--courses", ",".join(courses), "--controllers", f"{rule_base}{others}"])
+    code6 = _fuzzy_avoid("experiment", "table6", "-o", str(out / "courses"), "--quiet",
+                         "--courses", ",".join(courses), "--controllers", f"{rule_base}{others}")
     lines: list[str] = []
     if code6 == 0:
-        import json
-
         data = json.loads((out / "courses" / "table6.json").read_text())
         for name in data["provenance"]["parameters"]["controllers"]:
             res = [row["results"][name] for row in data["rows"]]
@@ -494,9 +487,14 @@ def stage_report(out: Path, rule_base: Path, quick: bool = False) -> tuple[list[
                 f"{sum(r['result'] == 'collision' for r in res)} collisions, mean E_r "
                 + (f"{mean_er:.1f} %" if mean_er is not None else "—"))
             _say(f"  courses: {lines[-1]}")
-    code = main(["report", "-o", str(out / "report"), "--budget", "tiny",
-                 *(["--only", "table7"] if quick else [])])
+    code = _fuzzy_avoid("report", "-o", str(out / "report"), "--budget", "tiny",
+                        *(["--only", "table7"] if quick else []))
     return lines, (code6 or code)
+
+
+def _fuzzy_avoid(*args: str) -> int:
+    """Run one ``fuzzy-avoid`` command as a process of its own, as a user would."""
+    return subprocess.run([sys.executable, "-m", "fuzzy_avoid", *args], check=False).returncode
 
 
 # ------------------------------------------------------------------------------- main
@@ -513,17 +511,14 @@ def prepare_output(output: Path) -> None:
     A previous demo's output (it holds :data:`MARKER`) is replaced, so ``make demo`` can be
     run again; any other non-empty directory is refused rather than touched.
     """
-    import shutil
-
-    from fuzzy_avoid.cli.main import CliError
 
     if output.exists():
         if not output.is_dir():
-            raise CliError(f"demo output {output} exists and is not a directory")
+            raise DemoError(f"demo output {output} exists and is not a directory")
         if (output / MARKER).is_file():
             shutil.rmtree(output)
         elif any(output.iterdir()):
-            raise CliError(f"demo output {output} exists and was not written by the demo; "
+            raise DemoError(f"demo output {output} exists and was not written by the demo; "
                            "give an empty or new directory with -o")
     output.mkdir(parents=True, exist_ok=True)
     (output / MARKER).write_text("fuzzy-avoid demo output: the next demo run replaces it\n")
@@ -531,7 +526,6 @@ def prepare_output(output: Path) -> None:
 
 def run_demo(output: Path, *, budget: str = "normal") -> int:
     """Run the demo into ``output`` (see :func:`prepare_output`); returns an exit code."""
-    from domain_coordinator import domain_id
 
     steps, rl_steps = BUDGETS[budget]
     prepare_output(output)
@@ -587,7 +581,6 @@ def run_demo(output: Path, *, budget: str = "normal") -> int:
 
 def _write_summary(out: Path, summary: list[str], courses: list[str],
                    stages: list[tuple[str, float]], total: float, bag: Path, rb: Path) -> None:
-    from fuzzy_avoid.files.atomic import atomic_write_text
 
     lines = ["# fuzzy_avoid demo", "",
              f"Record a demonstration (`{bag}`), train (`{rb}`), navigate an unseen course "

@@ -20,22 +20,25 @@ import os
 import signal
 import sys
 import textwrap
+import time
+import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from types import FrameType
 from typing import TYPE_CHECKING, Any, Protocol
 
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+
+from fuzzy_avoid.errors import FuzzyAvoidError, ParameterError, one_line
+
 if TYPE_CHECKING:
     from rclpy.context import Context
     from rclpy.node import Node
-
-
-class ParameterError(ValueError):
-    """A parameter has a wrong type or value; the message names the parameter."""
-
-
-class StartupError(RuntimeError):
-    """The node cannot start (bad world, bad rule base, unreadable bag...): one clear line."""
 
 
 @dataclass(frozen=True)
@@ -147,8 +150,6 @@ def coerce(param: Param, value: Any) -> Any:
 
 def declare_parameters(node: Node, spec: NodeSpec) -> dict[str, Any]:
     """Declare ``spec``'s parameters on ``node`` and return their checked values."""
-    from rcl_interfaces.msg import ParameterDescriptor
-    from rclpy.parameter import Parameter
 
     values: dict[str, Any] = {}
     for p in spec.params:
@@ -203,9 +204,6 @@ def _deliver_last_messages(node: Node, timeout: float) -> None:
     A node's last words are usually a zero Twist from ``close()``; destroying the node at
     once can drop it on the wire, and a robot that never hears it keeps driving.
     """
-    import time
-
-    from rclpy.duration import Duration
 
     end = time.monotonic() + timeout
     for pub in list(node.publishers):
@@ -245,10 +243,6 @@ def run(
         )
         return 2
 
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
     context = rclpy.Context()
     try:
         rclpy.init(
@@ -274,18 +268,16 @@ def run(
         executor.add_node(managed.node)
         while not stop["signal"] and not managed.done() and context.ok():
             executor.spin_once(timeout_sec=0.05)
-    except (ParameterError, StartupError) as exc:
-        sys.stderr.write(f"{spec.executable}: error: {exc}\n")
+    except (FuzzyAvoidError, OSError) as exc:  # bad input or environment: one line
+        if os.environ.get("FUZZY_AVOID_DEBUG"):
+            raise
+        sys.stderr.write(f"{spec.executable}: error: {one_line(exc)}\n")
         code = 1
     except ExternalShutdownException:
         pass
-    except Exception as exc:
-        if os.environ.get("FUZZY_AVOID_DEBUG"):
-            raise
-        sys.stderr.write(
-            f"{spec.executable}: error: {type(exc).__name__}: {exc} "
-            f"(set FUZZY_AVOID_DEBUG=1 for a traceback)\n"
-        )
+    except Exception:  # noqa: BLE001 -- a bug: its traceback, after the robot is stopped
+        sys.stderr.write(f"{spec.executable}: internal error (a bug), traceback follows\n")
+        traceback.print_exc()
         code = 1
     finally:
         if managed is not None:

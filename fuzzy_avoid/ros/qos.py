@@ -1,6 +1,6 @@
 """rclpy-side helpers shared by the nodes: QoS profiles and time/message conversions.
 
-QoS (DESIGN.md): sonar publishers are reliable with depth >= 24; sensor subscribers use the
+QoS (docs/design.md): sonar publishers are reliable with depth >= 24; sensor subscribers use the
 sensor-data profile (best effort), which matches reliable and best-effort publishers alike,
 so the avoidance node works behind real drivers.  Commands are reliable: in lockstep a lost
 ``cmd_vel`` would stall the simulator until its re-publish timer fires.
@@ -8,6 +8,7 @@ so the avoidance node works behind real drivers.  Commands are reliable: in lock
 
 from __future__ import annotations
 
+from builtin_interfaces.msg import Time
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -49,7 +50,6 @@ def stamp_to_seconds(stamp: object) -> float:
 
 def seconds_to_stamp(seconds: float) -> object:
     """float seconds -> builtin_interfaces/Time (rounded to the nanosecond)."""
-    from builtin_interfaces.msg import Time
 
     total = round(seconds * 1e9)
     return Time(sec=total // 1_000_000_000, nanosec=total % 1_000_000_000)

@@ -33,18 +33,28 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from geometry_msgs.msg import Twist
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import Range
+
 from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.interfaces import BUMPER, CMD_VEL, SONAR_TOPICS
+from fuzzy_avoid.core.reinforcement import RLParams
+from fuzzy_avoid.core.scan_assembler import ScanAssembler
+from fuzzy_avoid.errors import BagError, CheckpointError, ParameterError, StartupError
+from fuzzy_avoid.files.checkpoint import checkpoint_paths
+from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.ros.node_support import (
     NodeSpec,
     Param,
-    ParameterError,
-    StartupError,
     declare_parameters,
     non_negative,
     positive,
     run,
 )
+from fuzzy_avoid.ros.qos import CMD_QOS, SENSOR_SUB_QOS
+from fuzzy_avoid.training.online import OnlineTrainer, supervised_from_bags
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -124,13 +134,6 @@ class TrainerNode:
 
     def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
                  overrides: dict[str, Any] | None = None) -> None:
-        from geometry_msgs.msg import Twist
-        from rclpy.node import Node
-        from rclpy.parameter import Parameter
-        from sensor_msgs.msg import Range
-
-        from fuzzy_avoid.core.scan_assembler import ScanAssembler
-        from fuzzy_avoid.ros.qos import CMD_QOS, SENSOR_SUB_QOS
 
         self.exit_code = 0
         self._Twist = Twist
@@ -177,10 +180,6 @@ class TrainerNode:
 
     def _make_trainer(self, v: dict[str, Any], output: Path, checkpoint: Path
                       ) -> OnlineTrainer:
-        from fuzzy_avoid.bag.reader import BagError
-        from fuzzy_avoid.core.reinforcement import CheckpointError, RLParams, checkpoint_paths
-        from fuzzy_avoid.files.rulebase_json import load_rulebase
-        from fuzzy_avoid.training.online import OnlineTrainer, supervised_from_bags
 
         ck_json = checkpoint_paths(checkpoint)
         if v["resume"] and ck_json.exists():

@@ -28,15 +28,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.core.reinforcement import (
-    CheckpointError,
-    ReinforcementLearner,
-    RLParams,
-    load_checkpoint,
-    save_checkpoint,
-)
+from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
 from fuzzy_avoid.core.rulebase import RuleBase
 from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.errors import CheckpointError, InputError
+from fuzzy_avoid.files.checkpoint import load_checkpoint, save_checkpoint
+from sim_node.sim import BatchSimulator, Simulator
+from sim_node.world import Pose, load_world
 
 FloatArray = NDArray[np.float64]
 
@@ -247,7 +245,7 @@ class RLTraining:
                  relocation_rng: np.random.Generator | None = None,
                  relocations: NDArray[np.int64] | None = None) -> None:
         if relocation is not None and not record:
-            raise ValueError("relocating trapped robots needs the trace (record=True)")
+            raise InputError("relocating trapped robots needs the trace (record=True)")
         self.learner = learner
         self.world = world
         self.sim = sim
@@ -270,7 +268,6 @@ class RLTraining:
                relocation: Relocation | None = None,
                meta: Mapping[str, Any] | None = None) -> RLTraining:
         """A fresh run: ``starts`` (N, 3) or (3,) poses, default the world's first start."""
-        from sim_node.sim import BatchSimulator, Simulator
 
         params = params or RLParams()
         learner_seed, sim_seed = derive_seeds(seed)
@@ -283,7 +280,7 @@ class RLTraining:
             if len(start_arr) == 1:
                 start_arr = np.tile(start_arr, (n, 1))
             if start_arr.shape != (n, 3):
-                raise ValueError(f"starts must be one pose or {n} poses, got {len(start_arr)}")
+                raise InputError(f"starts must be one pose or {n} poses, got {len(start_arr)}")
         sim: Any
         if n == 1:
             sim = SingleRobot(Simulator(world, time_step=params.time_step, noise=noise,
@@ -409,7 +406,6 @@ class RLTraining:
     def resume(cls, path: str | Path, world: Any | None = None) -> tuple[RLTraining,
                                                                            dict[str, Any]]:
         """Continue a run saved by :meth:`save`; returns (training, the saved extra)."""
-        from sim_node.world import load_world
 
         learner, extra, arrays = load_checkpoint(path)
         if extra.get("kind") != TRAINING_KIND:
@@ -469,8 +465,6 @@ def simulator_state(sim: Any) -> tuple[dict[str, Any], dict[str, NDArray[Any]]]:
 def restore_simulator(world: Any, meta: Mapping[str, Any], arrays: Mapping[str, NDArray[Any]],
                       time_step: float) -> Any:
     """A simulator in exactly the state :func:`simulator_state` saved."""
-    from sim_node.sim import BatchSimulator, Simulator
-    from sim_node.world import Pose
 
     sim: Any
     try:

@@ -25,16 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from fuzzy_avoid.core.reinforcement import (
-    CheckpointError,
-    ReinforcementLearner,
-    RLParams,
-    checkpoint_paths,
-    load_checkpoint,
-    save_checkpoint,
-)
+from fuzzy_avoid.bag.reader import read_pairs
+from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
 from fuzzy_avoid.core.rulebase import RuleBase
 from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.core.supervised import train_online
+from fuzzy_avoid.errors import BagError, CheckpointError, InputError
+from fuzzy_avoid.files.checkpoint import checkpoint_paths, load_checkpoint, save_checkpoint
+from fuzzy_avoid.files.rulebase_json import save_rulebase
 
 #: Checkpoint ``extra`` tag of the trainer node.
 TRAINER_KIND = "fuzzy_avoid.trainer/1"
@@ -48,8 +46,6 @@ def supervised_from_bags(bags: Sequence[str], init: RuleBase, *,
     Raises :class:`fuzzy_avoid.bag.reader.BagError` naming the first bad bag, or when the bags
     hold no usable pair -- in both cases before any training.
     """
-    from fuzzy_avoid.bag.reader import BagError, read_pairs
-    from fuzzy_avoid.core.supervised import train_online
 
     pairs = read_pairs(list(bags), time_step=time_step)
     if len(pairs) == 0:
@@ -72,7 +68,7 @@ class OnlineTrainer:
     def __init__(self, learner: ReinforcementLearner, *, output: Path, checkpoint: Path,
                  meta: Mapping[str, Any]) -> None:
         if learner.n != 1:
-            raise ValueError("the trainer drives one robot")
+            raise InputError("the trainer drives one robot")
         self.learner = learner
         self.output = Path(output)
         self.checkpoint = checkpoint_paths(checkpoint)
@@ -153,7 +149,6 @@ class OnlineTrainer:
 
     def save(self, stage: str) -> tuple[Path, Path]:
         """Write the checkpoint, then the rule base (both atomically); returns both paths."""
-        from fuzzy_avoid.files.rulebase_json import save_rulebase
 
         ck = save_checkpoint(self.checkpoint, self.learner,
                              extra={"kind": TRAINER_KIND, "meta": self.meta})

@@ -25,8 +25,9 @@ from support.bags import (
     write_rosbag,
 )
 
-from fuzzy_avoid.bag.reader import BagError, bag_info, iter_bag_messages, read_pairs
+from fuzzy_avoid.bag.reader import bag_info, iter_bag_messages, read_pairs
 from fuzzy_avoid.core.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX, Y2_MIN
+from fuzzy_avoid.errors import BagError
 
 
 def _assert_pairs(ps, rec, rows=None) -> None:  # type: ignore[no-untyped-def]

@@ -12,12 +12,9 @@ import pytest
 import yaml
 from support.bag_messages import RANGE, T0, FakeClock, make_recorder, range_cdr, twist_cdr
 
-from fuzzy_avoid.bag.inspect import BagToolError, recover_bag, scan_bag
-from fuzzy_avoid.bag.writer import (
-    BagRecorder,
-    RecorderError,
-    message_definition,
-)
+from fuzzy_avoid.bag.inspect import recover_bag, scan_bag
+from fuzzy_avoid.bag.writer import BagRecorder, message_definition
+from fuzzy_avoid.errors import BagError, RecorderError
 
 
 def test_closed_bag_is_rosbag2_v9_mcap_readable_by_rosbags_and_mcap(tmp_path: Path) -> None:
@@ -237,12 +234,12 @@ def test_recover_without_metadata_yaml_only(tmp_path: Path) -> None:
 
 
 def test_bagtools_errors_name_the_path(tmp_path: Path) -> None:
-    with pytest.raises(BagToolError, match="no such bag"):
+    with pytest.raises(BagError, match="no such bag"):
         scan_bag(tmp_path / "missing")
     (tmp_path / "empty").mkdir()
-    with pytest.raises(BagToolError, match=r"empty: no \.mcap file"):
+    with pytest.raises(BagError, match=r"empty: no \.mcap file"):
         scan_bag(tmp_path / "empty")
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "junk_0.mcap").write_bytes(b"not an mcap file at all")
-    with pytest.raises(BagToolError, match="not a readable MCAP"):
+    with pytest.raises(BagError, match="not a readable MCAP"):
         scan_bag(tmp_path / "junk")

@@ -11,7 +11,7 @@ from support.bag_messages import T0, FakeClock, range_cdr, twist_cdr
 
 from conftest import exe
 from fuzzy_avoid.bag.writer import BagRecorder, TopicSpec, qos_profile_dict
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 
 STEPS = 40
 

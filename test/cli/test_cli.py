@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from fuzzy_avoid import __version__
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess[str]:

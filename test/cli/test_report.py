@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 from fuzzy_avoid.cli.report import budget_args, experiment_names
 
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import exe
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 
 BOX = """

@@ -12,7 +12,7 @@ import pytest
 from support.bags import messages_of, recording, recording_of, write_rosbag
 from support.drive import drive
 
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 from fuzzy_avoid.core.rulebase import paper_initial
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 

@@ -43,7 +43,7 @@ def naive_membership(xcol: np.ndarray, d: float) -> tuple[float, float, float]:
 
 
 def naive_labels(j: int) -> tuple[int, ...]:
-    """Labels of rule j from j = 81 l1 + 27 l2 + 9 l3 + 3 l4 + l5 (DESIGN.md)."""
+    """Labels of rule j from j = 81 l1 + 27 l2 + 9 l3 + 3 l4 + l5 (docs/design.md)."""
     out = []
     for weight in (81, 27, 9, 3, 1):
         out.append(j // weight)

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 from fuzzy_avoid.experiments import _rl_common as rc
 
 
@@ -121,21 +121,19 @@ def test_supervised_start_is_trained_once_and_cached(tmp_path: Path,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
     from support.bags import messages_of, recording, write_rosbag
 
-    import fuzzy_avoid.training.online as core
-
     bags = tmp_path / "bags"
     bags.mkdir()
     write_rosbag(bags / "demo_a", messages_of(recording(120, seed=1)))
     monkeypatch.setattr(rc, "shipped_bags", lambda: [bags / "demo_a"])
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     calls = []
-    real = core.supervised_from_bags
+    real = rc.supervised_from_bags
 
     def counting(*a: object, **k: object):  # type: ignore[no-untyped-def]
         calls.append(1)
         return real(*a, **k)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(core, "supervised_from_bags", counting)
+    monkeypatch.setattr(rc, "supervised_from_bags", counting)
     rb1, desc = rc.resolve_init("supervised", tmp_path / "out1")
     rb2, _ = rc.resolve_init("supervised", tmp_path / "out2")
     assert len(calls) == 1  # the second experiment reuses the cached result

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 from fuzzy_avoid.core.constants import J_CONVERGED
 from fuzzy_avoid.experiments.fig8 import GRID, run_pair
 

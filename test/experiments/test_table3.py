@@ -10,7 +10,7 @@ import pytest
 from support.bags import messages_of, recording_of, write_rosbag
 from support.drive import drive
 
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 from fuzzy_avoid.experiments import table3
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 

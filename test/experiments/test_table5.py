@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.cli.main import main
+from fuzzy_avoid.cli.app import main
 
 
 def test_table5_end_to_end(tmp_path: Path) -> None:

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from fuzzy_avoid.errors import PlanningError
 from fuzzy_avoid.experiments.visibility import (
     Obstacles,
-    PlanningError,
     ShortestPath,
     path_length,
     point_segment_distance,

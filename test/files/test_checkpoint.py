@@ -9,15 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.core.reinforcement import (
-    CheckpointError,
-    ReinforcementLearner,
-    RLParams,
-    checkpoint_paths,
-    load_checkpoint,
-    save_checkpoint,
-)
+from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
 from fuzzy_avoid.core.rulebase import paper_initial
+from fuzzy_avoid.errors import CheckpointError
+from fuzzy_avoid.files.checkpoint import checkpoint_paths, load_checkpoint, save_checkpoint
 
 
 def _inputs(steps: int, n: int, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
@@ -135,7 +130,7 @@ def test_a_failed_write_leaves_the_previous_checkpoint(tmp_path: Path,
     path = save_checkpoint(tmp_path / "c", lrn)
     lrn.step(np.full(5, 2.0))
 
-    import fuzzy_avoid.core.reinforcement as rl
+    import fuzzy_avoid.files.checkpoint as rl
 
     def boom(*_a: object, **_k: object) -> None:
         raise OSError("disk full")

@@ -48,7 +48,7 @@ def test_quick_demo_runs_every_stage(ros_domain: int, tmp_path: Path) -> None:
 
 def test_output_of_a_previous_demo_is_replaced_and_other_directories_are_kept(
         tmp_path: Path) -> None:
-    from fuzzy_avoid.cli.main import CliError
+    from fuzzy_avoid.errors import DemoError
     from fuzzy_avoid.ros.demo import MARKER, prepare_output
 
     out = tmp_path / "demo_out"
@@ -61,7 +61,7 @@ def test_output_of_a_previous_demo_is_replaced_and_other_directories_are_kept(
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "thesis.tex").write_text("precious")
-    with pytest.raises(CliError, match="not written by the demo"):
+    with pytest.raises(DemoError, match="not written by the demo"):
         prepare_output(mine)
     assert (mine / "thesis.tex").read_text() == "precious"
     empty = tmp_path / "empty"

@@ -141,7 +141,7 @@ def test_lockstep_topics_fields_stepping_reset_and_bad_commands(
     probe = Probe(ros)
     first = probe.wait_scans(1, timeout=60)[0]
 
-    # -- one scan: 24 Range + odom + bumper + clock with one stamp, fields per DESIGN.md
+    # -- one scan: 24 Range + odom + bumper + clock with one stamp, fields per docs/design.md
     assert first == pytest.approx(0.3)  # sim time starts at dT (0 means "unset" to ROS)
     for k in range(24):
         m = probe.ranges[first][k]

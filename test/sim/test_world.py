@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from fuzzy_avoid.core.constants import ROBOT_RADIUS
-from sim_node.world import Pose, WorldError, load_world, parse_world, world_names
+from fuzzy_avoid.errors import WorldError
+from sim_node.world import Pose, load_world, parse_world, world_names
 
 GOOD = """
 bounds: [0, 0, 6, 4]

@@ -65,7 +65,7 @@ def twist_cdr(angular_z: float, linear_x: float = 0.15) -> bytes:
 def steering_law(d: np.ndarray) -> np.ndarray:
     """A simple demonstrator: turn away from the nearer side, harder when the front is near.
 
-    Groups 1-2 are on the left, 4-5 on the right (DESIGN.md); y2 > 0 turns left.
+    Groups 1-2 are on the left, 4-5 on the right (docs/design.md); y2 > 0 turns left.
     """
     d = np.atleast_2d(d)
     left = np.minimum(d[:, 0], d[:, 1])

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 from fuzzy_avoid.core.constants import TIME_STEP, Y2_MAX
+from fuzzy_avoid.errors import TerminalError
 from teleop.keys import MAX_SPEED, MAX_TURN, KeyCommand, decode_keys
 from teleop.screen import COL_M, ROW_M, ViewState, WorldView, render, world_from_markers
-from teleop.terminal import Terminal, TerminalError
+from teleop.terminal import Terminal
 
 
 def test_bindings_are_teleop_twist_keyboards() -> None:

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_avoid.bag.reader import BagError
 from fuzzy_avoid.core.reinforcement import RLParams
 from fuzzy_avoid.core.rulebase import paper_initial
+from fuzzy_avoid.errors import BagError
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.training.in_process import RLTraining, derive_seeds
 from fuzzy_avoid.training.online import OnlineTrainer, supervised_from_bags
@@ -87,7 +87,7 @@ def test_save_and_resume_continue_exactly(world, tmp_path: Path) -> None:  # typ
 
 
 def test_resume_refuses_other_checkpoints(world, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    from fuzzy_avoid.core.reinforcement import CheckpointError
+    from fuzzy_avoid.errors import CheckpointError
 
     tr = RLTraining.create(paper_initial(), world, seed=0)
     tr.run(5)

@@ -1,14 +1,15 @@
-"""The `fuzzy-avoid` command line: one entry point, subcommands contributed by modules.
+r"""The `fuzzy-avoid` command line: one entry point, subcommands contributed by modules.
 
 Each module listed in :data:`COMMANDS` defines ``register(subparsers)`` that adds its
 subcommand(s) and sets ``func`` (``args -> int`` exit code) on each parser.  Command modules
 import matplotlib and rclpy only inside ``func`` (they are needed by a few commands only),
 so that ``fuzzy-avoid --help`` stays fast.
 
-Errors a user can cause (a bad file, a bad argument) are raised as :class:`CliError` or
-one of the project's ``*Error`` types with a message that names the file or field; they
-print as one line on stderr with a non-zero exit code, never as a traceback (set
-``FUZZY_AVOID_DEBUG=1`` to see the traceback).
+Errors a user can cause (a bad file, a bad argument) are :class:`~fuzzy_avoid.errors.
+FuzzyAvoidError`\ s whose message names the file or field, and the operating system's own
+(``OSError``: no such file, no space left, permission denied); they print as one line on
+stderr with a non-zero exit code (``FUZZY_AVOID_DEBUG=1`` shows the traceback).  Anything
+else is a bug of ours and ends with its traceback.
 """
 
 from __future__ import annotations
@@ -20,17 +21,10 @@ import sys
 from collections.abc import Sequence
 
 from fuzzy_avoid import __version__
+from fuzzy_avoid.errors import CliError, FuzzyAvoidError, one_line
 
 #: The command modules of :mod:`fuzzy_avoid.cli`, in help order (alphabetical).
 COMMANDS = ("bag", "demo", "experiment", "report", "rulebase", "train_rl", "train_sl", "world")
-
-
-class CliError(Exception):
-    """A user-facing error: printed as one line, exit code ``code``."""
-
-    def __init__(self, message: str, code: int = 1) -> None:
-        super().__init__(message)
-        self.code = code
 
 
 class _Parser(argparse.ArgumentParser):
@@ -68,16 +62,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
-    except Exception as exc:
+    except (FuzzyAvoidError, OSError) as exc:
         if os.environ.get("FUZZY_AVOID_DEBUG"):
             raise
         code = exc.code if isinstance(exc, CliError) else 1
-        print(f"fuzzy-avoid: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"fuzzy-avoid: error: {one_line(exc)}", file=sys.stderr)
         return code
 
 
-def _one_line(exc: BaseException) -> str:
-    text = str(exc) or type(exc).__name__
-    if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in text:
-        text = f"{exc.filename}: {text}"
-    return " ".join(text.split())

@@ -18,7 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from fuzzy_avoid.bag.writer import BagRecorder, TopicSpec, qos_profile_dict
+from fuzzy_avoid.bag.metadata import TopicSpec, qos_profile_dict
+from fuzzy_avoid.bag.writer import BagRecorder
 
 STEPS = 3000
 SONARS = [f"/sonar/s{k:02d}" for k in range(1, 25)]

@@ -39,7 +39,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def pairs() -> tuple[np.ndarray, np.ndarray, str]:
-    from fuzzy_avoid.bag.reader import read_pairs
+    from fuzzy_avoid.bag.pairs import read_pairs
     from fuzzy_avoid.experiments.table3 import shipped_bags
 
     bags = shipped_bags()

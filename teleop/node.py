@@ -49,14 +49,8 @@ from rclpy.qos import (
 )
 from rclpy.serialization import deserialize_message
 
-from fuzzy_avoid.bag.writer import (
-    COMPRESSIONS,
-    BagRecorder,
-    TopicSpec,
-    default_custom_data,
-    duration_dict,
-    qos_profile_dict,
-)
+from fuzzy_avoid.bag.metadata import TopicSpec, duration_dict, qos_profile_dict
+from fuzzy_avoid.bag.writer import COMPRESSIONS, BagRecorder, default_custom_data
 from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.interfaces import (
     BUMPER,

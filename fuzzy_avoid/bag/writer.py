@@ -44,23 +44,24 @@ import io
 import itertools
 import os
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any, BinaryIO
 
-import yaml
 from mcap.writer import CompressionType, Writer
 from rosbags.typesys import Stores, get_typestore
 
 from fuzzy_avoid import __version__
-from fuzzy_avoid.errors import InputError, RecorderError
+from fuzzy_avoid.bag.metadata import (
+    CUSTOM_DATA_RECORD,
+    TopicSpec,
+    build_metadata,
+    dump_yaml,
+)
+from fuzzy_avoid.errors import RecorderError
 
-#: Version of metadata.yaml written (rosbag2 Jazzy).
-METADATA_VERSION = 9
-#: ``ros_distro`` stored in the metadata.
-ROS_DISTRO = "jazzy"
 #: Default chunk size: a chunk ends when it holds this many bytes or at the next flush.
 DEFAULT_CHUNK_SIZE = 1024 * 1024
 #: Default time between two forced flushes (end the chunk, hand it to the kernel).
@@ -69,59 +70,6 @@ DEFAULT_FLUSH_PERIOD = 0.5
 DEFAULT_REORDER_WINDOW = 0.1
 #: Chunk compressions the recorder offers (MCAP's names).
 COMPRESSIONS = ("zstd", "lz4", "none")
-
-#: Name of the MCAP metadata record holding custom_data from the start of a recording.
-CUSTOM_DATA_RECORD = "fuzzy_avoid"
-
-#: rmw's "infinite" duration, as rosbag2 writes it: 2**63 - 1 ns.
-INFINITE_DURATION = {"sec": 9223372036, "nsec": 854775807}
-
-
-def qos_profile_dict(
-    *,
-    history: str = "keep_last",
-    depth: int = 10,
-    reliability: str = "reliable",
-    durability: str = "volatile",
-    deadline: Mapping[str, int] | None = None,
-    lifespan: Mapping[str, int] | None = None,
-    liveliness: str = "automatic",
-    liveliness_lease_duration: Mapping[str, int] | None = None,
-    avoid_ros_namespace_conventions: bool = False,
-) -> dict[str, Any]:
-    """One offered QoS profile in rosbag2's version-9 form (policy names, durations sec/nsec)."""
-    return {
-        "history": history,
-        "depth": int(depth),
-        "reliability": reliability,
-        "durability": durability,
-        "deadline": dict(deadline or INFINITE_DURATION),
-        "lifespan": dict(lifespan or INFINITE_DURATION),
-        "liveliness": liveliness,
-        "liveliness_lease_duration": dict(liveliness_lease_duration or INFINITE_DURATION),
-        "avoid_ros_namespace_conventions": bool(avoid_ros_namespace_conventions),
-    }
-
-
-def duration_dict(nanoseconds: int) -> dict[str, int]:
-    """Nanoseconds -> rosbag2's ``{sec, nsec}`` (2**63 - 1 ns is rmw's infinity)."""
-    ns = int(nanoseconds)
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
-
-
-@dataclass(frozen=True)
-class TopicSpec:
-    """A topic to record: name, type, the QoS its publishers offered, definition, hash.
-
-    ``msgdef`` is the full ``ros2msg`` text; when None it is generated from rosbags' Jazzy
-    type store, which also gives ``type_hash`` when that is empty.
-    """
-
-    name: str
-    msgtype: str
-    offered_qos: tuple[dict[str, Any], ...] = ()
-    type_hash: str = ""
-    msgdef: str | None = None
 
 
 def message_definition(msgtype: str) -> tuple[str, str]:
@@ -146,19 +94,6 @@ def _typestore(get_typestore: Callable[[Any], Any], which: Any) -> Any:
     if key not in _STORE_CACHE:
         _STORE_CACHE[key] = get_typestore(which)
     return _STORE_CACHE[key]
-
-
-class _PlainDumper(yaml.SafeDumper):
-    """SafeDumper without anchors/aliases: every QoS profile is written out in full."""
-
-    def ignore_aliases(self, data: Any) -> bool:
-        return True
-
-
-def dump_yaml(data: Any) -> str:
-    """YAML in block style, keys in the given order, no aliases (as rosbag2 writes it)."""
-    return yaml.dump(data, Dumper=_PlainDumper, default_flow_style=False, sort_keys=False,
-                     allow_unicode=True)
 
 
 @dataclass
@@ -268,19 +203,19 @@ class BagRecorder:
             raise RecorderError(f"cannot create bag {self.path}: "
                                 f"{self.path.parent} is not a directory") from None
         except OSError as exc:
-            raise RecorderError(f"cannot create bag {self.path}: {_reason(exc)}") from None
+            raise RecorderError(f"cannot create bag {self.path}: {os_reason(exc)}") from None
         try:
             self.path.mkdir()
         except FileExistsError:
             raise RecorderError(f"bag {self.path} already exists; not overwriting it") from None
         except OSError as exc:
-            raise RecorderError(f"cannot create bag {self.path}: {_reason(exc)}") from None
+            raise RecorderError(f"cannot create bag {self.path}: {os_reason(exc)}") from None
         try:
             self._stream = self._opener(self.file_path)
         except OSError as exc:
             with contextlib.suppress(OSError):
                 self.path.rmdir()
-            raise RecorderError(f"cannot create {self.file_path}: {_reason(exc)}") from None
+            raise RecorderError(f"cannot create {self.file_path}: {os_reason(exc)}") from None
         compression = {
             "zstd": CompressionType.ZSTD,
             "lz4": CompressionType.LZ4,
@@ -396,7 +331,7 @@ class BagRecorder:
                 os.chmod(written, 0o644)
             except OSError as exc:
                 raise self._fail(f"writing {self.path / 'metadata.yaml'} failed: "
-                                 f"{_reason(exc)}") from None
+                                 f"{os_reason(exc)}") from None
         finally:
             self._close_stream()
             self.closed = True
@@ -454,7 +389,7 @@ class BagRecorder:
         try:
             return action()
         except OSError as exc:
-            raise self._fail(f"writing {self.file_path} failed: {_reason(exc)}") from None
+            raise self._fail(f"writing {self.file_path} failed: {os_reason(exc)}") from None
 
     def _fail(self, message: str) -> RecorderError:
         kept = self.written_count
@@ -491,66 +426,8 @@ class BagRecorder:
             stream.close()
 
 
-def build_metadata(
-    *,
-    file_name: str,
-    topics: Iterable[tuple[TopicSpec, int]],
-    start_ns: int,
-    end_ns: int,
-    custom_data: Mapping[str, str] | None = None,
-) -> dict[str, Any]:
-    """rosbag2 version-9 ``metadata.yaml`` content for one MCAP file."""
-    topic_list = list(topics)
-    count = sum(n for _, n in topic_list)
-    duration = max(0, end_ns - start_ns)
-    return {
-        "rosbag2_bagfile_information": {
-            "version": METADATA_VERSION,
-            "storage_identifier": "mcap",
-            "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": start_ns},
-            "message_count": count,
-            "topics_with_message_count": [
-                {
-                    "topic_metadata": {
-                        "name": spec.name,
-                        "type": spec.msgtype,
-                        "serialization_format": "cdr",
-                        "offered_qos_profiles": [dict(q) for q in spec.offered_qos],
-                        "type_description_hash": spec.type_hash,
-                    },
-                    "message_count": n,
-                }
-                for spec, n in topic_list
-            ],
-            "compression_format": "",
-            "compression_mode": "",
-            "relative_file_paths": [file_name],
-            "files": [
-                {
-                    "path": file_name,
-                    "starting_time": {"nanoseconds_since_epoch": start_ns},
-                    "duration": {"nanoseconds": duration},
-                    "message_count": count,
-                }
-            ],
-            "custom_data": dict(custom_data) if custom_data else None,
-            "ros_distro": ROS_DISTRO,
-        }
-    }
-
-
-def parse_offered_qos(text: str) -> tuple[dict[str, Any], ...]:
-    """The ``offered_qos_profiles`` channel metadata (YAML text) back to v9 dicts."""
-    if not text.strip():
-        return ()
-    loaded = yaml.safe_load(text)
-    if not isinstance(loaded, list):
-        raise InputError("offered_qos_profiles is not a YAML list")
-    return tuple(dict(item) for item in loaded if isinstance(item, dict))
-
-
-def _reason(exc: OSError) -> str:
+def os_reason(exc: OSError) -> str:
+    """An OSError's reason in words (a full disk, a file size limit, ...)."""
     if exc.errno in (errno.ENOSPC, errno.EDQUOT):
         return "no space left on the device"
     if exc.errno == errno.EFBIG:

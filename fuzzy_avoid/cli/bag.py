@@ -17,8 +17,9 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from fuzzy_avoid.bag.inspect import recover_bag, scan_bag
-from fuzzy_avoid.bag.reader import read_pairs
+from fuzzy_avoid.bag.inspect import scan_bag
+from fuzzy_avoid.bag.pairs import read_pairs
+from fuzzy_avoid.bag.recovery import recover_bag
 from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.errors import BagError, CliError
 

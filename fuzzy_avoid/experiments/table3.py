@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from fuzzy_avoid.bag.reader import read_pairs
+from fuzzy_avoid.bag.pairs import read_pairs
 from fuzzy_avoid.core.supervised import (
     Settings,
     ese_to_degrees,

@@ -47,7 +47,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
 from std_srvs.srv import Trigger
 
-from fuzzy_avoid.bag.reader import read_pairs
+from fuzzy_avoid.bag.pairs import read_pairs
 from fuzzy_avoid.core.interfaces import BUMPER, GOAL_POSE, ODOM, RESET_SERVICE
 from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
 from fuzzy_avoid.errors import DemoError

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from fuzzy_avoid.bag.reader import read_pairs
+from fuzzy_avoid.bag.pairs import read_pairs
 from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
 from fuzzy_avoid.core.rulebase import RuleBase
 from fuzzy_avoid.core.sensing import group_distances

@@ -25,7 +25,8 @@ from support.bags import (
     write_rosbag,
 )
 
-from fuzzy_avoid.bag.reader import bag_info, iter_bag_messages, read_pairs
+from fuzzy_avoid.bag.pairs import read_pairs
+from fuzzy_avoid.bag.reader import bag_info, iter_bag_messages
 from fuzzy_avoid.core.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX, Y2_MIN
 from fuzzy_avoid.errors import BagError
 
@@ -130,8 +131,8 @@ def test_stale_sonars_nan_groups_clipping_and_bad_commands(tmp_path: Path) -> No
     out.insert(0, ("/cmd_vel", TWIST, T0 - STEP_NS, twist_cdr(0.1)))
     ps = read_pairs(write_rosbag(tmp_path / "b", out))
     assert ps.skipped == {
-        "stale_sonar": 2, "no_usable_reading": 1, "invalid_command": 1, "stopped": 0,
-        "undecodable": 0,
+        "stale_sonar": 2, "undecodable_sonar": 0, "no_usable_reading": 1, "invalid_command": 1,
+        "stopped": 0, "undecodable": 0,
     }
     assert ps.clipped == 1
     kept = [0, 1, 2, 3, 5, 6, 8, 9, 11]

@@ -12,7 +12,8 @@ import pytest
 import yaml
 from support.bag_messages import RANGE, T0, FakeClock, make_recorder, range_cdr, twist_cdr
 
-from fuzzy_avoid.bag.inspect import recover_bag, scan_bag
+from fuzzy_avoid.bag.inspect import scan_bag
+from fuzzy_avoid.bag.recovery import recover_bag
 from fuzzy_avoid.bag.writer import BagRecorder, message_definition
 from fuzzy_avoid.errors import BagError, RecorderError
 
@@ -241,5 +242,5 @@ def test_bagtools_errors_name_the_path(tmp_path: Path) -> None:
         scan_bag(tmp_path / "empty")
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "junk_0.mcap").write_bytes(b"not an mcap file at all")
-    with pytest.raises(BagError, match="not a readable MCAP"):
+    with pytest.raises(BagError, match=r"junk_0\.mcap: not an MCAP file \(bad magic bytes\)"):
         scan_bag(tmp_path / "junk")

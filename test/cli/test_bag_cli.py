@@ -10,7 +10,8 @@ import pytest
 from support.bag_messages import T0, FakeClock, range_cdr, twist_cdr
 
 from conftest import exe
-from fuzzy_avoid.bag.writer import BagRecorder, TopicSpec, qos_profile_dict
+from fuzzy_avoid.bag.metadata import TopicSpec, qos_profile_dict
+from fuzzy_avoid.bag.writer import BagRecorder
 from fuzzy_avoid.cli.app import main
 
 STEPS = 40

@@ -6,7 +6,8 @@ import functools
 from pathlib import Path
 from typing import Any
 
-from fuzzy_avoid.bag.writer import BagRecorder, TopicSpec, qos_profile_dict
+from fuzzy_avoid.bag.metadata import TopicSpec, qos_profile_dict
+from fuzzy_avoid.bag.writer import BagRecorder
 
 RANGE = "sensor_msgs/msg/Range"
 TWIST = "geometry_msgs/msg/Twist"

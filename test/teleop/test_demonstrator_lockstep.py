@@ -24,7 +24,7 @@ def test_lockstep_demonstration_gives_exact_pairs(ros: RosHarness, procs: Proces
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     from fuzzy_avoid.bag.inspect import scan_bag
-    from fuzzy_avoid.bag.reader import read_pairs
+    from fuzzy_avoid.bag.pairs import read_pairs
     from teleop.demonstrator import avoid_steer
 
     poses: list[tuple[float, float]] = []

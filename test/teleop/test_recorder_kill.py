@@ -40,7 +40,7 @@ def test_sigkill_loses_at_most_one_second_and_recovers(
     from rosbags.rosbag2 import Reader
 
     from fuzzy_avoid.bag.inspect import scan_bag
-    from fuzzy_avoid.bag.reader import read_pairs
+    from fuzzy_avoid.bag.pairs import read_pairs
 
     scanner = FakeScanner(ros, rate=20.0)
     cmds = CmdListener(ros)

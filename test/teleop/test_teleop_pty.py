@@ -238,7 +238,7 @@ def test_keyboard_drives_the_real_simulator_and_the_trainer_reads_the_bag(
     """Two terminals: sim_node (real time) and teleop; drive with keys; read_pairs the bag."""
     from nav_msgs.msg import Odometry
 
-    from fuzzy_avoid.bag.reader import read_pairs
+    from fuzzy_avoid.bag.pairs import read_pairs
     from fuzzy_avoid.ros.qos import SENSOR_SUB_QOS
 
     poses: list[tuple[float, float]] = []

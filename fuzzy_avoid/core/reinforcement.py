@@ -88,7 +88,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import D_MIN, RULE_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
-from fuzzy_avoid.core.rulebase import MIN_WIDTH, RuleBase, firing_strengths
+from fuzzy_avoid.core.rulebase import RuleBase, ScalarInputs, firing_strengths
 from fuzzy_avoid.errors import CheckpointError, InputError
 
 FloatArray = NDArray[np.float64]
@@ -270,33 +270,19 @@ _STATE_ARRAYS = ("w", "v", "e", "mubar", "p_prev", "rhat", "collisions", "trial_
 class _FrozenFiring:
     """Eqs. (2) and (4) for the frozen breakpoints of the RL phase: mu (N, 243).
 
-    The ramp slopes are computed once.  For one input (the normal case: one robot) the
-    15 membership degrees are computed on plain floats -- numpy's per-call overhead
-    dominates at that size -- with exactly the operations of
-    :func:`fuzzy_avoid.core.rulebase.memberships`; batches use that function itself.
+    For one input (the normal case: one robot) eq. (2) runs on plain floats
+    (:class:`fuzzy_avoid.core.rulebase.ScalarInputs`); batches use
+    :func:`fuzzy_avoid.core.rulebase.firing_strengths`.  Both give the same values.
     """
 
     def __init__(self, x: FloatArray) -> None:
         self.x = x
-        inv = 1.0 / np.maximum(
-            np.stack([x[2] - x[0], x[3] - x[1], x[5] - x[3], x[6] - x[4]]), MIN_WIDTH)
-        self.cols = [(float(x[1, i]), float(x[2, i]), float(x[4, i]), float(x[5, i]),
-                      float(inv[0, i]), float(inv[1, i]), float(inv[2, i]), float(inv[3, i]))
-                     for i in range(x.shape[1])]
+        self.inputs = ScalarInputs(x)
 
     def __call__(self, d: FloatArray) -> FloatArray:
         if d.shape[0] != 1:
             return firing_strengths(self.x, d)
-        ms = []
-        for (x2, x3, x5, x6, i_vn, i_up, i_down, i_fr), v in zip(self.cols, d[0].tolist(),
-                                                                  strict=True):
-            vn = (x3 - v) * i_vn
-            vn = 1.0 if vn > 1.0 else (0.0 if vn < 0.0 else vn)
-            nr = min((v - x2) * i_up, (x6 - v) * i_down)
-            nr = 0.0 if nr < 0.0 else (1.0 if nr > 1.0 else nr)
-            fr = (v - x5) * i_fr
-            fr = 1.0 if fr > 1.0 else (0.0 if fr < 0.0 else fr)
-            ms.append((vn, nr, fr))
+        ms = self.inputs.memberships(d[0].tolist())
         w = np.multiply.outer(ms[0], ms[1]).ravel()
         for m in ms[2:]:
             w = np.multiply.outer(w, m).ravel()

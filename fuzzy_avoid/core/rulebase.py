@@ -106,14 +106,9 @@ def _memberships_t(x: FloatArray, d_t: FloatArray) -> FloatArray:
 
     Samples go last so that every elementwise loop runs over N, not over 3 labels.
     """
-    inv = _inverse_widths(x)[:, :, None]
-    xs = x[:, :, None]
-    out = np.empty((d_t.shape[0], 3, d_t.shape[1]))
-    np.clip((xs[2] - d_t) * inv[0], 0.0, 1.0, out=out[:, 0])
-    np.minimum((d_t - xs[1]) * inv[1], (xs[5] - d_t) * inv[2], out=out[:, 1])
-    np.clip(out[:, 1], 0.0, 1.0, out=out[:, 1])
-    np.clip((d_t - xs[4]) * inv[3], 0.0, 1.0, out=out[:, 2])
-    return out
+    pivot, slope = _ramp_parameters(x)
+    ramps = np.empty((4, *d_t.shape))
+    return np.ascontiguousarray(_membership_ramps(pivot, slope, d_t, ramps).transpose(1, 0, 2))
 
 
 def _outer_chain_t(m_t: FloatArray) -> FloatArray:
@@ -151,6 +146,20 @@ def _ramp_parameters(x: FloatArray) -> tuple[FloatArray, FloatArray]:
     return pivot, slope
 
 
+def _membership_ramps(pivot: FloatArray, slope: FloatArray, d_t: FloatArray,
+                     out: FloatArray) -> FloatArray:
+    """Eq. (2), the one array kernel: d_t (5, n) -> (3 labels, 5 inputs, n) in ``out``.
+
+    ``out`` (4, 5, n) receives the four ramps clipped to [0, 1]; NR = min(rising, falling)
+    then lands in row 1, so rows 0..2 are VN, NR, FR (row 3 is scratch).
+    """
+    np.subtract(d_t[None], pivot, out=out)
+    out *= slope
+    np.clip(out, 0.0, 1.0, out=out)
+    np.minimum(out[1], out[3], out=out[1])
+    return out[:3]
+
+
 class _InferWorkspace:
     """Scratch arrays for :func:`infer_raw`, allocated once per call and reused per block.
 
@@ -181,12 +190,7 @@ def _infer_block(
     heavy part; the (243, n) firing tensor is never built.
     """
     n = d.shape[0]
-    r = ws.ramps[:, :, :n]
-    np.subtract(d.T[None], pivot, out=r)
-    r *= slope
-    np.clip(r, 0.0, 1.0, out=r)
-    np.minimum(r[1], r[3], out=r[1])  # NR = min(rising, falling); rows 0..2 = VN, NR, FR
-    m = r[:3]  # (3 labels, 5 inputs, n)
+    m = _membership_ramps(pivot, slope, d.T, ws.ramps[:, :, :n])  # (3 labels, 5 inputs, n)
     left = ws.left[:, :, :n]
     mid = ws.mid[:, :, :n]
     right = ws.right[:, :, :n]
@@ -222,34 +226,59 @@ def infer_raw(x: FloatArray, b: FloatArray, d: FloatArray) -> FloatArray:
     return out
 
 
-class _ScalarModel:
-    """Plain-float copy of one rule base for single-input inference (the node's hot path).
+def scalar_memberships(x2: float, x3: float, x5: float, x6: float, i_vn: float, i_up: float,
+                       i_down: float, i_fr: float, v: float) -> tuple[float, float, float]:
+    """Eq. (2) for ONE input on plain floats: (mu_VN, mu_NR, mu_FR) of distance ``v``.
+
+    The breakpoints x2, x3, x5, x6 and the inverse ramp widths (VN fall, NR rise, NR fall,
+    FR rise) of that input are given; x1, x4, x7 enter only through the widths.  The same
+    operations as :func:`_memberships_t`, so scalar and batch paths agree bit for bit.
+    """
+    vn = (x3 - v) * i_vn
+    vn = 1.0 if vn > 1.0 else (0.0 if vn < 0.0 else vn)
+    up = (v - x2) * i_up
+    down = (x6 - v) * i_down
+    nr = up if up < down else down
+    nr = 0.0 if nr < 0.0 else (1.0 if nr > 1.0 else nr)
+    fr = (v - x5) * i_fr
+    fr = 1.0 if fr > 1.0 else (0.0 if fr < 0.0 else fr)
+    return vn, nr, fr
+
+
+class ScalarInputs:
+    """One rule base's breakpoints as plain floats, for eq. (2) on single inputs.
 
     numpy's per-call overhead dominates for one input; eq. (2) on five floats is cheaper in
-    Python, and only the final 81 x 6 contraction is left to numpy.
+    Python.  Used by the node's inference and by the RL learner with one robot.
     """
 
-    __slots__ = ("b81", "cols", "inv")
+    __slots__ = ("cols",)
+
+    def __init__(self, x: FloatArray) -> None:
+        inv = _inverse_widths(x)
+        self.cols = [(float(x[1, i]), float(x[2, i]), float(x[4, i]), float(x[5, i]),
+                      float(inv[0, i]), float(inv[1, i]), float(inv[2, i]), float(inv[3, i]))
+                     for i in range(GROUP_COUNT)]
+
+    def memberships(self, d: list[float]) -> list[tuple[float, float, float]]:
+        """(VN, NR, FR) degrees of the five inputs ``d``."""
+        return [scalar_memberships(*col, v) for col, v in zip(self.cols, d, strict=True)]
+
+
+class _ScalarModel:
+    """Plain-float copy of one rule base for single-input inference (the node's hot path):
+    eq. (2) by :class:`ScalarInputs`, only the final 81 x 6 contraction left to numpy."""
+
+    __slots__ = ("b81", "inputs")
 
     def __init__(self, x: FloatArray, b: FloatArray) -> None:
-        self.cols = [tuple(float(v) for v in x[:, i]) for i in range(GROUP_COUNT)]
-        inv = _inverse_widths(x)
-        self.inv = [tuple(float(v) for v in inv[:, i]) for i in range(GROUP_COUNT)]
+        self.inputs = ScalarInputs(x)
         self.b81 = np.ascontiguousarray(b.reshape(81, 6))  # column 2 l5 + o
 
     def infer(self, d: list[float]) -> FloatArray:
-        ms = []
+        ms = self.inputs.memberships(d)
         total = 1.0
-        for (_, x2, x3, _, x5, x6, _), (i_vn, i_up, i_down, i_fr), v in zip(
-            self.cols, self.inv, d, strict=True
-        ):
-            vn = (x3 - v) * i_vn
-            vn = 1.0 if vn > 1.0 else (0.0 if vn < 0.0 else vn)
-            nr = min((v - x2) * i_up, (x6 - v) * i_down)
-            nr = 0.0 if nr < 0.0 else (1.0 if nr > 1.0 else nr)
-            fr = (v - x5) * i_fr
-            fr = 1.0 if fr > 1.0 else (0.0 if fr < 0.0 else fr)
-            ms.append((vn, nr, fr))
+        for vn, nr, fr in ms:
             total *= vn + nr + fr
         if total <= 0.0:
             return np.zeros(2)
@@ -329,14 +358,7 @@ def gradients_one(x: FloatArray, b: FloatArray, d: ArrayLike) -> Gradients:
         i_down = 1.0 / (w if w > min_width else min_width)
         w = x7 - x5
         i_fr = 1.0 / (w if w > min_width else min_width)
-        vn = (x3 - v) * i_vn
-        vn = 1.0 if vn > 1.0 else (0.0 if vn < 0.0 else vn)
-        up = (v - x2) * i_up
-        down = (x6 - v) * i_down
-        nr = up if up < down else down
-        nr = 0.0 if nr < 0.0 else (1.0 if nr > 1.0 else nr)
-        fr = (v - x5) * i_fr
-        fr = 1.0 if fr > 1.0 else (0.0 if fr < 0.0 else fr)
+        vn, nr, fr = scalar_memberships(x2, x3, x5, x6, i_vn, i_up, i_down, i_fr, v)
         ms.append((vn, nr, fr))
         total *= vn + nr + fr
         # The open linear pieces, in the same cases as the batch path.
@@ -575,6 +597,7 @@ __all__ = [
     "X_MIN",
     "Gradients",
     "RuleBase",
+    "ScalarInputs",
     "check_inputs",
     "coverage_gaps",
     "firing_strengths",
@@ -587,4 +610,5 @@ __all__ = [
     "paper_initial_steering",
     "rule_index",
     "rule_label_text",
+    "scalar_memberships",
 ]

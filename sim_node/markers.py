@@ -21,6 +21,10 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from geometry_msgs.msg import Point
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS
 from fuzzy_avoid.core.interfaces import MAP_FRAME
 from fuzzy_avoid.core.sensing import SONAR_ANGLES
@@ -34,13 +38,6 @@ class MarkerBuilder:
     """Builds the MarkerArray of one world; reuse it for every publish."""
 
     def __init__(self, world: World) -> None:
-        from geometry_msgs.msg import Point
-        from std_msgs.msg import ColorRGBA
-        from visualization_msgs.msg import Marker, MarkerArray
-
-        self._Point = Point
-        self._Color = ColorRGBA
-        self._Marker = Marker
         self.array = MarkerArray()
 
         walls = self._marker("world_segments", 0, Marker.LINE_LIST, (0.1, 0.1, 0.1, 1.0))
@@ -69,14 +66,14 @@ class MarkerBuilder:
 
     def _marker(self, ns: str, ident: int, kind: int,
                 rgba: tuple[float, float, float, float]) -> Any:
-        m = self._Marker()
+        m = Marker()
         m.header.frame_id = MAP_FRAME
         m.ns = ns
         m.id = ident
         m.type = kind
-        m.action = self._Marker.ADD
+        m.action = Marker.ADD
         m.pose.orientation.w = 1.0
-        m.color = self._Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+        m.color = ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
         m.frame_locked = False
         return m
 

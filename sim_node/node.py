@@ -54,6 +54,7 @@ from sensor_msgs.msg import Range
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
+from fuzzy_avoid.core.angles import quaternion_of_yaw
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, SONAR_FOV, TIME_STEP
 from fuzzy_avoid.core.interfaces import (
     BASE_FRAME,
@@ -70,6 +71,7 @@ from fuzzy_avoid.core.interfaces import (
     WORLD_MARKERS,
 )
 from fuzzy_avoid.errors import ParameterError, StartupError, WorldError
+from fuzzy_avoid.ros.convert import yaw_of
 from fuzzy_avoid.ros.node_support import NodeSpec, Param, declare_parameters, run
 from fuzzy_avoid.ros.qos import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_PUB_QOS
 from sim_node.markers import MarkerBuilder
@@ -179,15 +181,6 @@ def parse_start(text: str, world: World) -> Pose | str | None:
     return text
 
 
-def yaw_to_quaternion(yaw: float) -> tuple[float, float]:
-    """(z, w) of the unit quaternion of a rotation by ``yaw`` about z."""
-    return math.sin(yaw / 2.0), math.cos(yaw / 2.0)
-
-
-def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
 class SimNode:
     """The node object :func:`fuzzy_avoid.ros.node_support.run` spins (see the module docstring).
 
@@ -199,7 +192,6 @@ class SimNode:
                  overrides: dict[str, Any] | None = None) -> None:
 
         self.exit_code = 0
-        self._Time = Time
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
         self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
         self.log = self.node.get_logger()
@@ -229,7 +221,6 @@ class SimNode:
         self._stopped_for_timeout = True
         self._applied = (0.0, 0.0)
         self._last_publish_wall = time.monotonic()
-        self._warned: dict[str, float] = {}
         self._logged_collision = -math.inf
         self._markers_dirty = True
         self._markers_wall = -math.inf
@@ -321,7 +312,7 @@ class SimNode:
     def _stamp(self) -> Any:
         if self.lockstep:
             total = round(self.sim_time() * 1e9)
-            return self._Time(sec=total // 1_000_000_000, nanosec=total % 1_000_000_000)
+            return Time(sec=total // 1_000_000_000, nanosec=total % 1_000_000_000)
         return self.node.get_clock().now().to_msg()
 
     def _publish_scan(self) -> None:
@@ -336,7 +327,7 @@ class SimNode:
         pose = odom.pose.pose
         pose.position.x = x
         pose.position.y = y
-        pose.orientation.z, pose.orientation.w = yaw_to_quaternion(theta)
+        pose.orientation.z, pose.orientation.w = quaternion_of_yaw(theta)
         speed, steer = self._applied
         odom.twist.twist.linear.x = 0.0 if self.collided else speed
         odom.twist.twist.angular.z = steer / self.time_step
@@ -370,19 +361,22 @@ class SimNode:
         try:
             linear, angular = float(msg.linear.x), float(msg.angular.z)
         except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
-            self._warn("cmd-bad", f"{CMD_VEL}: ignored a message: {exc}")
+            self.log.warning(f"{CMD_VEL}: ignored a message: {exc}",
+                             throttle_duration_sec=WARN_PERIOD)
             return
         if not (math.isfinite(linear) and math.isfinite(angular)):
-            self._warn("cmd-nan", f"{CMD_VEL}: ignored a command with NaN/inf "
-                                  f"(linear.x={linear}, angular.z={angular}): robot stops")
+            self.log.warning(f"{CMD_VEL}: ignored a command with NaN/inf "
+                             f"(linear.x={linear}, angular.z={angular}): robot stops",
+                             throttle_duration_sec=WARN_PERIOD)
             speed, steer = 0.0, 0.0
         else:
             speed, steer = linear, angular * self.time_step
             if abs(speed) > MAX_SPEED or abs(steer) > MAX_STEER:
-                self._warn("cmd-clamp",
-                           f"{CMD_VEL}: clamped linear.x={linear:g} m/s, angular.z={angular:g} "
-                           f"rad/s to |v| <= {MAX_SPEED} m/s, |angular.z| <= "
-                           f"{MAX_STEER / self.time_step:.4g} rad/s")
+                self.log.warning(f"{CMD_VEL}: clamped linear.x={linear:g} m/s, "
+                                 f"angular.z={angular:g} rad/s to |v| <= {MAX_SPEED} m/s, "
+                                 "|angular.z| <= "
+                                 f"{MAX_STEER / self.time_step:.4g} rad/s",
+                                 throttle_duration_sec=WARN_PERIOD)
         if self.lockstep:
             self._step(speed, steer)
         else:
@@ -395,8 +389,8 @@ class SimNode:
         """Real time: one step with the latest command (zero once it is too old)."""
         if time.monotonic() - self._cmd_wall > self.cmd_timeout:
             if not self._stopped_for_timeout and self._cmd != (0.0, 0.0):
-                self._warn("cmd-timeout", f"no {CMD_VEL} for {self.cmd_timeout} s: "
-                                          "stopping the robot")
+                self.log.warning(f"no {CMD_VEL} for {self.cmd_timeout} s: "
+                                 "stopping the robot", throttle_duration_sec=WARN_PERIOD)
             self._stopped_for_timeout = True
             self._cmd = (0.0, 0.0)
         self._step(*self._cmd)
@@ -429,7 +423,7 @@ class SimNode:
             frame = msg.header.frame_id
             p, q = msg.pose.pose.position, msg.pose.pose.orientation
             x, y = float(p.x), float(p.y)
-            yaw = quaternion_to_yaw(float(q.x), float(q.y), float(q.z), float(q.w))
+            yaw = yaw_of(q)
         except Exception as exc:  # noqa: BLE001
             self.log.warning(f"{INITIAL_POSE}: ignored a message: {exc}")
             return
@@ -457,11 +451,6 @@ class SimNode:
         stamp = self._ranges[0].header.stamp
         self._marker_pub.publish(self._markers.build(self.sim.pose, self._last_readings, stamp))
 
-    def _warn(self, key: str, text: str) -> None:
-        now = time.monotonic()
-        if now - self._warned.get(key, -math.inf) >= WARN_PERIOD:
-            self._warned[key] = now
-            self.log.warning(text)
 
     # ------------------------------------------------------------------ lifecycle
 

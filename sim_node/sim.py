@@ -34,6 +34,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fuzzy_avoid.core.angles import wrap_angle
 from fuzzy_avoid.core.constants import L_MAX, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP, Y2_MAX
 from fuzzy_avoid.errors import InputError, WorldError
 from sim_node.alloc import keep_freed_memory
@@ -76,12 +77,6 @@ class StepResult(NamedTuple):
     speed: float
     steer: float
     time: float
-
-
-def wrap_angle(theta: ArrayLike) -> Floats:
-    """Angles wrapped into (-pi, pi]."""
-    t = np.asarray(theta, dtype=np.float64)
-    return np.asarray(np.pi - np.mod(np.pi - t, 2.0 * np.pi))
 
 
 def _wrap(theta: float) -> float:

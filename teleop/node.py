@@ -37,7 +37,7 @@ from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
+from geometry_msgs.msg import PoseWithCovarianceStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (
@@ -68,8 +68,10 @@ from fuzzy_avoid.core.interfaces import (
 from fuzzy_avoid.core.scan_assembler import ScanAssembler
 from fuzzy_avoid.errors import RecorderError, StartupError
 from fuzzy_avoid.progress import Progress
+from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
+from fuzzy_avoid.ros.convert import stamp_to_seconds, yaw_of
 from fuzzy_avoid.ros.node_support import NodeSpec, Param, declare_parameters, run
-from fuzzy_avoid.ros.qos import CMD_QOS, POSE_QOS
+from fuzzy_avoid.ros.qos import POSE_QOS
 from teleop.demonstrator import Demonstrator
 from teleop.keys import MAX_SPEED, MAX_TURN, KeyCommand, decode_keys
 from teleop.screen import ViewState, WorldView, render, world_from_markers
@@ -260,7 +262,6 @@ class TeleopNode:
                  overrides: dict[str, Any] | None = None, stdin_fd: int | None = None,
                  stdout: Any = None) -> None:
 
-        self._Twist = Twist
         self.exit_code = 0
         self.context = context
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
@@ -310,11 +311,10 @@ class TeleopNode:
         self._ready = False
         self._wait_warned = False
 
-        self.cmd_pub = self.node.create_publisher(Twist, CMD_VEL, CMD_QOS)
+        self.cmd_pub = CmdVelPublisher(self.node)
         self.pose_pub = None
         if self.demonstrator is not None and self.demonstrator.wander == "episodes":
 
-            self._PoseCov = PoseWithCovarianceStamped
             self.pose_pub = self.node.create_publisher(PoseWithCovarianceStamped,
                                                        INITIAL_POSE, POSE_QOS)
 
@@ -473,7 +473,7 @@ class TeleopNode:
             return
         if not self._drive_ready():
             return  # collect scans only from now on: the first one answered must be fresh
-        stamp = float(msg.header.stamp.sec) + 1e-9 * float(msg.header.stamp.nanosec)
+        stamp = stamp_to_seconds(msg.header.stamp)
         if self.assembler.add(index, value, stamp, time.monotonic()):
             scan = self.assembler.take()
             self.pending_teleport = None  # a new stamp: the simulator acted on it
@@ -487,10 +487,10 @@ class TeleopNode:
 
     def _on_odom(self, msg: Any, _received: int) -> None:
         q = msg.pose.pose.orientation
-        theta = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        theta = yaw_of(q)
         p = msg.pose.pose.position
         self.pose = (float(p.x), float(p.y), theta)
-        self.pose_stamp = float(msg.header.stamp.sec) + 1e-9 * float(msg.header.stamp.nanosec)
+        self.pose_stamp = stamp_to_seconds(msg.header.stamp)
         scan = self.pending_scan
         if scan is not None and abs(self.pose_stamp - scan.stamp) <= 1e-9:
             self.pending_scan = None
@@ -564,7 +564,7 @@ class TeleopNode:
         """Start a new episode: the robot to ``pose`` (map frame), as RViz's 2D Pose
         Estimate would put it."""
         assert self.pose_pub is not None
-        msg = self._PoseCov()
+        msg = PoseWithCovarianceStamped()
         msg.header.frame_id = MAP_FRAME
         msg.header.stamp = self.node.get_clock().now().to_msg()
         msg.pose.pose.position.x, msg.pose.pose.position.y = float(pose[0]), float(pose[1])
@@ -579,11 +579,8 @@ class TeleopNode:
         self._say(f"demonstrator: no episodes ({why}); driving on with f(d) alone", warn=True)
 
     def _publish(self, linear: float, angular: float) -> None:
-        msg = self._Twist()
-        msg.linear.x = float(linear)
-        msg.angular.z = float(angular)
-        self.cmd_pub.publish(msg)
-        self.last_cmd = (float(linear), float(angular))
+        self.cmd_pub.publish(linear, angular)
+        self.last_cmd = self.cmd_pub.last
 
     def _on_keys(self) -> None:
         if self.terminal is None or self.failure or self.closed:

@@ -63,6 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fuzzy_avoid.core.angles import wrap_angle
 from fuzzy_avoid.core.constants import (
     D_MAX,
     D_MIN,
@@ -147,12 +148,6 @@ class NavCommand:
     distance: FloatArray
     bearing: FloatArray
     arrived: NDArray[np.bool_]
-
-
-def wrap_angle(a: ArrayLike) -> FloatArray:
-    """Angles wrapped into (-pi, pi]."""
-    arr = np.asarray(a, dtype=np.float64)
-    return np.pi - np.mod(np.pi - arr, 2.0 * np.pi)
 
 
 def goal_bearing(poses: ArrayLike, goals: ArrayLike) -> tuple[FloatArray, FloatArray]:

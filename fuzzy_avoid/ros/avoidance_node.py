@@ -31,7 +31,7 @@ from collections.abc import Sequence
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
-from geometry_msgs.msg import PoseStamped, Twist
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -41,7 +41,6 @@ from std_srvs.srv import Trigger
 
 from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.interfaces import (
-    CMD_VEL,
     GOAL_POSE,
     MAP_FRAME,
     ODOM,
@@ -54,8 +53,10 @@ from fuzzy_avoid.core.scan_assembler import ScanAssembler
 from fuzzy_avoid.core.sensing import group_distances
 from fuzzy_avoid.errors import ParameterError, StartupError
 from fuzzy_avoid.files.rulebase_json import load_rulebase
+from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
+from fuzzy_avoid.ros.convert import stamp_to_seconds, yaw_of
 from fuzzy_avoid.ros.node_support import NodeSpec, Param, declare_parameters, run
-from fuzzy_avoid.ros.qos import CMD_QOS, POSE_QOS, SENSOR_SUB_QOS
+from fuzzy_avoid.ros.qos import POSE_QOS, SENSOR_SUB_QOS
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -136,9 +137,6 @@ class AvoidanceNode:
 
         self._group_distances = group_distances
         self._navigate = navigate
-        self._Twist = Twist
-        self._PoseStamped = PoseStamped
-        self._Parameter = Parameter
         self.exit_code = 0
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
         self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
@@ -161,7 +159,6 @@ class AvoidanceNode:
         self.assembler = ScanAssembler()
         self.decisions = 0
         self._stale = False
-        self._warned: dict[str, float] = {}
         self._bad_frames: set[int] = set()
         # Navigation state.
         self.goal: tuple[float, float] | None = None
@@ -174,7 +171,7 @@ class AvoidanceNode:
         self._goal_path = 0.0
         self._last_xy: tuple[float, float] | None = None
 
-        self.cmd_pub = self.node.create_publisher(Twist, CMD_VEL, CMD_QOS)
+        self.cmd_pub = CmdVelPublisher(self.node)
         self.reached_pub = self.node.create_publisher(PoseStamped, GOAL_REACHED, POSE_QOS)
         # odom before the sonars: when a pose and the scan it belongs to are ready in the
         # same wait, the executor runs callbacks in creation order, so the decision uses the
@@ -203,7 +200,7 @@ class AvoidanceNode:
         try:
             stamp = msg.header.stamp
             value = float(msg.range)
-            t = stamp.sec + 1e-9 * stamp.nanosec
+            t = stamp_to_seconds(stamp)
             if msg.header.frame_id != SONAR_FRAMES[index] and index not in self._bad_frames:
                 self._bad_frames.add(index)
                 self.log.warning(
@@ -213,7 +210,8 @@ class AvoidanceNode:
             if self.assembler.add(index, value, t, now):
                 self._decide(now)
         except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
-            self._warn("range", f"{SONAR_TOPICS[index]}: ignored a reading: {exc}")
+            self.log.warning(f"{SONAR_TOPICS[index]}: ignored a reading: {exc}",
+                             throttle_duration_sec=WARN_PERIOD)
 
     def _decide(self, now: float) -> None:
         scan = self.assembler.take()
@@ -223,7 +221,8 @@ class AvoidanceNode:
         try:
             speed, steer = self._command(scan.ranges)
         except Exception as exc:  # noqa: BLE001 -- stop safely, keep serving
-            self._warn("decide", f"decision failed, stopping: {type(exc).__name__}: {exc}")
+            self.log.warning(f"decision failed, stopping: {type(exc).__name__}: {exc}",
+                             throttle_duration_sec=WARN_PERIOD)
             speed, steer = 0.0, 0.0
         if self._stale:
             self._stale = False
@@ -241,7 +240,8 @@ class AvoidanceNode:
         if self.arrived:
             return 0.0, 0.0
         if self.pose is None or time.monotonic() - self.pose_time > self.sensor_timeout:
-            self._warn("odom", "a goal is set but odom is missing or stale: stopping")
+            self.log.warning("a goal is set but odom is missing or stale: stopping",
+                             throttle_duration_sec=WARN_PERIOD)
             return 0.0, 0.0
         cmd = self._navigate([self.pose], [self.goal], [ranges], [speed], [steer], self.nav_params)
         if bool(cmd.arrived[0]):
@@ -250,10 +250,7 @@ class AvoidanceNode:
         return float(cmd.speed[0]), float(cmd.steer[0])
 
     def _publish(self, linear: float, angular: float) -> None:
-        msg = self._Twist()
-        msg.linear.x = linear
-        msg.angular.z = angular
-        self.cmd_pub.publish(msg)
+        self.cmd_pub.publish(linear, angular)
 
     # ------------------------------------------------------------------ watchdog
 
@@ -269,14 +266,10 @@ class AvoidanceNode:
         self._stale = True
         self._publish(0.0, 0.0)
         names = ", ".join(f"s{k:02d}" for k in stale) or "none"
-        self._warn("stale", f"sonar data older than sensor_timeout {self.sensor_timeout} s "
-                            f"(silent: {names}): publishing zero cmd_vel")
+        self.log.warning(f"sonar data older than sensor_timeout {self.sensor_timeout} s "
+                         f"(silent: {names}): publishing zero cmd_vel",
+                         throttle_duration_sec=WARN_PERIOD)
 
-    def _warn(self, key: str, text: str) -> None:
-        now = time.monotonic()
-        if now - self._warned.get(key, -math.inf) >= WARN_PERIOD:
-            self._warned[key] = now
-            self.log.warning(text)
 
     # ------------------------------------------------------------------ navigation
 
@@ -285,9 +278,10 @@ class AvoidanceNode:
             p = msg.pose.pose.position
             q = msg.pose.pose.orientation
             x, y = float(p.x), float(p.y)
-            yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+            yaw = yaw_of(q)
             if not all(math.isfinite(v) for v in (x, y, yaw)):
-                self._warn("odom-bad", "odom: ignored a non-finite pose")
+                self.log.warning("odom: ignored a non-finite pose",
+                                 throttle_duration_sec=WARN_PERIOD)
                 return
             self.pose = (x, y, yaw)
             self.pose_time = time.monotonic()
@@ -297,7 +291,7 @@ class AvoidanceNode:
                     self._goal_path += math.hypot(x - self._last_xy[0], y - self._last_xy[1])
                 self._last_xy = (x, y)
         except Exception as exc:  # noqa: BLE001
-            self._warn("odom-bad", f"odom: ignored a message: {exc}")
+            self.log.warning(f"odom: ignored a message: {exc}", throttle_duration_sec=WARN_PERIOD)
 
     def _on_goal(self, msg: Any) -> None:
         try:
@@ -327,7 +321,7 @@ class AvoidanceNode:
     def _report_arrival(self) -> None:
         assert self.goal is not None
         self.arrived = True
-        msg = self._PoseStamped()
+        msg = PoseStamped()
         msg.header.frame_id = self.goal_frame
         msg.header.stamp = self.node.get_clock().now().to_msg()
         msg.pose.position.x, msg.pose.position.y = self.goal

@@ -56,6 +56,7 @@ from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
 from fuzzy_avoid.files.atomic import atomic_write_text
 from fuzzy_avoid.plots import navigation as nvp
 from fuzzy_avoid.ros.avoidance_node import GOAL_REACHED
+from fuzzy_avoid.ros.convert import stamp_to_seconds
 from fuzzy_avoid.ros.qos import POSE_QOS
 from sim_node.world import load_world, world_names
 
@@ -404,7 +405,7 @@ class _Observer:
 
     def _on_odom(self, msg: Any) -> None:
         x, y = msg.pose.pose.position.x, msg.pose.pose.position.y
-        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        t = stamp_to_seconds(msg.header.stamp)
         if self._from is not None:
             if math.hypot(x - self._from[0], y - self._from[1]) > 1e-6:
                 return  # still a message from before the reset

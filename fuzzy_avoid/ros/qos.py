@@ -1,4 +1,4 @@
-"""rclpy-side helpers shared by the nodes: QoS profiles and time/message conversions.
+"""The QoS profiles the nodes share.
 
 QoS (docs/design.md): sonar publishers are reliable with depth >= 24; sensor subscribers use the
 sensor-data profile (best effort), which matches reliable and best-effort publishers alike,
@@ -8,7 +8,6 @@ so the avoidance node works behind real drivers.  Commands are reliable: in lock
 
 from __future__ import annotations
 
-from builtin_interfaces.msg import Time
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -41,15 +40,3 @@ LATCHED_QOS = QoSProfile(
 POSE_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE
 )
-
-
-def stamp_to_seconds(stamp: object) -> float:
-    """builtin_interfaces/Time -> float seconds."""
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)  # type: ignore[attr-defined]
-
-
-def seconds_to_stamp(seconds: float) -> object:
-    """float seconds -> builtin_interfaces/Time (rounded to the nanosecond)."""
-
-    total = round(seconds * 1e9)
-    return Time(sec=total // 1_000_000_000, nanosec=total % 1_000_000_000)

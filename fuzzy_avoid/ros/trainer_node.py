@@ -33,18 +33,19 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from geometry_msgs.msg import Twist
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Range
 
 from fuzzy_avoid.core.constants import TIME_STEP
-from fuzzy_avoid.core.interfaces import BUMPER, CMD_VEL, SONAR_TOPICS
+from fuzzy_avoid.core.interfaces import BUMPER, SONAR_TOPICS
 from fuzzy_avoid.core.reinforcement import RLParams
 from fuzzy_avoid.core.scan_assembler import ScanAssembler
 from fuzzy_avoid.errors import BagError, CheckpointError, ParameterError, StartupError
 from fuzzy_avoid.files.checkpoint import checkpoint_paths
 from fuzzy_avoid.files.rulebase_json import load_rulebase
+from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
+from fuzzy_avoid.ros.convert import stamp_to_seconds
 from fuzzy_avoid.ros.node_support import (
     NodeSpec,
     Param,
@@ -53,7 +54,7 @@ from fuzzy_avoid.ros.node_support import (
     positive,
     run,
 )
-from fuzzy_avoid.ros.qos import CMD_QOS, SENSOR_SUB_QOS
+from fuzzy_avoid.ros.qos import SENSOR_SUB_QOS
 from fuzzy_avoid.training.online import OnlineTrainer, supervised_from_bags
 
 if TYPE_CHECKING:
@@ -136,7 +137,6 @@ class TrainerNode:
                  overrides: dict[str, Any] | None = None) -> None:
 
         self.exit_code = 0
-        self._Twist = Twist
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
         self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
         self.log = self.node.get_logger()
@@ -162,7 +162,7 @@ class TrainerNode:
         self._answered_at = 0.0
         self._last_cmd = (0.0, 0.0)
         self._waiting_logged = 0.0
-        self.cmd_pub = self.node.create_publisher(Twist, CMD_VEL, CMD_QOS)
+        self.cmd_pub = CmdVelPublisher(self.node)
         self._subs = [
             self.node.create_subscription(Range, topic, partial(self._on_reading, k),
                                           SENSOR_SUB_QOS)
@@ -234,7 +234,7 @@ class TrainerNode:
             return
         now = time.monotonic()
         try:
-            stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            stamp = stamp_to_seconds(msg.header.stamp)
             if self.assembler.add(index, float(msg.range), stamp, now):
                 self._decide(now)
             elif (stamp == self._answered_stamp and stamp != 0.0
@@ -267,10 +267,7 @@ class TrainerNode:
             self._finish(f"{t} reinforcement steps done")
 
     def _publish(self, linear: float, angular: float) -> None:
-        msg = self._Twist()
-        msg.linear.x = float(linear)
-        msg.angular.z = float(angular)
-        self.cmd_pub.publish(msg)
+        self.cmd_pub.publish(linear, angular)
 
     # -- watchdog, end ------------------------------------------------------------------------
 

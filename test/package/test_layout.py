@@ -10,7 +10,8 @@ import cycle closes within a layer), so the folders are a picture of the depende
 4. ``sim_node`` and ``teleop`` libraries (everything but their ``node`` shells)
 5. ``fuzzy_avoid.training``, ``fuzzy_avoid.plots``
 6. ``fuzzy_avoid.experiments``
-7. ``fuzzy_avoid.ros`` and the ``node`` shells of ``sim_node`` and ``teleop``
+7. ``fuzzy_avoid.ros`` and the ROS shells of ``sim_node`` (``node``, ``markers``) and
+   ``teleop`` (``node``)
 8. ``fuzzy_avoid.cli``
 """
 
@@ -37,7 +38,8 @@ LAYERS = (
     ("sim_node", 4), ("teleop", 4),
     ("fuzzy_avoid.training", 5), ("fuzzy_avoid.plots", 5),
     ("fuzzy_avoid.experiments", 6),
-    ("fuzzy_avoid.ros", 7), ("sim_node.node", 7), ("sim_node.__main__", 7),
+    ("fuzzy_avoid.ros", 7), ("sim_node.node", 7), ("sim_node.markers", 7),
+    ("sim_node.__main__", 7),
     ("teleop.node", 7), ("teleop.__main__", 7),
     ("fuzzy_avoid.cli", 8), ("fuzzy_avoid.__main__", 8),
 )

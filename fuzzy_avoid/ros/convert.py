@@ -1,0 +1,42 @@
+"""Message fields to plain numbers and back: stamps, poses, Twists.
+
+The only place that knows how a ``builtin_interfaces/Time`` or a ``geometry_msgs``
+orientation becomes numbers, so every node reads them the same way.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Twist
+
+from fuzzy_avoid.core.angles import yaw_of_quaternion
+
+
+def stamp_to_seconds(stamp: Any) -> float:
+    """builtin_interfaces/Time -> float seconds."""
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def seconds_to_stamp(seconds: float) -> Time:
+    """float seconds -> builtin_interfaces/Time (rounded to the nanosecond)."""
+    total = round(seconds * 1e9)
+    return Time(sec=total // 1_000_000_000, nanosec=total % 1_000_000_000)
+
+
+def yaw_of(orientation: Any) -> float:
+    """The yaw (rad) of a geometry_msgs/Quaternion."""
+    return yaw_of_quaternion(float(orientation.x), float(orientation.y), float(orientation.z),
+                             float(orientation.w))
+
+
+def twist(linear: float, angular: float) -> Twist:
+    """A Twist of linear.x = ``linear`` (m/s) and angular.z = ``angular`` (rad/s)."""
+    msg = Twist()
+    msg.linear.x = float(linear)
+    msg.angular.z = float(angular)
+    return msg
+
+
+__all__ = ["seconds_to_stamp", "stamp_to_seconds", "twist", "yaw_of"]

@@ -29,6 +29,7 @@ from collections.abc import Callable  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from fuzzy_avoid.core import gradients as gradmod  # noqa: E402
 from fuzzy_avoid.core import rulebase as rbmod  # noqa: E402
 from fuzzy_avoid.core.rulebase import RuleBase, gradients_one, paper_initial  # noqa: E402
 
@@ -137,7 +138,7 @@ def main() -> int:
     xb, b = rb.breakpoints, rb.centres
     t_grad = best_time(lambda: gradients_one(xb, b, d1), 5_000)
     t_grad_rb = best_time(lambda: rb.gradients(d1), 5_000)
-    t_grad_batch = best_time(lambda: rbmod._gradients_batch(xb, b, d1[None]), 1_000)
+    t_grad_batch = best_time(lambda: gradmod._gradients_batch(xb, b, d1[None]), 1_000)
 
     def naive_fd() -> None:  # central differences of the naive loop: 2 x (35 + 486) calls
         for _ in range(2 * (35 + 486)):

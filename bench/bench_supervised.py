@@ -29,6 +29,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from fuzzy_avoid.core import gradients as gradmod  # noqa: E402
 from fuzzy_avoid.core import rulebase as rbmod  # noqa: E402
 from fuzzy_avoid.core.rulebase import paper_initial  # noqa: E402
 from fuzzy_avoid.core.supervised import Settings, train_online  # noqa: E402
@@ -84,7 +85,7 @@ def main() -> int:
     one = np.array([[0.437, 0.437, 1.562, 1.562, 0.762]])
     n = 3000
     t_one = min(timeit.repeat(lambda: rbmod.gradients_one(x, b, one[0]), number=n, repeat=3)) / n
-    batch = getattr(rbmod, "_gradients_batch", None)
+    batch = getattr(gradmod, "_gradients_batch", None)
     per_it = t_ours / max(iterations, 1)
     line = (f"per descent iteration (run time / iterations): {1e6 * per_it:.1f} us; the gradient "
             f"(gradients_one) {1e6 * t_one:.1f} us")

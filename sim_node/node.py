@@ -92,20 +92,8 @@ WARN_PERIOD = 5.0
 MARKER_HEIGHT = 0.3
 
 
-def _finite_positive(value: float) -> str | None:
-    return None if math.isfinite(value) and value > 0 else "must be a finite number > 0"
-
-
-def _finite_non_negative(value: float) -> str | None:
-    return None if math.isfinite(value) and value >= 0 else "must be a finite number >= 0"
-
-
 def _not_empty(value: str) -> str | None:
     return None if value.strip() else "must name a shipped world or a .yaml file"
-
-
-def _seed(value: int) -> str | None:
-    return None if value >= -1 else "must be >= 0, or -1 for an unseeded generator"
 
 
 SPEC = NodeSpec(
@@ -126,22 +114,22 @@ SPEC = NodeSpec(
         Param("world", "rooms", "Shipped world name or path to a world .yaml file.",
               check=_not_empty),
         Param("time_step", TIME_STEP, "Step dT (s) of eq. (19); angular.z * dT = steering.",
-              check=_finite_positive),
+              low=0.05, high=2.0),
         Param("lockstep", False,
               "true: step once per cmd_vel, sim-time stamps and clock; false: real time."),
         Param("noise", 0.0, "Sonar noise n: Gaussian with sigma = n * distance (Table VII).",
-              check=_finite_non_negative),
-        Param("seed", -1, "Seed of the noise generator (-1: unseeded).", check=_seed),
+              low=0.0, high=1.0),
+        Param("seed", -1, "Seed of the noise generator (-1: unseeded).", low=-1),
         Param("start", "",
               "Start pose: a start name of the world, 'x,y,theta' (m, m, rad), or '' for "
               "the world's first start."),
         Param("collision_policy", "stop", "What a collision does.", choices=COLLISION_POLICIES),
         Param("cmd_timeout", 1.0,
               "Real time: stop the robot after this many seconds without cmd_vel.",
-              check=_finite_positive),
+              low=0.05, high=60.0),
         Param("lockstep_timeout", 1.0,
               "Lockstep: re-publish the waiting scan (same stamp) every this many seconds.",
-              check=_finite_positive),
+              low=0.05, high=60.0),
         Param("markers", True, "Publish world_markers (<= 10 Hz)."),
     ),
     interfaces=(

@@ -92,32 +92,6 @@ TELEPORT_TIMEOUT = 2.5
 CLOSE_DRAIN = 0.3
 
 
-def _finite_positive(value: float) -> str | None:
-    return None if math.isfinite(value) and value > 0 else "must be a finite number > 0"
-
-
-def _finite_non_negative(value: float) -> str | None:
-    return None if math.isfinite(value) and value >= 0 else "must be a finite number >= 0"
-
-
-def _speed(value: float) -> str | None:
-    return None if math.isfinite(value) and 0 < value <= MAX_SPEED else \
-        f"must be in (0, {MAX_SPEED}] m/s"
-
-
-def _turn(value: float) -> str | None:
-    return None if math.isfinite(value) and 0 < value <= MAX_TURN else \
-        f"must be in (0, {MAX_TURN:.4f}] rad/s (30 deg per 0.3 s step)"
-
-
-def _positive_int(value: int) -> str | None:
-    return None if value > 0 else "must be > 0"
-
-
-def _non_negative_int(value: int) -> str | None:
-    return None if value >= 0 else "must be >= 0"
-
-
 def _topic_list(value: list[str]) -> str | None:
     if not value:
         return "must name at least one topic"
@@ -145,14 +119,14 @@ SPEC = NodeSpec(
     """,
     params=(
         Param("speed", 0.15, "Linear speed of the motion keys (m/s); q/z and w/x scale it.",
-              check=_speed),
+              low=0.01, high=MAX_SPEED),
         Param("turn", 1.0, "Turn rate of the motion keys (rad/s); q/z and e/c scale it. "
-              "Steering per step = turn * time_step.", check=_turn),
+              "Steering per step = turn * time_step.", low=0.01, high=round(MAX_TURN, 4)),
         Param("rate", round(1.0 / TIME_STEP, 6),
               "Publishing (and screen) rate while moving (Hz). The default gives one "
-              "command per 0.3 s decision step.", check=_finite_positive),
+              "command per 0.3 s decision step.", low=0.5, high=50.0),
         Param("key_timeout", 0.6, "Hold the last motion key this long (s), then stop "
-              "(terminals send no key-up events).", check=_finite_positive),
+              "(terminals send no key-up events).", low=0.05, high=10.0),
         Param("record", "", "Bag directory to record to ('' = no recording). Must not "
               "exist."),
         Param("topics", list(DEFAULT_RECORD_TOPICS),
@@ -167,16 +141,16 @@ SPEC = NodeSpec(
               "continuous drive, f(d) plus a gated turn toward far goals on grid paths. "
               "none: f(d) only.", choices=("episodes", "travel", "none")),
         Param("episode_steps", 300, "Demonstrator, wander episodes: commands per episode.",
-              check=_positive_int),
+              low=1, high=10**7),
         Param("seed", 0, "Demonstrator only: seed of its episode starts / travel goals.",
-              check=_non_negative_int),
+              low=0, high=2**31 - 1),
         Param("max_steps", 0, "Demonstrator only: stop after this many commands (0 = run "
-              "until Ctrl-C).", check=_non_negative_int),
+              "until Ctrl-C).", low=0, high=10**9),
         Param("time_step", TIME_STEP, "Decision period dT (s): the demonstrator publishes "
-              "angular.z = steering per step / time_step.", check=_finite_positive),
+              "angular.z = steering per step / time_step.", low=0.05, high=2.0),
         Param("wait_topics", 10.0, "Demonstrator with record: wait up to this long (s) for "
               "every recorded topic to have a publisher before the first command.",
-              check=_finite_non_negative),
+              low=0.0, high=600.0),
         Param("compression", "zstd", "Compression of the bag's MCAP chunks.",
               choices=COMPRESSIONS),
         Param("screen", True, "Draw the top-down view when stdout is a terminal."),

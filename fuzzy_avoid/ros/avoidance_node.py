@@ -25,7 +25,6 @@ path is 24 small callbacks and one scalar inference.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Sequence
 from functools import partial
@@ -40,15 +39,15 @@ from sensor_msgs.msg import Range
 from std_srvs.srv import Trigger
 
 from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.core.goal_tracker import GoalTracker
 from fuzzy_avoid.core.interfaces import (
     GOAL_POSE,
-    MAP_FRAME,
     ODOM,
     RELOAD_SERVICE,
     SONAR_FRAMES,
     SONAR_TOPICS,
 )
-from fuzzy_avoid.core.navigator import NavigatorParams, navigate
+from fuzzy_avoid.core.navigator import NavigatorParams
 from fuzzy_avoid.core.scan_assembler import ScanAssembler
 from fuzzy_avoid.core.sensing import group_distances
 from fuzzy_avoid.errors import ParameterError, StartupError
@@ -67,10 +66,6 @@ if TYPE_CHECKING:
 GOAL_REACHED = "goal_reached"
 #: Seconds between two repeats of the same warning.
 WARN_PERIOD = 5.0
-
-
-def _finite_positive(value: float) -> str | None:
-    return None if math.isfinite(value) and value > 0 else "must be a finite number > 0"
 
 
 def _not_empty(value: str) -> str | None:
@@ -93,15 +88,15 @@ SPEC = NodeSpec(
     params=(
         Param("rule_base", "default",
               "Rule-base JSON file, or 'default' (shipped, trained) or 'paper-initial'.",
-              check=_not_empty),
+              check=_not_empty, read_only=False),
         Param("time_step", TIME_STEP,
               "Decision period dT (s): angular.z = steering per step / time_step.",
-              check=_finite_positive),
+              low=0.05, high=2.0),
         Param("sensor_timeout", round(3 * TIME_STEP, 6),
               "A sonar silent for longer than this (s) stops the robot until data is fresh.",
-              check=_finite_positive),
+              low=0.05, high=10.0),
         Param("goal_tolerance", 0.2,
-              "Arrival radius (m) around a goal_pose goal.", check=_finite_positive),
+              "Arrival radius (m) around a goal_pose goal.", low=0.01, high=10.0),
     ),
     interfaces=(
         "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (sensor-data QoS)",
@@ -134,9 +129,6 @@ class AvoidanceNode:
 
     def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
                  overrides: dict[str, Any] | None = None) -> None:
-
-        self._group_distances = group_distances
-        self._navigate = navigate
         self.exit_code = 0
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
         self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
@@ -160,16 +152,7 @@ class AvoidanceNode:
         self.decisions = 0
         self._stale = False
         self._bad_frames: set[int] = set()
-        # Navigation state.
-        self.goal: tuple[float, float] | None = None
-        self.goal_frame = ""
-        self.arrived = False
-        self.pose: tuple[float, float, float] | None = None
-        self.pose_time = -math.inf
-        self.odom_frame = ""
-        self._goal_started = 0.0
-        self._goal_path = 0.0
-        self._last_xy: tuple[float, float] | None = None
+        self.tracker = GoalTracker(self.nav_params, pose_timeout=self.sensor_timeout)
 
         self.cmd_pub = CmdVelPublisher(self.node)
         self.reached_pub = self.node.create_publisher(PoseStamped, GOAL_REACHED, POSE_QOS)
@@ -232,22 +215,14 @@ class AvoidanceNode:
 
     def _command(self, ranges: Sequence[float]) -> tuple[float, float]:
         """(speed m/s, steering per step rad) for one raw scan."""
-        d, _ = self._group_distances(ranges, unusable="very_near")
+        d, _ = group_distances(ranges, unusable="very_near")
         y = self.rule_base.infer(d)
-        speed, steer = float(y[0]), float(y[1])
-        if self.goal is None:
-            return speed, steer
-        if self.arrived:
-            return 0.0, 0.0
-        if self.pose is None or time.monotonic() - self.pose_time > self.sensor_timeout:
-            self.log.warning("a goal is set but odom is missing or stale: stopping",
-                             throttle_duration_sec=WARN_PERIOD)
-            return 0.0, 0.0
-        cmd = self._navigate([self.pose], [self.goal], [ranges], [speed], [steer], self.nav_params)
-        if bool(cmd.arrived[0]):
+        decision = self.tracker.decide(ranges, float(y[0]), float(y[1]), time.monotonic())
+        if decision.problem:
+            self.log.warning(f"{decision.problem}: stopping", throttle_duration_sec=WARN_PERIOD)
+        if decision.arrived:
             self._report_arrival()
-            return 0.0, 0.0
-        return float(cmd.speed[0]), float(cmd.steer[0])
+        return decision.speed, decision.steer
 
     def _publish(self, linear: float, angular: float) -> None:
         self.cmd_pub.publish(linear, angular)
@@ -276,61 +251,38 @@ class AvoidanceNode:
     def _on_odom(self, msg: Any) -> None:
         try:
             p = msg.pose.pose.position
-            q = msg.pose.pose.orientation
-            x, y = float(p.x), float(p.y)
-            yaw = yaw_of(q)
-            if not all(math.isfinite(v) for v in (x, y, yaw)):
-                self.log.warning("odom: ignored a non-finite pose",
-                                 throttle_duration_sec=WARN_PERIOD)
-                return
-            self.pose = (x, y, yaw)
-            self.pose_time = time.monotonic()
-            self.odom_frame = msg.header.frame_id
-            if self.goal is not None and not self.arrived:
-                if self._last_xy is not None:
-                    self._goal_path += math.hypot(x - self._last_xy[0], y - self._last_xy[1])
-                self._last_xy = (x, y)
-        except Exception as exc:  # noqa: BLE001
+            ok = self.tracker.set_pose(float(p.x), float(p.y), yaw_of(msg.pose.pose.orientation),
+                                       msg.header.frame_id, time.monotonic())
+        except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
             self.log.warning(f"odom: ignored a message: {exc}", throttle_duration_sec=WARN_PERIOD)
+            return
+        if not ok:
+            self.log.warning("odom: ignored a non-finite pose", throttle_duration_sec=WARN_PERIOD)
 
     def _on_goal(self, msg: Any) -> None:
         try:
             x, y = float(msg.pose.position.x), float(msg.pose.position.y)
             frame = msg.header.frame_id
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
             self.log.warning(f"{GOAL_POSE}: ignored a message: {exc}")
             return
-        if not (math.isfinite(x) and math.isfinite(y)):
-            self.log.warning(f"{GOAL_POSE}: ignored a goal with non-finite position")
+        problem = self.tracker.set_goal(x, y, frame, time.monotonic())
+        if problem:
+            self.log.warning(f"{GOAL_POSE}: ignored {problem}")
             return
-        if frame not in ("", MAP_FRAME, self.odom_frame or "odom"):
-            self.log.warning(
-                f"{GOAL_POSE}: ignored a goal in frame '{frame}': give it in the odometry "
-                f"frame ('{self.odom_frame or 'odom'}') or '{MAP_FRAME}' (taken to coincide "
-                "with odometry, as in the simulator)"
-            )
-            return
-        self.goal = (x, y)
-        self.goal_frame = frame
-        self.arrived = False
-        self._goal_started = time.monotonic()
-        self._goal_path = 0.0
-        self._last_xy = None if self.pose is None else (self.pose[0], self.pose[1])
         self.log.info(f"navigating to goal ({x:.3f}, {y:.3f}) in frame '{frame or 'odom'}'")
 
     def _report_arrival(self) -> None:
-        assert self.goal is not None
-        self.arrived = True
+        t = self.tracker
+        assert t.goal is not None
         msg = PoseStamped()
-        msg.header.frame_id = self.goal_frame
+        msg.header.frame_id = t.goal_frame
         msg.header.stamp = self.node.get_clock().now().to_msg()
-        msg.pose.position.x, msg.pose.position.y = self.goal
+        msg.pose.position.x, msg.pose.position.y = t.goal
         msg.pose.orientation.w = 1.0
         self.reached_pub.publish(msg)
-        self.log.info(
-            f"goal ({self.goal[0]:.3f}, {self.goal[1]:.3f}) reached: path "
-            f"{self._goal_path:.2f} m in {time.monotonic() - self._goal_started:.1f} s"
-        )
+        self.log.info(f"goal ({t.goal[0]:.3f}, {t.goal[1]:.3f}) reached: path {t.path:.2f} m "
+                      f"in {time.monotonic() - t.started:.1f} s")
 
     # ------------------------------------------------------------------ reload, params
 
@@ -357,14 +309,9 @@ class AvoidanceNode:
 
     def _on_set_parameters(self, params: list[Any]) -> Any:
         for p in params:
-            if p.name == "rule_base":
-                if not isinstance(p.value, str) or not p.value.strip():
-                    return SetParametersResult(
-                        successful=False, reason="rule_base must be a non-empty string")
-            elif p.name in ("time_step", "sensor_timeout", "goal_tolerance"):
+            if p.name == "rule_base" and (not isinstance(p.value, str) or not p.value.strip()):
                 return SetParametersResult(
-                    successful=False, reason=f"{p.name} is read at start-up only; restart "
-                    "the node to change it")
+                    successful=False, reason="rule_base must be a non-empty string")
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ lifecycle

@@ -16,6 +16,8 @@ the ROS-free parts of the package never load it.
 
 from __future__ import annotations
 
+import difflib
+import math
 import os
 import signal
 import sys
@@ -45,8 +47,11 @@ if TYPE_CHECKING:
 class Param:
     """One ROS parameter: name, default (its type is the parameter's type), description.
 
-    ``check`` returns an error text for a bad value (or None); ``choices`` restricts strings.
-    A default of ``[]`` means a list of strings.
+    Numbers have a range ``[low, high]`` (either end may be None: open), shown by ``--help``
+    and enforced at start-up; a double must also be finite.  ``check`` returns an error text
+    for a bad value (or None); ``choices`` restricts strings.  A default of ``[]`` means a
+    list of strings.  ``read_only`` parameters are read at start-up only: a later
+    ``ros2 param set`` is refused with that reason.
     """
 
     name: str
@@ -54,6 +59,19 @@ class Param:
     description: str
     check: Callable[[Any], str | None] | None = None
     choices: tuple[str, ...] = ()
+    low: float | None = None
+    high: float | None = None
+    read_only: bool = True
+
+    def range_text(self) -> str:
+        """The range in words, e.g. ``[0.05, 2]`` or ``>= 0``; '' when unbounded."""
+        if self.low is not None and self.high is not None:
+            return f"[{self.low:g}, {self.high:g}]"
+        if self.low is not None:
+            return f">= {self.low:g}"
+        if self.high is not None:
+            return f"<= {self.high:g}"
+        return ""
 
 
 @dataclass(frozen=True)
@@ -91,6 +109,10 @@ def help_text(spec: NodeSpec) -> str:
             kind = _type_name(p.default)
             lines.append(f"  {p.name} ({kind}, default {default})")
             text = p.description + (f" One of: {', '.join(p.choices)}." if p.choices else "")
+            if p.range_text():
+                text += f" Range {p.range_text()}."
+            if not p.read_only:
+                text += " Can be changed while the node runs."
             lines += [f"      {t}" for t in textwrap.wrap(text, 80)]
     return "\n".join(lines) + "\n"
 
@@ -137,6 +159,13 @@ def coerce(param: Param, value: Any) -> Any:
         value = list(value)
     elif not isinstance(value, str):
         raise ParameterError(f"parameter '{name}' must be a string, got {value!r}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ParameterError(f"parameter '{name}' must be a finite number, got {value!r}")
+    numeric = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if numeric and ((param.low is not None and value < param.low)
+                    or (param.high is not None and value > param.high)):
+        raise ParameterError(f"parameter '{name}' must be in {param.range_text()}, "
+                             f"got {value!r}")
     if param.choices and value not in param.choices:
         raise ParameterError(
             f"parameter '{name}' must be one of {', '.join(param.choices)}, got {value!r}"
@@ -157,29 +186,40 @@ def declare_parameters(node: Node, spec: NodeSpec) -> dict[str, Any]:
             if isinstance(p.default, list) and not p.default:
                 # rclpy refuses dynamic typing together with an explicit type, and cannot
                 # infer a type from []: declare it as a string list.
-                descriptor = ParameterDescriptor(description=p.description)
+                descriptor = ParameterDescriptor(description=p.description,
+                                                 read_only=p.read_only)
                 node.declare_parameter(p.name, Parameter.Type.STRING_ARRAY, descriptor)
                 raw = node.get_parameter_or(p.name, Parameter(p.name, value=[])).value
                 raw = [] if raw is None else raw
             else:
-                descriptor = ParameterDescriptor(description=p.description, dynamic_typing=True)
+                descriptor = ParameterDescriptor(description=p.description, dynamic_typing=True,
+                                                 read_only=p.read_only)
                 raw = node.declare_parameter(p.name, p.default, descriptor).value
         except ParameterError:
             raise
         except Exception as exc:  # rclpy's type errors, made one clear line
             raise ParameterError(f"parameter '{p.name}': {exc}") from exc
         values[p.name] = coerce(p, raw)
+    warn_unknown_parameters(node, spec)
     return values
 
 
-def positive(value: float) -> str | None:
-    """A ``check`` for strictly positive numbers."""
-    return None if value > 0 else "must be > 0"
+#: Parameters every rclpy node has, besides a spec's own.
+_BUILT_IN_PARAMETERS = ("use_sim_time", "start_type_description_service")
 
 
-def non_negative(value: float) -> str | None:
-    """A ``check`` for numbers >= 0."""
-    return None if value >= 0 else "must be >= 0"
+def warn_unknown_parameters(node: Node, spec: NodeSpec) -> list[str]:
+    """Warn once per ``-p NAME:=...`` (or params-file entry) that names no parameter of the
+    node -- a misspelling would otherwise be ignored in silence; returns the names."""
+    overrides = getattr(node, "_parameter_overrides", {}) or {}
+    known = {p.name for p in spec.params} | set(_BUILT_IN_PARAMETERS)
+    unknown = sorted(n for n in overrides if n not in known and not n.startswith("qos_overrides."))
+    for name in unknown:
+        close = difflib.get_close_matches(name, sorted(known), n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        node.get_logger().warning(f"unknown parameter '{name}'{hint}: ignored; "
+                                  f"`{spec.executable} --help` lists the parameters")
+    return unknown
 
 
 class ManagedNode(Protocol):

@@ -50,8 +50,6 @@ from fuzzy_avoid.ros.node_support import (
     NodeSpec,
     Param,
     declare_parameters,
-    non_negative,
-    positive,
     run,
 )
 from fuzzy_avoid.ros.qos import SENSOR_SUB_QOS
@@ -65,10 +63,6 @@ if TYPE_CHECKING:
 
 def _not_empty(value: str) -> str | None:
     return None if value.strip() else "must be given (a path for the learned rule base)"
-
-
-def _in_unit(value: float) -> str | None:
-    return None if 0.0 <= value <= 1.0 else "must be in [0, 1]"
 
 
 SPEC = NodeSpec(
@@ -92,26 +86,26 @@ SPEC = NodeSpec(
         Param("init", "paper-initial", "Rule base the supervised phase starts from (or RL, "
               "without bags): a file, 'paper-initial' or 'default'."),
         Param("rl_steps", 10000, "Reinforcement-learning steps in total (a resumed run "
-              "continues up to this); 0 = supervised phase only.", non_negative),
+              "continues up to this); 0 = supervised phase only.", low=0, high=10**9),
         Param("output", "", "Where to save the learned rule base (JSON).", _not_empty),
         Param("checkpoint", "", "Learner checkpoint (default: output with .ckpt.json)."),
         Param("resume", True, "Continue from the checkpoint if it exists."),
         Param("checkpoint_every", 1000, "Save checkpoint and rule base every N steps "
-              "(0: only at the end and on shutdown).", non_negative),
-        Param("tau", 0.25, "SPG threshold tau of eq. (18) (Table IV: 0.25).", _in_unit),
-        Param("psi", 1.0, "psi of eq. (18).", non_negative),
+              "(0: only at the end and on shutdown).", low=0, high=10**9),
+        Param("tau", 0.25, "SPG threshold tau of eq. (18) (Table IV: 0.25).", low=0.0, high=1.0),
+        Param("psi", 1.0, "psi of eq. (18).", low=0.0, high=10.0),
         Param("eligibility", "printed", "Eq. (16) with the applied action (printed) or the "
               "perturbation y' - y.", choices=("printed", "perturbation")),
         Param("spg", True, "Stochastic perturbation generator on (false: original "
               "Sutton-Barto)."),
-        Param("seed", 0, "Seed of the learner's random generator."),
+        Param("seed", 0, "Seed of the learner's random generator.", low=0, high=2**31 - 1),
         Param("time_step", TIME_STEP, "Decision period ΔT (s): angular.z = y2 / ΔT.",
-              positive),
+              low=0.05, high=2.0),
         Param("sim_timeout", 5.0, "Seconds without a complete scan after which the "
-              "simulator counts as gone (stop, save, exit 1).", positive),
+              "simulator counts as gone (stop, save, exit 1).", low=0.5, high=600.0),
         Param("resend_after", 0.5, "Seconds an answered scan may be repeated before the "
-              "same command is sent again (lost command in lockstep).", positive),
-        Param("log_every", 1000, "Log a progress line every N steps.", positive),
+              "same command is sent again (lost command in lockstep).", low=0.05, high=60.0),
+        Param("log_every", 1000, "Log a progress line every N steps.", low=1, high=10**9),
     ),
     interfaces=(
         "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range  (sensor-data QoS)",

@@ -12,6 +12,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
+from fuzzy_avoid.core import gradients, inference
 from fuzzy_avoid.core import rulebase as R  # noqa: N812  (short alias for a heavily used module)
 from fuzzy_avoid.core.constants import RULE_COUNT, SUPERVISED_SPEED, X_MAX, X_MIN, Y2_MAX, Y2_MIN
 
@@ -259,13 +260,13 @@ def test_large_batch_crosses_blocks() -> None:
     """More rows than one internal block (and a ragged last block) give the same results."""
     rng = np.random.default_rng(5)
     rb = random_rulebase(rng, covering=False)
-    n = 2 * R._BLOCK + 17
+    n = 2 * inference._BLOCK + 17
     d = inputs_with_tails(rng, n)
     y = rb.infer(d)
     assert y.shape == (n, 2)
     assert np.abs(y - _vectorised_reference(rb, d)).max() < 1e-13
     # rows are independent of their neighbours and of the block they fall in
-    for k in (0, R._BLOCK - 1, R._BLOCK, n - 1):
+    for k in (0, inference._BLOCK - 1, inference._BLOCK, n - 1):
         assert np.abs(rb.infer(d[k]) - y[k]).max() < 1e-14
     assert rb.infer(np.empty((0, 5))).shape == (0, 2)
 
@@ -476,14 +477,14 @@ def test_single_sample_path_equals_batch_path() -> None:
     fired = 0
     for rb, d in cases:
         one = R.gradients_one(rb.breakpoints, rb.centres, d)
-        batch = R._gradients_batch(rb.breakpoints, rb.centres, d[None])
+        batch = gradients._gradients_batch(rb.breakpoints, rb.centres, d[None])
         _assert_same_gradients(one, batch)
         fired += bool(np.any(one.d_centres))
     assert 0 < fired < len(cases)  # both the firing and the no-firing branch were checked
     # gradients_raw and RuleBase.gradients take the fast branch for N = 1
     rb, d = cases[3]
     _assert_same_gradients(R.gradients_raw(rb.breakpoints, rb.centres, d[None]),
-                           R._gradients_batch(rb.breakpoints, rb.centres, d[None]), 0.0)
+                           gradients._gradients_batch(rb.breakpoints, rb.centres, d[None]), 0.0)
     _assert_same_gradients(rb.gradients(d), R.gradients_one(rb.breakpoints, rb.centres, d), 0.0)
 
 

@@ -113,7 +113,7 @@ def start_node(ros: RosHarness) -> Iterator[Any]:
     def start(**overrides: Any) -> Any:
         from fuzzy_avoid.ros.avoidance_node import AvoidanceNode
 
-        params = {"rule_base": "paper-initial", "sensor_timeout": 60.0, **overrides}
+        params = {"rule_base": "paper-initial", "sensor_timeout": 10.0, **overrides}
         node = AvoidanceNode(ros.context, overrides=params)
         ros.add(node.node)
         made.append(node)
@@ -255,7 +255,8 @@ def navigating(ros: RosHarness, start_node: Any, goal_xy: tuple[float, float]) -
     goal.header.frame_id = "map"
     goal.pose.position.x, goal.pose.position.y = goal_xy
     probe.goal_pub.publish(goal)
-    ros.spin_until(lambda: node.goal is not None and node.pose is not None, what="goal+odom")
+    ros.spin_until(lambda: node.tracker.goal is not None and node.tracker.pose is not None,
+                   what="goal+odom")
     return node, probe
 
 
@@ -269,7 +270,8 @@ def test_navigation_to_a_goal_and_arrival(ros: RosHarness, start_node: Any,
     assert probe.cmds[0].angular.z == pytest.approx(-math.radians(30) / TIME_STEP)
     assert probe.cmds[0].linear.x == pytest.approx(0.15)
     probe.odom(1.9, 0.1, 0.0)
-    ros.spin_until(lambda: node.pose is not None and node.pose[0] > 1.0, what="new odom")
+    ros.spin_until(lambda: node.tracker.pose is not None and node.tracker.pose[0] > 1.0,
+                   what="new odom")
     probe.scan(free, stamp=2.0)
     probe.wait_cmds(2)
     assert probe.cmds[1].linear.x == 0.0 and probe.cmds[1].angular.z == 0.0
@@ -305,7 +307,7 @@ def test_goal_in_unknown_frame_is_ignored(ros: RosHarness, start_node: Any) -> N
     goal.pose.position.x = 1.0
     probe.goal_pub.publish(goal)
     ros.spin_for(0.5)
-    assert node.goal is None
+    assert node.tracker.goal is None
 
 
 # ---------------------------------------------------------------- as a separate process
@@ -326,6 +328,8 @@ def _run_avoidance(*params: str, timeout: float = 60.0) -> Any:
         ("time_step:=0.0", "time_step"),
         ("goal_tolerance:=nan", "goal_tolerance"),
         ("sensor_timeout:=fast", "sensor_timeout"),
+        ("time_step:=0.001", "parameter 'time_step' must be in [0.05, 2], got 0.001"),
+        ("sensor_timeout:=1e308", "parameter 'sensor_timeout' must be in [0.05, 10]"),
         ("rule_base:=/nonexistent/rb.json", "/nonexistent/rb.json"),
     ],
 )

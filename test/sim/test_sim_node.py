@@ -289,12 +289,13 @@ def test_real_time_steps_on_the_wall_clock_and_stops_without_commands(
     ("params", "message"),
     [
         ({"world": "nowhere"}, "parameter 'world': unknown world 'nowhere'"),
-        ({"time_step": -0.3}, "parameter 'time_step' must be a finite number > 0"),
+        ({"time_step": -0.3}, "parameter 'time_step' must be in [0.05, 2], got -0.3"),
         ({"collision_policy": "bounce"}, "parameter 'collision_policy' must be one of"),
         ({"start": "s9", "world": "lab_l4"}, "world 'lab_l4' has no start named 's9'"),
         ({"start": "1,2", "world": "lab_l4"}, "parameter 'start' must be a start name"),
         ({"start": "3.0,2.5,0", "world": "lab_l4"}, "touches an obstacle"),
-        ({"noise": -1.0}, "parameter 'noise' must be a finite number >= 0"),
+        ({"noise": -1.0}, "parameter 'noise' must be in [0, 1], got -1.0"),
+        ({"noise": 1e308}, "parameter 'noise' must be in [0, 1], got 1e+308"),
         ({"lockstep": "maybe"}, "parameter 'lockstep' must be true or false"),
     ],
 )

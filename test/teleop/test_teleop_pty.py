@@ -220,7 +220,7 @@ def test_existing_bag_is_refused_untouched(ros_domain: int, procs: ProcessLaunch
 
 
 @pytest.mark.parametrize(("param", "message"), [
-    ("speed:=2.0", "parameter 'speed' must be in (0, 0.5] m/s"),
+    ("speed:=2.0", "parameter 'speed' must be in [0.01, 0.5], got 2.0"),
     ("source:=joystick", "parameter 'source' must be one of keyboard, demonstrator"),
     ("world:=no_such_world", "parameter 'world'"),
 ])

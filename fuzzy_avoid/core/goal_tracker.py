@@ -1,0 +1,107 @@
+"""One robot's navigation state between decisions: goal, pose, arrival, path travelled.
+
+The avoidance node holds one :class:`GoalTracker`; ROS only brings it poses (``odom``) and
+goals (``goal_pose``) and publishes what it decides.  The decision itself is
+:func:`fuzzy_avoid.core.navigator.navigate` with N = 1: without a goal the avoidance command
+passes through unchanged; with one, goal seeking is fused in until the robot is within the
+goal tolerance, and it then stays stopped until the next goal.  A goal without a recent
+pose stops the robot: steering at a goal from a stale pose is steering blind.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from fuzzy_avoid.core.interfaces import MAP_FRAME, ODOM_FRAME
+from fuzzy_avoid.core.navigator import NavigatorParams, navigate
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What the tracker makes of one avoidance command.
+
+    ``speed`` (m/s) and ``steer`` (rad per step) to send; ``arrived`` is True exactly at
+    the decision that reached the goal; ``problem`` says why the robot is held (no pose).
+    """
+
+    speed: float
+    steer: float
+    arrived: bool = False
+    problem: str | None = None
+
+
+class GoalTracker:
+    """Goal and pose of one robot; see the module docstring."""
+
+    def __init__(self, params: NavigatorParams, pose_timeout: float) -> None:
+        self.params = params
+        self.pose_timeout = pose_timeout
+        self.goal: tuple[float, float] | None = None
+        self.goal_frame = ""
+        self.arrived = False
+        self.pose: tuple[float, float, float] | None = None
+        self.pose_time = -math.inf
+        self.odom_frame = ""
+        self.started = 0.0
+        self.path = 0.0
+        self._last_xy: tuple[float, float] | None = None
+
+    # -- inputs -------------------------------------------------------------------------
+
+    def set_pose(self, x: float, y: float, yaw: float, frame: str, now: float) -> bool:
+        """A new pose at time ``now``; False (and ignored) when it is not finite.
+
+        While a goal is pursued, the path length grows by the distance from the last pose.
+        """
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            return False
+        self.pose = (x, y, yaw)
+        self.pose_time = now
+        self.odom_frame = frame
+        if self.goal is not None and not self.arrived:
+            if self._last_xy is not None:
+                self.path += math.hypot(x - self._last_xy[0], y - self._last_xy[1])
+            self._last_xy = (x, y)
+        return True
+
+    def goal_frames(self) -> tuple[str, ...]:
+        """The frames a goal is accepted in: none given, the map, or odometry's own."""
+        return ("", MAP_FRAME, self.odom_frame or ODOM_FRAME)
+
+    def set_goal(self, x: float, y: float, frame: str, now: float) -> str | None:
+        """Pursue a new goal from ``now``; returns why it was refused, or None."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return "a goal with non-finite position"
+        if frame not in self.goal_frames():
+            return (f"a goal in frame '{frame}': give it in the odometry frame "
+                    f"('{self.odom_frame or ODOM_FRAME}') or '{MAP_FRAME}' (taken "
+                    "to coincide with odometry, as in the simulator)")
+        self.goal = (x, y)
+        self.goal_frame = frame
+        self.arrived = False
+        self.started = now
+        self.path = 0.0
+        self._last_xy = None if self.pose is None else (self.pose[0], self.pose[1])
+        return None
+
+    # -- the decision ---------------------------------------------------------------------
+
+    def decide(self, ranges: Sequence[float], speed: float, steer: float,
+               now: float) -> Decision:
+        """Fuse the avoidance command (``speed``, ``steer``) for the scan ``ranges``."""
+        if self.goal is None:
+            return Decision(speed, steer)
+        if self.arrived:
+            return Decision(0.0, 0.0)
+        if self.pose is None or now - self.pose_time > self.pose_timeout:
+            return Decision(0.0, 0.0, problem="a goal is set but odom is missing or stale")
+        cmd = navigate([self.pose], [self.goal], [ranges], [speed], [steer], self.params)
+        if bool(cmd.arrived[0]):
+            self.arrived = True
+            return Decision(0.0, 0.0, arrived=True)
+        return Decision(float(cmd.speed[0]), float(cmd.steer[0]))
+
+
+__all__ = ["Decision", "GoalTracker"]

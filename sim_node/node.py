@@ -55,7 +55,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from fuzzy_avoid.core.angles import quaternion_of_yaw
-from fuzzy_avoid.core.constants import L_MAX, L_MIN, SONAR_FOV, TIME_STEP
+from fuzzy_avoid.core.constants import L_MAX, L_MIN, SONAR_FOV
 from fuzzy_avoid.core.interfaces import (
     BASE_FRAME,
     BUMPER,
@@ -72,10 +72,11 @@ from fuzzy_avoid.core.interfaces import (
 )
 from fuzzy_avoid.errors import ParameterError, StartupError, WorldError
 from fuzzy_avoid.ros.convert import yaw_of
-from fuzzy_avoid.ros.node_support import NodeSpec, Param, declare_parameters, run
+from fuzzy_avoid.ros.node_support import declare_parameters, run
 from fuzzy_avoid.ros.qos import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_PUB_QOS
+from fuzzy_avoid.ros.specs import SIM_NODE
 from sim_node.markers import MarkerBuilder
-from sim_node.sim import COLLISION_POLICIES, MAX_SPEED, MAX_STEER, Simulator
+from sim_node.sim import MAX_SPEED, MAX_STEER, Simulator
 from sim_node.world import Pose, load_world
 
 if TYPE_CHECKING:
@@ -92,57 +93,7 @@ WARN_PERIOD = 5.0
 MARKER_HEIGHT = 0.3
 
 
-def _not_empty(value: str) -> str | None:
-    return None if value.strip() else "must name a shipped world or a .yaml file"
-
-
-SPEC = NodeSpec(
-    executable="sim_node",
-    node_name="sim_node",
-    summary="2-D simulator of the paper's 24-sonar robot (sonar/sNN, odom, bumper; cmd_vel in)",
-    description="""
-        Simulates the robot of Ye, Yung & Wang (2003): a disc of radius 0.20 m with a ring
-        of 24 sonars (15 deg cones, 0.10-2.10 m, exact geometry, REP 117), kinematics
-        eq. (19), collisions with a policy (stop, backtrack four steps and reverse as in the
-        paper's training, or reset to the start). Real time: steps every time_step on the
-        wall clock with the latest cmd_vel (zero after cmd_timeout). Lockstep: publishes a
-        scan, waits for the next cmd_vel, steps, publishes clock and the next scan (faster
-        than real time for training); the waiting scan is re-published every
-        lockstep_timeout. Worlds: `fuzzy-avoid world list`, format in docs/worlds.md.
-    """,
-    params=(
-        Param("world", "rooms", "Shipped world name or path to a world .yaml file.",
-              check=_not_empty),
-        Param("time_step", TIME_STEP, "Step dT (s) of eq. (19); angular.z * dT = steering.",
-              low=0.05, high=2.0),
-        Param("lockstep", False,
-              "true: step once per cmd_vel, sim-time stamps and clock; false: real time."),
-        Param("noise", 0.0, "Sonar noise n: Gaussian with sigma = n * distance (Table VII).",
-              low=0.0, high=1.0),
-        Param("seed", -1, "Seed of the noise generator (-1: unseeded).", low=-1),
-        Param("start", "",
-              "Start pose: a start name of the world, 'x,y,theta' (m, m, rad), or '' for "
-              "the world's first start."),
-        Param("collision_policy", "stop", "What a collision does.", choices=COLLISION_POLICIES),
-        Param("cmd_timeout", 1.0,
-              "Real time: stop the robot after this many seconds without cmd_vel.",
-              low=0.05, high=60.0),
-        Param("lockstep_timeout", 1.0,
-              "Lockstep: re-publish the waiting scan (same stamp) every this many seconds.",
-              low=0.05, high=60.0),
-        Param("markers", True, "Publish world_markers (<= 10 Hz)."),
-    ),
-    interfaces=(
-        "pub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (reliable, depth 24)",
-        "pub  odom                    nav_msgs/msg/Odometry (frame odom, child base_link)",
-        "pub  bumper                  sensor_msgs/msg/Range (-inf: the step collided)",
-        "pub  clock                   rosgraph_msgs/msg/Clock (lockstep only)",
-        "pub  world_markers           visualization_msgs/msg/MarkerArray (frame map)",
-        "sub  cmd_vel                 geometry_msgs/msg/Twist",
-        "sub  initialpose             geometry_msgs/msg/PoseWithCovarianceStamped",
-        "srv  reset                   std_srvs/srv/Trigger (robot back to its start)",
-    ),
-)
+SPEC = SIM_NODE
 
 
 def parse_start(text: str, world: World) -> Pose | str | None:

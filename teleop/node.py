@@ -25,14 +25,12 @@ messages written before are kept.
 
 from __future__ import annotations
 
-import importlib
 import math
 import os
 import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
@@ -40,22 +38,14 @@ import numpy as np
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (
-    DurabilityPolicy,
-    HistoryPolicy,
-    LivelinessPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
-)
 from rclpy.serialization import deserialize_message
 
-from fuzzy_avoid.bag.metadata import TopicSpec, duration_dict, qos_profile_dict
-from fuzzy_avoid.bag.writer import COMPRESSIONS, BagRecorder, default_custom_data
-from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.bag.metadata import TopicSpec
+from fuzzy_avoid.bag.recording import Topic, TopicTable, adapted_qos
+from fuzzy_avoid.bag.writer import BagRecorder, default_custom_data
 from fuzzy_avoid.core.interfaces import (
     BUMPER,
     CMD_VEL,
-    DEFAULT_RECORD_TOPICS,
     INITIAL_POSE,
     MAP_FRAME,
     MARKER_ARRAY_TYPE,
@@ -69,11 +59,12 @@ from fuzzy_avoid.core.scan_assembler import ScanAssembler
 from fuzzy_avoid.errors import RecorderError, StartupError
 from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
-from fuzzy_avoid.ros.convert import stamp_to_seconds, yaw_of
-from fuzzy_avoid.ros.node_support import NodeSpec, Param, declare_parameters, run
-from fuzzy_avoid.ros.qos import POSE_QOS
+from fuzzy_avoid.ros.convert import message_class, stamp_to_seconds, yaw_of
+from fuzzy_avoid.ros.node_support import declare_parameters, run
+from fuzzy_avoid.ros.qos import POSE_QOS, qos_from_dict, qos_to_dict
+from fuzzy_avoid.ros.specs import TELEOP
 from teleop.demonstrator import Demonstrator
-from teleop.keys import MAX_SPEED, MAX_TURN, KeyCommand, decode_keys
+from teleop.keys import KeyCommand, decode_keys
 from teleop.screen import ViewState, WorldView, render, world_from_markers
 from teleop.terminal import Terminal
 
@@ -92,137 +83,7 @@ TELEPORT_TIMEOUT = 2.5
 CLOSE_DRAIN = 0.3
 
 
-def _topic_list(value: list[str]) -> str | None:
-    if not value:
-        return "must name at least one topic"
-    bad = [t for t in value if not t.strip() or " " in t]
-    return f"has invalid topic names {bad}" if bad else None
-
-
-SPEC = NodeSpec(
-    executable="teleop",
-    node_name="teleop",
-    summary="keyboard teleoperation (or a scripted demonstrator) that records demonstrations "
-            "to MCAP bags",
-    description="""
-        Drive the robot from the terminal with teleop_twist_keyboard's keys (u i o / j k l /
-        m , . to move, k or space to stop, q/z w/x e/c to scale speed and turn) while a
-        top-down view shows the robot, its 24 sonars and the world around (from
-        world_markers and odom; sonars alone on a real robot). With record:=DIR every
-        topic in 'topics' goes, as received, into a rosbag2 directory with MCAP storage
-        (metadata.yaml v9) that a SIGKILL damages by at most the last second: 'fuzzy-avoid
-        bag recover DIR' indexes an unclosed bag. With source:=demonstrator a scripted
-        careful operator drives instead (0.15 m/s, one command per scan: works with
-        sim_node in lockstep), planning travel on the 'world' file and following it with
-        odom; obstacle avoidance uses the sonars only. Ctrl-C stops the robot, closes the
-        bag and restores the terminal.
-    """,
-    params=(
-        Param("speed", 0.15, "Linear speed of the motion keys (m/s); q/z and w/x scale it.",
-              low=0.01, high=MAX_SPEED),
-        Param("turn", 1.0, "Turn rate of the motion keys (rad/s); q/z and e/c scale it. "
-              "Steering per step = turn * time_step.", low=0.01, high=round(MAX_TURN, 4)),
-        Param("rate", round(1.0 / TIME_STEP, 6),
-              "Publishing (and screen) rate while moving (Hz). The default gives one "
-              "command per 0.3 s decision step.", low=0.5, high=50.0),
-        Param("key_timeout", 0.6, "Hold the last motion key this long (s), then stop "
-              "(terminals send no key-up events).", low=0.05, high=10.0),
-        Param("record", "", "Bag directory to record to ('' = no recording). Must not "
-              "exist."),
-        Param("topics", list(DEFAULT_RECORD_TOPICS),
-              "Topics to record (relative names resolve in the node's namespace).",
-              check=_topic_list),
-        Param("source", "keyboard", "Who drives.", choices=("keyboard", "demonstrator")),
-        Param("world", "rooms", "Demonstrator only: world name or file whose map picks its "
-              "episode starts (or travel goals); '' = no map: f(d) alone, no teleports."),
-        Param("wander", "episodes", "Demonstrator only: how it covers the world. episodes: "
-              "steering is always f(d); every episode_steps commands (or when it loops) it "
-              "starts a new episode at a random free pose, sent on initialpose. travel: one "
-              "continuous drive, f(d) plus a gated turn toward far goals on grid paths. "
-              "none: f(d) only.", choices=("episodes", "travel", "none")),
-        Param("episode_steps", 300, "Demonstrator, wander episodes: commands per episode.",
-              low=1, high=10**7),
-        Param("seed", 0, "Demonstrator only: seed of its episode starts / travel goals.",
-              low=0, high=2**31 - 1),
-        Param("max_steps", 0, "Demonstrator only: stop after this many commands (0 = run "
-              "until Ctrl-C).", low=0, high=10**9),
-        Param("time_step", TIME_STEP, "Decision period dT (s): the demonstrator publishes "
-              "angular.z = steering per step / time_step.", low=0.05, high=2.0),
-        Param("wait_topics", 10.0, "Demonstrator with record: wait up to this long (s) for "
-              "every recorded topic to have a publisher before the first command.",
-              low=0.0, high=600.0),
-        Param("compression", "zstd", "Compression of the bag's MCAP chunks.",
-              choices=COMPRESSIONS),
-        Param("screen", True, "Draw the top-down view when stdout is a terminal."),
-    ),
-    interfaces=(
-        "pub  cmd_vel                 geometry_msgs/msg/Twist (linear.x m/s, angular.z rad/s)",
-        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (screen, demonstrator)",
-        "sub  odom                    nav_msgs/msg/Odometry (screen, demonstrator)",
-        "sub  world_markers           visualization_msgs/msg/MarkerArray (screen)",
-        "sub  bumper                  sensor_msgs/msg/Range (demonstrator: counts collisions)",
-        "sub  <topics>                anything, raw, when recording",
-    ),
-)
-
-
-def qos_to_dict(qos: Any) -> dict[str, Any]:
-    """An rclpy QoSProfile as rosbag2 stores an offered profile (version-9 form)."""
-
-    def name(enum: Any, value: Any) -> str:
-        try:
-            return str(enum(int(value)).name.lower())
-        except (ValueError, TypeError):
-            return "unknown"
-
-    return qos_profile_dict(
-        history=name(HistoryPolicy, qos.history),
-        depth=int(qos.depth),
-        reliability=name(ReliabilityPolicy, qos.reliability),
-        durability=name(DurabilityPolicy, qos.durability),
-        deadline=duration_dict(qos.deadline.nanoseconds),
-        lifespan=duration_dict(qos.lifespan.nanoseconds),
-        liveliness=name(LivelinessPolicy, qos.liveliness),
-        liveliness_lease_duration=duration_dict(qos.liveliness_lease_duration.nanoseconds),
-        avoid_ros_namespace_conventions=bool(qos.avoid_ros_namespace_conventions),
-    )
-
-
-def adapted_qos(offers: Sequence[Any]) -> Any:
-    """The subscription QoS ``ros2 bag record`` would request for these publisher offers:
-    reliable only if every publisher is, transient-local only if every publisher is."""
-
-    reliable = bool(offers) and all(
-        int(o.reliability) == int(ReliabilityPolicy.RELIABLE) for o in offers)
-    latched = bool(offers) and all(
-        int(o.durability) == int(DurabilityPolicy.TRANSIENT_LOCAL) for o in offers)
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=100,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-    )
-
-
-def message_class(msgtype: str) -> Any:
-    """'pkg/msg/Name' -> the Python message class (ImportError/AttributeError if unknown)."""
-
-    pkg, kind, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
-
-
-@dataclass
-class _Topic:
-    """One topic the node listens to: recorded, and/or decoded for control/screen."""
-
-    name: str  # fully resolved
-    record: bool
-    expected_type: str | None = None  # for decoded use
-    on_message: Callable[[Any, int], None] | None = None  # (message, receive time ns)
-    subscription: Any = None
-    msgtype: str = ""
-    msg_class: Any = None
-    warned: bool = False
+SPEC = TELEOP
 
 
 class TeleopNode:
@@ -293,11 +154,12 @@ class TeleopNode:
                                                        INITIAL_POSE, POSE_QOS)
 
         # Topics: recorded ones (raw) and those decoded for the screen / demonstrator.
-        self.topics: dict[str, _Topic] = {}
+        self.table = TopicTable()
+        self._subscriptions: dict[str, Any] = {}
+        self._classes: dict[str, Any] = {}
         record_path: str = v["record"]
-        for name in v["topics"] if record_path else []:
-            resolved = self.node.resolve_topic_name(name)
-            self.topics.setdefault(resolved, _Topic(resolved, True))
+        self.table.record(self.node.resolve_topic_name(n)
+                          for n in (v["topics"] if record_path else []))
         for k, name in enumerate(SONAR_TOPICS):
             self._listen(name, RANGE_TYPE, partial(self._on_range, k))
         self._listen(ODOM, ODOM_TYPE, self._on_odom)
@@ -365,10 +227,7 @@ class TeleopNode:
                                     "source": self.source})
 
     def _listen(self, name: str, msgtype: str, handler: Callable[[Any, int], None]) -> None:
-        resolved = self.node.resolve_topic_name(name)
-        topic = self.topics.setdefault(resolved, _Topic(resolved, False))
-        topic.expected_type = msgtype
-        topic.on_message = handler
+        self.table.decode(self.node.resolve_topic_name(name), msgtype, handler)
 
     def _stdout_is_tty(self) -> bool:
         try:
@@ -380,46 +239,35 @@ class TeleopNode:
 
     def _discover(self) -> None:
         """Subscribe (raw) to every topic that now has publishers; record its offers."""
-        for topic in self.topics.values():
-            if topic.subscription is not None:
-                continue
+        for topic in self.table.pending():
             infos = self.node.get_publishers_info_by_topic(topic.name)
             if not infos:
                 continue
-            types = sorted({i.topic_type for i in infos})
-            msgtype = types[0]
-            if len(types) > 1 and not topic.warned:
-                topic.warned = True
-                self._say(f"topic {topic.name} is published with several types {types}; "
-                          f"using {msgtype}", warn=True)
-            if topic.expected_type is not None and msgtype != topic.expected_type:
-                if not topic.warned:
-                    topic.warned = True
-                    self._say(f"topic {topic.name} has type {msgtype}, expected "
-                              f"{topic.expected_type}: not used for the view", warn=True)
-                topic.on_message = None
-                if not topic.record:
-                    continue
-            try:
-                cls = message_class(msgtype)
-            except (ImportError, AttributeError, ValueError):
-                if not topic.warned:
-                    topic.warned = True
-                    self._say(f"topic {topic.name}: message type {msgtype} is not installed; "
-                              "not recorded", warn=True)
+            plan = self.table.plan(topic, [i.topic_type for i in infos])
+            for text in plan.warnings:
+                self._say(text, warn=True)
+            if plan.msgtype is None:
                 continue
-            offers = [i.qos_profile for i in infos]
+            try:
+                cls = message_class(plan.msgtype)
+            except (ImportError, AttributeError, ValueError):
+                warning = self.table.not_installed(topic, plan.msgtype)
+                if warning:
+                    self._say(warning, warn=True)
+                continue
+            offers = [qos_to_dict(i.qos_profile) for i in infos]
             if topic.record and self.recorder is not None and self.recorder.is_open:
                 self.recorder.add_topic(TopicSpec(
-                    topic.name, msgtype, tuple(qos_to_dict(q) for q in offers),
+                    topic.name, plan.msgtype, tuple(offers),
                     str(getattr(infos[0], "topic_type_hash", "") or ""),
                 ))
-            topic.msgtype = msgtype
-            topic.msg_class = cls
-            topic.subscription = self.node.create_subscription(
-                cls, topic.name, partial(self._on_raw, topic), adapted_qos(offers), raw=True)
+            self._classes[topic.name] = cls
+            self._subscriptions[topic.name] = self.node.create_subscription(
+                cls, topic.name, partial(self._on_raw, topic),
+                qos_from_dict(adapted_qos(offers)), raw=True)
+            self.table.subscribed(topic, plan.msgtype)
 
-    def _on_raw(self, topic: _Topic, data: bytes, info: Any) -> None:
+    def _on_raw(self, topic: Topic, data: bytes, info: Any) -> None:
         received = int(info.get("received_timestamp") or time.time_ns())
         if topic.record and self.recorder is not None and self.recorder.is_open:
             try:
@@ -433,7 +281,7 @@ class TeleopNode:
                 return
         if topic.on_message is not None:
             try:
-                msg = deserialize_message(data, topic.msg_class)
+                msg = deserialize_message(data, self._classes[topic.name])
             except Exception:  # noqa: BLE001 -- a malformed message is only not shown
                 return
             topic.on_message(msg, received)
@@ -501,10 +349,10 @@ class TeleopNode:
         if self._ready:
             return True
         waited = time.monotonic() - self.started
-        missing = [t.name for t in self.topics.values() if t.record and (
-            t.subscription is None or t.subscription.get_publisher_count() < 1)]
-        own = 1 if any(t.record and t.name.endswith("/" + CMD_VEL) and t.subscription
-                       is not None for t in self.topics.values()) else 0
+        missing = self.table.missing_recorded(
+            lambda t: self._subscriptions[t.name].get_publisher_count() > 0)
+        own = 1 if any(t.record and t.subscribed and t.name.endswith("/" + CMD_VEL)
+                       for t in self.table.topics.values()) else 0
         listeners = self.cmd_pub.get_subscription_count() - own
         if listeners < 1:
             return False  # nobody would act on the command: keep waiting, always

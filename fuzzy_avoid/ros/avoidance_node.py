@@ -38,7 +38,6 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import Range
 from std_srvs.srv import Trigger
 
-from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.goal_tracker import GoalTracker
 from fuzzy_avoid.core.interfaces import (
     GOAL_POSE,
@@ -54,8 +53,9 @@ from fuzzy_avoid.errors import ParameterError, StartupError
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
 from fuzzy_avoid.ros.convert import stamp_to_seconds, yaw_of
-from fuzzy_avoid.ros.node_support import NodeSpec, Param, declare_parameters, run
+from fuzzy_avoid.ros.node_support import declare_parameters, run
 from fuzzy_avoid.ros.qos import POSE_QOS, SENSOR_SUB_QOS
+from fuzzy_avoid.ros.specs import AVOIDANCE
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -68,45 +68,7 @@ GOAL_REACHED = "goal_reached"
 WARN_PERIOD = 5.0
 
 
-def _not_empty(value: str) -> str | None:
-    return None if value.strip() else "must name a rule-base file or 'default'/'paper-initial'"
-
-
-SPEC = NodeSpec(
-    executable="avoidance",
-    node_name="avoidance",
-    summary="drop-in fuzzy obstacle avoidance: 24 sonars in, cmd_vel out",
-    description="""
-        Serves a learned rule base (Ye, Yung & Wang 2003) as a reactive controller: one
-        cmd_vel per complete scan of the 24 sonars (REP 117; a group with no usable reading
-        counts as very near). With a goal on goal_pose and odometry on odom it navigates:
-        goal seeking fused with obstacle avoidance (fuzzy_avoid.core.navigator), stopping within
-        goal_tolerance and reporting arrival on goal_reached. A watchdog publishes a zero
-        Twist while any sonar is older than sensor_timeout. The reload service re-reads
-        the rule_base file; a bad file is refused and the running rule base kept.
-    """,
-    params=(
-        Param("rule_base", "default",
-              "Rule-base JSON file, or 'default' (shipped, trained) or 'paper-initial'.",
-              check=_not_empty, read_only=False),
-        Param("time_step", TIME_STEP,
-              "Decision period dT (s): angular.z = steering per step / time_step.",
-              low=0.05, high=2.0),
-        Param("sensor_timeout", round(3 * TIME_STEP, 6),
-              "A sonar silent for longer than this (s) stops the robot until data is fresh.",
-              low=0.05, high=10.0),
-        Param("goal_tolerance", 0.2,
-              "Arrival radius (m) around a goal_pose goal.", low=0.01, high=10.0),
-    ),
-    interfaces=(
-        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (sensor-data QoS)",
-        "sub  odom                    nav_msgs/msg/Odometry (for navigation)",
-        "sub  goal_pose               geometry_msgs/msg/PoseStamped (frame odom or map)",
-        "pub  cmd_vel                 geometry_msgs/msg/Twist",
-        "pub  goal_reached            geometry_msgs/msg/PoseStamped (the goal, on arrival)",
-        "srv  reload                  std_srvs/srv/Trigger (re-read rule_base)",
-    ),
-)
+SPEC = AVOIDANCE
 
 
 def load_rule_base(source: str) -> RuleBase:

@@ -1,4 +1,4 @@
-"""Message fields to plain numbers and back: stamps, poses, Twists.
+"""Message fields to plain numbers and back: stamps, orientations, message types.
 
 The only place that knows how a ``builtin_interfaces/Time`` or a ``geometry_msgs``
 orientation becomes numbers, so every node reads them the same way.
@@ -6,10 +6,10 @@ orientation becomes numbers, so every node reads them the same way.
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import Twist
 
 from fuzzy_avoid.core.angles import yaw_of_quaternion
 
@@ -31,12 +31,10 @@ def yaw_of(orientation: Any) -> float:
                              float(orientation.w))
 
 
-def twist(linear: float, angular: float) -> Twist:
-    """A Twist of linear.x = ``linear`` (m/s) and angular.z = ``angular`` (rad/s)."""
-    msg = Twist()
-    msg.linear.x = float(linear)
-    msg.angular.z = float(angular)
-    return msg
+def message_class(msgtype: str) -> Any:
+    """'pkg/msg/Name' -> the Python message class (ImportError/AttributeError if unknown)."""
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
-__all__ = ["seconds_to_stamp", "stamp_to_seconds", "twist", "yaw_of"]
+__all__ = ["message_class", "seconds_to_stamp", "stamp_to_seconds", "yaw_of"]

@@ -37,7 +37,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Range
 
-from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.interfaces import BUMPER, SONAR_TOPICS
 from fuzzy_avoid.core.reinforcement import RLParams
 from fuzzy_avoid.core.scan_assembler import ScanAssembler
@@ -47,12 +46,11 @@ from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
 from fuzzy_avoid.ros.convert import stamp_to_seconds
 from fuzzy_avoid.ros.node_support import (
-    NodeSpec,
-    Param,
     declare_parameters,
     run,
 )
 from fuzzy_avoid.ros.qos import SENSOR_SUB_QOS
+from fuzzy_avoid.ros.specs import TRAINER
 from fuzzy_avoid.training.online import OnlineTrainer, supervised_from_bags
 
 if TYPE_CHECKING:
@@ -61,58 +59,7 @@ if TYPE_CHECKING:
     from fuzzy_avoid.training.online import OnlineTrainer
 
 
-def _not_empty(value: str) -> str | None:
-    return None if value.strip() else "must be given (a path for the learned rule base)"
-
-
-SPEC = NodeSpec(
-    executable="trainer",
-    node_name="trainer",
-    summary="supervised learning from bags, then on-line reinforcement learning against sim_node",
-    description="""
-        First the supervised phase: the pairs of the bags are read (a bad bag fails before
-        anything is trained) and the rule base is trained by the on-line GDRFPA scheme
-        from 'init'; the result is saved to 'output' at once. Then reinforcement learning
-        (modified Sutton-Barto model with the SPG) against a running sim_node: every
-        complete scan (24 sonars + bumper with one stamp) is one learning step and gets
-        one perturbed cmd_vel; in lockstep each scan is answered once. Checkpoint and
-        rule base are saved every 'checkpoint_every' steps, at the end and on
-        SIGINT/SIGTERM; a restart resumes from the checkpoint. If the simulator goes
-        silent for 'sim_timeout' s the robot is stopped, everything saved, exit code 1.
-        """,
-    params=(
-        Param("bags", [], "Demonstration bags (rosbag2 directories or .mcap/.db3 files) "
-              "for the supervised phase. Empty: reinforcement learning starts from 'init'."),
-        Param("init", "paper-initial", "Rule base the supervised phase starts from (or RL, "
-              "without bags): a file, 'paper-initial' or 'default'."),
-        Param("rl_steps", 10000, "Reinforcement-learning steps in total (a resumed run "
-              "continues up to this); 0 = supervised phase only.", low=0, high=10**9),
-        Param("output", "", "Where to save the learned rule base (JSON).", _not_empty),
-        Param("checkpoint", "", "Learner checkpoint (default: output with .ckpt.json)."),
-        Param("resume", True, "Continue from the checkpoint if it exists."),
-        Param("checkpoint_every", 1000, "Save checkpoint and rule base every N steps "
-              "(0: only at the end and on shutdown).", low=0, high=10**9),
-        Param("tau", 0.25, "SPG threshold tau of eq. (18) (Table IV: 0.25).", low=0.0, high=1.0),
-        Param("psi", 1.0, "psi of eq. (18).", low=0.0, high=10.0),
-        Param("eligibility", "printed", "Eq. (16) with the applied action (printed) or the "
-              "perturbation y' - y.", choices=("printed", "perturbation")),
-        Param("spg", True, "Stochastic perturbation generator on (false: original "
-              "Sutton-Barto)."),
-        Param("seed", 0, "Seed of the learner's random generator.", low=0, high=2**31 - 1),
-        Param("time_step", TIME_STEP, "Decision period ΔT (s): angular.z = y2 / ΔT.",
-              low=0.05, high=2.0),
-        Param("sim_timeout", 5.0, "Seconds without a complete scan after which the "
-              "simulator counts as gone (stop, save, exit 1).", low=0.5, high=600.0),
-        Param("resend_after", 0.5, "Seconds an answered scan may be repeated before the "
-              "same command is sent again (lost command in lockstep).", low=0.05, high=60.0),
-        Param("log_every", 1000, "Log a progress line every N steps.", low=1, high=10**9),
-    ),
-    interfaces=(
-        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range  (sensor-data QoS)",
-        "sub  bumper                  sensor_msgs/msg/Range  (-inf: the step collided)",
-        "pub  cmd_vel                 geometry_msgs/msg/Twist (perturbed action)",
-    ),
-)
+SPEC = TRAINER
 
 #: Index of the bumper in the scan assembler (after the 24 sonars).
 BUMPER_INDEX = len(SONAR_TOPICS)

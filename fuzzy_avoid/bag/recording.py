@@ -1,0 +1,120 @@
+"""What a recorder subscribes to, and with which QoS (ROS-free; ``ros2 bag record``'s rules).
+
+A recording node (the ``teleop`` node) listens to two kinds of topics: those it records,
+raw, and those it decodes for its own use (the screen, the demonstrator); a topic may be
+both.  :class:`TopicTable` holds them and decides, when a topic's publishers appear, which
+message type to subscribe with and what to warn about; :func:`adapted_qos` is the QoS that
+``ros2 bag record`` requests for the publishers' offers.  The node only asks the ROS graph
+and creates the subscriptions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+#: History depth of a recording subscription.
+RECORD_DEPTH = 100
+
+
+def adapted_qos(offers: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The subscription QoS (v9 policy names) for publishers offering ``offers``.
+
+    Reliable only if every publisher is, transient-local only if every publisher is: a
+    reliable subscription would not match a best-effort publisher, and a late-joining
+    recorder still gets a latched topic's last message.
+    """
+    reliable = bool(offers) and all(o.get("reliability") == "reliable" for o in offers)
+    latched = bool(offers) and all(o.get("durability") == "transient_local" for o in offers)
+    return {"history": "keep_last", "depth": RECORD_DEPTH,
+            "reliability": "reliable" if reliable else "best_effort",
+            "durability": "transient_local" if latched else "volatile"}
+
+
+@dataclass
+class Topic:
+    """One topic the node listens to: recorded, and/or decoded for the node's own use."""
+
+    name: str  # fully resolved
+    record: bool
+    expected_type: str | None = None  # for decoded use
+    on_message: Callable[[Any, int], None] | None = None  # (message, receive time ns)
+    msgtype: str = ""  # the type subscribed with, once subscribed
+    subscribed: bool = False
+    warned: bool = False
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What to do about a topic whose publishers just appeared."""
+
+    msgtype: str | None  # subscribe with this type; None: do not subscribe
+    decode: bool  # hand decoded messages to the topic's ``on_message``
+    warnings: tuple[str, ...] = ()
+
+
+@dataclass
+class TopicTable:
+    """The topics of one node, by resolved name; see the module docstring."""
+
+    topics: dict[str, Topic] = field(default_factory=dict)
+
+    def record(self, names: Iterable[str]) -> None:
+        """Record these (resolved) topics."""
+        for name in names:
+            self.topics.setdefault(name, Topic(name, True)).record = True
+
+    def decode(self, name: str, msgtype: str, handler: Callable[[Any, int], None]) -> None:
+        """Decode ``name`` (resolved), expected to be of ``msgtype``, for ``handler``."""
+        topic = self.topics.setdefault(name, Topic(name, False))
+        topic.expected_type = msgtype
+        topic.on_message = handler
+
+    def pending(self) -> list[Topic]:
+        """The topics not subscribed to yet."""
+        return [t for t in self.topics.values() if not t.subscribed]
+
+    def plan(self, topic: Topic, types: Sequence[str]) -> Plan:
+        """Decide how to subscribe to ``topic``, published with ``types`` (non-empty).
+
+        Several types: the first in sorted order, with a warning.  A decoded topic of an
+        unexpected type is not decoded (warned once) and only recorded, if it is recorded.
+        """
+        ordered = sorted(set(types))
+        msgtype = ordered[0]
+        warnings: list[str] = []
+        if len(ordered) > 1 and not topic.warned:
+            topic.warned = True
+            warnings.append(f"topic {topic.name} is published with several types {ordered}; "
+                            f"using {msgtype}")
+        decode = topic.on_message is not None
+        if topic.expected_type is not None and msgtype != topic.expected_type:
+            if not topic.warned:
+                topic.warned = True
+                warnings.append(f"topic {topic.name} has type {msgtype}, expected "
+                                f"{topic.expected_type}: not used for the view")
+            topic.on_message = None
+            decode = False
+            if not topic.record:
+                return Plan(None, False, tuple(warnings))
+        return Plan(msgtype, decode, tuple(warnings))
+
+    def not_installed(self, topic: Topic, msgtype: str) -> str | None:
+        """The warning (once per topic) for a type whose Python class is not installed."""
+        if topic.warned:
+            return None
+        topic.warned = True
+        return f"topic {topic.name}: message type {msgtype} is not installed; not recorded"
+
+    def subscribed(self, topic: Topic, msgtype: str) -> None:
+        topic.msgtype = msgtype
+        topic.subscribed = True
+
+    def missing_recorded(self, has_publisher: Callable[[Topic], bool]) -> list[str]:
+        """Recorded topics without a subscription or whose publisher is gone."""
+        return [t.name for t in self.topics.values()
+                if t.record and (not t.subscribed or not has_publisher(t))]
+
+
+__all__ = ["RECORD_DEPTH", "Plan", "Topic", "TopicTable", "adapted_qos"]

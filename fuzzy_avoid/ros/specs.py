@@ -1,0 +1,242 @@
+"""The four executables as their users see them: purpose, interfaces, parameters (ROS-free).
+
+``--help``, start-up checks, the shipped ``config/*.yaml`` files and the launch files all
+follow these specs, so a parameter is documented in exactly one place.
+"""
+
+from __future__ import annotations
+
+from fuzzy_avoid.bag.writer import COMPRESSIONS
+from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.core.interfaces import DEFAULT_RECORD_TOPICS
+from fuzzy_avoid.ros.params import NodeSpec, Param
+from sim_node.sim import COLLISION_POLICIES
+from teleop.keys import MAX_SPEED, MAX_TURN
+
+
+def _world_given(value: str) -> str | None:
+    return None if value.strip() else "must name a shipped world or a .yaml file"
+
+
+SIM_NODE = NodeSpec(
+    executable="sim_node",
+    node_name="sim_node",
+    summary="2-D simulator of the paper's 24-sonar robot (sonar/sNN, odom, bumper; cmd_vel in)",
+    description="""
+        Simulates the robot of Ye, Yung & Wang (2003): a disc of radius 0.20 m with a ring
+        of 24 sonars (15 deg cones, 0.10-2.10 m, exact geometry, REP 117), kinematics
+        eq. (19), collisions with a policy (stop, backtrack four steps and reverse as in the
+        paper's training, or reset to the start). Real time: steps every time_step on the
+        wall clock with the latest cmd_vel (zero after cmd_timeout). Lockstep: publishes a
+        scan, waits for the next cmd_vel, steps, publishes clock and the next scan (faster
+        than real time for training); the waiting scan is re-published every
+        lockstep_timeout. Worlds: `fuzzy-avoid world list`, format in docs/worlds.md.
+    """,
+    params=(
+        Param("world", "rooms", "Shipped world name or path to a world .yaml file.",
+              check=_world_given),
+        Param("time_step", TIME_STEP, "Step dT (s) of eq. (19); angular.z * dT = steering.",
+              low=0.05, high=2.0),
+        Param("lockstep", False,
+              "true: step once per cmd_vel, sim-time stamps and clock; false: real time."),
+        Param("noise", 0.0, "Sonar noise n: Gaussian with sigma = n * distance (Table VII).",
+              low=0.0, high=1.0),
+        Param("seed", -1, "Seed of the noise generator (-1: unseeded).", low=-1),
+        Param("start", "",
+              "Start pose: a start name of the world, 'x,y,theta' (m, m, rad), or '' for "
+              "the world's first start."),
+        Param("collision_policy", "stop", "What a collision does.", choices=COLLISION_POLICIES),
+        Param("cmd_timeout", 1.0,
+              "Real time: stop the robot after this many seconds without cmd_vel.",
+              low=0.05, high=60.0),
+        Param("lockstep_timeout", 1.0,
+              "Lockstep: re-publish the waiting scan (same stamp) every this many seconds.",
+              low=0.05, high=60.0),
+        Param("markers", True, "Publish world_markers (<= 10 Hz)."),
+    ),
+    interfaces=(
+        "pub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (reliable, depth 24)",
+        "pub  odom                    nav_msgs/msg/Odometry (frame odom, child base_link)",
+        "pub  bumper                  sensor_msgs/msg/Range (-inf: the step collided)",
+        "pub  clock                   rosgraph_msgs/msg/Clock (lockstep only)",
+        "pub  world_markers           visualization_msgs/msg/MarkerArray (frame map)",
+        "sub  cmd_vel                 geometry_msgs/msg/Twist",
+        "sub  initialpose             geometry_msgs/msg/PoseWithCovarianceStamped",
+        "srv  reset                   std_srvs/srv/Trigger (robot back to its start)",
+    ),
+)
+
+
+def _topic_list(value: list[str]) -> str | None:
+    if not value:
+        return "must name at least one topic"
+    bad = [t for t in value if not t.strip() or " " in t]
+    return f"has invalid topic names {bad}" if bad else None
+
+
+TELEOP = NodeSpec(
+    executable="teleop",
+    node_name="teleop",
+    summary="keyboard teleoperation (or a scripted demonstrator) that records demonstrations "
+            "to MCAP bags",
+    description="""
+        Drive the robot from the terminal with teleop_twist_keyboard's keys (u i o / j k l /
+        m , . to move, k or space to stop, q/z w/x e/c to scale speed and turn) while a
+        top-down view shows the robot, its 24 sonars and the world around (from
+        world_markers and odom; sonars alone on a real robot). With record:=DIR every
+        topic in 'topics' goes, as received, into a rosbag2 directory with MCAP storage
+        (metadata.yaml v9) that a SIGKILL damages by at most the last second: 'fuzzy-avoid
+        bag recover DIR' indexes an unclosed bag. With source:=demonstrator a scripted
+        careful operator drives instead (0.15 m/s, one command per scan: works with
+        sim_node in lockstep), planning travel on the 'world' file and following it with
+        odom; obstacle avoidance uses the sonars only. Ctrl-C stops the robot, closes the
+        bag and restores the terminal.
+    """,
+    params=(
+        Param("speed", 0.15, "Linear speed of the motion keys (m/s); q/z and w/x scale it.",
+              low=0.01, high=MAX_SPEED),
+        Param("turn", 1.0, "Turn rate of the motion keys (rad/s); q/z and e/c scale it. "
+              "Steering per step = turn * time_step.", low=0.01, high=round(MAX_TURN, 4)),
+        Param("rate", round(1.0 / TIME_STEP, 6),
+              "Publishing (and screen) rate while moving (Hz). The default gives one "
+              "command per 0.3 s decision step.", low=0.5, high=50.0),
+        Param("key_timeout", 0.6, "Hold the last motion key this long (s), then stop "
+              "(terminals send no key-up events).", low=0.05, high=10.0),
+        Param("record", "", "Bag directory to record to ('' = no recording). Must not "
+              "exist."),
+        Param("topics", list(DEFAULT_RECORD_TOPICS),
+              "Topics to record (relative names resolve in the node's namespace).",
+              check=_topic_list),
+        Param("source", "keyboard", "Who drives.", choices=("keyboard", "demonstrator")),
+        Param("world", "rooms", "Demonstrator only: world name or file whose map picks its "
+              "episode starts (or travel goals); '' = no map: f(d) alone, no teleports."),
+        Param("wander", "episodes", "Demonstrator only: how it covers the world. episodes: "
+              "steering is always f(d); every episode_steps commands (or when it loops) it "
+              "starts a new episode at a random free pose, sent on initialpose. travel: one "
+              "continuous drive, f(d) plus a gated turn toward far goals on grid paths. "
+              "none: f(d) only.", choices=("episodes", "travel", "none")),
+        Param("episode_steps", 300, "Demonstrator, wander episodes: commands per episode.",
+              low=1, high=10**7),
+        Param("seed", 0, "Demonstrator only: seed of its episode starts / travel goals.",
+              low=0, high=2**31 - 1),
+        Param("max_steps", 0, "Demonstrator only: stop after this many commands (0 = run "
+              "until Ctrl-C).", low=0, high=10**9),
+        Param("time_step", TIME_STEP, "Decision period dT (s): the demonstrator publishes "
+              "angular.z = steering per step / time_step.", low=0.05, high=2.0),
+        Param("wait_topics", 10.0, "Demonstrator with record: wait up to this long (s) for "
+              "every recorded topic to have a publisher before the first command.",
+              low=0.0, high=600.0),
+        Param("compression", "zstd", "Compression of the bag's MCAP chunks.",
+              choices=COMPRESSIONS),
+        Param("screen", True, "Draw the top-down view when stdout is a terminal."),
+    ),
+    interfaces=(
+        "pub  cmd_vel                 geometry_msgs/msg/Twist (linear.x m/s, angular.z rad/s)",
+        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (screen, demonstrator)",
+        "sub  odom                    nav_msgs/msg/Odometry (screen, demonstrator)",
+        "sub  world_markers           visualization_msgs/msg/MarkerArray (screen)",
+        "sub  bumper                  sensor_msgs/msg/Range (demonstrator: counts collisions)",
+        "sub  <topics>                anything, raw, when recording",
+    ),
+)
+
+
+def _output_given(value: str) -> str | None:
+    return None if value.strip() else "must be given (a path for the learned rule base)"
+
+
+TRAINER = NodeSpec(
+    executable="trainer",
+    node_name="trainer",
+    summary="supervised learning from bags, then on-line reinforcement learning against sim_node",
+    description="""
+        First the supervised phase: the pairs of the bags are read (a bad bag fails before
+        anything is trained) and the rule base is trained by the on-line GDRFPA scheme
+        from 'init'; the result is saved to 'output' at once. Then reinforcement learning
+        (modified Sutton-Barto model with the SPG) against a running sim_node: every
+        complete scan (24 sonars + bumper with one stamp) is one learning step and gets
+        one perturbed cmd_vel; in lockstep each scan is answered once. Checkpoint and
+        rule base are saved every 'checkpoint_every' steps, at the end and on
+        SIGINT/SIGTERM; a restart resumes from the checkpoint. If the simulator goes
+        silent for 'sim_timeout' s the robot is stopped, everything saved, exit code 1.
+        """,
+    params=(
+        Param("bags", [], "Demonstration bags (rosbag2 directories or .mcap/.db3 files) "
+              "for the supervised phase. Empty: reinforcement learning starts from 'init'."),
+        Param("init", "paper-initial", "Rule base the supervised phase starts from (or RL, "
+              "without bags): a file, 'paper-initial' or 'default'."),
+        Param("rl_steps", 10000, "Reinforcement-learning steps in total (a resumed run "
+              "continues up to this); 0 = supervised phase only.", low=0, high=10**9),
+        Param("output", "", "Where to save the learned rule base (JSON).", _output_given),
+        Param("checkpoint", "", "Learner checkpoint (default: output with .ckpt.json)."),
+        Param("resume", True, "Continue from the checkpoint if it exists."),
+        Param("checkpoint_every", 1000, "Save checkpoint and rule base every N steps "
+              "(0: only at the end and on shutdown).", low=0, high=10**9),
+        Param("tau", 0.25, "SPG threshold tau of eq. (18) (Table IV: 0.25).", low=0.0, high=1.0),
+        Param("psi", 1.0, "psi of eq. (18).", low=0.0, high=10.0),
+        Param("eligibility", "printed", "Eq. (16) with the applied action (printed) or the "
+              "perturbation y' - y.", choices=("printed", "perturbation")),
+        Param("spg", True, "Stochastic perturbation generator on (false: original "
+              "Sutton-Barto)."),
+        Param("seed", 0, "Seed of the learner's random generator.", low=0, high=2**31 - 1),
+        Param("time_step", TIME_STEP, "Decision period ΔT (s): angular.z = y2 / ΔT.",
+              low=0.05, high=2.0),
+        Param("sim_timeout", 5.0, "Seconds without a complete scan after which the "
+              "simulator counts as gone (stop, save, exit 1).", low=0.5, high=600.0),
+        Param("resend_after", 0.5, "Seconds an answered scan may be repeated before the "
+              "same command is sent again (lost command in lockstep).", low=0.05, high=60.0),
+        Param("log_every", 1000, "Log a progress line every N steps.", low=1, high=10**9),
+    ),
+    interfaces=(
+        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range  (sensor-data QoS)",
+        "sub  bumper                  sensor_msgs/msg/Range  (-inf: the step collided)",
+        "pub  cmd_vel                 geometry_msgs/msg/Twist (perturbed action)",
+    ),
+)
+
+
+def _rule_base_given(value: str) -> str | None:
+    return None if value.strip() else "must name a rule-base file or 'default'/'paper-initial'"
+
+
+AVOIDANCE = NodeSpec(
+    executable="avoidance",
+    node_name="avoidance",
+    summary="drop-in fuzzy obstacle avoidance: 24 sonars in, cmd_vel out",
+    description="""
+        Serves a learned rule base (Ye, Yung & Wang 2003) as a reactive controller: one
+        cmd_vel per complete scan of the 24 sonars (REP 117; a group with no usable reading
+        counts as very near). With a goal on goal_pose and odometry on odom it navigates:
+        goal seeking fused with obstacle avoidance (fuzzy_avoid.core.navigator), stopping within
+        goal_tolerance and reporting arrival on goal_reached. A watchdog publishes a zero
+        Twist while any sonar is older than sensor_timeout. The reload service re-reads
+        the rule_base file; a bad file is refused and the running rule base kept.
+    """,
+    params=(
+        Param("rule_base", "default",
+              "Rule-base JSON file, or 'default' (shipped, trained) or 'paper-initial'.",
+              check=_rule_base_given, read_only=False),
+        Param("time_step", TIME_STEP,
+              "Decision period dT (s): angular.z = steering per step / time_step.",
+              low=0.05, high=2.0),
+        Param("sensor_timeout", round(3 * TIME_STEP, 6),
+              "A sonar silent for longer than this (s) stops the robot until data is fresh.",
+              low=0.05, high=10.0),
+        Param("goal_tolerance", 0.2,
+              "Arrival radius (m) around a goal_pose goal.", low=0.01, high=10.0),
+    ),
+    interfaces=(
+        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (sensor-data QoS)",
+        "sub  odom                    nav_msgs/msg/Odometry (for navigation)",
+        "sub  goal_pose               geometry_msgs/msg/PoseStamped (frame odom or map)",
+        "pub  cmd_vel                 geometry_msgs/msg/Twist",
+        "pub  goal_reached            geometry_msgs/msg/PoseStamped (the goal, on arrival)",
+        "srv  reload                  std_srvs/srv/Trigger (re-read rule_base)",
+    ),
+)
+
+
+#: Every executable's spec, by executable name.
+SPECS = {spec.executable: spec for spec in (SIM_NODE, TELEOP, TRAINER, AVOIDANCE)}
+
+__all__ = ["AVOIDANCE", "SIM_NODE", "SPECS", "TELEOP", "TRAINER"]

@@ -41,11 +41,30 @@ Decisions where the printed equations are ambiguous (DESIGN.md); each has a test
   printed form's stayed at 540-590); from the shipped bags' good start both are nearly
   collision-free.  The shipped default rule base was trained with the perturbation form.
 * **mu_mj in eq. (16)** is mu_j: one firing strength per rule, shared by both outputs.
-* **Eq. (17)** is 0/0 while every omega_mj of output m is 0: then b_mj = b_m.  b_1 is the
-  Table IV constant 0.15 m/s for every rule; b_2 is the initial rule base's B_2j.
-* **Eq. (9)** gives the same r(t) to both ACEs; V_max = b_1 + f_1/(k + 1) (the largest
-  speed eq. (17) allows), so the danger distance is d_min + V_max ΔT = 0.3825 m.  r = -1
-  also when the step ended in a collision.
+* **Eq. (17)** is 0/0 while every omega_mj of output m is 0: then b_mj = b_m.  b_m is
+  "the initial center position of the fuzzy sets": the initial rule base's speed centres
+  B_1j and steering centres B_2j, rule by rule (Table IV's b_1 = 15 cm/s is what every
+  B_1j is after the supervised phase, which does not learn speed).  So at step 0 the
+  learner's rule base is exactly its initial one, whatever that is.
+* **Universe of discourse.**  Eq. (17) keeps b_mj within f_m/(k+1) of b_m (k "guarantees
+  the fuzzy sets ... to be within their universe of discourse").  From a base near a
+  bound -- e.g. a rule base that RL already moved 30° beyond the supervised ±30° -- that
+  can leave the universe, so the centres are clipped to it: speed [0, 0.5] m/s, steering
+  ±60° (:data:`CENTRE_LOW`, :data:`CENTRE_HIGH`, the bounds of a rule-base file).  The
+  clipped centres are the ones the learner acts with and the ones it saves, so every
+  rule base it produces can be saved.  From the paper's ranges (B_2j within ±30°,
+  B_1j = 0.15 m/s) the clip never acts.
+* **Eq. (9)** gives the same r(t) to both ACEs; V_max = b_1 + f_1/(k + 1) with Table IV's
+  b_1 (the largest speed eq. (17) allows from 15 cm/s; also the clip of the applied
+  speed), so the danger distance is d_min + V_max ΔT = 0.3825 m.  r = -1 also when the
+  step ended in a collision.  An *eq. (9) failure* is a step at which r = -1 begins:
+  the robot enters the zone min_i d_i < d_min + V_max ΔT from outside it (a contact from
+  outside counts too); :attr:`_State.failures` counts them.
+* **What ends a trial** (``failure``): ``"contact"`` (default) -- a physical contact, as
+  the paper's training method reads ("until a collision occurs"); in the r = -1 zone the
+  trial goes on.  ``"zone"`` -- also entering eq. (9)'s zone: the driver applies the
+  simulator's collision policy (backtrack four steps, heading reversed) as for a
+  contact and reports the run as ``failed`` (see :meth:`ReinforcementLearner.step`).
 * **psi** (eq. 18) has no value in Table IV.  Default 1.0: r^ lies in about [-2, 2]
   (|r| <= 1, |p| <= 1); psi = 1 makes the largest perturbation after the worst surprise
   (r^ ~ -2, tau = 0) a_2 e^2 ~ 0.46 rad, i.e. about the whole steering range of one step
@@ -59,7 +78,8 @@ Decisions where the printed equations are ambiguous (DESIGN.md); each has a test
   to [y2_min, y2_max], and eq. (16) uses the clipped value ("the actual action applied").
 
 Trial boundaries (§V-B: at a collision the simulator backtracks four steps and reverses
-the heading; a new trial begins).  At the step that reports the collision, r = -1 and the
+the heading; a new trial begins; with ``failure="zone"`` also at an entry into eq. (9)'s
+zone).  At the step that reports the collision, r = -1 and the
 collided state is terminal: r^ = r - p(t-1) (no gamma p(t) term, as in Barto et al.
 1983), and the weights are updated with the traces of the ending trial -- this is the
 failure signal that blames the rules used at k, k-1, k-2, ...  Then the eligibilities e
@@ -98,11 +118,17 @@ from numpy.typing import ArrayLike, NDArray
 from .constants import D_MIN, RULE_COUNT, TIME_STEP, Y2_MAX, Y2_MIN
 from .fileio import atomic_write_bytes, atomic_write_text
 from .rulebase import MIN_WIDTH, RuleBase, firing_strengths
+from .rulebase_io import SPEED_BOUNDS, STEER_BOUNDS
 
 FloatArray = NDArray[np.float64]
 
 #: Format tag of checkpoint files, bumped on any incompatible change.
-CHECKPOINT_FORMAT = "fuzzy_avoid.rl_checkpoint/1"
+CHECKPOINT_FORMAT = "fuzzy_avoid.rl_checkpoint/2"
+#: Formats this version refuses with a reason (a resumed run would not continue exactly).
+_OLD_FORMATS = {
+    "fuzzy_avoid.rl_checkpoint/1": "eq. (17)'s speed base was then the constant b_1, now the "
+    "initial rule base's speeds; start the run again from its initial rule base",
+}
 
 #: Smallest normal float: the floor of eq. (17)'s denominator (see centres_from_weights).
 _TINY = float(np.finfo(np.float64).tiny)
@@ -113,6 +139,7 @@ R_OK = 0.05
 
 Eligibility = Literal["printed", "perturbation"]
 CriticUpdate = Literal["gradient", "printed"]
+Failure = Literal["contact", "zone"]
 
 
 class CheckpointError(ValueError):
@@ -130,7 +157,7 @@ class RLParams:
     a1: float = 0.03  # SPG scale for speed (3 cm/s)
     a2: float = math.pi / 50  # SPG scale for steering (rad)
     lam: float = 0.5  # lambda, rule-trace decay (eq. 8)
-    b1: float = 0.15  # initial speed centre b_1 (15 cm/s), all rules
+    b1: float = 0.15  # Table IV's b_1 (15 cm/s): sets V_max (eq. 9); eq. 17's base is B_1j
     beta: float = 0.8  # ACE learning rate (eq. 14)
     alpha: float = 0.8  # ASE learning rate (eq. 15)
     tau: float = 0.25  # SPG threshold (eq. 18)
@@ -144,6 +171,7 @@ class RLParams:
     eligibility: Eligibility = "printed"  # eq. (16): y' (printed) or y' - y (classic)
     critic_update: CriticUpdate = "gradient"  # eq. (14) along sign(G') or literally
     spg: bool = True  # False: y' = y (the original Sutton-Barto model, no perturbation)
+    failure: Failure = "contact"  # what ends a trial: a contact, or entering eq. 9's r = -1 zone
     v_init: float = 0.01  # ACE weights start uniform in [-v_init, v_init] ("small nonzero")
     time_step: float = TIME_STEP  # ΔT of eq. (9)
 
@@ -166,10 +194,17 @@ class RLParams:
         if self.critic_update not in ("gradient", "printed"):
             raise ValueError(f"RL parameter critic_update must be 'gradient' or 'printed', "
                              f"got {self.critic_update!r}")
+        if self.failure not in ("contact", "zone"):
+            raise ValueError(f"RL parameter failure must be 'contact' or 'zone', "
+                             f"got {self.failure!r}")
 
     @property
     def v_max(self) -> float:
-        """Upper bound of the speed: the largest b_1j eq. (17) allows, b_1 + f_1/(k+1)."""
+        """Eq. (9)'s V_max: b_1 + f_1/(k+1), the largest speed eq. (17) allows from b_1.
+
+        A constant of the method (the robot's speed bound in eq. 9 and the clip of the
+        applied speed), independent of the initial rule base's speeds.
+        """
         return self.b1 + self.f1 / (self.k + 1.0)
 
     @property
@@ -197,20 +232,36 @@ def bistable(x: ArrayLike, xi: float) -> FloatArray:
     return -np.tanh(0.5 * xi * np.asarray(x, dtype=np.float64))
 
 
+def in_failure_zone(d: FloatArray, danger_distance: float) -> NDArray[np.bool_]:
+    """Eq. (9)'s failure condition on the state: min_i d_i < d_min + V_max ΔT.  (N,)"""
+    return np.asarray(d.min(axis=1) < danger_distance)
+
+
 def external_reinforcement(d: FloatArray, collided: NDArray[np.bool_],
                            danger_distance: float) -> FloatArray:
     """Eq. (9): -1 if min_i d_i < d_min + V_max ΔT or the step collided, else 0.05. (N,)"""
-    fail = collided | (d.min(axis=1) < danger_distance)
+    fail = collided | in_failure_zone(d, danger_distance)
     return np.where(fail, R_FAIL, R_OK)
 
 
-def centres_from_weights(base: FloatArray, w: FloatArray, f: FloatArray, k: float) -> FloatArray:
+#: Universe of discourse of the output centres (speed m/s, steering rad): the bounds a
+#: rule-base file accepts (:mod:`fuzzy_avoid.rulebase_io`).  Eq. (17) keeps b_mj within
+#: f_m/(k+1) of b_m; from a base already near a bound that can leave the universe, so the
+#: learner clips to it (see ReinforcementLearner).
+CENTRE_LOW = np.array([SPEED_BOUNDS[0], STEER_BOUNDS[0]])
+CENTRE_HIGH = np.array([SPEED_BOUNDS[1], STEER_BOUNDS[1]])
+
+
+def centres_from_weights(base: FloatArray, w: FloatArray, f: FloatArray, k: float, *,
+                         low: FloatArray | None = None,
+                         high: FloatArray | None = None) -> FloatArray:
     """Eq. (17): b_mj = b_m + omega_mj f_m / (k max_j |omega_mj| + |omega_mj|).
 
     ``base`` (2, 243), ``w`` (N, 2, 243), ``f`` (2,); returns (N, 2, 243).  Where every
     omega_mj of an output is 0 the fraction is 0/0; it is defined as 0 (b_mj = b_m).  (The
     denominator is 0 only there: otherwise it is at least k max_j |omega_mj| > 0, so
-    flooring it at the smallest normal float changes nothing else.)
+    flooring it at the smallest normal float changes nothing else.)  ``low``/``high``
+    (2,), when given, clip each output's centres to its universe of discourse.
     """
     aw = np.abs(w)
     den = aw.max(axis=2, keepdims=True)
@@ -220,6 +271,8 @@ def centres_from_weights(base: FloatArray, w: FloatArray, f: FloatArray, k: floa
     frac = np.divide(w, den, out=den)
     frac *= f[None, :, None]
     frac += base[None]
+    if low is not None and high is not None:
+        np.clip(frac, low[None, :, None], high[None, :, None], out=frac)
     return frac
 
 
@@ -271,15 +324,17 @@ class _State:
     mubar: FloatArray  # (N, 243) rule traces mu_bar_j
     p_prev: FloatArray  # (N, 2) p_m(t-1)
     rhat: FloatArray  # (N, 2) last internal reinforcement (the SPG uses it)
-    collisions: NDArray[np.int64]  # (N,) collisions reported so far
+    collisions: NDArray[np.int64]  # (N,) collisions (contacts) reported so far
+    failures: NDArray[np.int64]  # (N,) eq. (9) failures: entries into the r = -1 region
+    in_zone: NDArray[np.bool_]  # (N,) the last state was in eq. (9)'s failure zone
     trial_steps: NDArray[np.int64]  # (N,) steps since the current trial began
     se: FloatArray  # (N, 2) sum over steps of ||Δω_m|| (Table V's SE_m)
     r_sum: FloatArray  # (N,) sum of r(t)
 
 
 #: Names of the :class:`_State` arrays, in checkpoint order.
-_STATE_ARRAYS = ("w", "v", "e", "mubar", "p_prev", "rhat", "collisions", "trial_steps", "se",
-                 "r_sum")
+_STATE_ARRAYS = ("w", "v", "e", "mubar", "p_prev", "rhat", "collisions", "failures", "in_zone",
+                 "trial_steps", "se", "r_sum")
 
 
 class _FrozenFiring:
@@ -321,9 +376,10 @@ class _FrozenFiring:
 class ReinforcementLearner:
     """N independent learners tuning the output centres of one initial rule base.
 
-    ``init`` gives the frozen breakpoints and the steering bases B_2j (b_1 is the Table IV
-    constant).  ``taus`` optionally gives one SPG threshold per run (else ``params.tau``).
-    ``seed`` seeds the learner's own RNG (v's small initial values and the SPG noise).
+    ``init`` gives the frozen breakpoints and the bases b_m of eq. (17): its speed centres
+    B_1j and steering centres B_2j (so at step 0 the learner's rule base *is* ``init``).
+    ``taus`` optionally gives one SPG threshold per run (else ``params.tau``).  ``seed``
+    seeds the learner's own RNG (v's small initial values and the SPG noise).
     """
 
     def __init__(self, init: RuleBase, n: int = 1, params: RLParams | None = None, *,
@@ -338,7 +394,9 @@ class ReinforcementLearner:
         self.tau = self._check_taus(taus)
         self.x = np.array(init.breakpoints, dtype=np.float64)
         self._firing = _FrozenFiring(self.x)
-        self.base = np.stack([np.full(RULE_COUNT, p.b1), np.array(init.steer)])
+        # eq. 17's b_m: the initial rule base's centres, inside the universe of discourse
+        self.base = np.clip(np.stack([np.array(init.speed), np.array(init.steer)]),
+                            CENTRE_LOW[:, None], CENTRE_HIGH[:, None])
         self._f = np.array([p.f1, p.f2])
         self._a = np.array([p.a1, p.a2])
         self._lo = np.array([0.0, Y2_MIN])
@@ -353,6 +411,8 @@ class ReinforcementLearner:
             p_prev=np.zeros((self.n, 2)),
             rhat=np.zeros((self.n, 2)),
             collisions=np.zeros(self.n, dtype=np.int64),
+            failures=np.zeros(self.n, dtype=np.int64),
+            in_zone=np.zeros(self.n, dtype=bool),
             trial_steps=np.zeros(self.n, dtype=np.int64),
             se=np.zeros((self.n, 2)),
             r_sum=np.zeros(self.n),
@@ -373,14 +433,15 @@ class ReinforcementLearner:
 
     # -- one learning step ----------------------------------------------------------------
 
-    def step(self, d: ArrayLike, collided: ArrayLike | None = None) -> FloatArray:
-        """One learning step on the new state d(t) (N, 5) m; returns y'(t) (N, 2).
+    def _mask(self, value: ArrayLike | None, name: str) -> NDArray[np.bool_]:
+        if value is None:
+            return np.zeros(self.n, dtype=bool)
+        mask = np.asarray(value, dtype=bool).reshape(-1)
+        if mask.shape != (self.n,):
+            raise ValueError(f"{name} must have {self.n} entries, got {mask.size}")
+        return mask
 
-        ``collided[i]`` says that run i's transition into d(t) ended in a collision (the
-        simulator has already backtracked; d is the backtracked pose's state).  For
-        N = 1, d may be (5,) and the result is then (2,).  :attr:`last` holds the step's
-        :class:`StepStats`.
-        """
+    def _states(self, d: ArrayLike) -> tuple[FloatArray, bool]:
         dd = np.asarray(d, dtype=np.float64)
         single = dd.ndim == 1
         dd = dd.reshape(self.n, -1) if single else dd
@@ -388,26 +449,54 @@ class ReinforcementLearner:
             raise ValueError(f"d must have shape ({self.n}, 5), got {np.shape(d)}")
         if not np.isfinite(dd).all():
             raise ValueError("d must be finite group distances in metres (eq. 1)")
-        if collided is None:
-            hit = np.zeros(self.n, dtype=bool)
-        else:
-            hit = np.asarray(collided, dtype=bool).reshape(-1)
-            if hit.shape != (self.n,):
-                raise ValueError(f"collided must have {self.n} entries, got {hit.size}")
-        out = self._step(dd, hit)
+        return dd, single
+
+    def zone_entries(self, d: ArrayLike) -> NDArray[np.bool_]:
+        """Which runs *enter* eq. (9)'s failure zone with the state d (N, 5): (N,).
+
+        In the zone (min_i d_i < d_min + V_max ΔT) while the last state given to
+        :meth:`step` was not.  With ``params.failure == "zone"`` such an entry ends the
+        trial: the driver applies the simulator's collision policy to those runs and
+        passes them as ``failed`` to :meth:`step` with the state they were moved to.
+        """
+        dd, _ = self._states(d)
+        if self.t == 0:  # the first state: a robot that starts in the zone did not enter it
+            return np.zeros(self.n, dtype=bool)
+        return in_failure_zone(dd, self.params.danger_distance) & ~self.state.in_zone
+
+    def step(self, d: ArrayLike, collided: ArrayLike | None = None,
+             failed: ArrayLike | None = None) -> FloatArray:
+        """One learning step on the new state d(t) (N, 5) m; returns y'(t) (N, 2).
+
+        ``collided[i]`` says that run i's transition into d(t) ended in a collision (the
+        simulator has already backtracked; d is the backtracked pose's state).
+        ``failed[i]`` says that run i's transition entered eq. (9)'s failure zone and the
+        trial ended there (``failure="zone"``; the driver has applied the collision policy,
+        d is the state the robot was moved to).  Both are terminal (r = -1, a new trial
+        begins); only ``collided`` counts as a collision.  For N = 1, d may be (5,) and the
+        result is then (2,).  :attr:`last` holds the step's :class:`StepStats`.
+        """
+        dd, single = self._states(d)
+        hit = self._mask(collided, "collided")
+        fail = self._mask(failed, "failed")
+        out = self._step(dd, hit, fail)
         return out[0] if single else out
 
-    def _step(self, d: FloatArray, hit: NDArray[np.bool_]) -> FloatArray:
+    def _step(self, d: FloatArray, hit: NDArray[np.bool_],
+              failed: NDArray[np.bool_]) -> FloatArray:
         p, s = self.params, self.state
         mu = self._firing(d)  # (N, 243), eq. 4
         mu3 = mu[:, :, None]
-        r = external_reinforcement(d, hit, p.danger_distance)  # eq. 9
+        zone = in_failure_zone(d, p.danger_distance)
+        end = hit | failed  # the trial ends here (a contact, or a zone entry: failure="zone")
+        r = external_reinforcement(d, end, p.danger_distance)  # eq. 9
         pred = bistable(np.matmul(s.v, mu3)[:, :, 0], p.xi)  # eq. 13, p(t)
         rhat = r[:, None] + p.gamma * pred - s.p_prev  # eq. 12
-        if hit.any():  # a collided state is terminal: no gamma p(t) term
-            rhat[hit] = r[hit, None] - s.p_prev[hit]
+        if end.any():  # a failed state is terminal: no gamma p(t) term
+            rhat[end] = r[end, None] - s.p_prev[end]
 
-        b = centres_from_weights(self.base, s.w, self._f, p.k)  # eq. 17, from omega(t)
+        b = centres_from_weights(self.base, s.w, self._f, p.k,  # eq. 17, from omega(t)
+                                 low=CENTRE_LOW, high=CENTRE_HIGH)
         y = recommended_action(mu, b)  # eq. 3
         noise = self.rng.standard_normal((self.n, 2))  # drawn every step: stable streams
         sigma = (spg_sigma(rhat, self._a, self.tau, p.psi) if p.spg  # eq. 18
@@ -420,9 +509,9 @@ class ReinforcementLearner:
         sign = -1.0 if p.critic_update == "gradient" else 1.0  # sign of G' (see docstring)
         s.v += ((sign * p.beta) * rhat)[:, :, None] * s.mubar[:, None, :]  # eq. 14
 
-        if hit.any():  # a new trial starts: forget the ended trial's traces
-            s.e[hit] = 0.0
-            s.mubar[hit] = 0.0
+        if end.any():  # a new trial starts: forget the ended trial's traces
+            s.e[end] = 0.0
+            s.mubar[end] = 0.0
         act = applied if p.eligibility == "printed" else applied - y
         s.e *= p.delta
         s.e += ((1.0 - p.delta) * act)[:, :, None] * mu[:, None, :]  # eq. 16
@@ -432,8 +521,11 @@ class ReinforcementLearner:
         s.rhat = rhat
 
         s.collisions += hit
+        # eq. (9) failures: r = -1 begins (from outside the zone: a contact, a zone entry)
+        s.failures += ((end | zone) if self.t else end) & ~s.in_zone
+        s.in_zone = zone
         s.trial_steps += 1
-        s.trial_steps[hit] = 0
+        s.trial_steps[end] = 0
         s.se += dw_norm
         s.r_sum += r
         self.t += 1
@@ -460,20 +552,23 @@ class ReinforcementLearner:
     # -- results --------------------------------------------------------------------------
 
     def centres(self) -> FloatArray:
-        """Current b_mj of every run (eq. 17), shape (N, 2, 243)."""
-        return centres_from_weights(self.base, self.state.w, self._f, self.params.k)
+        """Current b_mj of every run (eq. 17, clipped to the universe), shape (N, 2, 243)."""
+        return centres_from_weights(self.base, self.state.w, self._f, self.params.k,
+                                    low=CENTRE_LOW, high=CENTRE_HIGH)
 
     def rulebase(self, run: int = 0, provenance: Mapping[str, Any] | None = None) -> RuleBase:
         """Run ``run``'s current rule base: frozen breakpoints, centres of eq. (17).
 
-        Speed centres lie in [b_1 - f_1/(k+1), b_1 + f_1/(k+1)]; steering centres within
-        f_2/(k+1) of B_2j.
+        Centres lie within f_m/(k+1) of the initial B_mj (eq. 17) and inside the universe
+        of discourse (:data:`CENTRE_LOW`, :data:`CENTRE_HIGH`), so the rule base is always
+        one a file accepts.
         """
         b = self.centres()[run]
         prov: dict[str, Any] = {
             "made_by": "fuzzy_avoid.reinforcement",
             "rl_steps": self.t,
             "rl_collisions": int(self.state.collisions[run]),
+            "rl_eq9_failures": int(self.state.failures[run]),
             "rl_parameters": self.params.to_dict(),
             "rl_tau": float(self.tau[run]),
             "init_provenance": dict(self.init.provenance),
@@ -622,6 +717,9 @@ def load_checkpoint(path: str | Path) -> tuple[ReinforcementLearner, dict[str, A
         raise CheckpointError(f"{json_path}: no such checkpoint") from None
     except (OSError, ValueError) as exc:
         raise CheckpointError(f"{json_path}: not a readable checkpoint ({exc})") from None
+    if isinstance(doc, dict) and doc.get("format") in _OLD_FORMATS:
+        raise CheckpointError(f"{json_path}: written by an older fuzzy_avoid (format "
+                              f"{doc['format']}): {_OLD_FORMATS[str(doc['format'])]}")
     if not isinstance(doc, dict) or doc.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{json_path}: not a {CHECKPOINT_FORMAT} file")
     npz_path = json_path.with_name(str(doc.get("arrays", "")))
@@ -649,6 +747,8 @@ def with_params(params: RLParams, **changes: Any) -> RLParams:
 
 
 __all__ = [
+    "CENTRE_HIGH",
+    "CENTRE_LOW",
     "CHECKPOINT_FORMAT",
     "R_FAIL",
     "R_OK",
@@ -660,6 +760,7 @@ __all__ = [
     "centres_from_weights",
     "checkpoint_paths",
     "external_reinforcement",
+    "in_failure_zone",
     "load_checkpoint",
     "recommended_action",
     "save_checkpoint",

@@ -54,14 +54,16 @@ def _pieces(poses: NDArray[np.float64], collided: NDArray[np.bool_]
 
 def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[np.bool_],
                     path: str | Path, *, title: str, panels: int = 4,
-                    notes: Sequence[str] = (), moved: NDArray[np.bool_] | None = None
-                    ) -> Path:
+                    notes: Sequence[str] = (), moved: NDArray[np.bool_] | None = None,
+                    failed: NDArray[np.bool_] | None = None) -> Path:
     """Write a PNG of one run: ``poses`` (T, 3) after each step, ``collided`` (T,).
 
     ``collided[t]`` marks that step t ended in a collision; ``poses[t]`` is then the pose
     after the simulator's collision policy (e.g. backtracked), so the collision is drawn
     at ``poses[t-1]``, the last pose before the colliding step.  ``moved[t]`` marks a
     relocation after step t (drawn as a break in the line and a hollow marker).
+    ``failed[t]`` marks that step t entered eq. (9)'s failure zone and ended the trial
+    (``failure="zone"``): drawn like a collision, with an orange triangle.
     """
     import matplotlib
 
@@ -71,6 +73,7 @@ def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[
     poses = np.asarray(poses, dtype=float)
     collided = np.asarray(collided, dtype=bool)
     jumps = np.asarray(moved, dtype=bool) if moved is not None else np.zeros_like(collided)
+    fails = np.asarray(failed, dtype=bool) if failed is not None else np.zeros_like(collided)
     total = len(poses)
     panels = max(1, min(panels, total)) if total else 1
     cols = min(panels, 2)
@@ -89,13 +92,18 @@ def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[
         lo, hi = int(edges[k]), int(edges[k + 1])
         draw_world(ax, world)
         seg_poses, seg_hit = poses[lo:hi], collided[lo:hi]
-        for piece in _pieces(seg_poses, seg_hit | jumps[lo:hi]):
+        for piece in _pieces(seg_poses, seg_hit | jumps[lo:hi] | fails[lo:hi]):
             ax.plot(piece[:, 0], piece[:, 1], color="tab:blue", linewidth=0.6)
         hits = np.flatnonzero(seg_hit)
         before = np.clip(lo + hits - 1, 0, None)
         if len(hits):
             ax.plot(poses[before, 0], poses[before, 1], "x", color="red", markersize=6,
                     markeredgewidth=1.5, label=f"collision ({len(hits)})")
+        zone = np.flatnonzero(fails[lo:hi])
+        if len(zone):
+            last = np.clip(lo + zone - 1, 0, None)
+            ax.plot(poses[last, 0], poses[last, 1], "^", color="tab:orange", markersize=5,
+                    label=f"eq. 9 failure ({len(zone)})")
         moves = np.flatnonzero(jumps[lo:hi])
         if len(moves):
             ax.plot(poses[lo + moves, 0], poses[lo + moves, 1], "o", markerfacecolor="none",

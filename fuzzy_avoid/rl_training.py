@@ -6,7 +6,11 @@ runs with a :class:`sim_node.sim.BatchSimulator` of N robots: each learning step
 the simulator by ΔT.  At a collision the simulator backtracks the robot four steps and
 reverses its heading (``collision_policy="backtrack"``, the paper's training method); the
 next learning step receives the collision flag and ends the trial (see
-:mod:`fuzzy_avoid.reinforcement` for what a trial boundary resets).
+:mod:`fuzzy_avoid.reinforcement` for what a trial boundary resets).  With the learner's
+``failure="zone"`` an entry into eq. (9)'s failure zone ends the trial the same way: the
+step's scan shows the entry, the simulator's collision policy is applied to that robot
+(:func:`apply_collision_policy`: the same backtrack as after a contact), the robot is
+scanned again, and the learner gets the backtracked state with the run marked ``failed``.
 
 Everything a run produces per step is recorded in a :class:`Trace` (poses, collisions,
 reinforcement, ||Δω||, applied actions) for the trajectory pictures, Table V and the
@@ -49,7 +53,9 @@ class Trace:
     """Per-step records of N runs; arrays grow in chunks, views cut to ``length``.
 
     ``poses[t]`` is every robot's pose after step t (after the collision policy acted),
-    ``collided[t]`` whether step t ended in a collision, ``r[t]`` the external
+    ``collided[t]`` whether step t ended in a collision, ``failed[t]`` whether step t
+    entered eq. (9)'s zone and so ended the trial (``failure="zone"``; poses[t] is then
+    the backtracked pose, as for a collision), ``r[t]`` the external
     reinforcement the learner saw at step t, ``dw[t]`` the norms ||Δω_m|| of step t,
     ``actions[t]`` the applied (speed, steer) of step t, ``sigma[t]`` the SPG's standard
     deviations of step t.
@@ -67,13 +73,15 @@ class Trace:
         self._actions = np.empty((0, self.n, 2), dtype=np.float32)
         self._sigma = np.empty((0, self.n, 2), dtype=np.float32)
         self._moved = np.empty((0, self.n), dtype=bool)
+        self._failed = np.empty((0, self.n), dtype=bool)
 
     def reserve(self, extra: int) -> None:
         need = self.length + extra
         if need <= self._cap:
             return
         cap = max(need, 2 * self._cap, 1024)
-        for name in ("_poses", "_collided", "_r", "_dw", "_actions", "_sigma", "_moved"):
+        for name in ("_poses", "_collided", "_r", "_dw", "_actions", "_sigma", "_moved",
+                     "_failed"):
             old = getattr(self, name)
             new = np.zeros((cap, *old.shape[1:]), dtype=old.dtype)
             new[: self.length] = old[: self.length]
@@ -92,12 +100,19 @@ class Trace:
         self._actions[t] = actions
         self._sigma[t] = sigma
         self._moved[t] = False
+        self._failed[t] = False
         self.length = t + 1
 
     def mark_moved(self, runs: NDArray[np.intp], poses: FloatArray) -> None:
         """The last step's pose of ``runs`` was replaced by a relocation to ``poses``."""
         t = self.length - 1
         self._moved[t, runs] = True
+        self._poses[t, runs] = poses
+
+    def mark_failed(self, runs: NDArray[np.intp], poses: FloatArray) -> None:
+        """The last step of ``runs`` entered eq. (9)'s zone; the policy moved them to ``poses``."""
+        t = self.length - 1
+        self._failed[t, runs] = True
         self._poses[t, runs] = poses
 
     @property
@@ -125,6 +140,16 @@ class Trace:
         return self._sigma[: self.length]
 
     @property
+    def failed(self) -> NDArray[np.bool_]:
+        """``failed[t]``: step t entered eq. (9)'s zone and ended the trial."""
+        return self._failed[: self.length]
+
+    @property
+    def ended(self) -> NDArray[np.bool_]:
+        """``ended[t]``: step t ended a trial (a collision, or a zone entry)."""
+        return self.collided | self.failed
+
+    @property
     def moved(self) -> NDArray[np.bool_]:
         """``moved[t]``: the run was relocated after step t (its pose jumps)."""
         return self._moved[: self.length]
@@ -132,7 +157,8 @@ class Trace:
     def arrays(self) -> dict[str, NDArray[Any]]:
         return {"trace_poses": self.poses, "trace_collided": self.collided,
                 "trace_r": self.r, "trace_dw": self.dw, "trace_actions": self.actions,
-                "trace_sigma": self.sigma, "trace_moved": self.moved}
+                "trace_sigma": self.sigma, "trace_moved": self.moved,
+                "trace_failed": self.failed}
 
     @classmethod
     def from_arrays(cls, n: int, arrays: Mapping[str, NDArray[Any]]) -> Trace:
@@ -146,6 +172,7 @@ class Trace:
         trace._actions[:length] = arrays["trace_actions"]
         trace._sigma[:length] = arrays["trace_sigma"]
         trace._moved[:length] = arrays["trace_moved"]
+        trace._failed[:length] = arrays["trace_failed"]
         trace.length = length
         return trace
 
@@ -178,6 +205,28 @@ class SingleRobot:
         v = float(np.asarray(speed).reshape(-1)[0])
         s = float(np.asarray(steer).reshape(-1)[0])
         return np.array([self.sim.step(v, s).collided])
+
+
+def apply_collision_policy(sim: Any, runs: NDArray[np.intp]) -> None:
+    """Treat robots ``runs`` as if their last step had collided: apply the policy now.
+
+    For ``failure="zone"`` (eq. 9's failure ends a trial): the same move a contact makes
+    the simulator do (backtrack: the pose of four free steps before, heading reversed;
+    stop: stay; reset: the start), without counting a contact.  sim_node's simulators
+    have no public call for it, so this uses their own policy code, as
+    :func:`simulator_state` reads their state.
+    """
+    if not len(runs):
+        return
+    if isinstance(sim, SingleRobot):
+        one = sim.sim
+        one._set_pose(one._after_collision(one.pose.theta))
+        return
+    idx = np.asarray(runs, dtype=np.intp)
+    poses = sim._poses.copy()
+    poses[idx] = sim._after_collision(idx, poses[idx], poses[idx, 2])
+    sim._poses = poses
+    sim._dists = None
 
 
 def derive_seeds(seed: int | None) -> tuple[int | None, int | None]:
@@ -305,7 +354,16 @@ class RLTraining:
         """One learning step of every run; returns the collision flags of this step."""
         ranges = self.sim.scan()
         d, _ = group_distances(ranges)
-        act = self.learner.step(d, self.pending)
+        failed = None
+        if self.learner.params.failure == "zone":  # eq. (9): entering the zone ends a trial
+            failed = self.learner.zone_entries(d) & ~self.pending
+            if failed.any():
+                idx = np.flatnonzero(failed)
+                apply_collision_policy(self.sim, idx)
+                d[idx] = group_distances(self.sim.scan())[0][idx]
+                if self.record and self.trace.length:
+                    self.trace.mark_failed(idx, np.asarray(self.sim.poses)[idx])
+        act = self.learner.step(d, self.pending, failed)
         collided = np.asarray(self.sim.step(act[:, 0], act[:, 1]), dtype=bool).reshape(-1)
         if self.record:
             last = self.learner.last
@@ -323,7 +381,7 @@ class RLTraining:
         xmin, ymin, xmax, ymax = self.world.bounds
         diag = math.hypot(xmax - xmin, ymax - ymin)
         poses = self.trace.poses[-rel.window:]
-        hits = self.trace.collided[-rel.window:].sum(axis=0)
+        hits = self.trace.ended[-rel.window:].sum(axis=0)
         out = []
         for i in range(self.learner.n):
             xy = poses[:, i, :2]
@@ -376,6 +434,12 @@ class RLTraining:
         """Collisions so far per run (counted when the simulator reports them)."""
         return self.learner.state.collisions + self.pending
 
+    def failures(self) -> NDArray[np.int64]:
+        """Eq. (9) failures so far per run: entries into the r = -1 zone (contacts from
+        outside it included), counted at the learning steps (plus a contact reported by
+        the last step, like :meth:`collisions`)."""
+        return self.learner.state.failures + (self.pending & ~self.learner.state.in_zone)
+
     def summary(self, run: int = 0) -> dict[str, Any]:
         """Steps, collisions, mean r and the last ||Δω|| of one run."""
         s = self.learner.state
@@ -383,6 +447,7 @@ class RLTraining:
         return {
             "steps": self.steps,
             "collisions": int(self.collisions()[run]),
+            "eq9_failures": int(self.failures()[run]),
             "mean_reinforcement": float(s.r_sum[run] / max(1, self.steps)),
             "final_dw_norm": [float(v) for v in last.dw_norm[run]] if last else [0.0, 0.0],
             "se": [float(v) for v in s.se[run]],

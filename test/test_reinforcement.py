@@ -11,10 +11,12 @@ delta 0.85, gamma 0.95, xi 1.5, k 0.2, f1 0.15 m/s, f2 pi/5, a1 0.03 m/s, a2 pi/
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fuzzy_avoid.constants import RULE_COUNT
 from fuzzy_avoid.reinforcement import (
     R_FAIL,
     R_OK,
@@ -289,11 +291,77 @@ def test_learner_starts_from_b1_and_supervised_steering() -> None:
     init = paper_initial()
     lrn = learner()
     b = lrn.centres()[0]
-    assert (b[0] == 0.15).all()  # Table IV b_1 = 15 cm/s
+    assert (b[0] == 0.15).all()  # the paper's initial rule base: b_1 = 15 cm/s everywhere
     np.testing.assert_array_equal(b[1], init.steer)  # b_2 = B_2j
     rb = lrn.rulebase()
     np.testing.assert_array_equal(rb.breakpoints, init.breakpoints)  # frozen
     assert rb.provenance["made_by"] == "fuzzy_avoid.reinforcement"
+
+
+def test_eq17_speed_base_is_the_initial_rule_bases_speeds() -> None:
+    """b_1 of eq. (17) is the initial speed centre of each rule, not the constant 0.15."""
+    init = paper_initial()
+    speeds = np.linspace(0.05, 0.275, RULE_COUNT)
+    rb0 = init.replace(speed=speeds)
+    lrn = ReinforcementLearner(rb0, 1, quiet(), seed=1)
+    np.testing.assert_array_equal(lrn.centres()[0, 0], speeds)  # step 0: the initial rule base
+    np.testing.assert_array_equal(lrn.rulebase().speed, speeds)
+    y = lrn.step(ALL_FAR)  # only rule 242 fires: y1 is its own speed centre
+    assert y[0] == pytest.approx(speeds[J_FAR])
+    # eq. 17 moves each centre within f_1/(k+1) of its own base
+    lrn.state.w[0, 0] = np.linspace(-1.0, 1.0, RULE_COUNT)
+    moved = lrn.centres()[0, 0] - speeds
+    assert np.abs(moved).max() <= 0.15 / 1.2 + 1e-12 and moved[0] < 0 < moved[-1]
+
+
+def test_centres_stay_in_the_universe_so_the_rule_base_can_be_saved(tmp_path: Path) -> None:
+    """From centres already at the universe's bounds, eq. (17) alone would leave it (issue:
+    train-rl --init default wrote nothing: rules[148].steer outside ±60°)."""
+    from fuzzy_avoid.rulebase_io import STEER_BOUNDS, load_rulebase, save_rulebase
+
+    init = paper_initial()
+    steer = np.where(np.arange(RULE_COUNT) % 2 == 0, STEER_BOUNDS[1], STEER_BOUNDS[0])
+    lrn = ReinforcementLearner(init.replace(steer=steer, speed=np.full(RULE_COUNT, 0.5)), 1,
+                               quiet(), seed=1)
+    lrn.state.w[0] = np.where(np.arange(RULE_COUNT) % 2 == 0, 1.0, -1.0)[None, :]
+    b = lrn.centres()[0]
+    assert b[1].max() == STEER_BOUNDS[1] and b[1].min() == STEER_BOUNDS[0]
+    assert b[0].max() == 0.5 and b[0].min() >= 0.0
+    path = save_rulebase(lrn.rulebase(), tmp_path / "rb.json")
+    np.testing.assert_array_equal(load_rulebase(path).steer, b[1])
+    # the learner acts with the same (clipped) centres it saves
+    y = lrn.step(ALL_FAR)
+    assert y[1] == pytest.approx(max(min(b[1, J_FAR], math.radians(30)), -math.radians(30)))
+
+
+def test_eq9_failures_count_entries_into_the_zone() -> None:
+    lrn = learner()
+    near = np.array([0.35, 2.2, 2.2, 2.2, 2.2])  # d_1 < 0.3825: r = -1
+    assert lrn.zone_entries(near).tolist() == [False]  # t = 0: it started there
+    for d, hit, want in ((ALL_FAR, False, 0), (near, False, 1), (near, False, 1),
+                         (ALL_FAR, False, 1), (near, False, 2), (ALL_FAR, True, 2),
+                         (ALL_FAR, False, 2), (ALL_FAR, True, 3)):
+        entering = bool(lrn.zone_entries(d)[0])
+        assert entering == (d is near and not lrn.state.in_zone[0])
+        lrn.step(d, collided=[hit])
+        assert lrn.state.failures.tolist() == [want]
+    assert lrn.state.collisions.tolist() == [2]
+
+
+def test_a_zone_failure_is_terminal_but_not_a_collision() -> None:
+    lrn = learner(quiet(failure="zone"))
+    lrn.state.v[0, :, J_FAR] = -1.0
+    lrn.step(ALL_FAR)
+    lrn.step(ALL_FAR)
+    p_prev = lrn.state.p_prev.copy()
+    lrn.step(TWO_RULES, failed=[True])  # entered the zone; the driver moved the robot back
+    assert lrn.last is not None
+    assert lrn.last.r[0] == -1.0
+    np.testing.assert_allclose(lrn.last.rhat[0], -1.0 - p_prev[0])  # no gamma p(t) term
+    assert lrn.state.mubar[0, J_FAR] == 0.0 and lrn.state.trial_steps.tolist() == [0]
+    assert lrn.state.collisions.tolist() == [0] and lrn.state.failures.tolist() == [1]
+    with pytest.raises(ValueError, match="failure"):
+        RLParams(failure="touch")  # type: ignore[arg-type]
 
 
 def test_action_is_eq3_of_the_current_centres() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -31,12 +32,13 @@ def world(tmp_path: Path):  # type: ignore[no-untyped-def]
 
 
 def _same_state(a: RLTraining, b: RLTraining) -> None:
-    for name in ("w", "v", "e", "mubar", "p_prev", "rhat", "collisions", "trial_steps", "se",
-                 "r_sum"):
+    for name in ("w", "v", "e", "mubar", "p_prev", "rhat", "collisions", "failures", "in_zone",
+                 "trial_steps", "se", "r_sum"):
         np.testing.assert_array_equal(getattr(a.learner.state, name),
                                       getattr(b.learner.state, name), err_msg=name)
     np.testing.assert_array_equal(a.trace.poses, b.trace.poses)
     np.testing.assert_array_equal(a.trace.collided, b.trace.collided)
+    np.testing.assert_array_equal(a.trace.failed, b.trace.failed)
     np.testing.assert_array_equal(a.trace.r, b.trace.r)
     np.testing.assert_array_equal(a.trace.actions, b.trace.actions)
     np.testing.assert_array_equal(a.trace.sigma, b.trace.sigma)
@@ -44,18 +46,21 @@ def _same_state(a: RLTraining, b: RLTraining) -> None:
     np.testing.assert_array_equal(a.pending, b.pending)
 
 
-@pytest.mark.parametrize(("n", "noise"), [(1, 0.0), (1, 0.1)])
+@pytest.mark.parametrize(("n", "noise", "failure"),
+                         [(1, 0.0, "contact"), (1, 0.1, "contact"), (1, 0.0, "zone")])
 def test_resumed_run_is_bit_identical(world, tmp_path: Path, n: int,  # type: ignore[no-untyped-def]
-                                      noise: float) -> None:
+                                      noise: float, failure: str) -> None:
     total, cut = 400, 170
+    params = RLParams(failure=failure)  # type: ignore[arg-type]
     ref = RLTraining.create(paper_initial(), world, n=n, seed=5, noise=noise,
-                            taus=np.linspace(0.0, 1.0, n))
+                            taus=np.linspace(0.0, 1.0, n), params=params)
     ref.run(total)
-    assert ref.trace.collided[:cut].any() and ref.trace.collided[cut:].any(), (
-        "the test world must make the run collide before and after the checkpoint")
+    ended = ref.trace.ended
+    assert ended[:cut].any() and ended[cut:].any(), (
+        "the test world must make the run fail before and after the checkpoint")
 
     part = RLTraining.create(paper_initial(), world, n=n, seed=5, noise=noise,
-                             taus=np.linspace(0.0, 1.0, n))
+                             taus=np.linspace(0.0, 1.0, n), params=params)
     part.run(cut)
     part.save(tmp_path / "ck")
     del part
@@ -208,3 +213,51 @@ def test_resume_with_relocation_is_bit_identical(tmp_path: Path) -> None:
     _same_state(back, ref)
     np.testing.assert_array_equal(back.trace.moved, ref.trace.moved)
     assert back.relocations.tolist() == ref.relocations.tolist()
+
+
+# -- eq. (9) failure: entering the r = -1 zone ends the trial (failure="zone") --------------
+
+
+@pytest.mark.parametrize("n", [1, 3])
+def test_collision_policy_on_demand_backtracks_like_a_contact(world, n: int  # type: ignore[no-untyped-def]
+                                                               ) -> None:
+    """apply_collision_policy moves a robot to its pose of four free steps before, heading
+    reversed -- what the simulator does after a contact -- without counting a contact."""
+    from fuzzy_avoid.rl_training import apply_collision_policy
+
+    tr = RLTraining.create(paper_initial(), world, n=n, seed=3)
+    sim = tr.sim
+    poses = [np.asarray(sim.poses)]
+    for _ in range(5):
+        assert not np.asarray(sim.step(np.full(n, 0.1), np.zeros(n))).any()
+        poses.append(np.asarray(sim.poses))
+    apply_collision_policy(sim, np.array([0]))
+    back = np.asarray(sim.poses)
+    np.testing.assert_allclose(back[0, :2], poses[1][0, :2])  # four steps before the last
+    assert math.cos(back[0, 2] - (poses[1][0, 2] + math.pi)) == pytest.approx(1.0)
+    np.testing.assert_array_equal(back[1:], poses[-1][1:])  # the others stay
+    counted = sim.sim.collisions if n == 1 else int(sim.collisions.sum())
+    assert counted == 0
+
+
+def test_zone_failure_ends_the_trial_at_the_entry(world) -> None:  # type: ignore[no-untyped-def]
+    tr = RLTraining.create(paper_initial(), world, params=RLParams(failure="zone"), seed=2)
+    tr.run(1500)
+    failed = tr.trace.failed[:, 0]
+    assert failed.sum() > 5, "the test world must make the robot enter the zone"
+    # each entry was reported to the learner as the end of a trial, with r = -1; the
+    # failures also count contacts made from outside the zone
+    s = tr.learner.state
+    assert failed.sum() <= s.failures[0] <= failed.sum() + s.collisions[0]
+    steps = np.flatnonzero(failed)
+    steps = steps[steps + 1 < tr.trace.length]
+    assert (tr.trace.r[steps + 1, 0] == -1.0).all()
+    assert not tr.trace.collided[steps, 0].any()  # a zone failure is not a contact
+
+
+def test_contact_mode_counts_zone_entries_but_goes_on(world) -> None:  # type: ignore[no-untyped-def]
+    tr = RLTraining.create(paper_initial(), world, seed=2)  # failure="contact" (default)
+    tr.run(1500)
+    assert not tr.trace.failed.any()
+    assert tr.learner.state.failures[0] > tr.collisions()[0] > 0
+    assert tr.summary()["eq9_failures"] == int(tr.failures()[0])

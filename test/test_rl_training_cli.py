@@ -146,3 +146,43 @@ def test_help_lists_the_options() -> None:
     for option in ("--init", "--world", "--steps", "--tau", "--seed", "--checkpoint-every",
                    "--resume", "--json"):
         assert option in out
+
+
+def test_train_rl_from_default_keeps_its_speeds(tmp_path: Path) -> None:
+    """Eq. (17)'s speed base is the initial rule base's speeds (they were all reset to
+    0.15 m/s at step 0): after 300 steps from the shipped default every rule whose weight
+    is still 0 has exactly its initial speed, and the others are within f_1/(k+1)."""
+    from fuzzy_avoid.reinforcement import load_checkpoint
+
+    out = tmp_path / "d.json"
+    code = main(["train-rl", "--init", "default", "--steps", "300", "-o", str(out),
+                 "--png", "none", "--quiet"])
+    assert code == 0
+    init = load_rulebase("default")
+    assert (init.speed != 0.15).sum() > 100  # the shipped speeds differ from rule to rule
+    learner, _, _ = load_checkpoint(tmp_path / "d.ckpt.json")
+    untouched = learner.state.w[0, 0] == 0.0
+    assert untouched.sum() > 200  # most rules did not fire in 300 steps
+    speed = load_rulebase(out).speed
+    np.testing.assert_array_equal(speed[untouched], init.speed[untouched])
+    bound = learner.params.f1 / (learner.params.k + 1.0)
+    assert np.abs(speed - init.speed).max() <= bound + 1e-12
+
+
+def test_a_failed_save_keeps_the_run_and_says_how_to_recover(
+        world_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = tmp_path / "not_a_dir"
+    blocker.write_text("a file where the output directory should be")
+    ckpt = tmp_path / "run.ckpt.json"
+    code = main(["train-rl", "--init", "paper-initial", "--world", str(world_file),
+                 "--steps", "120", "-o", str(blocker / "rl.json"), "--checkpoint", str(ckpt),
+                 "--png", "none", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert f"could not write {blocker / 'rl.json'}" in err and str(ckpt) in err
+    hint = err.split("with: ")[-1].strip().split()
+    assert hint[:2] == ["fuzzy-avoid", "train-rl"] and "--resume" in hint
+    out = tmp_path / "recovered.json"
+    hint[hint.index("NEW.json")] = str(out)
+    assert main([*hint[1:], "--png", "none", "--quiet"]) == 0
+    assert load_rulebase(out).provenance["rl_steps"] == 120

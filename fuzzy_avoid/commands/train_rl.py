@@ -31,6 +31,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--eligibility", choices=("printed", "perturbation"), default=None,
                    help="eq. 16 with the applied action y' (printed, default) or the "
                    "perturbation y' - y (classic ASE)")
+    p.add_argument("--critic", choices=("gradient", "printed"), default=None,
+                   help="eq. 14 along the slope of G (gradient) or with the sign as printed "
+                   "(default: the learner's, see docs/paper_readings.md)")
+    p.add_argument("--failure", choices=("contact", "zone"), default=None,
+                   help="what ends a trial: a contact (default) or also entering eq. 9's "
+                   "r = -1 zone (the robot is then backtracked as after a contact)")
     p.add_argument("--no-spg", action="store_true",
                    help="no stochastic perturbation (the original Sutton-Barto model)")
     p.add_argument("--noise", type=float, default=0.0,
@@ -68,7 +74,7 @@ def _run(args: argparse.Namespace) -> int:
     from fuzzy_avoid.reinforcement import RLParams
     from fuzzy_avoid.rl_plots import plot_trajectory
     from fuzzy_avoid.rl_training import Relocation, RLTraining
-    from fuzzy_avoid.rulebase_io import load_rulebase, save_rulebase
+    from fuzzy_avoid.rulebase_io import RuleBaseFileError, load_rulebase, save_rulebase
     from sim_node.world import load_world
 
     if args.steps < 1:
@@ -82,15 +88,17 @@ def _run(args: argparse.Namespace) -> int:
     if args.resume:
         training, _ = RLTraining.resume(args.resume)
         training.meta.setdefault("commands", []).append(prov["command"])
-        given = [name for name in ("tau", "psi", "eligibility") if getattr(args, name) is not None]
+        given = [name for name in ("tau", "psi", "eligibility", "critic", "failure")
+                 if getattr(args, name) is not None]
         if given or args.no_spg:
             print(f"train-rl: resuming {args.resume}: the run's parameters come from the "
                   f"checkpoint; ignoring --{', --'.join(given or ['no-spg'])}", file=sys.stderr)
     else:
         changes: dict[str, object] = {}
-        for name in ("tau", "psi", "eligibility"):
+        for name, field in (("tau", "tau"), ("psi", "psi"), ("eligibility", "eligibility"),
+                            ("critic", "critic_update"), ("failure", "failure")):
             if getattr(args, name) is not None:
-                changes[name] = getattr(args, name)
+                changes[field] = getattr(args, name)
         if args.no_spg:
             changes["spg"] = False
         try:
@@ -121,11 +129,19 @@ def _run(args: argparse.Namespace) -> int:
     previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     progress = Progress(args.steps, "train-rl", enabled=not args.quiet)
     window = 500
+    warned: dict[str, bool] = {}
 
     def on_step(tr: RLTraining) -> None:
         t = tr.steps
         if args.checkpoint_every and t % args.checkpoint_every == 0:
-            tr.save(ckpt)
+            try:
+                tr.save(ckpt)
+            except OSError as exc:  # the run goes on in memory; the next save tries again
+                if not warned.get("checkpoint"):
+                    warned["checkpoint"] = True
+                    print(f"\ntrain-rl: warning: cannot write checkpoint {ckpt} at step {t} "
+                          f"({exc.strerror or exc}); training goes on, later checkpoints "
+                          f"will try again", file=sys.stderr)
         if t % 50 == 0 or t == args.steps:
             recent = tr.trace.r[-window:, 0] if tr.trace.length else np.zeros(1)
             last = tr.learner.last
@@ -140,7 +156,11 @@ def _run(args: argparse.Namespace) -> int:
             signal.signal(s, handler)
     summary = {**training.summary(), "relocations": int(training.relocations[0])}
     progress.close(training.steps, collisions=summary["collisions"])
-    training.save(ckpt)
+    ckpt_error: OSError | None = None
+    try:
+        training.save(ckpt)  # first: whatever happens to the rule base, the run is kept
+    except OSError as exc:
+        ckpt_error = exc
 
     rb = training.learner.rulebase(0, provenance={
         "made_by": "fuzzy-avoid train-rl",
@@ -157,12 +177,30 @@ def _run(args: argparse.Namespace) -> int:
         "date": prov["date"],
         "checkpoint": str(ckpt),
     })
-    save_rulebase(rb, out)
+    try:
+        save_rulebase(rb, out)
+    except (RuleBaseFileError, OSError) as exc:
+        why = exc if isinstance(exc, RuleBaseFileError) else (exc.strerror or exc)
+        if ckpt_error is not None:
+            print(f"train-rl: could not write {out} ({why}) nor the checkpoint {ckpt} "
+                  f"({ckpt_error.strerror or ckpt_error}): the run is lost", file=sys.stderr)
+        else:
+            print(f"train-rl: could not write {out}: {why}\n"
+                  f"train-rl: the run is kept in the checkpoint {ckpt} (step "
+                  f"{training.steps}); write its rule base elsewhere with: fuzzy-avoid "
+                  f"train-rl --resume {ckpt} --init {training.meta.get('init')} --steps "
+                  f"{training.steps} -o NEW.json", file=sys.stderr)
+        return 1
+    if ckpt_error is not None:
+        print(f"train-rl: wrote {out}, but could not write the checkpoint {ckpt} "
+              f"({ckpt_error.strerror or ckpt_error}): this run cannot be resumed",
+              file=sys.stderr)
     png = None
     if args.png is None or str(args.png).lower() != "none":
         png = args.png or out.with_suffix(".png")
         plot_trajectory(training.world, training.trace.poses[:, 0],
                         training.trace.collided[:, 0], png, moved=training.trace.moved[:, 0],
+                        failed=training.trace.failed[:, 0],
                         title=f"train-rl in {training.meta.get('world')}: {training.steps} "
                         f"steps, {summary['collisions']} collisions, tau "
                         f"{float(training.learner.tau[0]):g}")
@@ -174,4 +212,4 @@ def _run(args: argparse.Namespace) -> int:
         print(f"train-rl: interrupted at step {training.steps}; saved {out} and {ckpt} "
               f"(continue with --resume {ckpt} --steps {args.steps})", file=sys.stderr)
         return 130
-    return 0
+    return 1 if ckpt_error is not None else 0

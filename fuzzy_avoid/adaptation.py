@@ -9,9 +9,21 @@ Fig. 5 -- the membership functions -- is missing from the text, so they are our 
 
 * **CE and CCE** (Fig. 5a): five triangular sets NB, NS, ZE, PS, PB with peaks at
   -e, -e/2, 0, e/2, e and half-width e/2 (neighbours cross at 0.5, so the degrees always
-  sum to 1); NB and PB are shoulders (1 below -e, above e).  e = 0.005 in normalised
-  output, the paper's value (§V-A: about 0.3°, three times the 0.1° convergence error),
-  so "small" means "changes by less than a few tenths of a degree per iteration".
+  sum to 1); NB and PB are shoulders (1 below -e, above e).  e is in normalised output
+  (E = ȳ2 - ȳ2d, the output range ±30° mapped to [0, 1]).
+* **The value of e** is chosen from the error changes of a descent, not taken as the
+  printed 0.005.  The paper says e "is determined by the convergence criteria" and picks
+  0.005 (about 0.3°, three times the 0.1° convergence error).  Read that way, "small"
+  is a change of a few tenths of a degree per iteration -- but a healthy descent from the
+  Table II start changes the error by several times that per iteration (the first change
+  on the Fig. 8 pair, at η = 0.2, is about five times 0.005), so Table I's NB/PB rows
+  ("big change: decrease η") fire on every early iteration and cut η to its floor: the
+  controller brakes exactly the descent heuristic 1 says to speed up.  Chosen:
+  :data:`E_DEFAULT` = 0.05, twice the first change of error on the Fig. 8 pair, so that
+  change sits at the peak of NS/PS ("small") and only a change twice as large counts as
+  big.  ``fuzzy-avoid experiment fig8`` measures the chosen and the rejected values
+  (its fig8.md has the iteration counts); the on-line consequence is in
+  :mod:`fuzzy_avoid.supervised` (the rates restart at every pair).
 * **Δη and Δα** (Fig. 5b): the same five-triangle shape on [-u, u] (peaks -u, -u/2, 0,
   u/2, u, half-width u/2).  Table I uses only NS, ZE and PS, so the crisp output lies in
   [-u/2, u/2].  Chosen u: ``eta_span`` = 0.2 for Δη and ``alpha_span`` = 0.2 for Δα,
@@ -21,10 +33,8 @@ Fig. 5 -- the membership functions -- is missing from the text, so they are our 
   a few iterations, which is what "not sensitive to the initial value of η and α" asks,
   while one step can never change η by more than 0.1
   (a bounded change keeps the descent stable: the steps of the GDR scale with η).
-  Measured on the Fig. 8 pair (η = α = 0.2; iterations, and their range over the
-  η, α grid): u = 0.05: 72 (45-88); 0.1: 66 (44-82); 0.2: 63 (45-78); 0.4: 62 (44-68);
-  1.0: 62 (47-67).  Beyond 0.2 the gain is small and η turns bang-bang (it jumps between
-  the lower bound and ~0.5 every other iteration), so 0.2 it is.
+  fig8 measures u = 0.05 .. 1 beside it: smaller u slows the rise of η, larger u makes
+  η bang-bang and the count more sensitive to the initial η and α.
 
 How Table I is read: rows are CE, columns CCE, each cell "Δη, Δα".  This is the reading
 under which the table matches the paper's heuristics: a large |CE| decreases η whatever
@@ -57,8 +67,10 @@ TABLE_I: tuple[tuple[tuple[str, str], ...], ...] = (
     (("NS", "ZE"), ("NS", "ZE"), ("NS", "ZE"), ("NS", "NS"), ("NS", "NS")),
 )
 
-#: The paper's e (§V-A): 0.005 in normalised output, about 0.3°.
-E_DEFAULT = 0.005
+#: The paper's printed e (§V-A): 0.005 in normalised output, about 0.3°.
+E_PAPER = 0.005
+#: Our e of Fig. 5(a), chosen from the error changes of a descent (module docstring).
+E_DEFAULT = 0.05
 #: Half-widths u of the Δη and Δα universes (see the module docstring).
 ETA_SPAN_DEFAULT = 0.2
 ALPHA_SPAN_DEFAULT = 0.2
@@ -184,6 +196,7 @@ __all__ = [
     "ALPHA_SPAN_DEFAULT",
     "ETA_SPAN_DEFAULT",
     "E_DEFAULT",
+    "E_PAPER",
     "LABELS5",
     "TABLE_I",
     "AdaptationController",

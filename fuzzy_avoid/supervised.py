@@ -33,13 +33,7 @@ in the project's SI units (m, rad: ρ = 3.29) that is κ = 3.29, and this is our
 method, not recomputed from the units, so the descent stays unit-invariant (a literal ρ
 in the paper's centimetres would be 32 900 and diverge).  κ = 1, one η for every
 normalised parameter, is the other natural choice; `fuzzy-avoid experiment fig8`
-measures both (κ = 3.29: 48 / 66 / 84 iterations for GDRFPA / GDR / DR on the Fig. 8
-pair, κ = 1: 63 / 240 / 301; the paper: 13 / 27 / 53).  Held-out RMS steering error,
-averaged over the second half of on-line training (the value at any one instant varies
-by several degrees): on three drives of a consistent demonstrator 1.6 / 2.5 / 2.0° with
-κ = 3.29 against 4.2 / 6.7 / 4.2° with κ = 1; on two recordings of the rooms demonstrator
-(whose goal-seeking turns, about 6° RMS, d cannot explain) 13.1 / 13.1° against
-12.7 / 12.8°.
+measures both on the Fig. 8 pair (κ = 1 is several times slower for GDR and DR).
 
 **Constraints (projection).**  After every update the breakpoints of each input are put
 back into the feasible set
@@ -73,10 +67,18 @@ three errors (E_k, E_{k-1}, E_{k-2}, so CE and CCE are defined) and keeps them w
 
 **On-line scheme (§V-A).**  Pairs are presented in order; each gets up to 20 iterations
 or until J ≤ 1.389e-6.  The momentum term and the CE/CCE memory start afresh with every
-pair (they describe the descent on that pair); the adapted η and α carry over to the next
-pair (the learning rate is a property of the learner).  The ensemble square error
-ESE_N = mean_{m ≤ N} J_m, evaluated with the parameters after pair N, is computed exactly
-(batch inference over the whole history) every ``report_every`` pairs and after the last.
+pair (they describe the descent on that pair), and so do η and α (``carry_rates`` False,
+the default): each pair's descent starts from the initial η, α, as the Fig. 8 run does,
+and GDRFPA adapts them within the pair.  Why not carry the adapted rates over: on
+consecutive pairs that are already nearly fitted every CE is "small", Table I raises η
+and α pair after pair, and the large steps that follow fit each new pair at the expense
+of the others.  With Fig. 5's e chosen from the error changes of a descent
+(:mod:`fuzzy_avoid.adaptation`) that made the held-out steering error clearly worse;
+restarting the rates keeps it within the run-to-run scatter of the paper's e
+(docs/paper_readings.md).
+The ensemble square error ESE_N = mean_{m ≤ N} J_m, evaluated with the parameters after
+pair N, is computed exactly (batch inference over the whole history) every
+``report_every`` pairs and after the last.
 """
 
 from __future__ import annotations
@@ -159,11 +161,12 @@ class Settings:
 
     ``eta``, ``alpha``: (initial) learning rate and momentum.  ``max_iterations`` and
     ``j_converged``: the per-pair stopping rule (§V-A: 20 and 1.389e-6).
-    ``carry_rates``: GDRFPA's adapted η, α carry over to the next pair (default) or start
-    again from ``eta``, ``alpha`` at every pair.  ``centre_gain`` κ multiplies the step of
-    the normalised centres b̄ (see the module docstring): the default
-    :data:`PAPER_LITERAL_CENTRE_GAIN` = 3.29 is eqs. (6b, 7b) read literally in SI units;
-    1 is the plain normalised descent with one η for all parameters.
+    ``carry_rates``: GDRFPA's adapted η, α carry over to the next pair, or (default)
+    start again from ``eta``, ``alpha`` at every pair (see the module docstring).
+    ``centre_gain`` κ multiplies the step of the normalised centres b̄ (see the module
+    docstring): the default :data:`PAPER_LITERAL_CENTRE_GAIN` = 3.29 is eqs. (6b, 7b)
+    read literally in SI units; 1 is the plain normalised descent with one η for all
+    parameters.
     """
 
     algorithm: Algorithm = "gdrfpa"
@@ -172,7 +175,7 @@ class Settings:
     max_iterations: int = ONLINE_MAX_ITERATIONS
     j_converged: float = J_CONVERGED
     controller: AdaptationController = field(default_factory=AdaptationController)
-    carry_rates: bool = True
+    carry_rates: bool = False
     centre_gain: float = PAPER_LITERAL_CENTRE_GAIN
 
     def __post_init__(self) -> None:

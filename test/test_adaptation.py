@@ -12,7 +12,7 @@ from fuzzy_avoid.adaptation import (
     five_sets,
 )
 
-E = 0.005
+E = 0.005  # the tests of Table I's reading hold at any e; the paper's printed one
 
 
 def _reference(ce: float, cce: float, e: float, u_eta: float, u_alpha: float) -> list[float]:
@@ -45,7 +45,7 @@ def test_input_sets_are_a_partition_with_shoulders() -> None:
 
 
 def test_table_cells_read_rows_ce_columns_cce() -> None:
-    c = AdaptationController()  # u = 0.2: a single PS (NS) label defuzzifies to +0.1 (-0.1)
+    c = AdaptationController(e=E)  # u = 0.2: one PS (NS) label defuzzifies to +0.1 (-0.1)
     # CE ZE, CCE ZE: (PS, PS) -- heuristic 3, both increase.
     assert c.infer(0.0, 0.0) == pytest.approx((0.1, 0.1), abs=1e-9)
     # CE NB, CCE ZE: (NS, ZE).
@@ -63,7 +63,7 @@ def test_table_cells_read_rows_ce_columns_cce() -> None:
 
 
 def test_centre_of_area_matches_a_naive_controller() -> None:
-    c = AdaptationController(eta_span=0.3, alpha_span=0.1)
+    c = AdaptationController(e=E, eta_span=0.3, alpha_span=0.1)
     rng = np.random.default_rng(0)
     for ce, cce in rng.normal(0.0, 0.6 * E, size=(300, 2)):
         got = c.infer(float(ce), float(cce))
@@ -78,3 +78,19 @@ def test_bad_values_are_refused() -> None:
         AdaptationController(e=0.0)
     with pytest.raises(ValueError, match="finite"):
         AdaptationController().infer(float("nan"), 0.0)
+
+
+def test_default_e_reads_the_first_change_of_a_descent_as_small() -> None:
+    """Fig. 5's e (our choice): the first error change on the Fig. 8 pair (DR at η = 0.2:
+    the same for GDR and GDRFPA) must not count as a big change, or Table I's NB/PB rows
+    brake the descent heuristic 1 says to speed up; the printed 0.005 does count it big."""
+    from fuzzy_avoid.adaptation import E_DEFAULT, E_PAPER
+    from fuzzy_avoid.experiments.fig8 import first_errors
+
+    errors = first_errors(2)
+    ce = errors[1] - errors[0]
+    small = five_sets(ce, E_DEFAULT)[1:4].sum()  # NS + ZE + PS
+    assert small > 0.5
+    assert five_sets(ce, E_PAPER)[1:4].sum() == 0.0
+    d_eta, _ = AdaptationController().infer(ce, 0.0)
+    assert d_eta > 0  # "small and steady": η rises

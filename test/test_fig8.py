@@ -20,8 +20,21 @@ def test_fig8_writes_json_markdown_png(tmp_path: Path) -> None:
     n = {a: ref[a]["iterations"] for a in ("gdrfpa", "gdr", "dr")}
     # What must hold (and what the experiment reports as its checks).
     assert n["gdrfpa"] < n["gdr"] < n["dr"]
-    assert data["checks"] == {"gdrfpa_fewer_than_gdr_fewer_than_dr": True,
-                              "gdrfpa_varies_less_than_gdr": True, "all_converged": True}
+    assert data["checks"] == {"gdrfpa_at_most_15": True,
+                              "gdrfpa_fewer_than_gdr_fewer_than_dr": True,
+                              "gdrfpa_varies_less_than_gdr": True,
+                              "gdrfpa_varies_least": True, "all_converged": True}
+    assert n["gdrfpa"] <= 15  # paper 13
+    # Fig. 5's scales: the data (first error changes) and the chosen e beside the rejected
+    scales = data["fig5_scales"]
+    chosen = [r for r in scales["e"] if r["chosen"]]
+    assert len(chosen) == 1 and chosen[0]["e"] == data["descent"]["controller"]["e"]
+    assert chosen[0]["iterations"] == n["gdrfpa"]
+    printed = next(r for r in scales["e"] if r["paper"])
+    assert printed["e"] == 0.005 and printed["iterations"] > n["gdrfpa"]
+    assert scales["e_rule"] == pytest.approx(2 * abs(data["first_changes"][0]))
+    md_text = (tmp_path / "fig8.md").read_text()
+    assert "## What limits DR and GDR" in md_text and "paper's printed e" in md_text
     for a in ("gdrfpa", "gdr", "dr"):
         j = ref[a]["j"]
         assert len(j) == n[a] + 1 and j[-1] <= J_CONVERGED < min(j[:-1])

@@ -7,6 +7,15 @@ reports 13 / 27 / 53 iterations and 75.11 / 154.09 / 299.95 ms) and over the gri
 η, α ∈ {0.05, 0.1, 0.2, 0.5} (the paper: "GDRFPA is not sensitive to the initial value
 of η and α").  Times are wall-clock milliseconds of the descent alone on this machine,
 the best of ``--repeats`` runs at η = α = 0.2 and one run per grid cell.
+
+Fig. 5's scales are not in the text, so the experiment also shows the data they are
+chosen from -- the error changes CE of the first iterations, the same for all three
+algorithms (no momentum and no adaptation before the third error) -- and GDRFPA under the
+chosen e (:data:`fuzzy_avoid.adaptation.E_DEFAULT`) beside the rejected ones, the paper's
+printed 0.005 among them, and under other output spans u.  It reports what limits DR and
+GDR: DR's count is fixed by its contraction per iteration (set by κ and the
+normalisation), and momentum α can shorten a slowly contracting descent by at most a
+factor 1 - α.
 """
 
 from __future__ import annotations
@@ -25,6 +34,14 @@ PAPER = {
 }
 ORDER = ("gdrfpa", "gdr", "dr")
 MAX_ITERATIONS = 20000
+#: Fig. 5(a) half-ranges e measured beside the chosen one (0.005: the paper's printed e).
+E_CANDIDATES = (0.005, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2)
+#: Fig. 5(b) half-ranges u of Δη and Δα measured beside the chosen one.
+SPAN_CANDIDATES = (0.05, 0.1, 0.2, 0.4, 1.0)
+#: ρ of eqs. (6b, 7b) with distances in cm and steering in degrees: (220 - 30)² / 60².
+KAPPA_CM_DEG = (220.0 - 30.0) ** 2 / 60.0**2
+#: Error changes of the first iterations reported as the data e is chosen from.
+FIRST_ITERATIONS = 4
 #: The variant measured beside the default centre-step weight.
 VARIANT_CENTRE_GAIN = 1.0
 REPORT_ARGS = {"tiny": ["--repeats", "1"], "small": ["--repeats", "3"]}
@@ -47,13 +64,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
-             rates: bool = False, centre_gain: float | None = None) -> dict[str, Any]:
-    """One descent on the Fig. 8 pair: iterations, convergence, best time, J curve."""
+             rates: bool = False, centre_gain: float | None = None,
+             e: float | None = None, span: float | None = None) -> dict[str, Any]:
+    """One descent on the Fig. 8 pair: iterations, convergence, best time, J curve.
+
+    ``e`` and ``span`` replace the controller's Fig. 5 scales (CE/CCE half-range e, the
+    Δη/Δα half-range u) for the measurements of rejected choices.
+    """
     import dataclasses
     import time
 
     import numpy as np
 
+    from fuzzy_avoid.adaptation import AdaptationController
     from fuzzy_avoid.rulebase import paper_initial
     from fuzzy_avoid.supervised import Learner, Settings
 
@@ -63,6 +86,12 @@ def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
                         max_iterations=MAX_ITERATIONS)
     if centre_gain is not None:
         settings = dataclasses.replace(settings, centre_gain=centre_gain)
+    if e is not None or span is not None:
+        base = settings.controller
+        settings = dataclasses.replace(settings, controller=AdaptationController(
+            e=base.e if e is None else e,
+            eta_span=base.eta_span if span is None else span,
+            alpha_span=base.alpha_span if span is None else span))
     best = float("inf")
     result = None
     for _ in range(max(1, repeats)):
@@ -84,6 +113,36 @@ def run_pair(algorithm: str, eta: float, alpha: float, *, repeats: int = 1,
     return out
 
 
+def first_errors(iterations: int = FIRST_ITERATIONS, eta: float = 0.2) -> list[float]:
+    """Signed normalised errors E_0 .. E_iterations of DR at ``eta`` on the Fig. 8 pair.
+
+    The first two updates of GDR and GDRFPA are DR's (no momentum before the second
+    update, no adaptation before the third error), so E_0, E_1, E_2 -- and the first
+    change CE_1 = E_1 - E_0 -- are the same for all three algorithms.
+    """
+    import numpy as np
+
+    from fuzzy_avoid.rulebase import paper_initial
+    from fuzzy_avoid.supervised import Learner, Settings
+
+    rb = paper_initial()
+    d = np.array(D1_CM) / 100.0
+    learner = Learner(rb.breakpoints, rb.steer, settings=Settings(algorithm="dr", eta=eta))
+    out = []
+    for _ in range(iterations + 1):
+        out.append(float(learner.errors(d, Y2D1)[0]))
+        learner.train_pair(d, Y2D1, max_iterations=1)
+    return out
+
+
+def contraction(j: list[float]) -> float:
+    """Mean factor by which |E| shrinks per iteration over a run's J curve."""
+    import math
+
+    n = len(j) - 1
+    return math.sqrt(j[-1] / j[0]) ** (1.0 / n) if n > 0 and j[0] > 0 else float("nan")
+
+
 def _spread(values: list[int]) -> dict[str, float]:
     import numpy as np
 
@@ -93,9 +152,11 @@ def _spread(values: list[int]) -> dict[str, float]:
 
 
 def _run(args: argparse.Namespace) -> int:
+    import itertools
+    import math
     import sys
 
-    from fuzzy_avoid.adaptation import AdaptationController
+    from fuzzy_avoid.adaptation import E_PAPER, AdaptationController
     from fuzzy_avoid.cli import CliError
     from fuzzy_avoid.constants import J_CONVERGED
     from fuzzy_avoid.experiments.common import markdown_table, write_results
@@ -132,13 +193,47 @@ def _run(args: argparse.Namespace) -> int:
         for a in ORDER
     }
     n = {a: reference[a]["iterations"] for a in ORDER}
+    ctl = AdaptationController()
+    # The data Fig. 5's e is chosen from, and the chosen scales beside the rejected ones.
+    errors = first_errors()
+    changes = [b - a for a, b in itertools.pairwise(errors)]
+    scale_rows = []
+    for e in sorted({*E_CANDIDATES, ctl.e}):
+        ref = run_pair("gdrfpa", 0.2, 0.2, rates=True, e=e)
+        counts = [run_pair("gdrfpa", eta, alpha, e=e)["iterations"]
+                  for eta in GRID for alpha in GRID]
+        scale_rows.append({"e": e, "chosen": e == ctl.e, "paper": e == E_PAPER,
+                           "iterations": ref["iterations"], "converged": ref["converged"],
+                           "eta_after_3": ref["eta_trace"][3] if len(ref["eta_trace"]) > 3
+                           else None, "grid": _spread(counts)})
+    span_rows = []
+    for u in sorted({*SPAN_CANDIDATES, ctl.eta_span}):
+        counts = [run_pair("gdrfpa", eta, alpha, span=u)["iterations"]
+                  for eta in GRID for alpha in GRID]
+        span_rows.append({"u": u, "chosen": u == ctl.eta_span,
+                          "iterations": run_pair("gdrfpa", 0.2, 0.2, span=u)["iterations"],
+                          "grid": _spread(counts)})
+    kappa_cm_deg = {a: run_pair(a, 0.2, 0.2, centre_gain=KAPPA_CM_DEG)["iterations"]
+                    for a in ORDER}
+    e0 = abs(errors[0])
+    e_end = math.sqrt(2 * J_CONVERGED)
+    limits = {
+        "dr_contraction": contraction(reference["dr"]["j"]),
+        "paper_dr_contraction": (e_end / e0) ** (1.0 / PAPER["dr"]["iterations"]),
+        "gdr_over_dr": n["gdr"] / n["dr"],
+        "paper_gdr_over_dr": PAPER["gdr"]["iterations"] / PAPER["dr"]["iterations"],
+        "momentum_bound": 1.0 - 0.2,
+        "kappa_cm_deg": {"centre_gain": KAPPA_CM_DEG, "iterations": kappa_cm_deg},
+    }
     checks = {
+        "gdrfpa_at_most_15": n["gdrfpa"] <= 15,
         "gdrfpa_fewer_than_gdr_fewer_than_dr": n["gdrfpa"] < n["gdr"] < n["dr"],
         "gdrfpa_varies_less_than_gdr": spread["gdrfpa"]["std"] < spread["gdr"]["std"],
+        "gdrfpa_varies_least": spread["gdrfpa"]["std"] < min(spread["gdr"]["std"],
+                                                             spread["dr"]["std"]),
         "all_converged": all(r["converged"] for a in ORDER for r in grid[a])
         and all(reference[a]["converged"] for a in ORDER),
     }
-    ctl = AdaptationController()
     data = {
         "pair": {"d_cm": list(D1_CM), "d_m": [v / 100 for v in D1_CM], "y2d_rad": Y2D1},
         "initial": "paper_initial(): Table II breakpoints, b_2j evenly over [-0.5236, 0.5236] "
@@ -148,7 +243,12 @@ def _run(args: argparse.Namespace) -> int:
                     "eta_bounds": ETA_BOUNDS,
                     "alpha_bounds": ALPHA_BOUNDS,
                     "controller": {"e": ctl.e, "eta_span": ctl.eta_span,
-                                   "alpha_span": ctl.alpha_span}},
+                                   "alpha_span": ctl.alpha_span},
+                    "carry_rates": False},
+        "first_errors": errors,
+        "first_changes": changes,
+        "fig5_scales": {"e": scale_rows, "u": span_rows, "e_rule": 2 * abs(changes[0])},
+        "limits": limits,
         "paper": PAPER,
         "reference": reference,
         "grid": grid,
@@ -171,7 +271,65 @@ def _run(args: argparse.Namespace) -> int:
           markdown_table(["algorithm", "iterations (ours)", "iterations (paper)",
                           f"ms (ours, best of {args.repeats})", "ms (paper)",
                           "ms/iteration (ours)", "ms/iteration (paper)"], rows),
-          "", "## Sensitivity to the initial η and α (iterations to the criterion)", ""]
+          "", "## Fig. 5's scales, chosen from the data", "",
+          "Fig. 5 (the membership functions of CE, CCE, Δη, Δα) is not in the text.  The "
+          "data: the normalised error E = ȳ2 - ȳ2d of the first iterations at η = 0.2, the "
+          "same for all three algorithms (no momentum and no adaptation before the third "
+          "error):", "",
+          markdown_table(["k", *(str(k) for k in range(len(errors)))],
+                         [["E_k", *(f"{v:+.4f}" for v in errors)],
+                          ["CE_k = E_k - E_(k-1)", "", *(f"{v:+.4f}" for v in changes)]]),
+          "",
+          f"The paper's e = {E_PAPER:g} (\"determined by the convergence criteria\", about "
+          f"0.3°) makes the first change, {changes[0]:+.4f}, {abs(changes[0]) / E_PAPER:.1f} "
+          "times e: Table I's NB and PB rows (\"big change: decrease η\") fire on every early "
+          "iteration of a healthy descent and cuts η to its floor, the opposite of "
+          "heuristic 1.  Chosen: e = twice the first change, so that it sits at the peak "
+          f"of NS/PS (\"small\"): 2 × {abs(changes[0]):.4f} = {2 * abs(changes[0]):.3f}, "
+          f"rounded to **e = {ctl.e:g}**; Δη, Δα on ±u with **u = {ctl.eta_span:g}** (one "
+          "iteration moves η or α by at most u/2).  GDRFPA under the chosen and the "
+          "rejected scales (iterations at η = α = 0.2; over the η × α grid):", "",
+          markdown_table(["e", "iterations (paper 13)", "η after 3 iterations", "grid min",
+                          "grid max", "grid std", ""],
+                         [[f"{r['e']:g}", r["iterations"],
+                           "" if r["eta_after_3"] is None else f"{r['eta_after_3']:.3f}",
+                           f"{r['grid']['min']:.0f}", f"{r['grid']['max']:.0f}",
+                           f"{r['grid']['std']:.1f}",
+                           "chosen" if r["chosen"] else ("paper's printed e" if r["paper"]
+                                                         else "rejected")]
+                          for r in scale_rows]), "",
+          markdown_table(["u (e chosen)", "iterations", "grid min", "grid max", "grid std",
+                          ""],
+                         [[f"{r['u']:g}", r["iterations"], f"{r['grid']['min']:.0f}",
+                           f"{r['grid']['max']:.0f}", f"{r['grid']['std']:.1f}",
+                           "chosen" if r["chosen"] else "rejected"] for r in span_rows]),
+          "",
+          "Why e = 0.005 is not kept although it is printed: it reads the early descent as "
+          "big changes; larger e than the chosen one read every change as small, so η "
+          "rises to its bound on every pair.  On-line (the shipped bags), η and α restart "
+          "at every pair (`Settings.carry_rates` False): carried over, any e above 0.005 "
+          "lets them grow from pair to pair (docs/paper_readings.md has the held-out "
+          "figures).", "",
+          "## What limits DR and GDR", "",
+          f"- DR: {n['dr']} iterations (paper {PAPER['dr']['iterations']}).  Its count is "
+          f"its contraction per iteration: |E| shrinks by {limits['dr_contraction']:.3f} "
+          f"per iteration on average; the paper's {PAPER['dr']['iterations']} iterations "
+          f"from the same |E_0| = {e0:.4f} to the criterion imply "
+          f"{limits['paper_dr_contraction']:.3f}.  The contraction is set by η, by the "
+          "centre-step weight κ (eqs. 6b/7b read literally in SI, below) and by the "
+          "normalisation of x and b, none of which the paper gives in full.",
+          f"- GDR: {n['gdr']} iterations (paper {PAPER['gdr']['iterations']}).  Momentum α "
+          "on a slowly contracting descent multiplies the step by at most 1/(1 - α), so "
+          f"GDR/DR ≥ about 1 - α = {limits['momentum_bound']:.2f}: ours "
+          f"{limits['gdr_over_dr']:.2f}, the paper's {limits['paper_gdr_over_dr']:.2f} is "
+          "not reachable with α = 0.2 by momentum alone.",
+          f"- Other κ: κ = 1 is slower (below); κ = {KAPPA_CM_DEG:.2f} (ρ with distances in "
+          f"cm and steering in degrees, although the paper gives the steering in rad, "
+          f"where ρ = 32 900 diverges) gives GDRFPA / GDR / DR "
+          f"{kappa_cm_deg['gdrfpa']} / {kappa_cm_deg['gdr']} / {kappa_cm_deg['dr']}.  κ is "
+          "also the on-line learner's; it stays the literal SI reading (κ = ρ = 3.29) "
+          "rather than being tuned to this figure.", "",
+          "## Sensitivity to the initial η and α (iterations to the criterion)", ""]
     for a in ORDER:
         table = [[f"η = {eta:g}"] + [next(r["iterations"] for r in grid[a]
                                         if r["eta"] == eta and r["alpha"] == alpha)
@@ -181,11 +339,15 @@ def _run(args: argparse.Namespace) -> int:
                markdown_table([""] + [f"α = {alpha:g}" for alpha in GRID], table), ""]
     ordered = checks["gdrfpa_fewer_than_gdr_fewer_than_dr"]
     md += ["## Checks", "",
+           f"- GDRFPA ≤ 15 iterations at η = α = 0.2 (paper 13): "
+           f"**{checks['gdrfpa_at_most_15']}** ({n['gdrfpa']})",
            f"- GDRFPA < GDR < DR at η = α = 0.2: **{ordered}** "
            f"({n['gdrfpa']} < {n['gdr']} < {n['dr']}; paper 13 < 27 < 53)",
            f"- GDRFPA's iteration count varies less over the grid than GDR's (std): "
            f"**{checks['gdrfpa_varies_less_than_gdr']}** ({spread['gdrfpa']['std']:.1f} vs "
            f"{spread['gdr']['std']:.1f})",
+           f"- ... and less than DR's: **{checks['gdrfpa_varies_least']}** "
+           f"({spread['dr']['std']:.1f})",
            f"- every run converged: **{checks['all_converged']}**", "",
            "## Variant: κ = 1 (one η for every normalised parameter)", "",
            f"Our default weights the normalised centre step by κ = {default_gain:.3f}, eqs. "

@@ -64,9 +64,14 @@ def _cache_dir() -> Path:
 
 
 def _supervised_key(bags: Sequence[Path]) -> str:
-    """Hash of what the supervised start depends on: the bags and the learning code."""
+    """Hash of what the supervised start depends on: the bags and the code that reads and
+    learns them (pairs, group distances, the descent, Table I's controller, inference)."""
     import hashlib
 
+    import fuzzy_avoid.adaptation as adaptation
+    import fuzzy_avoid.bags as bags_module
+    import fuzzy_avoid.rulebase as rulebase
+    import fuzzy_avoid.sensing as sensing
     import fuzzy_avoid.supervised as supervised
 
     h = hashlib.sha256()
@@ -77,7 +82,8 @@ def _supervised_key(bags: Sequence[Path]) -> str:
                 st = f.stat()
                 h.update(f"{f.name}:{st.st_size}".encode())
         h.update((bag / "metadata.yaml").read_bytes())
-    h.update(Path(supervised.__file__).read_bytes())
+    for module in (supervised, adaptation, bags_module, sensing, rulebase):
+        h.update(Path(str(module.__file__)).read_bytes())
     return h.hexdigest()[:16]
 
 

@@ -9,7 +9,7 @@ matplotlib with the Agg backend: no display needed.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -118,6 +118,45 @@ def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[
     if notes:
         fig.text(0.01, 0.005, "\n".join(notes), fontsize=7, va="bottom")
     fig.tight_layout(rect=(0, 0.03 * max(1, len(notes)), 1, 0.97), h_pad=2.5)
+    return _save(fig, path)
+
+
+def plot_table5(path: str | Path, taus: Sequence[float], paper: Mapping[str, Sequence[float]],
+                readings: Mapping[str, Sequence[Mapping[str, Any]]], *, title: str) -> Path:
+    """Table V as a picture: collisions (contacts, eq. 9 failures), SE1, SE2 against tau.
+
+    ``readings`` maps a reading's name to its per-tau records (``collisions_mean``,
+    ``eq9_failures_mean``, ``se1_paper_units_mean``, ``se2_mean`` and their ``_sd``); the
+    paper's values are drawn as black squares.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(14.0, 4.2))
+    x = np.asarray(taus, dtype=float)
+    colours = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
+    panels = (("collisions per run", (("collisions", "contacts", "-"),
+                                      ("eq9_failures", "eq. 9 failures", "--")), "collisions"),
+              ("ave SE1 (paper units: ×100)", (("se1_paper_units", "", "-"),), "se1"),
+              ("ave SE2", (("se2", "", "-"),), "se2"))
+    for ax, (ylabel, series, paper_key) in zip(axes, panels, strict=True):
+        for c, (name, rows) in enumerate(readings.items()):
+            for key, what, style in series:
+                mean = np.array([r[f"{key}_mean"] for r in rows])
+                sd = np.array([r[f"{key}_sd"] for r in rows])
+                n = max(1, len(rows[0].get("collisions", []))) if rows else 1
+                ax.errorbar(x + 0.012 * c, mean, yerr=sd / np.sqrt(n), fmt="o" + style,
+                            ms=3, lw=1.1, capsize=2, color=colours[c % len(colours)],
+                            label=f"{name}{': ' + what if what else ''}")
+        ax.plot(x, paper[paper_key], "s", color="black", ms=5, label="paper")
+        ax.set_xlabel("τ")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6)
+    fig.suptitle(title + " (mean ± standard error over the runs)", fontsize=10)
+    fig.tight_layout()
     return _save(fig, path)
 
 

@@ -88,20 +88,34 @@ def test_compare_end_to_end(tmp_path: Path) -> None:
     assert code == 0
     data = json.loads((out / "compare.json").read_text())
     res = data["results"]
-    assert set(res) == {"RL alone / corridor", "mixed / corridor"}
+    assert set(res) == {"RL alone / corridor", "mixed / corridor",
+                        "mixed, eq. 9 failure / corridor"}
     alone, mixed = res["RL alone / corridor"], res["mixed / corridor"]
+    zone = res["mixed, eq. 9 failure / corridor"]
     assert alone["parameters"]["spg"] is False and mixed["parameters"]["spg"] is True
+    assert mixed["parameters"]["failure"] == "contact" and zone["parameters"]["failure"] == "zone"
     assert alone["init"].startswith("paper initial")
-    for r in (alone, mixed):
+    for r in (alone, mixed, zone):
         assert len(r["collisions"]) == 2 and len(r["trapped"]) == 2
+        assert len(r["eq9_failures"]) == 2
         assert sum(sum(q) for q in r["collisions_per_quarter"]) == sum(r["collisions"])
         assert all(s is None or 0 <= s <= 300 for s in r["steps_until_2000_collision_free"])
         assert len(r["zigzag_flip_rate"]) == 2
     md = (out / "compare.md").read_text()
     assert "| corridor | RL alone |" in md and "| corridor | mixed |" in md
+    assert "| corridor | mixed, eq. 9 failure |" in md
+    # from paper-initial the robot enters the zone: eq. 9 failures are counted, and with
+    # failure="zone" they end trials before any contact
+    assert sum(alone["eq9_failures"]) > 0 and sum(zone["eq9_failures"]) > 0
     for name in data["pngs"]:
         assert (out / name).stat().st_size > 5000
     assert data["provenance"]["parameters"]["runs"] == 2
+    code = _run(["experiment", "compare", "-o", str(tmp_path / "nz"), "--runs", "1",
+                 "--steps", "50", "--worlds", "corridor", "--init", "paper-initial",
+                 "--replay-steps", "20", "--no-zone", "--quiet"])
+    assert code == 0
+    assert set(json.loads((tmp_path / "nz" / "compare.json").read_text())["results"]) == {
+        "RL alone / corridor", "mixed / corridor"}
 
 
 def test_rl_variants_end_to_end(tmp_path: Path) -> None:

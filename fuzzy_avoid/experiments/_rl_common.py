@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from fuzzy_avoid.reinforcement import RLParams, centres_from_weights, recommended_action
+from fuzzy_avoid.reinforcement import RLParams, recommended_action
 from fuzzy_avoid.rl_training import RLTraining, revisit_fraction
 from fuzzy_avoid.rulebase import RuleBase, firing_strengths
 from fuzzy_avoid.sensing import group_distances
@@ -243,10 +243,26 @@ def greedy_replay(world: Any, x: FloatArray, centres: FloatArray, starts: FloatA
 
 def learned_centres(tr: RLTraining) -> FloatArray:
     """(N, 2, 243) centres of every run of a training batch."""
-    lrn = tr.learner
-    return centres_from_weights(lrn.base, lrn.state.w, np.array([lrn.params.f1,
-                                                                 lrn.params.f2]),
-                                lrn.params.k)
+    return tr.learner.centres()
+
+
+def spearman(x: Sequence[float] | FloatArray, y: Sequence[float] | FloatArray) -> float:
+    """Spearman's rank correlation of two series (ties get their mean rank); NaN if a series
+    is constant."""
+    def ranks(values: Sequence[float] | FloatArray) -> FloatArray:
+        a = np.asarray(values, dtype=float)
+        order = np.argsort(a, kind="stable")
+        r = np.empty(len(a))
+        r[order] = np.arange(len(a), dtype=float)
+        for v in np.unique(a):
+            tie = a == v
+            r[tie] = r[tie].mean()
+        return r
+
+    rx, ry = ranks(x), ranks(y)
+    if rx.std() == 0 or ry.std() == 0:
+        return math.nan
+    return float(np.corrcoef(rx, ry)[0, 1])
 
 
 def mean_sd(values: Sequence[float] | FloatArray) -> tuple[float, float]:

@@ -6,17 +6,21 @@ Two methods, the same worlds, start poses, seeds and budget:
   (the applied action is the recommended one) and no supervised start (the paper's
   initial rule base, Table II with evenly spread steering centres);
 * **mixed** -- the proposed method: supervised start (the shipped bags) and the modified
-  model with the SPG (Table IV, tau = 0.25).
+  model with the SPG (Table IV, tau = 0.25);
+* **mixed, eq. 9 failure** -- the same, but a trial also ends when the robot enters
+  eq. (9)'s r = -1 zone (``failure="zone"``: backtracked as after a contact); left out
+  with ``--no-zone``.
 
 Both use eq. (16) as printed (with the perturbation form, RL alone could not learn at all:
 without the SPG y' - y = 0).  Per world, R runs per method start from the same R poses (the
 world's named starts, then random free poses from the seed).  Measured:
 
-* collisions over learning (per quarter of the budget, and in total);
+* collisions over learning (per quarter of the budget, and in total), counted as
+  contacts and as eq. (9) failures (entries into the r = -1 zone);
 * trapped runs: at the end, circulating in a small loop or going back and forth (the final
   2000 steps revisit earlier positions for >= 80 % of the time within 0.15 m, inside a
   region spanning <= half the world's diagonal);
-* steps until the first 2000 collision-free steps;
+* steps until the first 2000 steps without a trial end (contact, or zone entry);
 * a zigzag measure of the learned behaviour: each learned rule base replayed greedily (no
   perturbation, no learning) from the same starts; mean |Δy2| between steps (degrees) and
   the rate of left-right-left wiggles (changes > 2 deg alternating in sign), plus its
@@ -56,6 +60,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="the mixed method's initial rule base (default: supervised on the "
                    "shipped bags)")
     p.add_argument("--tau", type=float, default=0.25, help="the mixed method's tau (0.25)")
+    p.add_argument("--no-zone", action="store_true",
+                   help="leave out the mixed method with eq. (9) failures ending trials")
     p.add_argument("--replay-steps", type=int, default=REPLAY_STEPS,
                    help=f"greedy replay length (default {REPLAY_STEPS})")
     p.add_argument("--seed", type=int, default=0)
@@ -91,6 +97,9 @@ def _run(args: argparse.Namespace) -> int:
                      RLParams(spg=False)),
         "mixed": (mixed_init, mixed_desc, RLParams(tau=args.tau)),
     }
+    if not args.no_zone:
+        methods["mixed, eq. 9 failure"] = (mixed_init, mixed_desc,
+                                           RLParams(tau=args.tau, failure="zone"))
     worlds = [w.strip() for w in args.worlds.split(",") if w.strip()]
     results: dict[str, dict[str, object]] = {}
     rows: list[list[object]] = []
@@ -106,10 +115,11 @@ def _run(args: argparse.Namespace) -> int:
                               seed=args.seed, starts=starts, label=f"{mname}/{world.name}",
                               quiet=args.quiet)
             hits = tr.trace.collided
+            fails = tr.failures()
             per_quarter = [hits[q * quarter:(q + 1) * quarter].sum(axis=0).tolist()
                            for q in range(4)]
             total = hits.sum(axis=0)
-            quiet_from = rc.quiet_start(hits)
+            quiet_from = rc.quiet_start(tr.trace.ended)
             trapped = rc.trapped(tr.trace.poses, world)
             replay = rc.greedy_replay(world, tr.learner.x, rc.learned_centres(tr), starts,
                                       args.replay_steps, params.time_step)
@@ -120,6 +130,7 @@ def _run(args: argparse.Namespace) -> int:
                 "method": mname, "world": world.name, "init": init_desc,
                 "parameters": params.to_dict(),
                 "collisions": total.tolist(),
+                "eq9_failures": fails.tolist(),
                 "collisions_per_quarter": per_quarter,
                 "trapped": trapped,
                 "steps_until_2000_collision_free": quiet_from,
@@ -129,21 +140,23 @@ def _run(args: argparse.Namespace) -> int:
                 "zigzag_flip_rate": zz_flips.tolist(),
             }
             c_m, c_s = rc.mean_sd(total)
+            f_m, f_s = rc.mean_sd(fails.astype(float))
             q_txt = " / ".join(f"{np.mean(q):.1f}" for q in per_quarter)
             reach_txt = (f"{len(reached)}/{args.runs}"
                          + (f", mean {np.mean(reached):.0f}" if reached else ""))
             z_m, z_s = rc.mean_sd(zz_mean)
-            f_m, f_s = rc.mean_sd(100 * zz_flips)
-            rows.append([world.name, mname, rc.fmt_ms(c_m, c_s), q_txt,
+            w_m, w_s = rc.mean_sd(100 * zz_flips)
+            rows.append([world.name, mname, rc.fmt_ms(c_m, c_s), rc.fmt_ms(f_m, f_s), q_txt,
                          f"{sum(trapped)}/{args.runs}", reach_txt,
                          f"{float(np.mean(replay['collided'].sum(axis=0))):.1f}",
-                         rc.fmt_ms(z_m, z_s), rc.fmt_ms(f_m, f_s),
+                         rc.fmt_ms(z_m, z_s), rc.fmt_ms(w_m, w_s),
                          f"{float(np.mean(replay['speed'])):.3f}"])
             curves[key] = hits.cumsum(axis=0).mean(axis=1).astype(float)
-            tag = "mixed" if mname == "mixed" else "rl_alone"
+            tag = {"mixed": "mixed", "RL alone": "rl_alone"}.get(mname, "mixed_zone")
             name = f"compare_{world.name}_{tag}.png"
-            fig = "Fig. 9" if mname == "mixed" else "Fig. 10"
+            fig = "Fig. 10" if mname == "RL alone" else "Fig. 9"
             plot_trajectory(world, tr.trace.poses[:, 0], hits[:, 0], out / name,
+                            failed=tr.trace.failed[:, 0],
                             title=f"{mname} in {world.name}, run 1 (like {fig}): "
                             f"{int(total[0])} collisions in {args.steps} steps"
                             f"{', trapped at the end' if trapped[0] else ''}")
@@ -152,9 +165,9 @@ def _run(args: argparse.Namespace) -> int:
                 title="Collisions over learning (mean over runs)", xlabel="learning step",
                 ylabel="cumulative collisions")
     pngs.append("compare_collisions.png")
-    headers = ["world", "method", "collisions (mean ± sd)",
-               "per quarter of learning", "trapped at end",
-               "reached 2000 collision-free steps (at step)",
+    headers = ["world", "method", "contacts (mean ± sd)", "eq. (9) failures",
+               "contacts per quarter of learning", "trapped at end",
+               "reached 2000 steps without a trial end (at step)",
                f"replay collisions ({args.replay_steps} steps)", "zigzag: mean |Δy2| (deg)",
                "zigzag: wiggle rate (%)", "replay speed (m/s)"]
     md = [
@@ -162,8 +175,12 @@ def _run(args: argparse.Namespace) -> int:
         "",
         f"{args.runs} runs per method and world, {args.steps} learning steps each, the same "
         f"start poses and seed ({args.seed}) for both methods.  RL alone: no SPG, initial "
-        f"rule base of Table II.  Mixed: {mixed_desc}, SPG with τ = {args.tau:g}.  Eq. (16) "
-        f"as printed for both.  Replay: each learned rule base driven greedily for "
+        f"rule base of Table II.  Mixed: {mixed_desc}, SPG with τ = {args.tau:g}"
+        + ("" if args.no_zone else "; with eq. 9 failure: the same, a trial also ends at "
+           "an entry into eq. (9)'s r = -1 zone (backtracked as after a contact)")
+        + ".  Contacts are physical collisions; eq. (9) failures are entries into the zone "
+        f"(a contact from outside it included).  Eq. (16) as printed for all.  Replay: each "
+        f"learned rule base driven greedily for "
         f"{args.replay_steps} steps from the same starts.",
         "",
         markdown_table(headers, rows),
@@ -177,7 +194,8 @@ def _run(args: argparse.Namespace) -> int:
             "pngs": pngs}
     write_results(out, "compare", data, "\n".join(md),
                   {"runs": args.runs, "steps": args.steps, "worlds": worlds,
-                   "init": args.init, "tau": args.tau, "seed": args.seed})
+                   "init": args.init, "tau": args.tau, "seed": args.seed,
+                   "zone": not args.no_zone})
     if not args.quiet:
         print((out / "compare.md").read_text())
     return 0

@@ -85,7 +85,13 @@ class OnlineTrainer:
     def start(cls, init: RuleBase, *, output: Path, checkpoint: Path,
               params: RLParams | None = None, seed: int | None = 0,
               meta: Mapping[str, Any] | None = None) -> OnlineTrainer:
-        learner = ReinforcementLearner(init, 1, params or RLParams(), seed=seed)
+        """A fresh learner.  Only ``failure="contact"``: a zone failure would need the
+        simulator to move the robot back, and over ROS it backtracks on contact only."""
+        params = params or RLParams()
+        if params.failure != "contact":
+            raise ValueError("the trainer ends trials at contacts only (failure='contact'): "
+                             "sim_node backtracks on a collision, not on an eq. (9) zone entry")
+        learner = ReinforcementLearner(init, 1, params, seed=seed)
         return cls(learner, output=output, checkpoint=checkpoint,
                    meta={"seed": seed, **dict(meta or {})})
 

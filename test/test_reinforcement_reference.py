@@ -17,11 +17,11 @@ from fuzzy_avoid.rulebase import paper_initial
 
 
 class LoopLearner:
-    def __init__(self, steer: list[float], x: np.ndarray, params: RLParams,
-                 v0: np.ndarray) -> None:
+    def __init__(self, speed: list[float], steer: list[float], x: np.ndarray,
+                 params: RLParams, v0: np.ndarray) -> None:
         self.p = params
         self.x = x
-        self.base = [[params.b1] * 243, list(steer)]
+        self.base = [list(speed), list(steer)]  # eq. 17: b_m = the initial centres
         self.v = [list(map(float, v0[m])) for m in range(2)]
         self.w = [[0.0] * 243 for _ in range(2)]
         self.e = [[0.0] * 243 for _ in range(2)]
@@ -71,7 +71,9 @@ class LoopLearner:
             b = []
             for j in range(243):
                 den = p.k * big + abs(self.w[o][j])
-                b.append(self.base[o][j] + (self.w[o][j] * f / den if den > 0 else 0.0))
+                c = self.base[o][j] + (self.w[o][j] * f / den if den > 0 else 0.0)
+                lo_b, hi_b = ((0.0, 0.5), (-math.pi / 3, math.pi / 3))[o]  # the universe
+                b.append(min(max(c, lo_b), hi_b))
             y = sum(mu[j] * b[j] for j in range(243)) / sum(mu)
             ys[o] = y
             a = (p.a1, p.a2)[o]
@@ -98,13 +100,15 @@ class LoopLearner:
 @pytest.mark.parametrize("eligibility", ["printed", "perturbation"])
 def test_vectorised_learner_matches_the_loop_transcription(eligibility: str) -> None:
     params = RLParams(eligibility=eligibility, tau=0.2)  # type: ignore[arg-type]
-    init = paper_initial()
+    # speed centres that differ from rule to rule, so eq. (17)'s speed base is exercised
+    init = paper_initial().replace(speed=np.linspace(0.05, 0.275, 243))
     lrn = ReinforcementLearner(init, 1, params, seed=9)
     # the loop reference draws its noise from a twin of the learner's RNG stream
     twin = np.random.default_rng(9)
     v0 = twin.uniform(-params.v_init, params.v_init, size=(1, 2, 243))[0]
     np.testing.assert_array_equal(v0, lrn.state.v[0])
-    ref = LoopLearner(list(init.steer), np.array(init.breakpoints), params, v0)
+    ref = LoopLearner(list(init.speed), list(init.steer), np.array(init.breakpoints), params,
+                      v0)
     rng = np.random.default_rng(1)
     for t in range(150):
         d = rng.uniform(0.3, 2.3, size=5)

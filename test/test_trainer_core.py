@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -132,3 +133,26 @@ def test_a_bad_bag_fails_before_any_training(tmp_path: Path,
         supervised_from_bags([str(good), str(bad)], paper_initial())
     with pytest.raises(BagError):
         supervised_from_bags([str(tmp_path / "missing")], paper_initial())
+
+
+def test_a_trainer_from_the_shipped_default_can_always_save(tmp_path: Path) -> None:
+    """Issue 13.7: the trainer with init:=default died at its first save (a steering centre
+    beyond ±60°).  The learner's centres stay inside what a rule-base file accepts."""
+    init = load_rulebase("default")
+    trainer = OnlineTrainer.start(init, output=tmp_path / "o.json",
+                                  checkpoint=tmp_path / "o.ckpt", seed=1)
+    # the largest weight on every rule, in the direction of its steering: eq. (17) alone
+    # would put the centres f_2/(k+1) = 30° beyond the default's (up to 90°)
+    trainer.learner.state.w[0, 1] = np.sign(init.steer) + (init.steer == 0)
+    trainer.learner.state.w[0, 0] = 1.0
+    ck, out = trainer.save("test")
+    rb = load_rulebase(out)
+    assert np.abs(rb.steer).max() == pytest.approx(math.pi / 3)
+    assert ck.is_file()
+
+
+def test_the_trainer_refuses_zone_failures(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="contact"):
+        OnlineTrainer.start(paper_initial(), output=tmp_path / "o.json",
+                            checkpoint=tmp_path / "o.ckpt",
+                            params=RLParams(failure="zone"))

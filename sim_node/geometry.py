@@ -56,10 +56,6 @@ class WorldGeometry:
     def n_segments(self) -> int:
         return len(self.a)
 
-    @property
-    def n_circles(self) -> int:
-        return len(self.c)
-
 
 def world_geometry(world: World) -> WorldGeometry:
     """The (cached) :class:`WorldGeometry` of ``world``."""

@@ -42,3 +42,9 @@ BREAKPOINT_COUNT = 7
 J_CONVERGED = 1.389e-6
 #: At most this many descent iterations per training pair in the on-line scheme (§V-A).
 ONLINE_MAX_ITERATIONS = 20
+
+#: The universe of the output centres a rule base may hold: speed b_1j in m/s (the
+#: simulator's top speed), steering b_2j in rad per step (twice the ±30° of one step, so a
+#: learner may push a rule beyond the steering clip without leaving the file format).
+SPEED_BOUNDS = (0.0, 0.5)
+STEER_BOUNDS = (-math.pi / 3, math.pi / 3)

@@ -37,13 +37,6 @@ REAR_SONARS: NDArray[np.intp] = np.arange(GROUP_COUNT * 3, SONAR_COUNT)
 Unusable = Literal["very_near", "nan"]
 
 
-def sonar_name(k: int) -> str:
-    """Topic-style name of sonar ``k`` (1-based): ``s01`` ... ``s24``."""
-    if not 1 <= k <= SONAR_COUNT:
-        raise InputError(f"sonar index must be 1..{SONAR_COUNT}, got {k}")
-    return f"s{k:02d}"
-
-
 def clean_ranges(ranges: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Apply REP 117 to raw readings of shape (..., 24).
 

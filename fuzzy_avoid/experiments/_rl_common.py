@@ -23,8 +23,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+import fuzzy_avoid.bag.pairs as bag_pairs
+import fuzzy_avoid.core.adaptation as adaptation
+import fuzzy_avoid.core.inference as inference
+import fuzzy_avoid.core.pairing as pairing
+import fuzzy_avoid.core.rulebase as rulebase
+import fuzzy_avoid.core.sensing as sensing
 import fuzzy_avoid.core.supervised as supervised
-from fuzzy_avoid.core.reinforcement import RLParams, centres_from_weights, recommended_action
+from fuzzy_avoid.core.reinforcement import RLParams, recommended_action
 from fuzzy_avoid.core.rulebase import RuleBase, firing_strengths, paper_initial
 from fuzzy_avoid.core.sensing import group_distances
 from fuzzy_avoid.errors import BaselineMissingError
@@ -70,7 +76,8 @@ def _cache_dir() -> Path:
 
 
 def _supervised_key(bags: Sequence[Path]) -> str:
-    """Hash of what the supervised start depends on: the bags and the learning code."""
+    """Hash of what the supervised start depends on: the bags and the code that reads and
+    learns them (pairs, group distances, the descent, Table I's controller, inference)."""
 
     h = hashlib.sha256()
     for bag in bags:
@@ -80,7 +87,8 @@ def _supervised_key(bags: Sequence[Path]) -> str:
                 st = f.stat()
                 h.update(f"{f.name}:{st.st_size}".encode())
         h.update((bag / "metadata.yaml").read_bytes())
-    h.update(Path(supervised.__file__).read_bytes())
+    for module in (supervised, adaptation, bag_pairs, pairing, sensing, rulebase, inference):
+        h.update(Path(str(module.__file__)).read_bytes())
     return h.hexdigest()[:16]
 
 
@@ -234,10 +242,26 @@ def greedy_replay(world: Any, x: FloatArray, centres: FloatArray, starts: FloatA
 
 def learned_centres(tr: RLTraining) -> FloatArray:
     """(N, 2, 243) centres of every run of a training batch."""
-    lrn = tr.learner
-    return centres_from_weights(lrn.base, lrn.state.w, np.array([lrn.params.f1,
-                                                                 lrn.params.f2]),
-                                lrn.params.k)
+    return tr.learner.centres()
+
+
+def spearman(x: Sequence[float] | FloatArray, y: Sequence[float] | FloatArray) -> float:
+    """Spearman's rank correlation of two series (ties get their mean rank); NaN if a series
+    is constant."""
+    def ranks(values: Sequence[float] | FloatArray) -> FloatArray:
+        a = np.asarray(values, dtype=float)
+        order = np.argsort(a, kind="stable")
+        r = np.empty(len(a))
+        r[order] = np.arange(len(a), dtype=float)
+        for v in np.unique(a):
+            tie = a == v
+            r[tie] = r[tie].mean()
+        return r
+
+    rx, ry = ranks(x), ranks(y)
+    if rx.std() == 0 or ry.std() == 0:
+        return math.nan
+    return float(np.corrcoef(rx, ry)[0, 1])
 
 
 def mean_sd(values: Sequence[float] | FloatArray) -> tuple[float, float]:

@@ -27,7 +27,12 @@ from fuzzy_avoid.errors import CheckpointError
 from fuzzy_avoid.files.atomic import atomic_write_bytes, atomic_write_text
 
 #: Format tag of checkpoint files, bumped on any incompatible change.
-CHECKPOINT_FORMAT = "fuzzy_avoid.rl_checkpoint/1"
+CHECKPOINT_FORMAT = "fuzzy_avoid.rl_checkpoint/2"
+#: Formats this version refuses with a reason (a resumed run would not continue exactly).
+_OLD_FORMATS = {
+    "fuzzy_avoid.rl_checkpoint/1": "eq. (17)'s speed base was then the constant b_1, now the "
+    "initial rule base's speeds; start the run again from its initial rule base",
+}
 
 
 def checkpoint_paths(path: str | Path) -> Path:
@@ -95,6 +100,9 @@ def load_checkpoint(path: str | Path) -> tuple[ReinforcementLearner, dict[str, A
         raise CheckpointError(f"{json_path}: no such checkpoint") from None
     except (OSError, ValueError) as exc:
         raise CheckpointError(f"{json_path}: not a readable checkpoint ({exc})") from None
+    if isinstance(doc, dict) and doc.get("format") in _OLD_FORMATS:
+        raise CheckpointError(f"{json_path}: written by an older fuzzy_avoid (format "
+                              f"{doc['format']}): {_OLD_FORMATS[str(doc['format'])]}")
     if not isinstance(doc, dict) or doc.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{json_path}: not a {CHECKPOINT_FORMAT} file")
     npz_path = json_path.with_name(str(doc.get("arrays", "")))

@@ -43,7 +43,15 @@ from typing import Any
 
 import numpy as np
 
-from fuzzy_avoid.core.constants import BREAKPOINT_COUNT, GROUP_COUNT, RULE_COUNT, X_MAX, X_MIN
+from fuzzy_avoid.core.constants import (
+    BREAKPOINT_COUNT,
+    GROUP_COUNT,
+    RULE_COUNT,
+    SPEED_BOUNDS,
+    STEER_BOUNDS,
+    X_MAX,
+    X_MIN,
+)
 from fuzzy_avoid.core.rulebase import RuleBase, paper_initial, rule_label_text
 from fuzzy_avoid.errors import FuzzyAvoidError, RuleBaseFileError
 from fuzzy_avoid.files.atomic import atomic_write_text
@@ -52,9 +60,6 @@ FORMAT_NAME = "fuzzy_avoid.rulebase"
 FORMAT_VERSION = 1
 UNITS = {"breakpoints": "m", "speed": "m/s", "steer": "rad"}
 INPUT_KEYS = tuple(f"d{i + 1}" for i in range(GROUP_COUNT))
-#: Centre bounds (contracts.md): speed in m/s, steering per step in rad.
-SPEED_BOUNDS = (0.0, 0.5)
-STEER_BOUNDS = (-math.pi / 3, math.pi / 3)
 #: Bounds are checked with this slack (1 nm, 1 nrad, 1 nm/s) so that a value computed as
 #: exactly a bound (e.g. 2 x 30° in floating point) is not refused for rounding.
 BOUND_SLACK = 1e-9

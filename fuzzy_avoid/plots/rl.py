@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -57,14 +57,16 @@ def _pieces(poses: NDArray[np.float64], collided: NDArray[np.bool_]
 
 def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[np.bool_],
                     path: str | Path, *, title: str, panels: int = 4,
-                    notes: Sequence[str] = (), moved: NDArray[np.bool_] | None = None
-                    ) -> Path:
+                    notes: Sequence[str] = (), moved: NDArray[np.bool_] | None = None,
+                    failed: NDArray[np.bool_] | None = None) -> Path:
     """Write a PNG of one run: ``poses`` (T, 3) after each step, ``collided`` (T,).
 
     ``collided[t]`` marks that step t ended in a collision; ``poses[t]`` is then the pose
     after the simulator's collision policy (e.g. backtracked), so the collision is drawn
     at ``poses[t-1]``, the last pose before the colliding step.  ``moved[t]`` marks a
     relocation after step t (drawn as a break in the line and a hollow marker).
+    ``failed[t]`` marks that step t entered eq. (9)'s failure zone and ended the trial
+    (``failure="zone"``): drawn like a collision, with an orange triangle.
     """
 
     matplotlib.use("Agg")
@@ -72,6 +74,7 @@ def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[
     poses = np.asarray(poses, dtype=float)
     collided = np.asarray(collided, dtype=bool)
     jumps = np.asarray(moved, dtype=bool) if moved is not None else np.zeros_like(collided)
+    fails = np.asarray(failed, dtype=bool) if failed is not None else np.zeros_like(collided)
     total = len(poses)
     panels = max(1, min(panels, total)) if total else 1
     cols = min(panels, 2)
@@ -90,13 +93,18 @@ def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[
         lo, hi = int(edges[k]), int(edges[k + 1])
         draw_world(ax, world)
         seg_poses, seg_hit = poses[lo:hi], collided[lo:hi]
-        for piece in _pieces(seg_poses, seg_hit | jumps[lo:hi]):
+        for piece in _pieces(seg_poses, seg_hit | jumps[lo:hi] | fails[lo:hi]):
             ax.plot(piece[:, 0], piece[:, 1], color="tab:blue", linewidth=0.6)
         hits = np.flatnonzero(seg_hit)
         before = np.clip(lo + hits - 1, 0, None)
         if len(hits):
             ax.plot(poses[before, 0], poses[before, 1], "x", color="red", markersize=6,
                     markeredgewidth=1.5, label=f"collision ({len(hits)})")
+        zone = np.flatnonzero(fails[lo:hi])
+        if len(zone):
+            last = np.clip(lo + zone - 1, 0, None)
+            ax.plot(poses[last, 0], poses[last, 1], "^", color="tab:orange", markersize=5,
+                    label=f"eq. 9 failure ({len(zone)})")
         moves = np.flatnonzero(jumps[lo:hi])
         if len(moves):
             ax.plot(poses[lo + moves, 0], poses[lo + moves, 1], "o", markerfacecolor="none",
@@ -111,6 +119,43 @@ def plot_trajectory(world: World, poses: NDArray[np.float64], collided: NDArray[
     if notes:
         fig.text(0.01, 0.005, "\n".join(notes), fontsize=7, va="bottom")
     fig.tight_layout(rect=(0, 0.03 * max(1, len(notes)), 1, 0.97), h_pad=2.5)
+    return _save(fig, path)
+
+
+def plot_table5(path: str | Path, taus: Sequence[float], paper: Mapping[str, Sequence[float]],
+                readings: Mapping[str, Sequence[Mapping[str, Any]]], *, title: str) -> Path:
+    """Table V as a picture: collisions (contacts, eq. 9 failures), SE1, SE2 against tau.
+
+    ``readings`` maps a reading's name to its per-tau records (``collisions_mean``,
+    ``eq9_failures_mean``, ``se1_paper_units_mean``, ``se2_mean`` and their ``_sd``); the
+    paper's values are drawn as black squares.
+    """
+
+    matplotlib.use("Agg")
+
+    fig, axes = plt.subplots(1, 3, figsize=(14.0, 4.2))
+    x = np.asarray(taus, dtype=float)
+    colours = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
+    panels = (("collisions per run", (("collisions", "contacts", "-"),
+                                      ("eq9_failures", "eq. 9 failures", "--")), "collisions"),
+              ("ave SE1 (paper units: ×100)", (("se1_paper_units", "", "-"),), "se1"),
+              ("ave SE2", (("se2", "", "-"),), "se2"))
+    for ax, (ylabel, series, paper_key) in zip(axes, panels, strict=True):
+        for c, (name, rows) in enumerate(readings.items()):
+            for key, what, style in series:
+                mean = np.array([r[f"{key}_mean"] for r in rows])
+                sd = np.array([r[f"{key}_sd"] for r in rows])
+                n = max(1, len(rows[0].get("collisions", []))) if rows else 1
+                ax.errorbar(x + 0.012 * c, mean, yerr=sd / np.sqrt(n), fmt="o" + style,
+                            ms=3, lw=1.1, capsize=2, color=colours[c % len(colours)],
+                            label=f"{name}{': ' + what if what else ''}")
+        ax.plot(x, paper[paper_key], "s", color="black", ms=5, label="paper")
+        ax.set_xlabel("τ")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6)
+    fig.suptitle(title + " (mean ± standard error over the runs)", fontsize=10)
+    fig.tight_layout()
     return _save(fig, path)
 
 

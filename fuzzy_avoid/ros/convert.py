@@ -9,20 +9,12 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from builtin_interfaces.msg import Time
-
 from fuzzy_avoid.core.angles import yaw_of_quaternion
 
 
 def stamp_to_seconds(stamp: Any) -> float:
     """builtin_interfaces/Time -> float seconds."""
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
-
-
-def seconds_to_stamp(seconds: float) -> Time:
-    """float seconds -> builtin_interfaces/Time (rounded to the nanosecond)."""
-    total = round(seconds * 1e9)
-    return Time(sec=total // 1_000_000_000, nanosec=total % 1_000_000_000)
 
 
 def yaw_of(orientation: Any) -> float:
@@ -37,4 +29,4 @@ def message_class(msgtype: str) -> Any:
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
-__all__ = ["message_class", "seconds_to_stamp", "stamp_to_seconds", "yaw_of"]
+__all__ = ["message_class", "stamp_to_seconds", "yaw_of"]

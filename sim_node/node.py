@@ -127,7 +127,7 @@ class SimNode:
     ``--ros-args -p``.
     """
 
-    def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
+    def __init__(self, context: Context, *,
                  overrides: dict[str, Any] | None = None) -> None:
 
         self.exit_code = 0
@@ -403,7 +403,7 @@ class SimNode:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ros2 run fuzzy_avoid sim_node`` and ``python -m sim_node``."""
-    return run(SPEC, lambda context, ros_args: SimNode(context, ros_args), argv)
+    return run(SPEC, SimNode, argv)
 
 
 if __name__ == "__main__":

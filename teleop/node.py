@@ -93,7 +93,7 @@ class TeleopNode:
     the terminal (default: the process's own).
     """
 
-    def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
+    def __init__(self, context: Context, *,
                  overrides: dict[str, Any] | None = None, stdin_fd: int | None = None,
                  stdout: Any = None) -> None:
 
@@ -567,7 +567,7 @@ class TeleopNode:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ros2 run fuzzy_avoid teleop`` and ``python -m teleop``."""
-    return run(SPEC, lambda context, ros_args: TeleopNode(context, ros_args), argv)
+    return run(SPEC, TeleopNode, argv)
 
 
 if __name__ == "__main__":

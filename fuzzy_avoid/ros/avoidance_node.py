@@ -89,7 +89,7 @@ class AvoidanceNode:
     ``--ros-args -p``.
     """
 
-    def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
+    def __init__(self, context: Context, *,
                  overrides: dict[str, Any] | None = None) -> None:
         self.exit_code = 0
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
@@ -287,7 +287,7 @@ class AvoidanceNode:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    return run(SPEC, lambda context, ros_args: AvoidanceNode(context, ros_args), argv)
+    return run(SPEC, AvoidanceNode, argv)
 
 
 if __name__ == "__main__":

@@ -130,7 +130,7 @@ def _split_argv(argv: Sequence[str]) -> tuple[list[str], list[str]]:
 
 def run(
     spec: NodeSpec,
-    factory: Callable[[Context, list[str]], ManagedNode],
+    factory: Callable[[Context], ManagedNode],
     argv: Sequence[str] | None = None,
 ) -> int:
     """Start, spin and stop one node; returns the exit code (see module docstring)."""
@@ -167,7 +167,7 @@ def run(
     managed: ManagedNode | None = None
     code = 0
     try:
-        managed = factory(context, ros_args)
+        managed = factory(context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(managed.node)
         while not stop["signal"] and not managed.done() and context.ok():

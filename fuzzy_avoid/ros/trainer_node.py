@@ -38,11 +38,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import Range
 
 from fuzzy_avoid.core.interfaces import BUMPER, SONAR_TOPICS
-from fuzzy_avoid.core.reinforcement import RLParams
 from fuzzy_avoid.core.scan_assembler import ScanAssembler
-from fuzzy_avoid.errors import BagError, CheckpointError, ParameterError, StartupError
-from fuzzy_avoid.files.checkpoint import checkpoint_paths
-from fuzzy_avoid.files.rulebase_json import load_rulebase
+from fuzzy_avoid.errors import InputError, ParameterError
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
 from fuzzy_avoid.ros.convert import stamp_to_seconds
 from fuzzy_avoid.ros.node_support import (
@@ -51,12 +48,11 @@ from fuzzy_avoid.ros.node_support import (
 )
 from fuzzy_avoid.ros.qos import SENSOR_SUB_QOS
 from fuzzy_avoid.ros.specs import TRAINER
-from fuzzy_avoid.training.online import OnlineTrainer, supervised_from_bags
+from fuzzy_avoid.training.online import TrainerSetup, start_or_resume
 
 if TYPE_CHECKING:
     from rclpy.context import Context
 
-    from fuzzy_avoid.training.online import OnlineTrainer
 
 
 SPEC = TRAINER
@@ -74,7 +70,7 @@ def _command_line() -> str:
 class TrainerNode:
     """The node object :func:`fuzzy_avoid.ros.node_support.run` spins (module docstring)."""
 
-    def __init__(self, context: Context, ros_args: Sequence[str] | None = None, *,
+    def __init__(self, context: Context, *,
                  overrides: dict[str, Any] | None = None) -> None:
 
         self.exit_code = 0
@@ -90,10 +86,17 @@ class TrainerNode:
         self.resend_after: float = v["resend_after"]
         self.checkpoint_every: int = v["checkpoint_every"]
         self.log_every: int = v["log_every"]
-        output = Path(v["output"]).expanduser()
-        checkpoint = (Path(v["checkpoint"]).expanduser() if v["checkpoint"]
-                      else output.with_suffix(".ckpt.json"))
-        self.trainer = self._make_trainer(v, output, checkpoint)
+        try:
+            self.trainer = start_or_resume(
+                TrainerSetup(
+                    output=Path(v["output"]).expanduser(),
+                    checkpoint=Path(v["checkpoint"]).expanduser() if v["checkpoint"] else None,
+                    resume=v["resume"], init=v["init"], bags=tuple(v["bags"]),
+                    tau=v["tau"], psi=v["psi"], eligibility=v["eligibility"], spg=v["spg"],
+                    seed=v["seed"], time_step=v["time_step"], command=_command_line()),
+                say=self.log.info)
+        except InputError as exc:
+            raise ParameterError(str(exc)) from exc
 
         self.assembler = ScanAssembler(BUMPER_INDEX + 1)
         self._finished = False
@@ -118,55 +121,6 @@ class TrainerNode:
                           f"{self.rl_steps}; waiting for scans on sonar/s01..s24 + {BUMPER}")
 
     # -- start-up ---------------------------------------------------------------------------
-
-    def _make_trainer(self, v: dict[str, Any], output: Path, checkpoint: Path
-                      ) -> OnlineTrainer:
-
-        ck_json = checkpoint_paths(checkpoint)
-        if v["resume"] and ck_json.exists():
-            try:
-                trainer = OnlineTrainer.resume(ck_json, output=output)
-            except CheckpointError as exc:
-                raise StartupError(f"parameter 'checkpoint': {exc}") from exc
-            trainer.meta.setdefault("commands", []).append(_command_line())
-            self.log.info(f"resuming from {ck_json} at step {trainer.steps} "
-                          f"({trainer.collisions} collisions so far); bags not re-read")
-            return trainer
-        try:
-            params = RLParams(tau=v["tau"], psi=v["psi"], eligibility=v["eligibility"],
-                              spg=v["spg"], time_step=v["time_step"])
-        except ValueError as exc:
-            raise ParameterError(str(exc)) from exc
-        try:
-            init = load_rulebase(v["init"])
-        except Exception as exc:
-            raise StartupError(f"parameter 'init': cannot load '{v['init']}': "
-                               f"{' '.join(str(exc).split())}") from exc
-        meta: dict[str, Any] = {"command": _command_line(), "commands": [_command_line()],
-                                "init": v["init"], "bags": list(v["bags"]),
-                                "simulator": "sim_node over ROS"}
-        if v["bags"]:
-            self.log.info(f"supervised phase: reading {len(v['bags'])} bag(s)")
-            started = time.monotonic()
-
-            def progress(n: int, ese: float) -> None:
-                if n % 2000 == 0:
-                    self.log.info(f"supervised: {n} pairs, ESE {ese:.4g}")
-
-            try:
-                init, summary = supervised_from_bags(v["bags"], init, progress=progress,
-                                                     time_step=v["time_step"])
-            except BagError as exc:
-                raise StartupError(f"parameter 'bags': {exc}") from exc
-            meta["supervised"] = summary
-            self.log.info(f"supervised phase done in {time.monotonic() - started:.1f} s: "
-                          f"{summary['pairs']} pairs, ESE {summary['final_ese']:.4g} "
-                          f"({summary['final_error_deg']:.2f} deg)")
-        trainer = OnlineTrainer.start(init, output=output, checkpoint=checkpoint,
-                                      params=params, seed=v["seed"], meta=meta)
-        ck, out = trainer.save("supervised" if v["bags"] else "initial")
-        self.log.info(f"saved {out} and {ck} (step 0)")
-        return trainer
 
     # -- scans ------------------------------------------------------------------------------
 
@@ -263,7 +217,7 @@ class TrainerNode:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    return run(SPEC, lambda context, ros_args: TrainerNode(context, ros_args), argv)
+    return run(SPEC, TrainerNode, argv)
 
 
 if __name__ == "__main__":

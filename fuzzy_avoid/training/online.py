@@ -20,19 +20,28 @@ import math
 import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from fuzzy_avoid.bag.pairs import read_pairs
+from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
 from fuzzy_avoid.core.rulebase import RuleBase
 from fuzzy_avoid.core.sensing import group_distances
 from fuzzy_avoid.core.supervised import train_online
-from fuzzy_avoid.errors import BagError, CheckpointError, InputError
+from fuzzy_avoid.errors import (
+    BagError,
+    CheckpointError,
+    FuzzyAvoidError,
+    InputError,
+    StartupError,
+    one_line,
+)
 from fuzzy_avoid.files.checkpoint import checkpoint_paths, load_checkpoint, save_checkpoint
-from fuzzy_avoid.files.rulebase_json import save_rulebase
+from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
 
 #: Checkpoint ``extra`` tag of the trainer node.
 TRAINER_KIND = "fuzzy_avoid.trainer/1"
@@ -160,3 +169,79 @@ class OnlineTrainer:
                              extra={"kind": TRAINER_KIND, "meta": self.meta})
         save_rulebase(self.rulebase(stage), self.output)
         return ck, self.output
+
+
+@dataclass(frozen=True)
+class TrainerSetup:
+    """What the trainer was asked to do (the node's parameters, ROS-free).
+
+    ``checkpoint`` None means ``output`` with ``.ckpt.json``; ``command`` is the command
+    line, kept in the provenance of everything saved.
+    """
+
+    output: Path
+    checkpoint: Path | None = None
+    resume: bool = True
+    init: str = "paper-initial"
+    bags: tuple[str, ...] = ()
+    tau: float = 0.25
+    psi: float = 1.0
+    eligibility: str = "printed"
+    spg: bool = True
+    seed: int | None = 0
+    time_step: float = TIME_STEP
+    command: str = ""
+
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.checkpoint or self.output.with_suffix(".ckpt.json")
+
+
+def start_or_resume(setup: TrainerSetup, say: Callable[[str], None] = print) -> OnlineTrainer:
+    """The trainer of ``setup``: resumed from its checkpoint when there is one (and
+    ``resume``), else started -- the supervised phase on the bags first, if any -- and
+    saved at step 0.  Bad input raises a :class:`~fuzzy_avoid.errors.StartupError` naming
+    the parameter; ``say`` receives progress lines.
+    """
+    ck_json = checkpoint_paths(setup.checkpoint_path)
+    if setup.resume and ck_json.exists():
+        try:
+            trainer = OnlineTrainer.resume(ck_json, output=setup.output)
+        except CheckpointError as exc:
+            raise StartupError(f"parameter 'checkpoint': {exc}") from exc
+        trainer.meta.setdefault("commands", []).append(setup.command)
+        say(f"resuming from {ck_json} at step {trainer.steps} "
+            f"({trainer.collisions} collisions so far); bags not re-read")
+        return trainer
+    params = RLParams(tau=setup.tau, psi=setup.psi, eligibility=setup.eligibility,  # type: ignore[arg-type]
+                      spg=setup.spg, time_step=setup.time_step)
+    try:
+        init = load_rulebase(setup.init)
+    except (FuzzyAvoidError, OSError) as exc:
+        raise StartupError(f"parameter 'init': cannot load '{setup.init}': "
+                           f"{one_line(exc)}") from exc
+    meta: dict[str, Any] = {"command": setup.command, "commands": [setup.command],
+                            "init": setup.init, "bags": list(setup.bags),
+                            "simulator": "sim_node over ROS"}
+    if setup.bags:
+        say(f"supervised phase: reading {len(setup.bags)} bag(s)")
+        started = time.monotonic()
+
+        def progress(n: int, ese: float) -> None:
+            if n % 2000 == 0:
+                say(f"supervised: {n} pairs, ESE {ese:.4g}")
+
+        try:
+            init, summary = supervised_from_bags(list(setup.bags), init, progress=progress,
+                                                 time_step=setup.time_step)
+        except BagError as exc:
+            raise StartupError(f"parameter 'bags': {exc}") from exc
+        meta["supervised"] = summary
+        say(f"supervised phase done in {time.monotonic() - started:.1f} s: "
+            f"{summary['pairs']} pairs, ESE {summary['final_ese']:.4g} "
+            f"({summary['final_error_deg']:.2f} deg)")
+    trainer = OnlineTrainer.start(init, output=setup.output, checkpoint=setup.checkpoint_path,
+                                  params=params, seed=setup.seed, meta=meta)
+    ck, out = trainer.save("supervised" if setup.bags else "initial")
+    say(f"saved {out} and {ck} (step 0)")
+    return trainer

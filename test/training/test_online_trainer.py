@@ -156,3 +156,25 @@ def test_the_trainer_refuses_zone_failures(tmp_path: Path) -> None:
         OnlineTrainer.start(paper_initial(), output=tmp_path / "o.json",
                             checkpoint=tmp_path / "o.ckpt",
                             params=RLParams(failure="zone"))
+
+
+def test_start_or_resume_starts_saves_and_then_resumes(tmp_path: Path) -> None:
+    from fuzzy_avoid.errors import StartupError
+    from fuzzy_avoid.training.online import TrainerSetup, start_or_resume
+
+    said: list[str] = []
+    setup = TrainerSetup(output=tmp_path / "rb.json", init="paper-initial", command="cmd 1")
+    first = start_or_resume(setup, say=said.append)
+    assert first.steps == 0 and (tmp_path / "rb.json").is_file()
+    assert (tmp_path / "rb.ckpt.json").is_file() and "saved" in said[-1]
+    first.decide([1.0] * 24, False)
+    first.save("in progress")
+    again = start_or_resume(TrainerSetup(output=tmp_path / "rb.json", command="cmd 2"),
+                            say=said.append)
+    assert again.steps == 1 and "resuming" in said[-1]
+    assert again.meta["commands"] == ["cmd 1", "cmd 2"]
+    fresh = start_or_resume(TrainerSetup(output=tmp_path / "rb.json", resume=False),
+                            say=said.append)
+    assert fresh.steps == 0
+    with pytest.raises(StartupError, match=r"parameter 'init': cannot load 'nope.json'"):
+        start_or_resume(TrainerSetup(output=tmp_path / "x.json", init="nope.json"))

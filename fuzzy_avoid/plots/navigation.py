@@ -48,7 +48,8 @@ def draw_task(ax: Any, start: Sequence[float], goal: Sequence[float], shortest: 
     """Start (triangle), goal (star + tolerance circle), shortest path (solid black)."""
     plt = pyplot()
     ax.plot(shortest.points[:, 0], shortest.points[:, 1], color="black", lw=1.5,
-            label=f"shortest path ({shortest.length:.2f} m)", zorder=3)
+            label=f"shortest path, p_e = {shortest.length_to_region(tolerance):.2f} m to the "
+                  "goal region", zorder=3)
     ax.plot([start[0]], [start[1]], marker="^", color="black", ms=8, zorder=4)
     ax.plot([goal[0]], [goal[1]], marker="*", color="black", ms=12, zorder=4)
     ax.add_patch(plt.Circle(tuple(goal[:2]), tolerance, fill=False, ls=":", color="black"))
@@ -59,6 +60,21 @@ def draw_trajectory(ax: Any, traj: Any, colour: str, label: str, collided: bool)
     if collided:
         ax.plot([traj[-1, 0]], [traj[-1, 1]], marker="x", color=colour, ms=10, mew=2,
                 zorder=6)
+
+
+def plot_demo_navigation(world: Any, shortest: Any, trajectory: Sequence[tuple[float, float]],
+                         tolerance: float, label: str, collided: bool, title: str,
+                         path: Path) -> Path:
+    """The demo's picture: the course, the shortest path and the robot's path over ROS."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    draw_world(ax, world)
+    draw_task(ax, world.start("start"), world.goal("goal"), shortest, tolerance)
+    if trajectory:
+        draw_trajectory(ax, np.asarray(trajectory), "tab:blue", label, collided)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    return save(fig, path)
 
 
 def save(fig: Any, path: Path) -> Path:

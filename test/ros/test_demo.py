@@ -2,8 +2,8 @@
 
 It records a short demonstration (teleop demonstrator + sim_node), trains (trainer:
 supervised + a few RL steps), navigates an unseen course with the avoidance node and writes
-the summary and the report.  How well the tiny-budget rule base navigates is not checked
-here (that is what the experiments measure); that every stage ran and reported is.
+the summary and the report.  A demo whose robot does not reach the goal, or collides, fails
+(exit 1, with the reason).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def test_quick_demo_runs_every_stage(ros_domain: int, tmp_path: Path) -> None:
     for stage in ("1/4 record", "2/4 train", "3/4 navigate", "4/4 report", "summary:"):
         assert stage in res.stdout
     nav = re.search(r"navigation over ROS in course_\d: (.*), \d+ collisions, path ([\d.]+) m "
-                    r"\(shortest ([\d.]+) m", res.stdout)
+                    r"\(shortest to the goal region ([\d.]+) m", res.stdout)
     assert nav, res.stdout[-3000:]
     if nav.group(1) == "reached the goal":
         # Measured from the course's start: no path to the goal region is shorter than the
@@ -68,3 +68,31 @@ def test_output_of_a_previous_demo_is_replaced_and_other_directories_are_kept(
     empty.mkdir()
     prepare_output(empty)  # an empty directory is fine
     assert (empty / MARKER).is_file()
+
+
+def test_a_failed_navigation_is_a_failed_demo_and_has_no_relative_error() -> None:
+    from fuzzy_avoid.ros.demo import NavResult
+
+    ok = NavResult("course_9", True, 0, 8.8, 60.0, 10.0, 8.35, [])
+    assert ok.failure() is None and ok.relative_error == pytest.approx(0.45 / 8.35)
+    stuck = NavResult("course_9", False, 109, 6.4, 40.0, 9.0, 8.35, [], stuck=True)
+    assert stuck.relative_error is None
+    assert stuck.failure() == "the robot did not reach the goal (stuck); 109 collisions"
+    assert "E_r n/a: not arrived" in stuck.summary()
+    bumped = NavResult("course_9", True, 1, 9.0, 60.0, 10.0, 8.35, [])
+    assert bumped.failure() == "1 collision"
+
+
+def test_the_demo_runs_on_an_exported_domain_id(monkeypatch: pytest.MonkeyPatch) -> None:
+    from fuzzy_avoid.errors import DemoError
+    from fuzzy_avoid.ros import demo
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", "42")
+    with demo._domain() as dom:
+        assert dom == 42
+    monkeypatch.setenv("ROS_DOMAIN_ID", "robot")
+    with pytest.raises(DemoError, match="ROS_DOMAIN_ID='robot' is not a domain id"):
+        demo._domain()
+    monkeypatch.delenv("ROS_DOMAIN_ID")
+    with demo._domain() as dom:
+        assert 0 <= dom <= demo.MAX_DOMAIN_ID

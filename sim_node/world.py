@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import ROBOT_RADIUS
 from fuzzy_avoid.errors import InputError, WorldError
+from fuzzy_avoid.files.atomic import not_regular
 
 #: Where the shipped world files live.
 WORLDS_DIR = Path(__file__).resolve().parent / "worlds"
@@ -227,6 +228,9 @@ def load_world(name_or_path: str | Path) -> World:
     """Load and validate a world: a shipped name (``rooms``) or a path to a YAML file."""
     path = world_path(name_or_path)
     label = path.name if path.parent == WORLDS_DIR else str(name_or_path)
+    problem = not_regular(path)
+    if problem:
+        raise WorldError(f"{label}: {problem}")
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:

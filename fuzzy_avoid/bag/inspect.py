@@ -28,6 +28,7 @@ from fuzzy_avoid.bag.metadata import (
     read_metadata,
 )
 from fuzzy_avoid.errors import BagError, InputError
+from fuzzy_avoid.files.atomic import not_regular
 
 SQLITE_NOTE = ("a sqlite3 bag: `bag info` and `bag recover` handle MCAP storage only "
                "(train-sl and the trainer read sqlite3 bags as they are)")
@@ -119,6 +120,9 @@ def bag_files(path: str | os.PathLike[str]) -> BagFiles:
     p = Path(path)
     if not p.exists():
         raise BagError(f"{p}: no such bag directory or file")
+    problem = None if p.is_dir() else not_regular(p)
+    if problem:
+        raise BagError(f"{p}: {problem}")
     if p.is_file():
         if p.suffix.lower() == ".db3":
             raise BagError(f"{p}: {SQLITE_NOTE}")

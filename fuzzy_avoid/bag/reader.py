@@ -29,6 +29,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from fuzzy_avoid.bag.mcap_stream import MCAP_MAGIC, StreamState, stream_records
 from fuzzy_avoid.bag.metadata import listed_files, read_metadata
 from fuzzy_avoid.errors import BagError
+from fuzzy_avoid.files.atomic import not_regular
 
 
 @dataclass(frozen=True)
@@ -126,6 +127,9 @@ def _open(path: Path) -> _Source:
         path = path.parent
     if path.is_dir():
         return _open_directory(path)
+    problem = not_regular(path)
+    if problem:
+        raise BagError(f"{path}: {problem}")
     suffix = path.suffix.lower()
     if suffix == ".mcap":
         return _open_mcap_file(path)

@@ -16,6 +16,13 @@ What "newer" means here, so that both the simulator and real drivers work:
   equality, not order, so a simulator reset that restarts its clock does not freeze us;
   a zero stamp (a driver that does not stamp) falls back to arrival order.
 
+**Liveness** (what the watchdog checks) is when a sonar's stamp last *advanced*: a reading
+with the same non-zero stamp as that sonar's previous reading is a repeat and keeps
+nothing alive, so a driver that freezes its stamps (or one frozen sonar) goes stale like a
+silent one.  A lockstep simulator waiting for a command that was lost re-publishes the
+same stamp; it goes stale too, the watchdog's zero command steps it, and the scans flow
+again.
+
 Readings are stored raw (REP 117 values, NaN, anything a driver sends); turning them into
 distances is :mod:`fuzzy_avoid.core.sensing`'s job.  Times are whatever clock the caller uses
 (the nodes use ``time.monotonic()`` for arrival and the header stamp in seconds).
@@ -55,8 +62,8 @@ class ScanAssembler:
     True exactly when the reading just added completes a scan.
     """
 
-    __slots__ = ("_arrival", "_count", "_fresh", "_n_fresh", "_stamp", "_used_stamp",
-                 "_value", "heard")
+    __slots__ = ("_advanced", "_arrival", "_count", "_fresh", "_n_fresh", "_stamp",
+                 "_used_stamp", "_value", "heard")
 
     def __init__(self, count: int = SONAR_COUNT) -> None:
         if count < 1:
@@ -66,6 +73,7 @@ class ScanAssembler:
         self._stamp: list[float] = [0.0] * count
         self._used_stamp: list[float | None] = [None] * count
         self._arrival: list[float] = [-math.inf] * count
+        self._advanced: list[float] = [-math.inf] * count
         self._fresh: list[bool] = [False] * count
         self._n_fresh = 0
         #: True once any reading has arrived (the watchdog is armed from then on).
@@ -79,13 +87,15 @@ class ScanAssembler:
     def add(self, index: int, value: float, stamp: float, now: float) -> bool:
         """Store sonar ``index``'s (0-based) reading; True if the scan is now complete.
 
-        A repeat (see module docstring) refreshes nothing but the sensor's liveness time, so
-        the watchdog does not fire while a lockstep simulator waits for us.
+        A reading whose stamp did not advance (see module docstring) refreshes neither the
+        scan nor the sonar's liveness.
         """
         if not 0 <= index < self._count:
             raise IndexError(f"sonar index {index} outside 0..{self._count - 1}")
         self.heard = True
         self._arrival[index] = now
+        if stamp == 0.0 or stamp != self._stamp[index] or self._advanced[index] == -math.inf:
+            self._advanced[index] = now
         if stamp != 0.0 and stamp == self._used_stamp[index]:
             return False
         self._value[index] = value
@@ -118,10 +128,16 @@ class ScanAssembler:
         return [i + 1 for i, fresh in enumerate(self._fresh) if not fresh]
 
     def stale(self, now: float, timeout: float) -> list[int]:
-        """1-based numbers of the sonars not heard from for longer than ``timeout``."""
+        """1-based numbers of the sonars whose stamp has not advanced for over ``timeout``."""
         limit = now - timeout
-        return [i + 1 for i, t in enumerate(self._arrival) if t < limit]
+        return [i + 1 for i, t in enumerate(self._advanced) if t < limit]
 
-    def oldest_arrival(self) -> float:
-        """Arrival time of the sonar heard from longest ago (-inf if one was never heard)."""
-        return min(self._arrival)
+    def rebase(self, now: float) -> None:
+        """The caller's clock changed (e.g. sim time started): every sonar's arrival and
+        liveness times become ``now``, so no time of the old clock is compared with the new."""
+        self._arrival = [now if t > -math.inf else t for t in self._arrival]
+        self._advanced = [now if t > -math.inf else t for t in self._advanced]
+
+    def oldest_advance(self) -> float:
+        """When the sonar whose stamp advanced longest ago did so (-inf if one never did)."""
+        return min(self._advanced)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -19,6 +20,25 @@ def _current_umask() -> int:
 
 #: Read once at import (os.umask can only be read by setting it, which is process-wide).
 _UMASK = _current_umask()
+
+
+def not_regular(path: str | os.PathLike[str]) -> str | None:
+    """Why ``path`` is not a regular file one can read without blocking, or None.
+
+    A FIFO, a socket or a device can block a read for ever (a node's control loop, a
+    command waiting on nothing); such a path is refused before it is opened.  A missing
+    path gives None: the caller's own "no such file" says it better.
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return None
+    if stat.S_ISREG(mode):
+        return None
+    kind = ("a directory" if stat.S_ISDIR(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode)
+            else "a socket" if stat.S_ISSOCK(mode) else "a device" if stat.S_ISCHR(mode)
+            or stat.S_ISBLK(mode) else "not a regular file")
+    return f"is {kind}, not a regular file"
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:

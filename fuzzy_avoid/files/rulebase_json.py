@@ -54,7 +54,7 @@ from fuzzy_avoid.core.constants import (
 )
 from fuzzy_avoid.core.rulebase import RuleBase, paper_initial, rule_label_text
 from fuzzy_avoid.errors import FuzzyAvoidError, RuleBaseFileError
-from fuzzy_avoid.files.atomic import atomic_write_text
+from fuzzy_avoid.files.atomic import atomic_write_text, not_regular
 
 FORMAT_NAME = "fuzzy_avoid.rulebase"
 FORMAT_VERSION = 1
@@ -170,6 +170,10 @@ def load_rulebase(source: str | os.PathLike[str]) -> RuleBase:
             return paper_initial()
         return _load_default()
     path = Path(source).expanduser()
+    problem = not_regular(path)
+    if problem:
+        raise RuleBaseFileError(str(path), None, problem.replace("a regular file",
+                                                                 "a rule-base file"))
     try:
         with path.open("rb") as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)

@@ -60,7 +60,7 @@ def test_a_sonar_counts_once_per_scan() -> None:
     assert asm.missing() == [k for k in range(1, 25) if k != 4]
 
 
-def test_staleness_by_arrival_time() -> None:
+def test_staleness_is_when_a_stamp_last_advanced() -> None:
     asm = ScanAssembler()
     assert not asm.heard
     assert asm.stale(0.0, 1.0) == list(range(1, 25))  # never heard: stale
@@ -71,9 +71,45 @@ def test_staleness_by_arrival_time() -> None:
         if k != 4:
             asm.add(k, 1.0, 2.0, 2.0)
     assert asm.stale(2.5, 0.9) == [5]
-    assert asm.oldest_arrival() == 0.0
-    asm.add(4, 1.0, 1.0, 2.4)  # a repeat still shows the sensor is alive
+    assert asm.oldest_advance() == 0.0
+    asm.add(4, 1.0, 1.0, 2.4)  # a repeat of its old stamp keeps nothing alive
+    assert asm.stale(2.5, 0.9) == [5]
+    asm.add(4, 1.0, 2.0, 2.45)  # a new stamp does
     assert asm.stale(2.5, 0.9) == []
+
+
+def test_a_frozen_stamp_goes_stale_like_a_silent_sonar() -> None:
+    """A driver that reuses one stamp: one decision, then every sonar is stale."""
+    asm = ScanAssembler()
+    _feed(asm, 5.0, 0.0)
+    asm.take()
+    for t in (0.3, 0.6, 0.9, 1.2):
+        for k in range(24):
+            assert not asm.add(k, 0.5, 5.0, t)  # never a second scan
+    assert asm.stale(1.2, 0.9) == list(range(1, 25))
+    # one frozen sonar among fresh ones: that one
+    asm = ScanAssembler()
+    for step in range(5):
+        for k in range(24):
+            asm.add(k, 1.0, 5.0 if k == 6 else 1.0 + step, 0.3 * step)
+        if asm.complete():
+            asm.take()
+    assert asm.stale(1.2, 0.9) == [7]
+
+
+def test_zero_stamps_fall_back_to_arrival() -> None:
+    asm = ScanAssembler()
+    for t in (0.0, 0.3, 0.6):
+        for k in range(24):
+            asm.add(k, 1.0, 0.0, t)
+    assert asm.stale(0.7, 0.5) == []
+
+
+def test_rebase_moves_every_time_to_the_new_clock() -> None:
+    asm = ScanAssembler()
+    _feed(asm, 1.0, 1000.0)
+    asm.rebase(3.0)
+    assert asm.stale(3.5, 0.9) == [] and asm.stale(4.0, 0.9) == list(range(1, 25))
 
 
 def test_raw_values_are_kept() -> None:

@@ -223,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     targets = {
         "minimal": [sys.executable, "-c", MINIMAL_NODE, "minimal"],
         "avoidance": [sys.executable, "-m", "fuzzy_avoid.ros.avoidance_node", "--ros-args", "-p",
-                      f"rule_base:={args.rule_base}", "-p", "sensor_timeout:=1000.0"],
+                      f"rule_base:={args.rule_base}", "-p", "sensor_timeout:=10.0"],
     }
     lat: dict[str, list[float]] = {"minimal": [], "avoidance": [], "avoidance+navigator": []}
     rss: dict[str, list[float]] = {k: [] for k in lat}

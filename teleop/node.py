@@ -484,7 +484,10 @@ class TeleopNode:
         self.notice = text
         if self.terminal is not None and getattr(self, "screen_on", False):
             return  # logging would scribble over the view
-        (self.log.warning if warn else self.log.info)(text)
+        if warn:
+            self.log.warning(text)
+        else:
+            self.log.info(text)
 
     # ------------------------------------------------------------------ life cycle
 

@@ -40,15 +40,28 @@ from __future__ import annotations
 
 from fuzzy_avoid.core.constants import SONAR_COUNT
 
-SONAR_TOPICS: tuple[str, ...] = tuple(f"sonar/s{k:02d}" for k in range(1, SONAR_COUNT + 1))
+#: The default namespace of the sonar topics (a node's ``sonar_prefix`` parameter).
+SONAR_PREFIX = "sonar"
+
+
+def sonar_topics(prefix: str = SONAR_PREFIX) -> tuple[str, ...]:
+    """``PREFIX/s01`` .. ``PREFIX/s24``."""
+    return tuple(f"{prefix.rstrip('/')}/s{k:02d}" for k in range(1, SONAR_COUNT + 1))
+
+
+SONAR_TOPICS: tuple[str, ...] = sonar_topics()
 SONAR_FRAMES: tuple[str, ...] = tuple(f"sonar_{k:02d}" for k in range(1, SONAR_COUNT + 1))
 CMD_VEL = "cmd_vel"
 ODOM = "odom"
 BUMPER = "bumper"
 CLOCK = "clock"
 GOAL_POSE = "goal_pose"
+#: Where the avoidance node reports arrival (the goal reached, as a PoseStamped).
+GOAL_REACHED = "goal_reached"
 INITIAL_POSE = "initialpose"
 WORLD_MARKERS = "world_markers"
+#: Absolute, as every ROS tool expects them there.
+DIAGNOSTICS = "/diagnostics"
 RESET_SERVICE = "reset"
 RELOAD_SERVICE = "reload"
 

@@ -92,9 +92,11 @@ class ScanAssembler:
         """
         if not 0 <= index < self._count:
             raise IndexError(f"sonar index {index} outside 0..{self._count - 1}")
-        self.heard = True
+        if not self.heard:  # armed: a sonar never heard goes stale a timeout from now
+            self.heard = True
+            self._advanced = [now] * self._count
         self._arrival[index] = now
-        if stamp == 0.0 or stamp != self._stamp[index] or self._advanced[index] == -math.inf:
+        if stamp == 0.0 or stamp != self._stamp[index]:
             self._advanced[index] = now
         if stamp != 0.0 and stamp == self._used_stamp[index]:
             return False

@@ -7,17 +7,27 @@ every sonar has a reading newer than the previous decision).  Per scan:
    ``unusable="very_near"``: +inf = free (l_max), -inf = blocked (l_min), NaN = unusable,
    and a group with no usable reading counts as very near (d_min) -- the safe reading;
 2. the rule base gives (speed v, steering per step y2);
-3. with a goal (``goal_pose``) and odometry (``odom``), :mod:`fuzzy_avoid.core.navigator` fuses
-   goal seeking with that avoidance command, stops within ``goal_tolerance`` of the goal and
-   reports arrival on ``goal_reached`` (and in the log);
-4. ``cmd_vel`` = (linear.x = v, angular.z = y2 / time_step).
+3. with a goal (``goal_pose``) and odometry (``odom``), :mod:`fuzzy_avoid.core.goal_tracker`
+   fuses goal seeking with that avoidance command, stops within ``goal_tolerance`` of the
+   goal and reports arrival on ``goal_reached`` (and in the log);
+4. ``cmd_vel`` = (linear.x = v, angular.z = y2 / time_step), as a Twist or, with
+   ``stamped``, a TwistStamped in ``frame_id``.
 
-Safety: a watchdog stops the robot (zero Twist, repeated while it lasts, throttled warning)
-when any sonar has been silent for more than ``sensor_timeout`` (armed from the first reading
-on), and the node resumes when every sonar is fresh again.  No Range content can make it
-raise: values are cleaned by REP 117 rules, and any unexpected error in a decision publishes
-a zero Twist and logs.  ``reload`` (std_srvs/Trigger) re-reads the ``rule_base`` parameter's
-file; a bad file is refused and the running rule base kept.
+Safety: a watchdog stops the robot (zero command, repeated while it lasts, a warning that
+names the sonars) as soon as any sonar's stamp has not advanced for ``sensor_timeout``
+(armed from the first reading on) -- a silent sonar and a frozen stamp alike -- and the
+node resumes when every sonar is fresh again.  Freshness is judged on the node's clock:
+sim time under ``use_sim_time`` while ``/clock`` runs, steady time otherwise
+(:mod:`fuzzy_avoid.ros.clock`).  No Range content can make it raise: values are cleaned by
+REP 117 rules, and any unexpected error in a decision publishes a zero command and logs.
+Until the first reading it says, every few seconds, what it is waiting for.
+
+The rule base can be changed while the node runs: ``reload`` (std_srvs/Trigger) re-reads
+the ``rule_base`` parameter's file, and setting the parameter loads the new file (the set
+is refused, with the reason, when the file is bad; the running rule base is kept).  Files
+are read on a thread of their own, never on the one that runs the control loop and the
+watchdog.  ``/diagnostics`` reports sonar freshness, the rule base served and the decision
+rate once a second.
 
 Lean on purpose (it sits in a robot's control loop): no matplotlib, no bag libraries; the hot
 path is 24 small callbacks and one scalar inference.
@@ -25,14 +35,18 @@ path is 24 small callbacks and one scalar inference.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Range
@@ -40,17 +54,20 @@ from std_srvs.srv import Trigger
 
 from fuzzy_avoid.core.goal_tracker import GoalTracker
 from fuzzy_avoid.core.interfaces import (
+    DIAGNOSTICS,
     GOAL_POSE,
+    GOAL_REACHED,
     ODOM,
     RELOAD_SERVICE,
     SONAR_FRAMES,
-    SONAR_TOPICS,
+    sonar_topics,
 )
 from fuzzy_avoid.core.navigator import NavigatorParams
 from fuzzy_avoid.core.scan_assembler import ScanAssembler
 from fuzzy_avoid.core.sensing import group_distances
-from fuzzy_avoid.errors import ParameterError, StartupError
+from fuzzy_avoid.errors import FuzzyAvoidError, InputError, ParameterError, StartupError, one_line
 from fuzzy_avoid.files.rulebase_json import load_rulebase
+from fuzzy_avoid.ros.clock import NodeTime
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
 from fuzzy_avoid.ros.convert import stamp_to_seconds, yaw_of
 from fuzzy_avoid.ros.node_support import declare_parameters, run
@@ -62,19 +79,14 @@ if TYPE_CHECKING:
 
     from fuzzy_avoid.core.rulebase import RuleBase
 
-#: Topic on which arrival at a goal is reported (the goal reached, as a PoseStamped).
-GOAL_REACHED = "goal_reached"
 #: Seconds between two repeats of the same warning.
 WARN_PERIOD = 5.0
-
+#: How often the watchdog looks (s, steady clock): a stop comes within this of the timeout.
+WATCHDOG_PERIOD = 0.02
+#: How often /diagnostics is published (s, steady clock).
+DIAGNOSTICS_PERIOD = 1.0
 
 SPEC = AVOIDANCE
-
-
-def load_rule_base(source: str) -> RuleBase:
-    """Load a rule base by path or built-in name; errors name the source (one line)."""
-
-    return load_rulebase(source)
 
 
 def _describe(rb: RuleBase, source: str) -> str:
@@ -89,8 +101,11 @@ class AvoidanceNode:
     ``--ros-args -p``.
     """
 
-    def __init__(self, context: Context, *,
-                 overrides: dict[str, Any] | None = None) -> None:
+    #: Control loop, parameter/reload I/O and a spare: see :data:`executor_threads` in
+    #: :mod:`fuzzy_avoid.ros.node_support`.
+    executor_threads = 3
+
+    def __init__(self, context: Context, *, overrides: dict[str, Any] | None = None) -> None:
         self.exit_code = 0
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
         self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
@@ -98,70 +113,96 @@ class AvoidanceNode:
         values = declare_parameters(self.node, SPEC)
         self.time_step: float = values["time_step"]
         self.sensor_timeout: float = values["sensor_timeout"]
+        self.topics = sonar_topics(values["sonar_prefix"])
         try:
             self.nav_params = NavigatorParams(goal_tolerance=values["goal_tolerance"],
                                               time_step=self.time_step)
-        except ValueError as exc:
+        except InputError as exc:
             raise ParameterError(str(exc)) from exc
         self.source: str = values["rule_base"]
         try:
-            self.rule_base = load_rule_base(self.source)
-        except Exception as exc:
+            self.rule_base = load_rulebase(self.source)
+        except (FuzzyAvoidError, OSError) as exc:
             raise StartupError(f"parameter 'rule_base': cannot load '{self.source}': "
-                               f"{' '.join(str(exc).split())}") from exc
+                               f"{one_line(exc)}") from exc
 
+        self.clock = NodeTime(self.node)
         self.assembler = ScanAssembler()
+        self.tracker = GoalTracker(self.nav_params, pose_timeout=self.sensor_timeout)
         self.decisions = 0
+        self.stops = 0  # zero commands from the watchdog
         self._stale = False
         self._bad_frames: set[int] = set()
-        self.tracker = GoalTracker(self.nav_params, pose_timeout=self.sensor_timeout)
+        self._foreign_stamps = False
+        self._waiting_since = time.monotonic()
+        self._waiting_said = -math.inf
+        self._rate = (time.monotonic(), 0)  # for the decision rate in /diagnostics
 
-        self.cmd_pub = CmdVelPublisher(self.node)
+        # The control loop runs in one group, file I/O (reload, parameter sets) in others,
+        # so a slow or blocking read cannot hold up a decision or the watchdog.
+        control = MutuallyExclusiveCallbackGroup()
+        io_group = MutuallyExclusiveCallbackGroup()
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.cmd_pub = CmdVelPublisher(self.node, stamped=values["stamped"],
+                                       frame_id=values["frame_id"])
         self.reached_pub = self.node.create_publisher(PoseStamped, GOAL_REACHED, POSE_QOS)
+        self.diag_pub = self.node.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
         # odom before the sonars: when a pose and the scan it belongs to are ready in the
         # same wait, the executor runs callbacks in creation order, so the decision uses the
         # pose of its own scan and not the one before (a one-step lag makes goal seeking
         # overshoot and zigzag).
-        self._odom_sub = self.node.create_subscription(Odometry, ODOM, self._on_odom,
-                                                       SENSOR_SUB_QOS)
+        self._odom_sub = self.node.create_subscription(
+            Odometry, ODOM, self._on_odom, SENSOR_SUB_QOS, callback_group=control)
         self._subs = [
             self.node.create_subscription(Range, topic, partial(self._on_range, k),
-                                          SENSOR_SUB_QOS)
-            for k, topic in enumerate(SONAR_TOPICS)
+                                          SENSOR_SUB_QOS, callback_group=control)
+            for k, topic in enumerate(self.topics)
         ]
-        self._goal_sub = self.node.create_subscription(PoseStamped, GOAL_POSE, self._on_goal,
-                                                       POSE_QOS)
-        self._reload_srv = self.node.create_service(Trigger, RELOAD_SERVICE, self._on_reload)
+        self._goal_sub = self.node.create_subscription(
+            PoseStamped, GOAL_POSE, self._on_goal, POSE_QOS, callback_group=control)
+        self._reload_srv = self.node.create_service(Trigger, RELOAD_SERVICE, self._on_reload,
+                                                    callback_group=io_group)
         self.node.add_on_set_parameters_callback(self._on_set_parameters)
-        period = min(self.time_step, self.sensor_timeout / 2.0)
-        self._watchdog = self.node.create_timer(period, self._on_watchdog)
+        self._watchdog = self.node.create_timer(WATCHDOG_PERIOD, self._on_watchdog,
+                                                callback_group=control, clock=steady)
+        self._diag_timer = self.node.create_timer(DIAGNOSTICS_PERIOD, self._on_diagnostics,
+                                                  callback_group=control, clock=steady)
         self.log.info(f"serving rule base {_describe(self.rule_base, self.source)}; "
-                      f"dT {self.time_step} s, sensor_timeout {self.sensor_timeout} s")
+                      f"dT {self.time_step} s, sensor_timeout {self.sensor_timeout} s, "
+                      f"sonars on {self.topics[0]} .. {self.topics[-1]}")
 
     # ------------------------------------------------------------------ sonar path
 
     def _on_range(self, index: int, msg: Any) -> None:
-        now = time.monotonic()
         try:
-            stamp = msg.header.stamp
+            now, rebased = self.clock.now()
+            if rebased:
+                self.assembler.rebase(now)
             value = float(msg.range)
-            t = stamp_to_seconds(stamp)
+            stamp = stamp_to_seconds(msg.header.stamp)
             if msg.header.frame_id != SONAR_FRAMES[index] and index not in self._bad_frames:
                 self._bad_frames.add(index)
                 self.log.warning(
-                    f"{SONAR_TOPICS[index]}: frame_id '{msg.header.frame_id}' (expected "
-                    f"'{SONAR_FRAMES[index]}'); using the reading by its topic"
-                )
-            if self.assembler.add(index, value, t, now):
+                    f"{self.topics[index]}: frame_id '{msg.header.frame_id}' (expected "
+                    f"'{SONAR_FRAMES[index]}'); using the reading by its topic")
+            if self.assembler.add(index, value, stamp, now):
                 self._decide(now)
         except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
-            self.log.warning(f"{SONAR_TOPICS[index]}: ignored a reading: {exc}",
+            self.log.warning(f"{self.topics[index]}: ignored a reading: {exc}",
                              throttle_duration_sec=WARN_PERIOD)
 
     def _decide(self, now: float) -> None:
         scan = self.assembler.take()
         if now - scan.first_arrival > self.sensor_timeout:
             self._stop_stale(now)
+            return
+        age = self.clock.stamp_age(scan.stamp)
+        if age is None and scan.stamp != 0.0 and not self._foreign_stamps:
+            self._foreign_stamps = True
+            self.log.info("sonar stamps are not on this node's clock (a simulator's sim time "
+                          "without use_sim_time?): freshness is judged by arrival")
+        if age is not None and age > self.sensor_timeout:
+            self._stop_stale(now, f"its stamps are {age:.2f} s old")
             return
         try:
             speed, steer = self._command(scan.ranges)
@@ -173,7 +214,7 @@ class AvoidanceNode:
             self._stale = False
             self.log.info("all sonars fresh again: resuming")
         self.decisions += 1
-        self._publish(speed, steer / self.time_step)
+        self.cmd_pub.publish(speed, steer / self.time_step)
 
     def _command(self, ranges: Sequence[float]) -> tuple[float, float]:
         """(speed m/s, steering per step rad) for one raw scan."""
@@ -186,27 +227,73 @@ class AvoidanceNode:
             self._report_arrival()
         return decision.speed, decision.steer
 
-    def _publish(self, linear: float, angular: float) -> None:
-        self.cmd_pub.publish(linear, angular)
-
     # ------------------------------------------------------------------ watchdog
 
     def _on_watchdog(self) -> None:
+        now, rebased = self.clock.now()
+        if rebased:
+            self.assembler.rebase(now)
         if not self.assembler.heard:
+            self._say_waiting()
             return
-        now = time.monotonic()
         if self.assembler.stale(now, self.sensor_timeout):
             self._stop_stale(now)
 
-    def _stop_stale(self, now: float) -> None:
+    def _stop_stale(self, now: float, why: str = "") -> None:
         stale = self.assembler.stale(now, self.sensor_timeout)
         self._stale = True
-        self._publish(0.0, 0.0)
-        names = ", ".join(f"s{k:02d}" for k in stale) or "none"
+        self.stops += 1
+        self.cmd_pub.stop()
+        names = ", ".join(f"s{k:02d}" for k in stale) or "all"
+        reason = why or "no new stamp"
         self.log.warning(f"sonar data older than sensor_timeout {self.sensor_timeout} s "
-                         f"(silent: {names}): publishing zero cmd_vel",
+                         f"(stale: {names}; {reason}): publishing zero cmd_vel",
                          throttle_duration_sec=WARN_PERIOD)
 
+    def _say_waiting(self) -> None:
+        now = time.monotonic()
+        if now - self._waiting_said < WARN_PERIOD:
+            return
+        self._waiting_said = now
+        publishers = sum(1 for t in self.topics if self.node.count_publishers(t) > 0)
+        what = ("no publisher yet" if publishers == 0 else
+                f"{publishers} of {len(self.topics)} have a publisher, no reading yet")
+        self.log.info(f"waiting for {self.topics[0]}..{self.topics[-1].rsplit('/', 1)[-1]} "
+                      f"({what}, {now - self._waiting_since:.0f} s); the robot is not driven")
+
+    def _on_diagnostics(self) -> None:
+        now, _ = self.clock.now()
+        t, n = time.monotonic(), self.decisions
+        rate = (n - self._rate[1]) / max(t - self._rate[0], 1e-9)
+        self._rate = (t, n)
+        stale = self.assembler.stale(now, self.sensor_timeout)
+        oldest = now - self.assembler.oldest_advance()
+        sonars = DiagnosticStatus(name=f"{self.node.get_name()}: sonars",
+                                  hardware_id=self.node.get_name())
+        if not self.assembler.heard:
+            sonars.level, sonars.message = DiagnosticStatus.WARN, "no reading yet"
+        elif stale:
+            sonars.level = DiagnosticStatus.ERROR
+            sonars.message = "stale: " + ", ".join(f"s{k:02d}" for k in stale)
+        else:
+            sonars.level, sonars.message = DiagnosticStatus.OK, "fresh"
+        sonars.values = [KeyValue(key="oldest reading age (s)",
+                                  value=f"{oldest:.3f}" if math.isfinite(oldest) else "never"),
+                         KeyValue(key="sensor_timeout (s)", value=f"{self.sensor_timeout:g}"),
+                         KeyValue(key="watchdog stops", value=str(self.stops))]
+        made_by = self.rule_base.provenance.get("made_by", "unknown")
+        rules = DiagnosticStatus(name=f"{self.node.get_name()}: rule base",
+                                 hardware_id=self.node.get_name(), level=DiagnosticStatus.OK,
+                                 message=self.source,
+                                 values=[KeyValue(key="made by", value=str(made_by))])
+        decisions = DiagnosticStatus(
+            name=f"{self.node.get_name()}: decisions", hardware_id=self.node.get_name(),
+            level=DiagnosticStatus.OK, message=f"{rate:.1f} per second",
+            values=[KeyValue(key="decisions per second", value=f"{rate:.2f}"),
+                    KeyValue(key="decisions", value=str(n))])
+        msg = DiagnosticArray(status=[sonars, rules, decisions])
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self.diag_pub.publish(msg)
 
     # ------------------------------------------------------------------ navigation
 
@@ -246,34 +333,40 @@ class AvoidanceNode:
         self.log.info(f"goal ({t.goal[0]:.3f}, {t.goal[1]:.3f}) reached: path {t.path:.2f} m "
                       f"in {time.monotonic() - t.started:.1f} s")
 
-    # ------------------------------------------------------------------ reload, params
+    # ------------------------------------------------------------------ rule base changes
+
+    def _load(self, source: Any) -> tuple[RuleBase | None, str]:
+        """Load ``source`` (on an I/O thread); (rule base, message) or (None, why not)."""
+        if not isinstance(source, str) or not source.strip():
+            return None, (f"refused: parameter 'rule_base' must be a file or a built-in name, "
+                          f"got {source!r}; keeping {_describe(self.rule_base, self.source)}")
+        try:
+            rb = load_rulebase(source)
+        except (FuzzyAvoidError, OSError) as exc:
+            return None, (f"refused '{source}': {one_line(exc)}; keeping "
+                          f"{_describe(self.rule_base, self.source)}")
+        return rb, f"loaded rule base {_describe(rb, source)}"
 
     def _on_reload(self, _request: Any, response: Any) -> Any:
         source = self.node.get_parameter("rule_base").value
-        if not isinstance(source, str) or not source.strip():
-            response.success = False
-            response.message = (f"refused: parameter 'rule_base' must be a string, got "
-                                f"{source!r}; keeping {_describe(self.rule_base, self.source)}")
-            return response
-        try:
-            rb = load_rule_base(source)
-        except Exception as exc:  # noqa: BLE001 -- report, keep the running rule base
-            response.success = False
-            response.message = (f"refused '{source}': {' '.join(str(exc).split())}; keeping "
-                                f"{_describe(self.rule_base, self.source)}")
-            self.log.warning(response.message)
-            return response
-        self.rule_base, self.source = rb, source
-        response.success = True
-        response.message = f"loaded rule base {_describe(rb, source)}"
-        self.log.info(response.message)
+        rb, text = self._load(source)
+        if rb is not None:
+            self.rule_base, self.source = rb, source
+            self.log.info(text)
+        else:
+            self.log.warning(text)
+        response.success, response.message = rb is not None, text
         return response
 
     def _on_set_parameters(self, params: list[Any]) -> Any:
         for p in params:
-            if p.name == "rule_base" and (not isinstance(p.value, str) or not p.value.strip()):
-                return SetParametersResult(
-                    successful=False, reason="rule_base must be a non-empty string")
+            if p.name == "rule_base":
+                rb, text = self._load(p.value)
+                if rb is None:
+                    self.log.warning(text)
+                    return SetParametersResult(successful=False, reason=text)
+                self.rule_base, self.source = rb, p.value
+                self.log.info(text)
         return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ lifecycle
@@ -283,7 +376,7 @@ class AvoidanceNode:
 
     def close(self) -> None:
         """Leave the robot stopped."""
-        self._publish(0.0, 0.0)
+        self.cmd_pub.stop()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -21,9 +21,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
 from std_srvs.srv import Trigger
 
-from fuzzy_avoid.core.interfaces import BUMPER, GOAL_POSE, ODOM, RESET_SERVICE
+from fuzzy_avoid.core.interfaces import BUMPER, GOAL_POSE, GOAL_REACHED, ODOM, RESET_SERVICE
 from fuzzy_avoid.errors import DemoError
-from fuzzy_avoid.ros.avoidance_node import GOAL_REACHED
 from fuzzy_avoid.ros.convert import stamp_to_seconds
 from fuzzy_avoid.ros.qos import POSE_QOS
 

@@ -209,8 +209,9 @@ AVOIDANCE = NodeSpec(
         counts as very near). With a goal on goal_pose and odometry on odom it navigates:
         goal seeking fused with obstacle avoidance (fuzzy_avoid.core.navigator), stopping within
         goal_tolerance and reporting arrival on goal_reached. A watchdog publishes a zero
-        Twist while any sonar is older than sensor_timeout. The reload service re-reads
-        the rule_base file; a bad file is refused and the running rule base kept.
+        command while any sonar's stamp has not advanced for sensor_timeout (on the node
+        clock: sim time under use_sim_time). Setting rule_base, or the reload service,
+        loads the file; a bad file is refused and the running rule base kept.
     """,
     params=(
         Param("rule_base", "default",
@@ -224,13 +225,18 @@ AVOIDANCE = NodeSpec(
               low=0.05, high=10.0),
         Param("goal_tolerance", 0.2,
               "Arrival radius (m) around a goal_pose goal.", low=0.01, high=10.0),
+        Param("stamped", False, "Publish cmd_vel as geometry_msgs/TwistStamped (as Jazzy's "
+              "diff_drive_controller and Nav2 expect) instead of Twist."),
+        Param("frame_id", "base_link", "frame_id of a stamped cmd_vel."),
+        Param("sonar_prefix", "sonar", "The sonar topics are PREFIX/s01 .. PREFIX/s24."),
     ),
     interfaces=(
         "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (sensor-data QoS)",
         "sub  odom                    nav_msgs/msg/Odometry (for navigation)",
         "sub  goal_pose               geometry_msgs/msg/PoseStamped (frame odom or map)",
-        "pub  cmd_vel                 geometry_msgs/msg/Twist",
+        "pub  cmd_vel                 geometry_msgs/msg/Twist (or TwistStamped: stamped)",
         "pub  goal_reached            geometry_msgs/msg/PoseStamped (the goal, on arrival)",
+        "pub  /diagnostics            diagnostic_msgs/msg/DiagnosticArray (1 Hz)",
         "srv  reload                  std_srvs/srv/Trigger (re-read rule_base)",
     ),
 )

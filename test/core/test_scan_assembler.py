@@ -64,6 +64,8 @@ def test_staleness_is_when_a_stamp_last_advanced() -> None:
     asm = ScanAssembler()
     assert not asm.heard
     assert asm.stale(0.0, 1.0) == list(range(1, 25))  # never heard: stale
+    asm.add(0, 1.0, 1.0, 0.0)  # armed by the first reading: the others have a timeout
+    assert asm.stale(0.5, 1.0) == [] and asm.stale(1.5, 1.0) == list(range(1, 25))
     _feed(asm, 1.0, 0.0)
     asm.take()
     assert asm.heard

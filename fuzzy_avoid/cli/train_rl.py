@@ -47,7 +47,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "perturbation y' - y (classic ASE)")
     p.add_argument("--critic", choices=("gradient", "printed"), default=None,
                    help="eq. 14 along the slope of G (gradient) or with the sign as printed "
-                   "(default: the learner's, see docs/paper_readings.md)")
+                   "(default: the learner's, see docs/design.md)")
     p.add_argument("--failure", choices=("contact", "zone"), default=None,
                    help="what ends a trial: a contact (default) or also entering eq. 9's "
                    "r = -1 zone (the robot is then backtracked as after a contact)")

@@ -7,93 +7,53 @@ tuned through eq. (17).  numpy only: the in-process loop (:mod:`fuzzy_avoid.trai
 the experiments and the ``trainer`` node all drive the same :class:`ReinforcementLearner`.
 
 One call of :meth:`ReinforcementLearner.step` is one learning step t.  It receives the new
-state's five group distances d(t) and whether the transition into it ended in a collision,
-and, using only time-t quantities on the right-hand sides as printed, computes
+state's five group distances d(t) and whether the transition into it ended the trial, and,
+using only time-t quantities on the right-hand sides as printed, computes
 
 * mu_j(t) (eq. 4, frozen breakpoints) and the external reinforcement r(t) (eq. 9);
 * the predictions p_m(t) = G(sum_j v_mj(t) mu_j(t)) (eq. 13) and the internal
-  reinforcement r^_m(t) = r(t) + gamma p_m(t) - p_m(t-1) (eq. 12);
+  reinforcement r^_m(t) = r(t) + gamma p_m(t) - p_m(t-1) (eq. 12, the TD error of 10-11);
 * the centres b_mj(t) from omega_mj(t) (eq. 17), the recommended action y_m(t) (eq. 3)
   and the applied action y'_m(t) ~ N(y_m(t), sigma_m(t)) (SPG, eq. 18);
 * omega(t+1) (eq. 15), v(t+1) (eq. 14), e(t+1) (eq. 16) and mu_bar(t+1) (eq. 8);
 
 and returns y'(t), the action to apply for the next ΔT.
 
-Decisions where the printed equations are ambiguous (docs/design.md); each has a test:
+Where the printed equations are ambiguous the learner takes one reading, offers the others
+as :class:`RLParams` options and has a test for each; why, and what each reading measured:
+docs/design.md, "Readings of the paper".
 
-* **G's sign.**  G(x) = 2/(1 + exp(xi x)) - 1 = -tanh(xi x / 2) is *decreasing*.  Kept as
-  printed in eq. (13).  With eq. (14) applied literally, a positive TD error raises v and
-  so *lowers* p -- the critic moves away from its target and the predictions run off to
-  +-1 with the wrong sign (``test_reinforcement.py`` shows it on a hand-computed step).  By
-  default eq. (14)'s increment is therefore taken along the sign of G' (= -1):
-  v(t+1) = v(t) - beta r^ mu_bar, which moves p toward r + gamma p'.  ``critic_update=
-  "printed"`` gives the literal form for comparison.
-* **Eq. (16).**  ``eligibility="printed"`` (default) uses the applied action y'_m(t) as
-  printed; ``"perturbation"`` uses the classic ASE form (y'_m(t) - y_m(t)).  Only the
-  printed form learns without the SPG (the "original Sutton-Barto" baseline of §V-B.2),
-  and Table V's SE_1/SE_2 ratio matches it.  Which learns better was measured
-  (``fuzzy-avoid experiment rl-variants``; 100 000-step runs in rl_arena): the printed
-  form drifts -- p < 1, so in safe states r^ = 0.05 (1 - p) > 0 for ever, and with e
-  proportional to y' that pushes every rule further in the direction it already acts:
-  the robot ends up turning hard and fast (mean |y2| in replay 19 deg vs 6 deg) and is
-  trapped in loops more often.  From a weak supervised start the perturbation form
-  learned clearly better (its collisions per 25 000 steps fell from 183 to 105-130 while the
-  printed form's stayed at 540-590); from the shipped bags' good start both are nearly
-  collision-free.  The shipped default rule base was trained with the perturbation form.
-* **mu_mj in eq. (16)** is mu_j: one firing strength per rule, shared by both outputs.
-* **Eq. (17)** is 0/0 while every omega_mj of output m is 0: then b_mj = b_m.  b_m is
-  "the initial center position of the fuzzy sets": the initial rule base's speed centres
-  B_1j and steering centres B_2j, rule by rule (Table IV's b_1 = 15 cm/s is what every
-  B_1j is after the supervised phase, which does not learn speed).  So at step 0 the
-  learner's rule base is exactly its initial one, whatever that is.
-* **Universe of discourse.**  Eq. (17) keeps b_mj within f_m/(k+1) of b_m (k "guarantees
-  the fuzzy sets ... to be within their universe of discourse").  From a base near a
-  bound -- e.g. a rule base that RL already moved 30° beyond the supervised ±30° -- that
-  can leave the universe, so the centres are clipped to it: speed [0, 0.5] m/s, steering
-  ±60° (:data:`CENTRE_LOW`, :data:`CENTRE_HIGH`, the bounds of a rule-base file).  The
-  clipped centres are the ones the learner acts with and the ones it saves, so every
-  rule base it produces can be saved.  From the paper's ranges (B_2j within ±30°,
-  B_1j = 0.15 m/s) the clip never acts.
-* **Eq. (9)** gives the same r(t) to both ACEs; V_max = b_1 + f_1/(k + 1) with Table IV's
-  b_1 (the largest speed eq. (17) allows from 15 cm/s; also the clip of the applied
-  speed), so the danger distance is d_min + V_max ΔT = 0.3825 m.  r = -1 also when the
-  step ended in a collision.  An *eq. (9) failure* is a step at which r = -1 begins:
-  the robot enters the zone min_i d_i < d_min + V_max ΔT from outside it (a contact from
-  outside counts too); :attr:`_State.failures` counts them.
-* **What ends a trial** (``failure``): ``"contact"`` (default) -- a physical contact, as
-  the paper's training method reads ("until a collision occurs"); in the r = -1 zone the
-  trial goes on.  ``"zone"`` -- also entering eq. (9)'s zone: the driver applies the
-  simulator's collision policy (backtrack four steps, heading reversed) as for a
-  contact and reports the run as ``failed`` (see :meth:`ReinforcementLearner.step`).
-* **psi** (eq. 18) has no value in Table IV.  Default 1.0: r^ lies in about [-2, 2]
-  (|r| <= 1, |p| <= 1); psi = 1 makes the largest perturbation after the worst surprise
-  (r^ ~ -2, tau = 0) a_2 e^2 ~ 0.46 rad, i.e. about the whole steering range of one step
-  (0.52 rad), while a well-predicted step (r^ ~ 0) gets sigma = a_m (1 - tau).  Larger psi
-  saturates the steering clip after any mild surprise; smaller psi makes sigma barely
-  depend on r^ (the SPG degenerates into constant noise).  Measured (rl-variants):
-  since r^ is near 0 most of the time, the mean sigma_2 hardly moves with psi (2.67-2.73
-  deg for psi = 0.5, 1, 2); psi only changes the response to surprises, and no setting
-  was clearly better in collisions.
-* **Applied actions** are clipped to what the robot can do, speed to [0, V_max], steering
-  to [y2_min, y2_max], and eq. (16) uses the clipped value ("the actual action applied").
+* **eqs. (13)/(14)** (``critic_update``): G(x) = 2/(1 + exp(xi x)) - 1 is decreasing, so
+  eq. (14) as printed moves p away from its target.  Default ``"gradient"``: the increment
+  is taken along the sign of G', v(t+1) = v(t) - beta r^ mu_bar, which moves p toward
+  r + gamma p'; ``"printed"`` is the literal form;
+* **eq. (16)** (``eligibility``): ``"printed"`` (default) uses the applied action y'_m(t),
+  ``"perturbation"`` the classic ASE form y'_m(t) - y_m(t); mu_mj is mu_j, one firing
+  strength per rule shared by both outputs;
+* **eq. (17)**: b_m is the initial rule base's centres B_1j, B_2j rule by rule (at step 0
+  the learner's rule base is its initial one); b_mj = b_m while all omega_mj are 0 (0/0);
+  centres are clipped to the universe a rule-base file accepts (:data:`CENTRE_LOW`,
+  :data:`CENTRE_HIGH`): the learner acts with, and saves, the clipped centres;
+* **eq. (9)**: the same r(t) for both ACEs, also -1 at the step that ends a trial; V_max =
+  b_1 + f_1/(k + 1) with Table IV's b_1 (:attr:`RLParams.v_max`).  An *eq. (9) failure* is
+  a step at which r = -1 begins (entering the zone); :attr:`_State.failures` counts them;
+* **what ends a trial** (``failure``): ``"contact"`` (default), or also an entry into
+  eq. (9)'s zone, ``"zone"`` (see :meth:`ReinforcementLearner.step`'s ``failed``);
+* **psi** of eq. (18), not in Table IV: 1.0, so after the worst surprise (r^ ~ -2, tau = 0)
+  sigma_2 = a_2 e^2 is about one step's whole steering range;
+* **applied actions** are clipped to what the robot can do, speed to [0, V_max], steering
+  to [y2_min, y2_max]; eq. (16) uses the clipped value ("the actual action applied").
 
-Trial boundaries (§V-B: at a collision the simulator backtracks four steps and reverses
-the heading; a new trial begins; with ``failure="zone"`` also at an entry into eq. (9)'s
-zone).  At the step that reports the collision, r = -1 and the
-collided state is terminal: r^ = r - p(t-1) (no gamma p(t) term, as in Barto et al.
-1983), and the weights are updated with the traces of the ending trial -- this is the
-failure signal that blames the rules used at k, k-1, k-2, ...  Then the eligibilities e
-and the rule traces mu_bar are zeroed: the backtracked, reversed pose is not a successor
-of the steps before the collision, so the next TD error must not be credited to them.
-p(t-1) for the next step is the prediction of the backtracked state (the state the new
-trial starts in), so the first TD error of the new trial has the right baseline.  r^ is
-*not* reset: the first action of the new trial is perturbed according to the failure
-(eq. 18: a large perturbation after a bad action).  Weights, counters and the RNG carry
-on.  At the very first step (t = 0) p(t-1) = 0 and all traces are zero (§V-B).
-
-The learner's state goes to and from checkpoint files through :meth:`ReinforcementLearner.
-state_meta`, :meth:`~ReinforcementLearner.state_arrays` and
-:meth:`~ReinforcementLearner.from_state` (:mod:`fuzzy_avoid.files.checkpoint`).
+Trial boundaries (§V-B).  The step that reports a collision (or, with ``failure="zone"``, a
+zone entry) is terminal: r = -1, r^ = r - p(t-1) (no gamma p(t) term, as in Barto et al.
+1983), and the weights are updated with the ending trial's traces -- the failure signal
+that blames the rules used at k, k-1, k-2, ...  Then e and mu_bar are zeroed (the
+backtracked, reversed pose is no successor of the steps before), p(t-1) becomes the
+prediction of the state the new trial starts in, and r^ is kept, so the new trial's first
+action is perturbed after the failure (eq. 18).  Weights, counters and the RNG carry on.
+At the very first step p(t-1) = 0 and all traces are zero.  Checkpoints
+(:mod:`fuzzy_avoid.files.checkpoint`) use :meth:`ReinforcementLearner.state_meta`,
+:meth:`~ReinforcementLearner.state_arrays` and :meth:`~ReinforcementLearner.from_state`.
 """
 
 from __future__ import annotations
@@ -232,7 +192,7 @@ def external_reinforcement(d: FloatArray, collided: NDArray[np.bool_],
 
 
 #: Universe of discourse of the output centres (speed m/s, steering rad): the bounds a
-#: rule-base file accepts (:mod:`fuzzy_avoid.rulebase_io`).  Eq. (17) keeps b_mj within
+#: rule-base file accepts (:mod:`fuzzy_avoid.files.rulebase_json`).  Eq. (17) keeps b_mj within
 #: f_m/(k+1) of b_m; from a base already near a bound that can leave the universe, so the
 #: learner clips to it (see ReinforcementLearner).
 CENTRE_LOW = np.array([SPEED_BOUNDS[0], STEER_BOUNDS[0]])
@@ -464,8 +424,8 @@ class ReinforcementLearner:
         end = hit | failed  # the trial ends here (a contact, or a zone entry: failure="zone")
         r = external_reinforcement(d, end, p.danger_distance)  # eq. 9
         pred = bistable(np.matmul(s.v, mu3)[:, :, 0], p.xi)  # eq. 13, p(t)
-        rhat = r[:, None] + p.gamma * pred - s.p_prev  # eq. 12
-        if end.any():  # a failed state is terminal: no gamma p(t) term
+        rhat = r[:, None] + p.gamma * pred - s.p_prev  # eq. 12 (the TD error of eqs. 10-11)
+        if end.any():  # a failed state is terminal: no gamma p(t) term (eq. 12)
             rhat[end] = r[end, None] - s.p_prev[end]
 
         b = centres_from_weights(self.base, s.w, self._f, p.k,  # eq. 17, from omega(t)
@@ -474,18 +434,18 @@ class ReinforcementLearner:
         noise = self.rng.standard_normal((self.n, 2))  # drawn every step: stable streams
         sigma = (spg_sigma(rhat, self._a, self.tau, p.psi) if p.spg  # eq. 18
                  else np.zeros((self.n, 2)))
-        applied = np.minimum(np.maximum(y + sigma * noise, self._lo), self._hi)
+        applied = np.minimum(np.maximum(y + sigma * noise, self._lo), self._hi)  # y' (eq. 18)
 
         dw = (p.alpha * rhat)[:, :, None] * s.e  # eq. 15
         s.w += dw
-        dw_norm = np.sqrt(np.matmul(dw[:, :, None, :], dw[:, :, :, None])[:, :, 0, 0])
+        dw_norm = np.sqrt(np.matmul(dw[:, :, None, :], dw[:, :, :, None])[:, :, 0, 0])  # Table V SE
         sign = -1.0 if p.critic_update == "gradient" else 1.0  # sign of G' (see docstring)
         s.v += ((sign * p.beta) * rhat)[:, :, None] * s.mubar[:, None, :]  # eq. 14
 
         if end.any():  # a new trial starts: forget the ended trial's traces
             s.e[end] = 0.0
             s.mubar[end] = 0.0
-        act = applied if p.eligibility == "printed" else applied - y
+        act = applied if p.eligibility == "printed" else applied - y  # eq. 16's y' (or y' - y)
         s.e *= p.delta
         s.e += ((1.0 - p.delta) * act)[:, :, None] * mu[:, None, :]  # eq. 16
         s.mubar *= p.lam

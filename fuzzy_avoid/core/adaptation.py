@@ -15,15 +15,14 @@ Fig. 5 -- the membership functions -- is missing from the text, so they are our 
   printed 0.005.  The paper says e "is determined by the convergence criteria" and picks
   0.005 (about 0.3°, three times the 0.1° convergence error).  Read that way, "small"
   is a change of a few tenths of a degree per iteration -- but a healthy descent from the
-  Table II start changes the error by several times that per iteration (the first change
-  on the Fig. 8 pair, at η = 0.2, is about five times 0.005), so Table I's NB/PB rows
-  ("big change: decrease η") fire on every early iteration and cut η to its floor: the
-  controller brakes exactly the descent heuristic 1 says to speed up.  Chosen:
-  :data:`E_DEFAULT` = 0.05, twice the first change of error on the Fig. 8 pair, so that
-  change sits at the peak of NS/PS ("small") and only a change twice as large counts as
-  big.  ``fuzzy-avoid experiment fig8`` measures the chosen and the rejected values
-  (its fig8.md has the iteration counts); the on-line consequence is in
-  :mod:`fuzzy_avoid.supervised` (the rates restart at every pair).
+  Table II start changes the error by several times that per iteration, so Table I's
+  NB/PB rows ("big change: decrease η") fire on every early iteration and cut η to its
+  floor: the controller brakes exactly the descent heuristic 1 says to speed up.  Chosen:
+  :data:`E_DEFAULT` = 0.05, about twice the first change of error on the Fig. 8 pair, so
+  that change sits at the peak of NS/PS ("small") and only a change twice as large counts
+  as big.  ``fuzzy-avoid experiment fig8`` measures the chosen and the rejected values
+  (docs/design.md, "Fig. 5", has what they measured); the on-line consequence is in
+  :mod:`fuzzy_avoid.core.supervised` (the rates restart at every pair).
 * **Δη and Δα** (Fig. 5b): the same five-triangle shape on [-u, u] (peaks -u, -u/2, 0,
   u/2, u, half-width u/2).  Table I uses only NS, ZE and PS, so the crisp output lies in
   [-u/2, u/2].  Chosen u: ``eta_span`` = 0.2 for Δη and ``alpha_span`` = 0.2 for Δα,
@@ -33,8 +32,7 @@ Fig. 5 -- the membership functions -- is missing from the text, so they are our 
   a few iterations, which is what "not sensitive to the initial value of η and α" asks,
   while one step can never change η by more than 0.1
   (a bounded change keeps the descent stable: the steps of the GDR scale with η).
-  fig8 measures u = 0.05 .. 1 beside it: smaller u slows the rise of η, larger u makes
-  η bang-bang and the count more sensitive to the initial η and α.
+  fig8 measures u = 0.05 .. 1 beside it (docs/design.md, "Fig. 5").
 
 How Table I is read: rows are CE, columns CCE, each cell "Δη, Δα".  This is the reading
 under which the table matches the paper's heuristics: a large |CE| decreases η whatever

@@ -33,7 +33,7 @@ in the project's SI units (m, rad: ρ = 3.29) that is κ = 3.29, and this is our
 method, not recomputed from the units, so the descent stays unit-invariant (a literal ρ
 in the paper's centimetres would be 32 900 and diverge).  κ = 1, one η for every
 normalised parameter, is the other natural choice; `fuzzy-avoid experiment fig8`
-measures both on the Fig. 8 pair (κ = 1 is several times slower for GDR and DR).
+measures both on the Fig. 8 pair (docs/design.md, "Eqs. (6)–(7)").
 
 **Constraints (projection).**  After every update the breakpoints of each input are put
 back into the feasible set
@@ -48,11 +48,10 @@ gap, see :func:`fuzzy_avoid.core.rulebase.coverage_gaps`), and they make every r
 w wide, so no membership becomes a step and d μ / d x̄ stays below 1/w.  Why w = 0.1:
 the on-line scheme fits every pair to 0.1°, and a narrow ramp lets one pair drag a
 breakpoint across the range in a few iterations (the ESE then jumps); the paper's
-learned sets (Table III) overlap by at least 30 cm, so w = 19 cm does not exclude them,
-and on eleven demonstration drives (measured with κ = 1) w = 0.1 removed the runs whose
-held-out error ended above the initial one that w = 0.01 and 0.05 produced.  The
-looser order that eq. (2) alone needs (x1 ≤ x3, x2 ≤ x4 ≤ x6, x5 ≤ x7) was worse still:
-single pairs dragged the sets across each other.
+learned sets (Table III) overlap by at least 30 cm, so w = 19 cm does not exclude them.
+The looser order that eq. (2) alone needs (x1 ≤ x3, x2 ≤ x4 ≤ x6, x5 ≤ x7) lets single
+pairs drag the sets across each other.  What the choice measured: docs/design.md,
+"Breakpoint constraints".
 
 The projection is the exact Euclidean one: with z = x̄ - c, c = (0, 0, w, w, w, 2w, 2w),
 the set is {0 ≤ z1 ≤ z2 ≤ ... ≤ z7 ≤ 1 - 2w}, a bounded monotone cone, onto which the
@@ -73,9 +72,9 @@ and GDRFPA adapts them within the pair.  Why not carry the adapted rates over: o
 consecutive pairs that are already nearly fitted every CE is "small", Table I raises η
 and α pair after pair, and the large steps that follow fit each new pair at the expense
 of the others.  With Fig. 5's e chosen from the error changes of a descent
-(:mod:`fuzzy_avoid.adaptation`) that made the held-out steering error clearly worse;
-restarting the rates keeps it within the run-to-run scatter of the paper's e
-(docs/paper_readings.md).
+(:mod:`fuzzy_avoid.core.adaptation`), carried-over rates make the held-out steering error
+worse; restarted, it is no worse than with the paper's e and carried rates (docs/design.md,
+"Fig. 5").
 The ensemble square error ESE_N = mean_{m ≤ N} J_m, evaluated with the parameters after
 pair N, is computed exactly (batch inference over the whole history) every
 ``report_every`` pairs and after the last.
@@ -319,6 +318,8 @@ class Learner:
     ) -> PairResult:
         """Descend on one pair until J ≤ criterion or ``max_iterations`` updates.
 
+        Each update is eqs. (6a, 6b) (DR) or (7a, 7b) (GDR, GDRFPA) on the normalised x̄, b̄,
+        with κ on the centre step (module docstring); GDRFPA first adapts η and α by Table I.
         ``trace``, when given, receives (x̄, b̄) copies before the first and after every
         update.  ``record_rates`` keeps η and α as used by each update.
         """
@@ -345,9 +346,9 @@ class Learner:
         iterations = 0
         converged = False
         while True:
-            g = gradients_one(self.xn, self._b, dn)
-            err = float(g.outputs[0, 1]) - ydn
-            j = 0.5 * err * err
+            g = gradients_one(self.xn, self._b, dn)  # ∂ȳ2/∂x̄_ri, ∂ȳ2/∂b̄_2j (chain rule)
+            err = float(g.outputs[0, 1]) - ydn  # E = ȳ2 - ȳ2d (§III-B)
+            j = 0.5 * err * err  # eq. (5): J = ½ (ȳ2 - ȳ2d)²
             js.append(j)
             if j <= threshold:
                 converged = True
@@ -357,23 +358,23 @@ class Learner:
                 break
             errors.append(err)
             if adapt and len(errors) >= 3:
-                ce = errors[-1] - errors[-2]
-                cce = ce - (errors[-2] - errors[-3])
-                d_eta, d_alpha = controller.infer(ce, cce)
+                ce = errors[-1] - errors[-2]  # CE (§III-B)
+                cce = ce - (errors[-2] - errors[-3])  # CCE
+                d_eta, d_alpha = controller.infer(ce, cce)  # Table I, Fig. 5: GDRFPA
                 self.eta = min(max(self.eta + d_eta, ETA_BOUNDS[0]), ETA_BOUNDS[1])
                 self.alpha = min(max(self.alpha + d_alpha, ALPHA_BOUNDS[0]), ALPHA_BOUNDS[1])
             eta, alpha = self.eta, self.alpha
             if record_rates:
                 etas.append(eta)
                 alphas.append(alpha if momentum else 0.0)
-            gain = -eta * err
-            step_x = gain * g.d_breakpoints[0, 1]
-            step_b = (gain * centre_gain) * g.d_centres[0]
+            gain = -eta * err  # -η ∂J/∂ȳ2
+            step_x = gain * g.d_breakpoints[0, 1]  # eqs. (6a), (7a): -η ∂J/∂x̄_ri
+            step_b = (gain * centre_gain) * g.d_centres[0]  # eqs. (6b), (7b): -κ η ∂J/∂b̄_2j
             if prev_dx is not None and prev_db is not None and alpha > 0.0:
-                step_x += alpha * prev_dx
-                step_b += alpha * prev_db
-            new_x = project_breakpoints(self.xn + step_x)
-            new_b = self._b[:, 1] + step_b
+                step_x += alpha * prev_dx  # eq. (7a): + α Δx_ri(k-1)
+                step_b += alpha * prev_db  # eq. (7b): + α Δb_2j(k-1)
+            new_x = project_breakpoints(self.xn + step_x)  # x_ri(k+1), kept ordered
+            new_b = self._b[:, 1] + step_b  # b_2j(k+1)
             if new_b.min() < 0.0 or new_b.max() > 1.0:
                 np.clip(new_b, 0.0, 1.0, out=new_b)
             if momentum:

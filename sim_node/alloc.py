@@ -3,9 +3,9 @@
 The batch simulator makes dozens of temporary arrays of a few hundred kB to a few MB per
 step.  glibc's malloc gives memory of that size back to the kernel when it is freed
 (``munmap``, or trimming the top of the heap), so the next step touches fresh pages
-and pays a page fault for every 4 kB -- on the virtual machines this is developed on that
-doubled the cost of a batch step.  Raising the mmap and trim thresholds keeps the freed
-memory for reuse.  The price is that the process keeps up to its peak heap size.
+and pays a page fault for every 4 kB, a large share of a batch step's cost (docs/design.md,
+"The simulator").  Raising the mmap and trim thresholds keeps the freed memory for reuse.  The
+price is that the process keeps up to its peak heap size.
 
 This is a process-wide setting; :func:`keep_freed_memory` applies it once (glibc only,
 a no-op elsewhere) and :class:`sim_node.sim.BatchSimulator` calls it.  Set

@@ -20,7 +20,7 @@ Crash safety.  Messages go into zstd- (or lz4-) compressed chunks.  :meth:`BagRe
 hands it to the kernel at least every ``flush_period`` seconds, so a SIGKILL loses at most
 ``flush_period + reorder_window`` seconds of data (0.5 + 0.1 s by default) -- the kernel
 keeps what was written even though the process dies.  A killed bag has no summary and no
-``metadata.yaml``; :func:`fuzzy_avoid.bag.inspect.recover_bag` (``fuzzy-avoid bag recover``)
+``metadata.yaml``; :func:`fuzzy_avoid.bag.recovery.recover_bag` (``fuzzy-avoid bag recover``)
 rebuilds both, and a streaming reader can read it as it is.
 
 Order.  Messages are written in order of their ``log_time`` (the middleware's reception

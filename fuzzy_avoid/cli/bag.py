@@ -2,7 +2,7 @@
 
 * ``bag info DIR`` -- topics with types and message counts, time span, storage details,
   whether the bag was closed cleanly, and how many training pairs
-  :func:`fuzzy_avoid.bag.reader.read_pairs` extracts (with the skipped commands by reason);
+  :func:`fuzzy_avoid.bag.pairs.read_pairs` extracts (with the skipped commands by reason);
   ``--json`` prints the same as one JSON object.
 * ``bag recover DIR`` -- rebuilds what a clean close would have written (MCAP summary and
   indexes, the ``rosbag2`` metadata record, ``metadata.yaml``) for a bag whose recorder was
@@ -35,7 +35,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     info = bag_sub.add_parser(
         "info", help="topics, types, counts, duration and training pairs of a bag",
         description="Print what a bag holds and how many (d, y2d) training pairs "
-        "fuzzy_avoid.bag.reader.read_pairs extracts from it.")
+        "fuzzy_avoid.bag.pairs.read_pairs extracts from it.")
     info.add_argument("bag", type=Path, help="rosbag2 directory (or a .mcap file)")
     info.add_argument("--time-step", type=float, default=None,
                       help="decision period for the pairs, s (default 0.3)")

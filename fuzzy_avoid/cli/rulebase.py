@@ -1,8 +1,8 @@
 """`fuzzy-avoid rulebase show|eval|export|plot`: look at, evaluate and convert rule bases.
 
 FILE is a rule-base JSON file, a fuzzylite ``.fll`` file written by ``export``, or a
-built-in name (``paper-initial``, ``default``).  numpy and matplotlib are imported inside
-the command functions so that ``fuzzy-avoid --help`` stays fast.
+built-in name (``paper-initial``, ``default``).  matplotlib is imported by the ``plot``
+command only, so that ``fuzzy-avoid --help`` stays fast.
 """
 
 from __future__ import annotations

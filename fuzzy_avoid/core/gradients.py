@@ -62,7 +62,8 @@ def gradients_raw(x: FloatArray, b: FloatArray, d: FloatArray) -> Gradients:
     derivative is taken from one side; on a flat part it is 0.
 
     A single row (N = 1, the on-line learner's case) goes to :func:`gradients_one`, which
-    computes the same values (to rounding, ~1e-16) several times faster.
+    computes the same values (to rounding) without numpy's per-call overhead
+    (bench/bench_inference.py measures both paths).
     """
     if d.shape[0] == 1:
         return gradients_one(x, b, d[0])

@@ -11,6 +11,7 @@ topic                     type                                 who
 ``bumper``                ``sensor_msgs/msg/Range``            sim_node, once per step
 ``clock``                 ``rosgraph_msgs/msg/Clock``          sim_node, lockstep mode
 ``goal_pose``             ``geometry_msgs/msg/PoseStamped``    RViz, tests, the demo
+``goal_reached``          ``geometry_msgs/msg/PoseStamped``    avoidance, at arrival
 ``initialpose``           ``geometry_msgs/msg/PoseWithCovarianceStamped``  RViz
 ``world_markers``         ``visualization_msgs/msg/MarkerArray``  sim_node
 ========================  ===================================  =============================

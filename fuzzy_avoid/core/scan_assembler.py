@@ -51,7 +51,7 @@ class Scan:
 class ScanAssembler:
     """Per-sonar latest reading + freshness bookkeeping; see the module docstring.
 
-    Usage: ``if asm.add(k, value, stamp, now): scan = asm.take(now)`` -- :meth:`add` returns
+    Usage: ``if asm.add(k, value, stamp, now): scan = asm.take()`` -- :meth:`add` returns
     True exactly when the reading just added completes a scan.
     """
 

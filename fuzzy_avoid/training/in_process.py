@@ -178,9 +178,9 @@ class Trace:
 class SingleRobot:
     """A :class:`sim_node.sim.Simulator` behind the BatchSimulator calls RLTraining uses.
 
-    For one robot the scalar simulator is about three times faster than a batch of one;
-    this adapter gives it the batch shapes: ``scan() -> (1, 24)``, ``step(v, s) -> (1,)``,
-    ``poses -> (1, 3)``.
+    For one robot the scalar simulator is faster than a batch of one (docs/design.md, "The
+    simulator"); this adapter gives it the batch shapes: ``scan() -> (1, 24)``,
+    ``step(v, s) -> (1,)``, ``poses -> (1, 3)``.
     """
 
     def __init__(self, sim: Any) -> None:

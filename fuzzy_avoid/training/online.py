@@ -1,7 +1,7 @@
 """The ``trainer`` node's method without ROS: supervised phase from bags, then on-line RL.
 
 :func:`supervised_from_bags` is the coarse phase (§III-A/B, §V-A): demonstration pairs
-from bags (:func:`fuzzy_avoid.bag.reader.read_pairs`, which fails on the first bad bag before
+from bags (:func:`fuzzy_avoid.bag.pairs.read_pairs`, which fails on the first bad bag before
 anything is trained) and the on-line GDRFPA scheme (:func:`fuzzy_avoid.core.supervised.
 train_online`).
 
@@ -43,7 +43,7 @@ def supervised_from_bags(bags: Sequence[str], init: RuleBase, *,
                          time_step: float = 0.3) -> tuple[RuleBase, dict[str, Any]]:
     """Supervised learning on the pairs of ``bags``; returns (rule base, summary).
 
-    Raises :class:`fuzzy_avoid.bag.reader.BagError` naming the first bad bag, or when the bags
+    Raises :class:`fuzzy_avoid.errors.BagError` naming the first bad bag, or when the bags
     hold no usable pair -- in both cases before any training.
     """
 

@@ -4,7 +4,7 @@ The recording process is the demonstrator (no map) answering the scans of an in-
 robot (24 sonars + odom at 20 Hz).  After a few seconds the process gets SIGKILL; then:
 
 * the unrecovered bag is read as it is (by :mod:`fuzzy_avoid.bag.inspect` and by the training
-  reader :func:`fuzzy_avoid.bag.reader.read_pairs`);
+  reader :func:`fuzzy_avoid.bag.pairs.read_pairs`);
 * the loss is measured: the time from the newest message in the bag to the kill, and the
   number of messages the fake robot published before the kill that the bag does not hold
   (counting from the first message the recorder subscribed to);

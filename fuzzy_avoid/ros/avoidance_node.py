@@ -24,9 +24,10 @@ Until the first reading it says, every few seconds, what it is waiting for.
 
 The rule base can be changed while the node runs: ``reload`` (std_srvs/Trigger) re-reads
 the ``rule_base`` parameter's file, and setting the parameter loads the new file (the set
-is refused, with the reason, when the file is bad; the running rule base is kept).  Files
-are read on a thread of their own, never on the one that runs the control loop and the
-watchdog.  ``/diagnostics`` reports sonar freshness, the rule base served and the decision
+is refused, with the reason, when the file is bad; the running rule base is kept).  The
+watchdog runs on a thread of its own, so a file read that blocks the executor (a hung
+file system) holds up decisions but never the stop: the sonars go stale and the robot is
+stopped.  ``/diagnostics`` reports sonar freshness, the rule base served and the decision
 rate once a second.
 
 Lean on purpose (it sits in a robot's control loop): no matplotlib, no bag libraries; the hot
@@ -36,6 +37,7 @@ path is 24 small callbacks and one scalar inference.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Sequence
 from functools import partial
@@ -45,7 +47,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -101,10 +102,6 @@ class AvoidanceNode:
     ``--ros-args -p``.
     """
 
-    #: Control loop, parameter/reload I/O and a spare: see :data:`executor_threads` in
-    #: :mod:`fuzzy_avoid.ros.node_support`.
-    executor_threads = 3
-
     def __init__(self, context: Context, *, overrides: dict[str, Any] | None = None) -> None:
         self.exit_code = 0
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
@@ -138,10 +135,6 @@ class AvoidanceNode:
         self._waiting_said = -math.inf
         self._rate = (time.monotonic(), 0)  # for the decision rate in /diagnostics
 
-        # The control loop runs in one group, file I/O (reload, parameter sets) in others,
-        # so a slow or blocking read cannot hold up a decision or the watchdog.
-        control = MutuallyExclusiveCallbackGroup()
-        io_group = MutuallyExclusiveCallbackGroup()
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.cmd_pub = CmdVelPublisher(self.node, stamped=values["stamped"],
                                        frame_id=values["frame_id"])
@@ -152,21 +145,22 @@ class AvoidanceNode:
         # pose of its own scan and not the one before (a one-step lag makes goal seeking
         # overshoot and zigzag).
         self._odom_sub = self.node.create_subscription(
-            Odometry, ODOM, self._on_odom, SENSOR_SUB_QOS, callback_group=control)
+            Odometry, ODOM, self._on_odom, SENSOR_SUB_QOS)
         self._subs = [
             self.node.create_subscription(Range, topic, partial(self._on_range, k),
-                                          SENSOR_SUB_QOS, callback_group=control)
+                                          SENSOR_SUB_QOS)
             for k, topic in enumerate(self.topics)
         ]
         self._goal_sub = self.node.create_subscription(
-            PoseStamped, GOAL_POSE, self._on_goal, POSE_QOS, callback_group=control)
-        self._reload_srv = self.node.create_service(Trigger, RELOAD_SERVICE, self._on_reload,
-                                                    callback_group=io_group)
+            PoseStamped, GOAL_POSE, self._on_goal, POSE_QOS)
+        self._reload_srv = self.node.create_service(Trigger, RELOAD_SERVICE, self._on_reload)
         self.node.add_on_set_parameters_callback(self._on_set_parameters)
-        self._watchdog = self.node.create_timer(WATCHDOG_PERIOD, self._on_watchdog,
-                                                callback_group=control, clock=steady)
         self._diag_timer = self.node.create_timer(DIAGNOSTICS_PERIOD, self._on_diagnostics,
-                                                  callback_group=control, clock=steady)
+                                                  clock=steady)
+        self._closing = threading.Event()
+        self._watchdog = threading.Thread(target=self._watch, name="avoidance-watchdog",
+                                          daemon=True)
+        self._watchdog.start()
         self.log.info(f"serving rule base {_describe(self.rule_base, self.source)}; "
                       f"dT {self.time_step} s, sensor_timeout {self.sensor_timeout} s, "
                       f"sonars on {self.topics[0]} .. {self.topics[-1]}")
@@ -228,6 +222,16 @@ class AvoidanceNode:
         return decision.speed, decision.steer
 
     # ------------------------------------------------------------------ watchdog
+
+    def _watch(self) -> None:
+        """The watchdog thread: a look every WATCHDOG_PERIOD until the node closes."""
+        while not self._closing.wait(WATCHDOG_PERIOD) and self.node.context.ok():
+            try:
+                self._on_watchdog()
+            except Exception as exc:  # noqa: BLE001 -- the watchdog must not die
+                self.cmd_pub.stop()
+                self.log.error(f"watchdog: {type(exc).__name__}: {exc}; stopped the robot",
+                               throttle_duration_sec=WARN_PERIOD)
 
     def _on_watchdog(self) -> None:
         now, rebased = self.clock.now()
@@ -375,7 +379,9 @@ class AvoidanceNode:
         return False
 
     def close(self) -> None:
-        """Leave the robot stopped."""
+        """Stop the watchdog thread and leave the robot stopped."""
+        self._closing.set()
+        self._watchdog.join(timeout=1.0)
         self.cmd_pub.stop()
 
 

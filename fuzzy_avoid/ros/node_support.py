@@ -30,9 +30,7 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.executors import (
-    Executor,
     ExternalShutdownException,
-    MultiThreadedExecutor,
     SingleThreadedExecutor,
 )
 from rclpy.parameter import Parameter
@@ -101,11 +99,6 @@ class ManagedNode(Protocol):
 
     def done(self) -> bool:
         """True when the node has finished its job and wants to exit."""
-
-
-#: A node object may set ``executor_threads`` > 1: it is then spun by a multi-threaded
-#: executor, so that callbacks in a callback group of their own (file I/O) cannot hold up
-#: the control loop.
 
 
 #: How long shutdown waits for reliable subscribers to acknowledge the last messages (s).
@@ -178,9 +171,7 @@ def run(
     code = 0
     try:
         managed = factory(context)
-        threads = int(getattr(managed, "executor_threads", 1))
-        executor: Executor = (MultiThreadedExecutor(num_threads=threads, context=context)
-                              if threads > 1 else SingleThreadedExecutor(context=context))
+        executor = SingleThreadedExecutor(context=context)
         executor.add_node(managed.node)
         while not stop["signal"] and not managed.done() and context.ok():
             executor.spin_once(timeout_sec=0.05)

@@ -46,6 +46,8 @@ def start_node(ros: RosHarness) -> Iterator[Any]:
         return node
 
     yield start
+    for node in made:
+        node.close()
 
 
 def _scan_values(rng: np.random.Generator) -> list[float]:

@@ -23,17 +23,17 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import ROBOT_RADIUS
 from fuzzy_avoid.errors import InputError, WorldError
 from fuzzy_avoid.files.atomic import not_regular
+from fuzzy_avoid.files.yaml_safe import YamlError, load_yaml, quote
 
 #: Where the shipped world files live.
 WORLDS_DIR = Path(__file__).resolve().parent / "worlds"
@@ -71,6 +71,9 @@ class World:
     goals: dict[str, tuple[float, float]]
     description: str = ""
     wall_count: int = 4
+    #: How to load it again from any directory: the shipped name, or an absolute path
+    #: ("" for a world parsed from text).
+    ref: str = ""
     _cache: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @property
@@ -212,6 +215,9 @@ def world_path(name_or_path: str | Path) -> Path:
         isinstance(name_or_path, Path) or "/" in text or text.endswith((".yaml", ".yml"))
     )
     if looks_like_path:
+        shipped_file = WORLDS_DIR / text
+        if "/" not in text and not candidate.exists() and shipped_file.is_file():
+            return shipped_file  # e.g. "rl_arena.yaml", as older checkpoints name it
         return candidate
     shipped = WORLDS_DIR / f"{text}.yaml"
     if re.fullmatch(r"[A-Za-z0-9_.-]+", text) and shipped.is_file():
@@ -237,19 +243,17 @@ def load_world(name_or_path: str | Path) -> World:
         raise WorldError(f"{label}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise WorldError(f"{label}: cannot read: {exc}") from None
-    return parse_world(text, label, default_name=path.stem)
+    world = parse_world(text, label, default_name=path.stem)
+    return replace(world, ref=path.stem if path.parent == WORLDS_DIR else str(path.resolve()))
 
 
 def parse_world(text: str, label: str = "<string>", default_name: str = "world") -> World:
     """Parse and validate world YAML ``text``; ``label`` names the file in errors."""
 
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise WorldError(f"{label}: invalid YAML{where}: {problem}") from None
+        data = load_yaml(text)
+    except YamlError as exc:
+        raise WorldError(f"{label}: {exc}") from None
     return _Builder(label).build(data, default_name)
 
 
@@ -266,15 +270,15 @@ class _Builder:
 
     def number(self, value: Any, fieldname: str) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(fieldname, f"must be a number, got {value!r}")
+            raise self.fail(fieldname, f"must be a number, got {quote(value)}")
         if not math.isfinite(value):
-            raise self.fail(fieldname, f"must be finite, got {value!r}")
+            raise self.fail(fieldname, f"must be finite, got {quote(value)}")
         return float(value)
 
     def seq(self, value: Any, fieldname: str, length: int | None = None,
             what: str = "a list") -> list[Any]:
         if not isinstance(value, list):
-            raise self.fail(fieldname, f"must be {what}, got {value!r}")
+            raise self.fail(fieldname, f"must be {what}, got {quote(value)}")
         if length is not None and len(value) != length:
             raise self.fail(fieldname, f"must be {what}, got {len(value)} entries")
         return value

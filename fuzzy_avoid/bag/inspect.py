@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 from mcap.reader import SeekingReader
 
 from fuzzy_avoid.bag.mcap_stream import MCAP_MAGIC, StreamState, stream_records
@@ -216,7 +215,7 @@ def topic_qos(channel: Any) -> tuple[dict[str, Any], ...]:
     """A channel's offered QoS profiles (v9 dicts); () when absent or unreadable."""
     try:
         return parse_offered_qos(channel.metadata.get("offered_qos_profiles", ""))
-    except (InputError, yaml.YAMLError):
+    except InputError:
         return ()
 
 

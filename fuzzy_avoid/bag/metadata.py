@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from fuzzy_avoid.errors import BagError, InputError
+from fuzzy_avoid.files.yaml_safe import YamlError, load_yaml
 
 #: Version of metadata.yaml written (rosbag2 Jazzy).
 METADATA_VERSION = 9
@@ -140,7 +141,7 @@ def parse_offered_qos(text: str) -> tuple[dict[str, Any], ...]:
     """The ``offered_qos_profiles`` channel metadata (YAML text) back to v9 dicts."""
     if not text.strip():
         return ()
-    loaded = yaml.safe_load(text)
+    loaded = load_yaml(text)
     if not isinstance(loaded, list):
         raise InputError("offered_qos_profiles is not a YAML list")
     return tuple(dict(item) for item in loaded if isinstance(item, dict))
@@ -156,8 +157,8 @@ def read_metadata(bag_dir: Path) -> dict[str, Any] | None:
     if not meta_path.is_file():
         return None
     try:
-        loaded = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        loaded = load_yaml(meta_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, YamlError) as exc:
         detail = " ".join(str(exc).split())[:200]
         raise BagError(f"{meta_path}: unreadable metadata ({detail})") from None
     info = loaded.get("rosbag2_bagfile_information") if isinstance(loaded, dict) else None

@@ -30,15 +30,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "reverses its heading; a new trial starts.  Writes the learned rule base (with "
         "provenance), a trajectory picture like Fig. 9, and checkpoints to resume from.",
     )
-    p.add_argument("--init", required=True, metavar="FILE",
-                   help="initial rule base: a file, 'default' or 'paper-initial'")
+    p.add_argument("--init", default=None, metavar="FILE",
+                   help="initial rule base: a file, 'default' or 'paper-initial' (required, "
+                   "except with --resume)")
     p.add_argument("--world", default="rl_arena", help="world name or file (default rl_arena)")
     p.add_argument("--start", default=None, metavar="NAME",
                    help="named start pose of the world (default: its first)")
     p.add_argument("--steps", type=int, required=True, metavar="N",
                    help="learning steps in total (a resumed run continues up to N)")
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.json",
-                   help="where to write the learned rule base")
+    p.add_argument("-o", "--output", type=Path, default=None, metavar="OUT.json",
+                   help="where to write the learned rule base (required, except with "
+                   "--resume: then where the run wrote it)")
     p.add_argument("--tau", type=float, default=None,
                    help="SPG threshold tau of eq. 18 (default Table IV: 0.25)")
     p.add_argument("--psi", type=float, default=None, help="psi of eq. 18 (default 1.0)")
@@ -82,13 +84,15 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError("--steps must be >= 1", 2)
     if args.checkpoint_every < 0:
         raise CliError("--checkpoint-every must be >= 0", 2)
-    out: Path = args.output
-    ckpt: Path = args.checkpoint or (args.resume if args.resume else
-                                     out.with_suffix(".ckpt.json"))
+    if not args.resume and (args.init is None or args.output is None):
+        raise CliError("give --init and -o (or --resume CKPT to continue a run)", 2)
     prov = provenance()
     if args.resume:
         training, _ = RLTraining.resume(args.resume)
         training.meta.setdefault("commands", []).append(prov["command"])
+        if args.init is not None and args.init != training.meta.get("init"):
+            print(f"train-rl: resuming {args.resume}: it started from "
+                  f"{training.meta.get('init')}; ignoring --init {args.init}", file=sys.stderr)
         given = [name for name in ("tau", "psi", "eligibility", "critic", "failure")
                  if getattr(args, name) is not None]
         if given or args.no_spg:
@@ -115,8 +119,12 @@ def _run(args: argparse.Namespace) -> int:
             init, world, params=params, seed=args.seed, starts=[tuple(start)],
             noise=args.noise, relocation=Relocation() if args.relocate_trapped else None,
             meta={"init": str(args.init), "start": args.start or next(iter(world.starts)),
-                  "commands": [prov["command"]]},
+                  "commands": [prov["command"]],
+                  "output": str(Path(args.output).expanduser().resolve())},
         )
+    out: Path = args.output or Path(str(training.meta.get("output") or _beside(args.resume)))
+    ckpt: Path = args.checkpoint or (args.resume if args.resume else
+                                     out.with_suffix(".ckpt.json"))
     remaining = args.steps - training.steps
     if remaining < 0:
         raise CliError(f"{args.resume}: the checkpoint is already at step {training.steps}, "
@@ -189,8 +197,8 @@ def _run(args: argparse.Namespace) -> int:
             print(f"train-rl: could not write {out}: {why}\n"
                   f"train-rl: the run is kept in the checkpoint {ckpt} (step "
                   f"{training.steps}); write its rule base elsewhere with: fuzzy-avoid "
-                  f"train-rl --resume {ckpt} --init {training.meta.get('init')} --steps "
-                  f"{training.steps} -o NEW.json", file=sys.stderr)
+                  f"train-rl --resume {ckpt} --steps {training.steps} -o NEW.json",
+                  file=sys.stderr)
         return 1
     if ckpt_error is not None:
         print(f"train-rl: wrote {out}, but could not write the checkpoint {ckpt} "
@@ -209,8 +217,18 @@ def _run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({**summary, "output": str(out), "checkpoint": str(ckpt),
                           "png": str(png) if png else None, "interrupted": interrupted}))
+    wrote = ", ".join(str(p) for p in (out, None if ckpt_error else ckpt, png) if p)
+    print(f"train-rl: wrote {wrote} ({training.steps} steps, {summary['collisions']} "
+          "collisions)", file=sys.stderr)
     if interrupted:
-        print(f"train-rl: interrupted at step {training.steps}; saved {out} and {ckpt} "
-              f"(continue with --resume {ckpt} --steps {args.steps})", file=sys.stderr)
-        return 130
+        print(f"train-rl: interrupted at step {training.steps}; continue with: fuzzy-avoid "
+              f"train-rl --resume {ckpt} --steps {args.steps}", file=sys.stderr)
+        return 128 + int(stop["signal"])  # 130 after SIGINT, 143 after SIGTERM
     return 1 if ckpt_error is not None else 0
+
+
+def _beside(checkpoint: Path) -> Path:
+    """The rule base a checkpoint ``X.ckpt.json`` belongs to: ``X.json``."""
+    name = Path(checkpoint).name
+    stem = name[: -len(".ckpt.json")] if name.endswith(".ckpt.json") else Path(name).stem
+    return Path(checkpoint).with_name(stem + ".json")

@@ -217,7 +217,8 @@ def loads_rulebase(text: str | bytes, source: str = "<string>") -> RuleBase:
             raise RuleBaseFileError(source, None, f"not UTF-8 text ({exc.reason} at byte "
                                     f"{exc.start})") from None
     try:
-        data = json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_constant)
+        data = json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_constant,
+                          parse_int=_integer)
     except _DuplicateKeyError as exc:
         raise RuleBaseFileError(source, None, f"duplicate key {exc.key!r} in a JSON object") \
             from None
@@ -386,6 +387,12 @@ def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
             raise _DuplicateKeyError(key)
         out[key] = value
     return out
+
+
+def _integer(digits: str) -> int | float:
+    """JSON integers; one too long to be a rule-base value becomes a float (inf beyond the
+    float range), so the field check names the field instead of Python's digit limit."""
+    return int(digits) if len(digits.lstrip("-")) <= 30 else float(digits)
 
 
 def _constant(name: str) -> float:

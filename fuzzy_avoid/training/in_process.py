@@ -339,7 +339,8 @@ class RLTraining:
             sim = BatchSimulator(world, n, time_step=params.time_step, noise=noise,
                                  seed=sim_seed, starts=start_arr, collision_policy="backtrack")
         info = {"world": getattr(world, "name", str(world)), "world_source":
-                str(getattr(world, "source", "")), "n": n, "seed": seed, "noise": noise,
+                str(getattr(world, "ref", "") or getattr(world, "source", "")), "n": n,
+                "seed": seed, "noise": noise,
                 "starts": start_arr.tolist()}
         info.update(meta or {})
         return cls(learner, world, sim, info, record=record, relocation=relocation,

@@ -105,7 +105,9 @@ def test_resume_beyond_steps_is_refused(world_file: Path, tmp_path: Path,
     assert code == 2 and "already at step 50" in capsys.readouterr().err
 
 
-def test_sigint_saves_and_the_run_resumes(world_file: Path, tmp_path: Path) -> None:
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_saves_and_the_run_resumes(world_file: Path, tmp_path: Path,
+                                            signum: int) -> None:
     out = tmp_path / "int.json"
     ckpt = tmp_path / "int.ckpt.json"
     proc = subprocess.Popen(
@@ -119,13 +121,13 @@ def test_sigint_saves_and_the_run_resumes(world_file: Path, tmp_path: Path) -> N
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, "no checkpoint within 60 s"
             time.sleep(0.1)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signum)
         stdout, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 130, stderr
+    assert proc.returncode == 128 + signum, stderr
     assert "interrupted at step" in stderr and "--resume" in stderr
     summary = json.loads(stdout.strip().splitlines()[-1])
     assert summary["interrupted"] is True
@@ -138,6 +140,30 @@ def test_sigint_saves_and_the_run_resumes(world_file: Path, tmp_path: Path) -> N
     resumed = _train(world_file, out, "--steps", str(steps + 50), "--png", "none",
                      "--resume", str(ckpt))
     assert resumed["steps"] == steps + 50
+
+
+def test_resume_needs_only_the_checkpoint_from_any_directory(
+        world_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    monkeypatch.chdir(run)
+    _train(world_file, Path("part.json"), "--steps", "120", "--png", "none")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main(["train-rl", "--resume", str(run / "part.ckpt.json"), "--steps", "200",
+                     "--png", "none", "--json", "--quiet"])
+    assert code == 0
+    summary = json.loads(buf.getvalue().strip().splitlines()[-1])
+    assert summary["steps"] == 200
+    assert Path(str(summary["output"])) == run / "part.json"
+    assert load_rulebase(run / "part.json").provenance["rl_steps"] == 200
+    assert not list(elsewhere.iterdir())
 
 
 def test_help_lists_the_options() -> None:

@@ -158,6 +158,16 @@ def test_bad_bag_fails_before_training(ros_domain: int, procs: ProcessLauncher,
     assert not out.exists() and not (tmp_path / "rb.ckpt.json").exists()
 
 
+def test_an_output_that_is_a_directory_is_named_not_a_temporary_file(
+        ros_domain: int, procs: ProcessLauncher, tmp_path: Path) -> None:
+    proc = _trainer(procs, f"output:={tmp_path}", "rl_steps:=5")
+    assert proc.wait(60) == 1
+    err = proc.output()[1]
+    lines = [ln for ln in err.splitlines() if "error" in ln]
+    assert lines and str(tmp_path) in lines[-1] and "is a directory" in lines[-1], err
+    assert ".tmp" not in err and "Traceback" not in err
+
+
 @pytest.mark.ros
 def test_supervised_then_lockstep_rl_then_resume(ros: RosHarness, procs: ProcessLauncher,
                                                  tmp_path: Path, world_path: Path,

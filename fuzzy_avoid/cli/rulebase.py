@@ -51,13 +51,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
     ev = actions.add_parser(
         "eval", help="outputs for five distances, or for each row of a CSV file",
-        description="Print 'speed steer' (m/s, rad per step; full precision) for the five "
-        "group distances D1..D5 in metres, or with --csv read rows of five distances and "
-        "write 'speed,steer' rows to stdout (a header line in gives a header line out).",
+        description="Print the speed (m/s) and the steering (rad per step, and degrees) the "
+        "rule base gives for the five group distances D1..D5 in metres, at full precision; "
+        "or with --csv read rows of five distances and write 'speed,steer' rows (m/s, rad "
+        "per step) to stdout (a header line in gives a header line out).  Each distance is "
+        "R_v plus the nearest reading of three sonars, looking (base_link, counter-clockwise, "
+        "0 = ahead): d1 left s01-s03 (+105..+75 deg), d2 front-left s04-s06 (+60..+30), d3 "
+        "ahead s07-s09 (+15..-15), d4 front-right s10-s12 (-30..-60), d5 right s13-s15 "
+        "(-75..-105); each sonar's cone is 15 deg wide.  A positive steer turns left.",
     )
     ev.add_argument("file", metavar="FILE", help=_FILE_HELP)
     ev.add_argument("distances", metavar="D", nargs="*", type=_distance,
-                    help="five group distances d1..d5 in metres")
+                    help="five group distances d1..d5 in metres (left to right)")
     ev.add_argument("--csv", metavar="IN.csv", type=Path,
                     help="CSV file of five distances per row ('-' = stdin)")
     ev.set_defaults(func=_eval)
@@ -179,7 +184,9 @@ def _eval(args: argparse.Namespace) -> int:
     rb, _ = load_any(args.file)
     if args.csv is None:
         speed, steer = rb.infer(args.distances).tolist()
-        print(f"{speed!r} {steer!r}")
+        side = "left" if steer > 0 else "right" if steer < 0 else "straight"
+        print(f"speed {speed!r} m/s\n"
+              f"steer {steer!r} rad per step ({math.degrees(steer):+.3f} deg, {side})")
         return 0
     d, header = _read_csv(args.csv)
     y = rb.infer(d).tolist() if len(d) else []

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -92,15 +93,36 @@ def test_eval_five_distances_full_precision(trained_like: Path) -> None:
     d = [0.437, 0.437, 1.562, 1.562, 0.762]
     res = run("eval", str(trained_like), *map(str, d))
     assert res.returncode == 0, res.stderr
-    speed, steer = (float(v) for v in res.stdout.split())
+    speed, steer = _labelled(res.stdout)
     ref = load_rulebase(trained_like).infer(d)
     assert [speed, steer] == ref.tolist()  # repr round trip: exact
+    lines = res.stdout.splitlines()
+    assert lines[0].endswith(" m/s") and "rad per step" in lines[1]
+    assert f"({math.degrees(steer):+.3f} deg, {'left' if steer > 0 else 'right'})" in lines[1]
+
+
+def _labelled(stdout: str) -> tuple[float, float]:
+    """speed and steer from 'speed V m/s' / 'steer V rad per step (...)'."""
+    values = {}
+    for line in stdout.splitlines():
+        name, value, *_ = line.split()
+        values[name] = float(value)
+    assert set(values) == {"speed", "steer"}, stdout
+    return values["speed"], values["steer"]
+
+
+def test_eval_help_says_which_directions_the_distances_cover() -> None:
+    res = run("eval", "--help")
+    text = " ".join(res.stdout.split())
+    for fragment in ("d1 left s01-s03", "d3 ahead s07-s09", "d5 right s13-s15", "m/s",
+                     "rad per step", "A positive steer turns left"):
+        assert fragment in text
 
 
 def test_eval_accepts_tails_and_negative_numbers() -> None:
     res = run("eval", "paper-initial", "-1", "0.1", "5", "2.3", "100")
     assert res.returncode == 0, res.stderr
-    assert [float(v) for v in res.stdout.split()] == paper_initial().infer(
+    assert list(_labelled(res.stdout)) == paper_initial().infer(
         [-1, 0.1, 5, 2.3, 100]).tolist()
 
 
@@ -151,7 +173,7 @@ def test_export_json_and_fll(trained_like: Path, tmp_path: Path) -> None:
     assert np.array_equal(back.breakpoints, rb.breakpoints)
     # an exported FLL file is itself accepted as FILE
     res = run("eval", str(tmp_path / "out.FLL"), "1", "1", "1", "1", "1")
-    assert [float(v) for v in res.stdout.split()] == rb.infer([1.0] * 5).tolist()
+    assert list(_labelled(res.stdout)) == rb.infer([1.0] * 5).tolist()
     res = run("export", "paper-initial", "-o", str(tmp_path / "pi.json"))
     assert res.returncode == 0, res.stderr
     assert json.loads((tmp_path / "pi.json").read_text())["rules"][242]["labels"] == \

@@ -60,7 +60,7 @@ from fuzzy_avoid.errors import RecorderError, StartupError
 from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
 from fuzzy_avoid.ros.convert import message_class, stamp_to_seconds, yaw_of
-from fuzzy_avoid.ros.node_support import declare_parameters, run
+from fuzzy_avoid.ros.node_support import WARN_PERIOD, declare_parameters, run, waiting_for
 from fuzzy_avoid.ros.qos import POSE_QOS, qos_from_dict, qos_to_dict
 from fuzzy_avoid.ros.specs import TELEOP
 from teleop.demonstrator import Demonstrator
@@ -132,6 +132,9 @@ class TeleopNode:
         # What it sees (screen, demonstrator).
         self.assembler = ScanAssembler()
         self.ranges: list[float] = [math.nan] * len(SONAR_TOPICS)
+        self.heard_sonar = False  # until then the screen says "no sonar data", not nan
+        self._sonar_names = [self.node.resolve_topic_name(n) for n in SONAR_TOPICS]
+        self._waiting_said = -math.inf
         self.pose: tuple[float, float, float] | None = None
         self.pose_stamp = -1.0
         self.world_view = WorldView()
@@ -181,6 +184,7 @@ class TeleopNode:
         self._discover()
         self.node.create_timer(DISCOVERY_PERIOD, self._discover)
         self.node.create_timer(TICK_PERIOD, self._on_tick)
+        self.node.create_timer(1.0, self._on_waiting)
         self.node.create_timer(1.0 / self.rate, self._on_control)
         self.progress = None
         if self.source == "keyboard":
@@ -291,6 +295,10 @@ class TeleopNode:
     def _on_range(self, index: int, msg: Any, _received: int) -> None:
         value = float(msg.range)
         self.ranges[index] = value
+        if not self.heard_sonar:
+            self.heard_sonar = True
+            if self.notice.startswith("waiting for"):
+                self._say("sonar data arriving")
         if self.demonstrator is None or self.finished or self.failure:
             return
         if not self._drive_ready():
@@ -351,9 +359,7 @@ class TeleopNode:
         waited = time.monotonic() - self.started
         missing = self.table.missing_recorded(
             lambda t: self._subscriptions[t.name].get_publisher_count() > 0)
-        own = 1 if any(t.record and t.subscribed and t.name.endswith("/" + CMD_VEL)
-                       for t in self.table.topics.values()) else 0
-        listeners = self.cmd_pub.get_subscription_count() - own
+        listeners = self.cmd_pub.get_subscription_count() - self._own_cmd_listeners()
         if listeners < 1:
             return False  # nobody would act on the command: keep waiting, always
         if missing and waited < self.wait_topics:
@@ -426,6 +432,32 @@ class TeleopNode:
                 self._sent_stop = True
         self._draw()
 
+    def _on_waiting(self) -> None:
+        """Say what the node is waiting for -- at once, then every few seconds: a simulator
+        (someone to act on cmd_vel, for the demonstrator) and sonar readings."""
+        if self.failure or self.closed:
+            return
+        now = time.monotonic()
+        if now - self._waiting_said < WARN_PERIOD:
+            return
+        waits: list[str] = []
+        if self.demonstrator is not None and not self._ready and \
+                self.cmd_pub.get_subscription_count() - self._own_cmd_listeners() < 1:
+            waits.append(f"waiting for a simulator or robot: nothing subscribes to "
+                         f"{self.node.resolve_topic_name(CMD_VEL)}")
+        if not self.heard_sonar:
+            waiting = waiting_for(self.node, self._sonar_names)
+            waits.append(waiting + ("; driving blind" if self.source == "keyboard" else
+                                    "; the demonstrator waits"))
+        if waits:
+            self._waiting_said = now
+            self._say(f"{'; '.join(waits)} ({now - self.started:.0f} s)", warn=True)
+
+    def _own_cmd_listeners(self) -> int:
+        """Our recorder's own cmd_vel subscription (it is not a robot)."""
+        return 1 if any(t.record and t.subscribed and t.name.endswith("/" + CMD_VEL)
+                        for t in self.table.topics.values()) else 0
+
     def _on_tick(self) -> None:
         if self.recorder is not None and self.recorder.is_open:
             try:
@@ -469,7 +501,7 @@ class TeleopNode:
         size = os.get_terminal_size(self.stdout.fileno()) if hasattr(
             self.stdout, "fileno") else os.terminal_size((80, 24))
         state = ViewState(
-            ranges=np.asarray(self.ranges, dtype=np.float64),
+            ranges=np.asarray(self.ranges, dtype=np.float64) if self.heard_sonar else None,
             pose=self.pose,
             world=self.world_view,
             status=self.status_lines(),

@@ -198,7 +198,7 @@ def _centre(text: str, width: int, fill: str) -> str:
 
 def _fmt_range(v: float) -> str:
     if math.isnan(v):
-        return " nan"
+        return " n/a"  # not heard yet, or the driver said the reading is invalid
     if v == math.inf:
         return " ---"
     if v == -math.inf:
@@ -214,11 +214,13 @@ def _panel_lines(ranges: NDArray[np.float64] | None, width: int, rows: int) -> l
             a, b = k, k + half
             out.append(f"s{a + 1:02d} {_fmt_range(ranges[a])}   "
                        f"s{b + 1:02d} {_fmt_range(ranges[b])}")
-        d, _ = group_distances(np.asarray(ranges, dtype=np.float64))
-        out.append("d1..d5 (m):")
-        out.append(" ".join(f"{x:.2f}" for x in d))
+        d, ok = group_distances(np.asarray(ranges, dtype=np.float64))
+        out.append("d1..d5 (m, ? = no reading):")
+        out.append(" ".join(f"{x:.2f}" if good else "  ? " for x, good in
+                            zip(d.tolist(), ok.tolist(), strict=True)))
     else:
-        out.append("(no scan yet)")
+        out.append("no sonar data yet:")
+        out.append("waiting for sonar/s01..s24")
     out.append("")
     out += list(HELP_LINES)
     out = [line[:width] for line in out[:rows]]

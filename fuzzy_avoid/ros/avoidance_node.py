@@ -71,7 +71,7 @@ from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.ros.clock import NodeTime
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
 from fuzzy_avoid.ros.convert import stamp_to_seconds, yaw_of
-from fuzzy_avoid.ros.node_support import declare_parameters, run
+from fuzzy_avoid.ros.node_support import WARN_PERIOD, declare_parameters, run, waiting_for
 from fuzzy_avoid.ros.qos import POSE_QOS, SENSOR_SUB_QOS
 from fuzzy_avoid.ros.specs import AVOIDANCE
 
@@ -80,8 +80,6 @@ if TYPE_CHECKING:
 
     from fuzzy_avoid.core.rulebase import RuleBase
 
-#: Seconds between two repeats of the same warning.
-WARN_PERIOD = 5.0
 #: How often the watchdog looks (s, steady clock): a stop comes within this of the timeout.
 WATCHDOG_PERIOD = 0.02
 #: How often /diagnostics is published (s, steady clock).
@@ -259,11 +257,8 @@ class AvoidanceNode:
         if now - self._waiting_said < WARN_PERIOD:
             return
         self._waiting_said = now
-        publishers = sum(1 for t in self.topics if self.node.count_publishers(t) > 0)
-        what = ("no publisher yet" if publishers == 0 else
-                f"{publishers} of {len(self.topics)} have a publisher, no reading yet")
-        self.log.info(f"waiting for {self.topics[0]}..{self.topics[-1].rsplit('/', 1)[-1]} "
-                      f"({what}, {now - self._waiting_since:.0f} s); the robot is not driven")
+        self.log.info(f"{waiting_for(self.node, self.topics)}, "
+                      f"{now - self._waiting_since:.0f} s; the robot is not driven")
 
     def _on_diagnostics(self) -> None:
         now, _ = self.clock.now()

@@ -89,6 +89,26 @@ def warn_unknown_parameters(node: Node, spec: NodeSpec) -> list[str]:
     return unknown
 
 
+#: Seconds between two repeats of a "still waiting" or throttled warning.
+WARN_PERIOD = 5.0
+
+
+def topic_span(topics: Sequence[str]) -> str:
+    """A run of sibling topics as one name: ``/sonar/s01..s24`` (or the single name)."""
+    if len(topics) < 2:
+        return "".join(topics)
+    return f"{topics[0]}..{topics[-1].rsplit('/', 1)[-1]}"
+
+
+def waiting_for(node: Node, topics: Sequence[str]) -> str:
+    """What a node waiting for readings on ``topics`` should say: which topics, and whether
+    anything publishes them yet (a missing driver and a silent one need different fixes)."""
+    publishers = sum(1 for t in topics if node.count_publishers(t) > 0)
+    what = ("no publisher yet" if publishers == 0 else
+            f"{publishers} of {len(topics)} have a publisher, no reading yet")
+    return f"waiting for {topic_span(topics)} ({what})"
+
+
 class ManagedNode(Protocol):
     """What :func:`run` needs of a node object built by the factory."""
 

@@ -139,7 +139,20 @@ def test_render_falls_back_to_sonar_only() -> None:
     assert not _find(lines, "#")
     assert len(_find(lines, "*")) == 22 and len(_find(lines, "!")) == 1
     text = "\n".join(lines)
-    assert "s04 <min" in text and "s05  nan" in text
+    assert "s04 <min" in text and "s05  n/a" in text
+
+
+def test_render_says_when_no_sonar_was_heard_and_which_groups_have_no_reading() -> None:
+    text = "\n".join(render(ViewState(None, None, None, [])))
+    assert "no sonar data yet" in text and "waiting for sonar/s01..s24" in text
+    assert "nan" not in text
+    ranges = np.full(24, 0.8)
+    ranges[6:9] = np.nan  # group 3 (ahead): no usable reading
+    text = "\n".join(render(ViewState(ranges, None, None, [])))
+    assert "s07  n/a" in text
+    lines = text.splitlines()
+    row = lines[next(i for i, ln in enumerate(lines) if "d1..d5 (m, ? = no reading)" in ln) + 1]
+    assert row.split()[-5:] == ["1.00", "1.00", "?", "1.00", "1.00"]  # not d_min
 
 
 def test_terminal_cbreak_and_restore_on_a_pty() -> None:

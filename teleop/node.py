@@ -149,7 +149,7 @@ class TeleopNode:
         self._ready = False
         self._wait_warned = False
 
-        self.cmd_pub = CmdVelPublisher(self.node)
+        self.cmd_pub = CmdVelPublisher(self.node, stamped=v["stamped"], frame_id=v["frame_id"])
         self.pose_pub = None
         if self.demonstrator is not None and self.demonstrator.wander == "episodes":
 

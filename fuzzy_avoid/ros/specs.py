@@ -74,6 +74,13 @@ def _topic_list(value: list[str]) -> str | None:
     return f"has invalid topic names {bad}" if bad else None
 
 
+#: The parameters of every node that publishes cmd_vel (Jazzy's teleop_twist_keyboard names).
+CMD_VEL_PARAMS = (
+    Param("stamped", False, "Publish cmd_vel as geometry_msgs/TwistStamped (as Jazzy's "
+          "diff_drive_controller and Nav2 expect) instead of Twist."),
+    Param("frame_id", "base_link", "frame_id of a stamped cmd_vel."),
+)
+
 TELEOP = NodeSpec(
     executable="teleop",
     node_name="teleop",
@@ -129,9 +136,11 @@ TELEOP = NodeSpec(
         Param("compression", "zstd", "Compression of the bag's MCAP chunks.",
               choices=COMPRESSIONS),
         Param("screen", True, "Draw the top-down view when stdout is a terminal."),
+        *CMD_VEL_PARAMS,
     ),
     interfaces=(
-        "pub  cmd_vel                 geometry_msgs/msg/Twist (linear.x m/s, angular.z rad/s)",
+        "pub  cmd_vel                 geometry_msgs/msg/Twist (linear.x m/s, angular.z rad/s; "
+        "TwistStamped: stamped)",
         "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (screen, demonstrator)",
         "sub  odom                    nav_msgs/msg/Odometry (screen, demonstrator)",
         "sub  world_markers           visualization_msgs/msg/MarkerArray (screen)",
@@ -186,11 +195,13 @@ TRAINER = NodeSpec(
         Param("resend_after", 0.5, "Seconds an answered scan may be repeated before the "
               "same command is sent again (lost command in lockstep).", low=0.05, high=60.0),
         Param("log_every", 1000, "Log a progress line every N steps.", low=1, high=10**9),
+        *CMD_VEL_PARAMS,
     ),
     interfaces=(
         "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range  (sensor-data QoS)",
         "sub  bumper                  sensor_msgs/msg/Range  (-inf: the step collided)",
-        "pub  cmd_vel                 geometry_msgs/msg/Twist (perturbed action)",
+        "pub  cmd_vel                 geometry_msgs/msg/Twist (perturbed action; "
+        "TwistStamped: stamped)",
     ),
 )
 
@@ -225,9 +236,7 @@ AVOIDANCE = NodeSpec(
               low=0.05, high=10.0),
         Param("goal_tolerance", 0.2,
               "Arrival radius (m) around a goal_pose goal.", low=0.01, high=10.0),
-        Param("stamped", False, "Publish cmd_vel as geometry_msgs/TwistStamped (as Jazzy's "
-              "diff_drive_controller and Nav2 expect) instead of Twist."),
-        Param("frame_id", "base_link", "frame_id of a stamped cmd_vel."),
+        *CMD_VEL_PARAMS,
         Param("sonar_prefix", "sonar", "The sonar topics are PREFIX/s01 .. PREFIX/s24."),
     ),
     interfaces=(

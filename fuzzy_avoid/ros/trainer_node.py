@@ -106,7 +106,7 @@ class TrainerNode:
         self._answered_at = 0.0
         self._last_cmd = (0.0, 0.0)
         self._waiting_logged = 0.0
-        self.cmd_pub = CmdVelPublisher(self.node)
+        self.cmd_pub = CmdVelPublisher(self.node, stamped=v["stamped"], frame_id=v["frame_id"])
         self._subs = [
             self.node.create_subscription(Range, topic, partial(self._on_reading, k),
                                           SENSOR_SUB_QOS)

@@ -33,8 +33,8 @@ class LockstepSim:
     sim_node in lockstep.  ``commands`` records every command it stepped with.
     """
 
-    def __init__(self, ros: RosHarness, world_path: Path) -> None:
-        from geometry_msgs.msg import Twist
+    def __init__(self, ros: RosHarness, world_path: Path, stamped: bool = False) -> None:
+        from geometry_msgs.msg import Twist, TwistStamped
         from sensor_msgs.msg import Range
 
         from fuzzy_avoid.core.interfaces import BUMPER, CMD_VEL, SONAR_FRAMES, SONAR_TOPICS
@@ -50,7 +50,16 @@ class LockstepSim:
         self._frames = SONAR_FRAMES
         self.pubs = [self.node.create_publisher(Range, t, SENSOR_PUB_QOS) for t in SONAR_TOPICS]
         self.bumper = self.node.create_publisher(Range, BUMPER, SENSOR_PUB_QOS)
-        self.node.create_subscription(Twist, CMD_VEL, self._on_cmd, CMD_QOS)
+        self.frames: list[str] = []  # frame_id of each TwistStamped command
+
+        def on_stamped(msg: Any) -> None:
+            self.frames.append(msg.header.frame_id)
+            self._on_cmd(msg.twist)
+
+        if stamped:
+            self.node.create_subscription(TwistStamped, CMD_VEL, on_stamped, CMD_QOS)
+        else:
+            self.node.create_subscription(Twist, CMD_VEL, self._on_cmd, CMD_QOS)
         self.commands: list[tuple[float, float]] = []
         self.collisions = 0
         self.collided = False
@@ -207,6 +216,21 @@ def test_supervised_then_lockstep_rl_then_resume(ros: RosHarness, procs: Process
     assert "supervised phase" not in proc2.output()[1]
     assert load_rulebase(out).provenance["rl_steps"] == 200
     assert len([c for c in sim.commands if c != (0.0, 0.0)]) == 200
+
+
+@pytest.mark.ros
+def test_stamped_commands_drive_a_stamped_simulator(ros: RosHarness, procs: ProcessLauncher,
+                                                    tmp_path: Path, world_path: Path) -> None:
+    sim = LockstepSim(ros, world_path, stamped=True)
+    out = tmp_path / "stamped.json"
+    proc = _trainer(procs, f"output:={out}", "rl_steps:=30", "stamped:=true",
+                    "frame_id:=robot1/base_link")
+    ros.spin_until(lambda: sim.node.count_publishers("cmd_vel") > 0, timeout=60,
+                   what="the trainer's cmd_vel publisher")
+    sim.publish_scan()
+    assert _wait_exit(ros, proc, 120) == 0, proc.output()[1][-3000:]
+    assert len([c for c in sim.commands if c != (0.0, 0.0)]) == 30
+    assert set(sim.frames) == {"robot1/base_link"} and len(sim.frames) == len(sim.commands)
 
 
 @pytest.mark.ros

@@ -196,3 +196,35 @@ def test_keyboard_drives_the_real_simulator_and_the_trainer_reads_the_bag(
     pairs = read_pairs([bag])
     assert len(pairs) >= 5
     assert np.all(np.abs(pairs.y2d[:-1]) < 1e-9)  # straight ahead ('i'), then the stop
+
+
+def test_stamped_keyboard_commands_are_stamped_and_recorded_as_such(
+        ros: RosHarness, tmp_path: Path) -> None:
+    from geometry_msgs.msg import TwistStamped
+    from rosbags.rosbag2 import Reader
+
+    from fuzzy_avoid.ros.qos import CMD_QOS
+
+    FakeScanner(ros, rate=10.0)
+    node = ros.node("stamped_listener")
+    got: list[TwistStamped] = []
+    node.create_subscription(TwistStamped, "cmd_vel", got.append, CMD_QOS)
+    bag = tmp_path / "stamped"
+    argv = [*exe("teleop"), "--ros-args", "-p", f"record:={bag}", "-p", "stamped:=true",
+            "-p", "frame_id:=robot1/base_link"]
+    with pty_process(argv, tmp_path / "teleop.err") as proc:
+        ros.spin_until(lambda: "s01 0.60" in proc.text(), timeout=60, what="the sonars")
+        ros.spin_until(lambda: node.count_subscribers("cmd_vel") >= 2, timeout=30,
+                       what="the recorder subscribing to cmd_vel")
+        spin_while_typing(ros, proc, b"i", 1.0)
+        ros.spin_until(lambda: any(m.twist.linear.x == pytest.approx(0.15) for m in got),
+                       what="a stamped forward command")
+        proc.type(b"\x03")
+        assert proc.popen.wait(timeout=30) == 0, (tmp_path / "teleop.err").read_text()
+    assert {m.header.frame_id for m in got} == {"robot1/base_link"}
+    assert all(m.header.stamp.sec > 0 for m in got)
+    with Reader(bag) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        n = sum(1 for c, _, _ in reader.messages() if c.topic == "/cmd_vel")
+    assert types["/cmd_vel"] == "geometry_msgs/msg/TwistStamped"
+    assert n >= len([m for m in got if m.twist.linear.x > 0])

@@ -38,10 +38,8 @@ import numpy as np
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
 
-from fuzzy_avoid.bag.metadata import TopicSpec
-from fuzzy_avoid.bag.recording import Topic, TopicTable, adapted_qos
+from fuzzy_avoid.bag.recording import TopicTable
 from fuzzy_avoid.bag.writer import BagRecorder, default_custom_data
 from fuzzy_avoid.core.interfaces import (
     BUMPER,
@@ -59,13 +57,14 @@ from fuzzy_avoid.core.scan_assembler import ScanAssembler
 from fuzzy_avoid.errors import RecorderError, StartupError
 from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
-from fuzzy_avoid.ros.convert import message_class, stamp_to_seconds, yaw_of
+from fuzzy_avoid.ros.convert import stamp_to_seconds, yaw_of
 from fuzzy_avoid.ros.node_support import WARN_PERIOD, declare_parameters, run, waiting_for
-from fuzzy_avoid.ros.qos import POSE_QOS, qos_from_dict, qos_to_dict
+from fuzzy_avoid.ros.qos import POSE_QOS
 from fuzzy_avoid.ros.specs import TELEOP
 from teleop.demonstrator import Demonstrator
 from teleop.keys import KeyCommand, decode_keys
 from teleop.screen import ViewState, WorldView, render, world_from_markers
+from teleop.tap import TopicTap
 from teleop.terminal import Terminal
 
 if TYPE_CHECKING:
@@ -158,8 +157,7 @@ class TeleopNode:
 
         # Topics: recorded ones (raw) and those decoded for the screen / demonstrator.
         self.table = TopicTable()
-        self._subscriptions: dict[str, Any] = {}
-        self._classes: dict[str, Any] = {}
+        self.tap = TopicTap(self.node, self.table, say=self._say, fail=self._fail)
         record_path: str = v["record"]
         self.table.record(self.node.resolve_topic_name(n)
                           for n in (v["topics"] if record_path else []))
@@ -181,8 +179,9 @@ class TeleopNode:
             except RecorderError as exc:
                 raise StartupError(str(exc)) from None
 
-        self._discover()
-        self.node.create_timer(DISCOVERY_PERIOD, self._discover)
+        self.tap.recorder = self.recorder
+        self.tap.discover()
+        self.node.create_timer(DISCOVERY_PERIOD, self.tap.discover)
         self.node.create_timer(TICK_PERIOD, self._on_tick)
         self.node.create_timer(1.0, self._on_waiting)
         self.node.create_timer(1.0 / self.rate, self._on_control)
@@ -238,57 +237,6 @@ class TeleopNode:
             return bool(self.stdout.isatty())
         except (AttributeError, ValueError):
             return False
-
-    # ------------------------------------------------------------------ discovery
-
-    def _discover(self) -> None:
-        """Subscribe (raw) to every topic that now has publishers; record its offers."""
-        for topic in self.table.pending():
-            infos = self.node.get_publishers_info_by_topic(topic.name)
-            if not infos:
-                continue
-            plan = self.table.plan(topic, [i.topic_type for i in infos])
-            for text in plan.warnings:
-                self._say(text, warn=True)
-            if plan.msgtype is None:
-                continue
-            try:
-                cls = message_class(plan.msgtype)
-            except (ImportError, AttributeError, ValueError):
-                warning = self.table.not_installed(topic, plan.msgtype)
-                if warning:
-                    self._say(warning, warn=True)
-                continue
-            offers = [qos_to_dict(i.qos_profile) for i in infos]
-            if topic.record and self.recorder is not None and self.recorder.is_open:
-                self.recorder.add_topic(TopicSpec(
-                    topic.name, plan.msgtype, tuple(offers),
-                    str(getattr(infos[0], "topic_type_hash", "") or ""),
-                ))
-            self._classes[topic.name] = cls
-            self._subscriptions[topic.name] = self.node.create_subscription(
-                cls, topic.name, partial(self._on_raw, topic),
-                qos_from_dict(adapted_qos(offers)), raw=True)
-            self.table.subscribed(topic, plan.msgtype)
-
-    def _on_raw(self, topic: Topic, data: bytes, info: Any) -> None:
-        received = int(info.get("received_timestamp") or time.time_ns())
-        if topic.record and self.recorder is not None and self.recorder.is_open:
-            try:
-                self.recorder.write(
-                    topic.name, received, data,
-                    publish_time_ns=int(info.get("source_timestamp") or received),
-                    sequence=int(info.get("publication_sequence_number") or 0),
-                )
-            except RecorderError as exc:
-                self._fail(str(exc))
-                return
-        if topic.on_message is not None:
-            try:
-                msg = deserialize_message(data, self._classes[topic.name])
-            except Exception:  # noqa: BLE001 -- a malformed message is only not shown
-                return
-            topic.on_message(msg, received)
 
     # ------------------------------------------------------------------ sensing
 
@@ -358,7 +306,7 @@ class TeleopNode:
             return True
         waited = time.monotonic() - self.started
         missing = self.table.missing_recorded(
-            lambda t: self._subscriptions[t.name].get_publisher_count() > 0)
+            lambda t: self.tap.publisher_count(t.name) > 0)
         listeners = self.cmd_pub.get_subscription_count() - self._own_cmd_listeners()
         if listeners < 1:
             return False  # nobody would act on the command: keep waiting, always

@@ -40,7 +40,7 @@ LAYERS = (
     ("fuzzy_avoid.experiments", 6),
     ("fuzzy_avoid.ros", 7), ("sim_node.node", 7), ("sim_node.markers", 7),
     ("sim_node.__main__", 7),
-    ("teleop.node", 7), ("teleop.__main__", 7),
+    ("teleop.node", 7), ("teleop.tap", 7), ("teleop.__main__", 7),
     ("fuzzy_avoid.cli", 8), ("fuzzy_avoid.__main__", 8),
 )
 #: The layers whose modules must load neither rclpy nor matplotlib.

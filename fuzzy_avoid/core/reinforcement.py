@@ -498,7 +498,7 @@ class ReinforcementLearner:
         """
         b = self.centres()[run]
         prov: dict[str, Any] = {
-            "made_by": "fuzzy_avoid.reinforcement",
+            "made_by": "fuzzy_avoid.core.reinforcement",
             "rl_steps": self.t,
             "rl_collisions": int(self.state.collisions[run]),
             "rl_eq9_failures": int(self.state.failures[run]),

@@ -10,7 +10,7 @@ tau, they share nothing but the initial rule base (runs differ by the small rand
 ACE weights and the SPG noise).
 
 Readings.  Eq. (14) is measured both ways in the same report (see
-:mod:`fuzzy_avoid.reinforcement` and docs/paper_readings.md): ``--critic`` names the
+:mod:`fuzzy_avoid.core.reinforcement` and docs/design.md): ``--critic`` names the
 headline reading (default ``printed``: eq. 14 with the sign as printed, the paper taken
 literally), and the other one (``gradient``, the learner's default) is measured beside
 it.  Likewise ``--failure`` names what ends a trial (a contact, or also an eq. 9 zone
@@ -255,7 +255,7 @@ def _run(args: argparse.Namespace) -> int:
         "",
         "Eq. (14) " + ("as printed: v += β r̂ μ̄ with the decreasing G of eq. (13) -- "
                        "the paper's equations taken literally; the critic then moves away "
-                       "from its TD target (docs/paper_readings.md)."
+                       "from its TD target (docs/design.md, Reinforcement phase)."
                        if head["critic_update"] == "printed" else
                        "along the slope of G (v -= β r̂ μ̄): the critic moves toward its "
                        "TD target (the learner's default)."),

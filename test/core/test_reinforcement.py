@@ -295,7 +295,7 @@ def test_learner_starts_from_b1_and_supervised_steering() -> None:
     np.testing.assert_array_equal(b[1], init.steer)  # b_2 = B_2j
     rb = lrn.rulebase()
     np.testing.assert_array_equal(rb.breakpoints, init.breakpoints)  # frozen
-    assert rb.provenance["made_by"] == "fuzzy_avoid.reinforcement"
+    assert rb.provenance["made_by"] == "fuzzy_avoid.core.reinforcement"
 
 
 def test_eq17_speed_base_is_the_initial_rule_bases_speeds() -> None:

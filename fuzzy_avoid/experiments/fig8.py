@@ -301,8 +301,8 @@ def _run(args: argparse.Namespace) -> int:
           "big changes; larger e than the chosen one read every change as small, so η "
           "rises to its bound on every pair.  On-line (the shipped bags), η and α restart "
           "at every pair (`Settings.carry_rates` False): carried over, any e above 0.005 "
-          "lets them grow from pair to pair (docs/design.md, Readings of the paper, has the held-out "
-          "figures).", "",
+          "lets them grow from pair to pair (docs/design.md, Readings of the paper, has "
+          "the held-out figures).", "",
           "## What limits DR and GDR", "",
           f"- DR: {n['dr']} iterations (paper {PAPER['dr']['iterations']}).  Its count is "
           f"its contraction per iteration: |E| shrinks by {limits['dr_contraction']:.3f} "

@@ -1,4 +1,5 @@
-"""Benchmark: `avoidance` latency (last sonar of a scan -> its cmd_vel) and resident memory.
+"""Benchmark: `avoidance` latency (last sonar of a scan -> its cmd_vel), resident memory, and
+how soon its watchdog stops the robot after the sonars fall silent.
 
 Both are compared with a minimal rclpy node measured by the same probe in the same run: a
 node that only collects the 24 readings of a scan and answers with a Twist.  Targets
@@ -11,7 +12,11 @@ for the cmd_vel the scan causes; scans go one at a time.  Rounds alternate betwe
 nodes so that load changes on the machine hit both.  Memory is VmRSS of the node process
 (the ROS wheels' bootstrapper re-executes in place, so the PID is the node's) after the run.
 
-    python bench/bench_avoidance.py [--scans 500] [--rounds 2]
+The watchdog (issue 13.2): the probe publishes scans at 10 Hz with stamps on the node's
+clock, then stops; the figure is the time from its last publish to the first zero Twist,
+against the ideal of exactly ``sensor_timeout`` (the baseline; target: within 50 ms of it).
+
+    python bench/bench_avoidance.py [--scans 500] [--rounds 2] [--stops 8]
 
 Exits 1 when a target is missed, like the other benchmarks.
 """
@@ -117,10 +122,13 @@ class ProbeNode:
         self.goal_pub = self.node.create_publisher(PoseStamped, "goal_pose", POSE_QOS)
         self.Odometry, self.PoseStamped = Odometry, PoseStamped
         self.stamp = 1
+        self.t_zero = 0.0
 
-    def _on_cmd(self, _msg: Any) -> None:
+    def _on_cmd(self, msg: Any) -> None:
         self.t_recv = time.perf_counter()
         self.received += 1
+        if msg.linear.x == 0.0 and msg.angular.z == 0.0:
+            self.t_zero = self.t_recv
 
     def spin_until(self, cond: Any, timeout: float) -> bool:
         end = time.monotonic() + timeout
@@ -145,6 +153,22 @@ class ProbeNode:
         if not self.spin_until(lambda: self.received > before, timeout):
             return None
         return self.t_recv - t0
+
+    def scans_then_silence(self, seconds: float = 1.5, rate: float = 10.0) -> float:
+        """Scans stamped now at ``rate`` for ``seconds``, then none: the seconds from the last
+        publish to the first zero Twist after it (nan: none within 5 s)."""
+        end = time.monotonic() + seconds
+        t_last = 0.0
+        while time.monotonic() < end:
+            stamp = self.node.get_clock().now().to_msg()
+            for m, p in zip(self.msgs, self.pubs, strict=True):
+                m.header.stamp = stamp
+                p.publish(m)
+            t_last = time.perf_counter()
+            self.spin_until(lambda: False, 1.0 / rate)
+        if not self.spin_until(lambda: self.t_zero > t_last, 5.0):
+            return math.nan
+        return self.t_zero - t_last
 
     def navigate(self) -> None:
         """Give the avoidance node odometry and a far goal, so the navigator runs too."""
@@ -205,12 +229,36 @@ def measure(probe: ProbeNode, argv: list[str], env: dict[str, str], scans: int,
     return samples, rss
 
 
+def watchdog(probe: ProbeNode, argv: list[str], env: dict[str, str], stops: int,
+             log: Path) -> list[float]:
+    """Stop delays (s) of the avoidance node's watchdog over ``stops`` silences."""
+    with log.open("wb") as out:
+        proc = subprocess.Popen(argv, env=env, stdout=out, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+    try:
+        if not probe.spin_until(probe.connected, 60.0):
+            raise RuntimeError(f"watchdog: no DDS connection within 60 s (log: {log})")
+        probe.scans_then_silence()  # warm-up: every best-effort reader matched
+        return [probe.scans_then_silence() for _ in range(stops)]
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait(timeout=10)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scans", type=int, default=500, help="timed scans per round and node")
     ap.add_argument("--warmup", type=int, default=50)
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--rule-base", default="default")
+    ap.add_argument("--stops", type=int, default=8, help="watchdog silences to time")
+    ap.add_argument("--sensor-timeout", type=float, default=0.9,
+                    help="the avoidance node's sensor_timeout for the watchdog figure")
     args = ap.parse_args(argv)
 
     from domain_coordinator import domain_id
@@ -243,6 +291,9 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"round {r + 1}/{args.rounds} {name:20s} p50 "
                           f"{1e3 * _percentile(s, 0.5):6.2f} ms  p99 "
                           f"{1e3 * _percentile(s, 0.99):6.2f} ms  RSS {m:6.1f} MB", flush=True)
+            stop_argv = [*targets["avoidance"][:-2], "-p",
+                         f"sensor_timeout:={args.sensor_timeout}"]
+            delays = watchdog(probe, stop_argv, env, args.stops, Path(tmp) / "watchdog.log")
         finally:
             probe.close()
 
@@ -260,6 +311,13 @@ def main(argv: list[str] | None = None) -> int:
         if name != "minimal":
             ok &= p99 <= 1.5 * base_p99 and m <= 1.5 * base_rss
     print(f"targets (p99 <= 1.5x, RSS <= 1.5x of the minimal node): {'met' if ok else 'MISSED'}")
+    worst = max(delays) if delays and not any(math.isnan(d) for d in delays) else math.nan
+    stop_ok = worst <= args.sensor_timeout + 0.05
+    print(f"\nwatchdog: sonars silent -> first zero Twist in {1e3 * min(delays):.0f}.."
+          f"{1e3 * worst:.0f} ms over {len(delays)} silences (x{worst / args.sensor_timeout:.3f} "
+          f"of sensor_timeout {args.sensor_timeout:g} s; target <= timeout + 50 ms): "
+          f"{'met' if stop_ok else 'MISSED'}")
+    ok &= stop_ok
     return 0 if ok else 1
 
 

@@ -4,8 +4,10 @@
 :func:`fuzzy_avoid.core.pairing.pair_commands` (the rule, and why a command may give no
 pair, is documented there).  Topics are recognised by name suffix (``.../sonar/sNN`` and
 ``.../cmd_vel``), so bags recorded in a namespace work; each namespace that has both is
-paired on its own.  Every problem with a bag raises :class:`~fuzzy_avoid.errors.BagError`
-with one line naming the path.
+paired on its own.  Commands may be ``geometry_msgs/msg/Twist`` or ``TwistStamped`` (what a
+node with ``stamped:=true`` publishes; its ``twist`` is read, the header is not: the log
+time orders commands and readings as for Twist).  Every problem with a bag raises
+:class:`~fuzzy_avoid.errors.BagError` with one line naming the path.
 """
 
 from __future__ import annotations
@@ -21,7 +23,13 @@ from numpy.typing import NDArray
 
 from fuzzy_avoid.bag.reader import BagInfo, BagMessage, Decoder, iter_bag_messages
 from fuzzy_avoid.core.constants import GROUP_COUNT, TIME_STEP
-from fuzzy_avoid.core.interfaces import CMD_VEL, RANGE_TYPE, TWIST_TYPE, sonar_index_of_topic
+from fuzzy_avoid.core.interfaces import (
+    CMD_VEL,
+    RANGE_TYPE,
+    TWIST_STAMPED_TYPE,
+    TWIST_TYPE,
+    sonar_index_of_topic,
+)
 from fuzzy_avoid.core.pairing import (
     FRONT_SONARS,
     MAX_AGE_STEPS,
@@ -33,6 +41,9 @@ from fuzzy_avoid.core.pairing import (
 from fuzzy_avoid.errors import BagError, InputError
 
 FloatArray = NDArray[np.float64]
+#: The message types a ``cmd_vel`` topic may have.
+CMD_TYPES = (TWIST_TYPE, TWIST_STAMPED_TYPE)
+_CMD_TYPES_TEXT = f"{TWIST_TYPE} or {TWIST_STAMPED_TYPE}"
 
 
 @dataclass(frozen=True)
@@ -119,8 +130,9 @@ def _find_namespaces(info: BagInfo) -> list[_Namespace]:
             continue
         prefix = _is_cmd_vel(name)
         if prefix is not None:
-            if t.msgtype != TWIST_TYPE:
-                raise BagError(f"{path}: topic {name} has type {t.msgtype}, expected {TWIST_TYPE}")
+            if t.msgtype not in CMD_TYPES:
+                raise BagError(f"{path}: topic {name} has type {t.msgtype}, expected "
+                               f"{_CMD_TYPES_TEXT}")
             cmd_topics[prefix] = name
     if not sonar_topics:
         raise BagError(
@@ -129,7 +141,8 @@ def _find_namespaces(info: BagInfo) -> list[_Namespace]:
         )
     if not cmd_topics:
         raise BagError(
-            f"{path}: no cmd_vel topic ({TWIST_TYPE}); topics in the bag: {info.topics_text()}"
+            f"{path}: no cmd_vel topic ({_CMD_TYPES_TEXT}); topics in the bag: "
+            f"{info.topics_text()}"
         )
     spaces = []
     for prefix in sorted(set(sonar_topics) & set(cmd_topics)):
@@ -215,9 +228,9 @@ def _pairs_of_bag(
     cannot be deserialised is counted as ``undecodable``.
     """
     sonar_of: dict[str, tuple[int, int]] = {}  # topic -> (namespace, sonar index)
-    cmd_of: dict[str, int] = {}
+    cmd_of: dict[str, tuple[int, str]] = {}  # topic -> (namespace, message type)
     for n, sp in enumerate(spaces):
-        cmd_of[sp.cmd_topic] = n
+        cmd_of[sp.cmd_topic] = (n, info.topics[sp.cmd_topic].msgtype)
         for k, topic in sp.sonars.items():
             sonar_of[topic] = (n, k)
     readings: list[dict[int, tuple[list[int], list[float], list[bool]]]] = [{} for _ in spaces]
@@ -239,10 +252,12 @@ def _pairs_of_bag(
             v_list.append(value)
             ok_list.append(ok)
         elif msg.topic in cmd_of:
-            n = cmd_of[msg.topic]
+            n, msgtype = cmd_of[msg.topic]
             counts["commands"] += 1
             try:
-                twist = stores[msg.topic].deserialize_cdr(msg.data, TWIST_TYPE)
+                twist = stores[msg.topic].deserialize_cdr(msg.data, msgtype)
+                if msgtype == TWIST_STAMPED_TYPE:
+                    twist = twist.twist
                 z, x = float(twist.angular.z), float(twist.linear.x)
             except Exception:  # noqa: BLE001 - any decoding failure means "unusable"
                 counts["undecodable"] += 1
@@ -275,4 +290,4 @@ def _pairs_of_bag(
     )
 
 
-__all__ = ["FRONT_SONARS", "MAX_AGE_STEPS", "SKIP_REASONS", "PairSet", "read_pairs"]
+__all__ = ["CMD_TYPES", "FRONT_SONARS", "MAX_AGE_STEPS", "SKIP_REASONS", "PairSet", "read_pairs"]

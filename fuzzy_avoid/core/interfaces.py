@@ -1,15 +1,18 @@
 """Names and conventions shared by every node (ROS-free, so tests and bag code can use them).
 
-Topics are relative names, so a namespace or a remap works (docs/design.md):
+Topics are relative names, so a namespace or a remap works (docs/design.md); ``/clock``
+is absolute, as every node's time source reads it:
 
 ========================  ===================================  =============================
 topic                     type                                 who
 ========================  ===================================  =============================
 ``sonar/s01`` .. ``s24``  ``sensor_msgs/msg/Range``            sim_node (or a real driver)
-``cmd_vel``               ``geometry_msgs/msg/Twist``          teleop, trainer, avoidance
+``cmd_vel``               ``geometry_msgs/msg/Twist`` (or      teleop, trainer, avoidance
+                          ``TwistStamped``: ``stamped``)
 ``odom``                  ``nav_msgs/msg/Odometry``            sim_node
 ``bumper``                ``sensor_msgs/msg/Range``            sim_node, once per step
-``clock``                 ``rosgraph_msgs/msg/Clock``          sim_node, lockstep mode
+``/clock`` (absolute)     ``rosgraph_msgs/msg/Clock``          sim_node, on sim time
+``scan``                  ``sensor_msgs/msg/LaserScan``        sim_node (``scan:=true``)
 ``goal_pose``             ``geometry_msgs/msg/PoseStamped``    RViz, tests, the demo
 ``initialpose``           ``geometry_msgs/msg/PoseWithCovarianceStamped``  RViz
 ``world_markers``         ``visualization_msgs/msg/MarkerArray``  sim_node
@@ -45,7 +48,9 @@ SONAR_FRAMES: tuple[str, ...] = tuple(f"sonar_{k:02d}" for k in range(1, SONAR_C
 CMD_VEL = "cmd_vel"
 ODOM = "odom"
 BUMPER = "bumper"
-CLOCK = "clock"
+#: Absolute: a node on ``use_sim_time`` reads ``/clock`` whatever its namespace.
+CLOCK = "/clock"
+SCAN = "scan"
 GOAL_POSE = "goal_pose"
 INITIAL_POSE = "initialpose"
 WORLD_MARKERS = "world_markers"
@@ -58,6 +63,8 @@ MAP_FRAME = "map"
 
 RANGE_TYPE = "sensor_msgs/msg/Range"
 TWIST_TYPE = "geometry_msgs/msg/Twist"
+TWIST_STAMPED_TYPE = "geometry_msgs/msg/TwistStamped"
+LASER_SCAN_TYPE = "sensor_msgs/msg/LaserScan"
 ODOM_TYPE = "nav_msgs/msg/Odometry"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 POSE_STAMPED_TYPE = "geometry_msgs/msg/PoseStamped"

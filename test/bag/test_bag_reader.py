@@ -337,9 +337,10 @@ def test_error_wrong_type_on_cmd_vel(tmp_path: Path) -> None:
     rec = recording(3, seed=16)
     msgs = [m for m in messages_of(rec) if "cmd_vel" not in m[0]]
     bag = write_rosbag(
-        tmp_path / "b", msgs, extra_topics=[("/cmd_vel", "geometry_msgs/msg/TwistStamped")]
+        tmp_path / "b", msgs, extra_topics=[("/cmd_vel", "geometry_msgs/msg/Vector3")]
     )
-    assert "expected geometry_msgs/msg/Twist" in _error(bag)
+    assert ("/cmd_vel has type geometry_msgs/msg/Vector3, expected geometry_msgs/msg/Twist "
+            "or geometry_msgs/msg/TwistStamped") in _error(bag)
 
 
 def test_error_missing_group_sonar(tmp_path: Path) -> None:

@@ -21,6 +21,7 @@ from fuzzy_avoid.core.sensing import group_distances
 
 RANGE = "sensor_msgs/msg/Range"
 TWIST = "geometry_msgs/msg/Twist"
+TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
 T0 = 1_700_000_000 * 10**9
 STEP_NS = int(TIME_STEP * 1e9)
 CMD_DELAY_NS = 10_000_000
@@ -60,6 +61,25 @@ def twist_cdr(angular_z: float, linear_x: float = 0.15) -> bytes:
         linear=v3(x=linear_x, y=0.0, z=0.0), angular=v3(x=0.0, y=0.0, z=angular_z)
     )
     return bytes(ts.serialize_cdr(msg, TWIST))
+
+
+def twist_stamped_cdr(angular_z: float, linear_x: float = 0.15, stamp_ns: int = 0,
+                      frame_id: str = "base_link") -> bytes:
+    """A geometry_msgs/msg/TwistStamped, as a node with ``stamped:=true`` publishes it."""
+    ts = typestore()
+    t = ts.types
+    v3 = t["geometry_msgs/msg/Vector3"]
+    msg = t[TWIST_STAMPED](
+        header=t["std_msgs/msg/Header"](
+            stamp=t["builtin_interfaces/msg/Time"](
+                sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9
+            ),
+            frame_id=frame_id,
+        ),
+        twist=t[TWIST](linear=v3(x=linear_x, y=0.0, z=0.0),
+                       angular=v3(x=0.0, y=0.0, z=angular_z)),
+    )
+    return bytes(ts.serialize_cdr(msg, TWIST_STAMPED))
 
 
 def steering_law(d: np.ndarray) -> np.ndarray:
@@ -113,8 +133,10 @@ def recording_of(
 
 def messages_of(
     rec: Recording, *, namespace: str = "/", skip_sonar: Sequence[tuple[int, int]] = (),
+    stamped: bool = False,
 ) -> list[tuple[str, str, int, bytes]]:
-    """(topic, type, log time ns, cdr) for a recording; ``skip_sonar`` = (step, k) to drop."""
+    """(topic, type, log time ns, cdr) for a recording; ``skip_sonar`` = (step, k) to drop;
+    ``stamped``: commands as TwistStamped (header stamp = the scan's)."""
     skip = set(skip_sonar)
     out = []
     for step in range(len(rec.angular_z)):
@@ -124,7 +146,12 @@ def messages_of(
                 continue
             data = range_cdr(rec.ranges[step, k - 1], k, t)
             out.append((f"{namespace}sonar/s{k:02d}", RANGE, t, data))
-        out.append((f"{namespace}cmd_vel", TWIST, t + CMD_DELAY_NS, twist_cdr(rec.angular_z[step])))
+        if stamped:
+            out.append((f"{namespace}cmd_vel", TWIST_STAMPED, t + CMD_DELAY_NS,
+                        twist_stamped_cdr(rec.angular_z[step], stamp_ns=t)))
+        else:
+            out.append((f"{namespace}cmd_vel", TWIST, t + CMD_DELAY_NS,
+                        twist_cdr(rec.angular_z[step])))
     return out
 
 

@@ -28,9 +28,14 @@ SIM_NODE = NodeSpec(
         eq. (19), collisions with a policy (stop, backtrack four steps and reverse as in the
         paper's training, or reset to the start). Real time: steps every time_step on the
         wall clock with the latest cmd_vel (zero after cmd_timeout). Lockstep: publishes a
-        scan, waits for the next cmd_vel, steps, publishes clock and the next scan (faster
+        scan, waits for the next cmd_vel, steps, publishes /clock and the next scan (faster
         than real time for training); the waiting scan is re-published every
-        lockstep_timeout. Worlds: `fuzzy-avoid world list`, format in docs/worlds.md.
+        lockstep_timeout. Time: in lockstep, or with use_sim_time:=true in either mode,
+        stamps are sim time (dT per step) and sim_node publishes /clock (an absolute name:
+        a namespace does not move it); otherwise stamps are wall time and no /clock goes
+        out. Optionally the same world as a LaserScan (a lidar at the robot centre, frame
+        base_link) and TF (odom -> base_link, static base_link -> sonar_NN) where tf2_msgs
+        is installed. Worlds: `fuzzy-avoid world list`, format in docs/worlds.md.
     """,
     params=(
         Param("world", "rooms", "Shipped world name or path to a world .yaml file.",
@@ -38,10 +43,10 @@ SIM_NODE = NodeSpec(
         Param("time_step", TIME_STEP, "Step dT (s) of eq. (19); angular.z * dT = steering.",
               low=0.05, high=2.0),
         Param("lockstep", False,
-              "true: step once per cmd_vel, sim-time stamps and clock; false: real time."),
+              "true: step once per cmd_vel, sim-time stamps and /clock; false: real time."),
         Param("noise", 0.0, "Sonar noise n: Gaussian with sigma = n * distance (Table VII).",
               low=0.0, high=1.0),
-        Param("seed", -1, "Seed of the noise generator (-1: unseeded).", low=-1),
+        Param("seed", -1, "Seed of the noise generators (-1: unseeded).", low=-1),
         Param("start", "",
               "Start pose: a start name of the world, 'x,y,theta' (m, m, rad), or '' for "
               "the world's first start."),
@@ -53,14 +58,33 @@ SIM_NODE = NodeSpec(
               "Lockstep: re-publish the waiting scan (same stamp) every this many seconds.",
               low=0.05, high=60.0),
         Param("markers", True, "Publish world_markers (<= 10 Hz)."),
+        Param("stamped", False,
+              "cmd_vel is geometry_msgs/TwistStamped (as teleop_twist_keyboard with "
+              "stamped:=true, Nav2 with enable_stamped_cmd_vel) instead of Twist."),
+        Param("scan", False,
+              "Also publish the world as sensor_msgs/LaserScan on scan: a lidar at the robot "
+              "centre (frame base_link), one full turn per step, same stamp as the sonars."),
+        Param("scan_beams", 360, "Beams of the scan over the full turn, from -pi.",
+              low=8, high=20000),
+        Param("scan_range_min", 0.05, "range_min of the scan (m): nearer echoes read -inf.",
+              low=0.0, high=1.0),
+        Param("scan_range_max", 8.0, "range_max of the scan (m): no echo within it reads "
+              "+inf.", low=0.5, high=100.0),
+        Param("scan_noise", 0.0, "Scan noise n: Gaussian with sigma = n * distance, as the "
+              "sonars' noise (its own generator).", low=0.0, high=1.0),
+        Param("publish_tf", True,
+              "Publish TF: odom -> base_link every step, static base_link -> sonar_NN (the "
+              "sonars on the rim). Needs tf2_msgs, which every ROS 2 install has."),
     ),
     interfaces=(
         "pub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (reliable, depth 24)",
         "pub  odom                    nav_msgs/msg/Odometry (frame odom, child base_link)",
         "pub  bumper                  sensor_msgs/msg/Range (-inf: the step collided)",
-        "pub  clock                   rosgraph_msgs/msg/Clock (lockstep only)",
+        "pub  scan                    sensor_msgs/msg/LaserScan (scan:=true; frame base_link)",
+        "pub  /clock                  rosgraph_msgs/msg/Clock (lockstep or use_sim_time)",
+        "pub  /tf /tf_static          tf2_msgs/msg/TFMessage (publish_tf, where installed)",
         "pub  world_markers           visualization_msgs/msg/MarkerArray (frame map)",
-        "sub  cmd_vel                 geometry_msgs/msg/Twist",
+        "sub  cmd_vel                 geometry_msgs/msg/Twist (TwistStamped: stamped:=true)",
         "sub  initialpose             geometry_msgs/msg/PoseWithCovarianceStamped",
         "srv  reset                   std_srvs/srv/Trigger (robot back to its start)",
     ),

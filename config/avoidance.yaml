@@ -1,0 +1,17 @@
+# avoidance -- drop-in fuzzy obstacle avoidance: 24 sonars in, cmd_vel out
+# Every parameter with its default. Generated from fuzzy_avoid/ros/specs.py by
+# `python -m fuzzy_avoid.ros.config_files`: edit a copy, not this file. Use it with
+#   ros2 run fuzzy_avoid avoidance --ros-args --params-file FILE
+# or as a launch file's parameters; `avoidance --help` says the same.
+/**/avoidance:
+  ros__parameters:
+    # Rule-base JSON file, or 'default' (shipped, trained) or 'paper-initial'. Can be
+    # changed while the node runs.
+    rule_base: 'default'
+    # Decision period dT (s): angular.z = steering per step / time_step. Range [0.05, 2].
+    time_step: 0.3
+    # A sonar silent for longer than this (s) stops the robot until data is fresh. Range
+    # [0.05, 10].
+    sensor_timeout: 0.9
+    # Arrival radius (m) around a goal_pose goal. Range [0.01, 10].
+    goal_tolerance: 0.2

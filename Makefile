@@ -17,7 +17,7 @@ unexport ROS_LOCALHOST_ONLY ROS_STATIC_PEERS
 
 venv: $(STAMP)
 
-$(STAMP): setup.py setup.cfg package.xml
+$(STAMP): setup.py setup.cfg package.xml $(wildcard launch/*.launch.py config/*.yaml)
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade --quiet pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'

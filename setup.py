@@ -42,6 +42,13 @@ def _bag_data_files() -> list[tuple[str, list[str]]]:
     return out
 
 
+def _share_files(folder: str, pattern: str) -> list[tuple[str, list[str]]]:
+    """Files of ``folder`` matching ``pattern``, installed under share/fuzzy_avoid/FOLDER/
+    (the launch files and parameter files that `ros2 launch` and launch_ros look up)."""
+    files = sorted(str(f.relative_to(HERE)) for f in (HERE / folder).glob(pattern) if f.is_file())
+    return [(f"share/{PACKAGE}/{folder}", files)] if files else []
+
+
 def _cmdclass() -> dict[str, type]:
     """`pip install -e` must also install the data files (ament marker, executables).
 
@@ -83,6 +90,8 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"lib/{PACKAGE}", [f"scripts/{exe}" for exe in NODE_EXECUTABLES]),
+        *_share_files("launch", "*.launch.py"),
+        *_share_files("config", "*.yaml"),
         *_bag_data_files(),
     ],
     install_requires=[

@@ -60,6 +60,11 @@ def _check_prefix(prefix_path: Path, env_extra: dict[str, str] | None = None) ->
     prefix, share = res.stdout.split()
     assert Path(prefix).resolve() == prefix_path.resolve()
     assert (Path(share) / "package.xml").is_file()
+    # `ros2 launch fuzzy_avoid X.launch.py` and the launch files' config lookups
+    for folder, pattern in (("launch", "*.launch.py"), ("config", "*.yaml")):
+        shipped = sorted(p.name for p in (REPO / folder).glob(pattern))
+        assert shipped, folder
+        assert sorted(p.name for p in (Path(share) / folder).glob(pattern)) == shipped
     for name in EXECUTABLES:
         path = Path(prefix) / "lib" / "fuzzy_avoid" / name
         assert path.is_file(), f"{path} missing"

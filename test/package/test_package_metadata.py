@@ -90,3 +90,16 @@ def test_every_exec_depend_is_a_rosdep_key() -> None:
     # every mapping names a real element, not a stray comment
     assert mapped_keys <= set(exec_depends)
     assert {"python3-numpy", "python3-yaml", "python3-matplotlib"} <= mapped_keys
+
+
+def test_what_the_launch_files_import_is_an_exec_depend() -> None:
+    import ast
+
+    exec_depends = {e.text for e in ROOT.findall("exec_depend")}
+    used: set[str] = set()
+    for path in sorted((REPO / "launch").glob("*.launch.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                used.add(node.module.split(".")[0])
+    assert used >= {"launch", "launch_ros"}
+    assert used - exec_depends == set()

@@ -42,6 +42,7 @@
     # Scan noise n: Gaussian with sigma = n * distance, as the sonars' noise (its own
     # generator). Range [0, 1].
     scan_noise: 0.0
-    # Publish TF: odom -> base_link every step, static base_link -> sonar_NN (the sonars
-    # on the rim). Needs tf2_msgs, which every ROS 2 install has.
+    # Publish TF: odom -> base_link every step; static map -> odom (identity) and
+    # base_link -> sonar_NN (the sonars on the rim). Needs tf2_msgs, which every ROS 2
+    # install has.
     publish_tf: true

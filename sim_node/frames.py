@@ -1,4 +1,4 @@
-"""The simulator's TF tree as plain numbers: odom -> base_link -> sonar_NN (ROS-free).
+"""The simulator's TF tree as plain numbers: map -> odom -> base_link -> sonar_NN (ROS-free).
 
 ``sim_node`` publishes these where ``tf2_msgs`` is importable, so RViz can place the Range
 cones and the robot; the node shell only copies the numbers into messages.
@@ -7,7 +7,10 @@ cones and the robot; the node shell only copies the numbers into messages.
   ``SONAR_ANGLES[k-1]``, its x axis along the cone's axis (as ``sensor_msgs/Range``
   expects), taken from :func:`sim_node.sonar.sensor_poses` -- the positions the simulator
   measures from;
-* ``odom -> base_link``: the robot's pose; the simulator's odom frame is its world frame.
+* ``map -> odom`` (static, identity): the simulator's odometry is exact, so its odom frame
+  is the world frame, in which ``world_markers`` are drawn (``map``); with it RViz shows
+  markers, robot and cones in either fixed frame;
+* ``odom -> base_link``: the robot's pose.
 
 The sensors lie in the robot's plane (z = 0), like the simulation.
 """
@@ -18,7 +21,7 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 from fuzzy_avoid.core.angles import quaternion_of_yaw
-from fuzzy_avoid.core.interfaces import BASE_FRAME, ODOM_FRAME, SONAR_FRAMES
+from fuzzy_avoid.core.interfaces import BASE_FRAME, MAP_FRAME, ODOM_FRAME, SONAR_FRAMES
 from sim_node.sonar import sensor_poses
 from sim_node.world import Pose
 
@@ -50,6 +53,12 @@ def sonar_transforms(base_frame: str = BASE_FRAME) -> list[Transform]:
             for frame, (x, y, yaw) in zip(SONAR_FRAMES, poses.tolist(), strict=True)]
 
 
+def static_transforms(base_frame: str = BASE_FRAME, odom_frame: str = ODOM_FRAME,
+                      map_frame: str = MAP_FRAME) -> list[Transform]:
+    """Everything published once: map -> odom (identity) and base_link -> sonar_NN."""
+    return [planar(map_frame, odom_frame, 0.0, 0.0, 0.0), *sonar_transforms(base_frame)]
+
+
 def odom_transform(pose: Pose | Sequence[float], odom_frame: str = ODOM_FRAME,
                    base_frame: str = BASE_FRAME) -> Transform:
     """odom -> base_link for the robot at ``pose`` (x, y, theta)."""
@@ -57,4 +66,4 @@ def odom_transform(pose: Pose | Sequence[float], odom_frame: str = ODOM_FRAME,
     return planar(odom_frame, base_frame, x, y, theta)
 
 
-__all__ = ["Transform", "odom_transform", "planar", "sonar_transforms"]
+__all__ = ["Transform", "odom_transform", "planar", "sonar_transforms", "static_transforms"]

@@ -14,7 +14,8 @@ Topics, frames and conventions are those of :mod:`fuzzy_avoid.core.interfaces`:
   silently never match it), ``initialpose`` in (moves the robot), service ``reset`` (back
   to the start pose);
 * TF where ``tf2_msgs`` is importable (every ROS 2 install; not the PyPI wheels): static
-  base_link -> sonar_NN at start-up, odom -> base_link with every scan
+  map -> odom (identity) and base_link -> sonar_NN at start-up, odom -> base_link with
+  every scan
   (:mod:`sim_node.frames`); otherwise one line says that no TF goes out.
 
 Modes:
@@ -94,7 +95,7 @@ from fuzzy_avoid.ros.convert import yaw_of
 from fuzzy_avoid.ros.node_support import declare_parameters, run
 from fuzzy_avoid.ros.qos import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_PUB_QOS
 from fuzzy_avoid.ros.specs import SIM_NODE
-from sim_node.frames import Transform, odom_transform, sonar_transforms
+from sim_node.frames import Transform, odom_transform, static_transforms
 from sim_node.lidar import beam_angles, laser_ranges
 from sim_node.markers import MarkerBuilder
 from sim_node.sim import MAX_SPEED, MAX_STEER, Simulator
@@ -300,7 +301,7 @@ class SimNode:
         self._tf_pub = self.node.create_publisher(TFMessage, "/tf", TF_QOS,
                                                   event_callbacks=quiet)
         self._tf_static_pub = self.node.create_publisher(TFMessage, "/tf_static", LATCHED_QOS)
-        self._tf_static = sonar_transforms()
+        self._tf_static = static_transforms()
 
     # ------------------------------------------------------------------ stepping
 

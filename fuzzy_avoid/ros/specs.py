@@ -34,8 +34,8 @@ SIM_NODE = NodeSpec(
         stamps are sim time (dT per step) and sim_node publishes /clock (an absolute name:
         a namespace does not move it); otherwise stamps are wall time and no /clock goes
         out. Optionally the same world as a LaserScan (a lidar at the robot centre, frame
-        base_link) and TF (odom -> base_link, static base_link -> sonar_NN) where tf2_msgs
-        is installed. Worlds: `fuzzy-avoid world list`, format in docs/worlds.md.
+        base_link) and TF (map -> odom -> base_link -> sonar_NN) where tf2_msgs is
+        installed. Worlds: `fuzzy-avoid world list`, format in docs/worlds.md.
     """,
     params=(
         Param("world", "rooms", "Shipped world name or path to a world .yaml file.",
@@ -73,8 +73,9 @@ SIM_NODE = NodeSpec(
         Param("scan_noise", 0.0, "Scan noise n: Gaussian with sigma = n * distance, as the "
               "sonars' noise (its own generator).", low=0.0, high=1.0),
         Param("publish_tf", True,
-              "Publish TF: odom -> base_link every step, static base_link -> sonar_NN (the "
-              "sonars on the rim). Needs tf2_msgs, which every ROS 2 install has."),
+              "Publish TF: odom -> base_link every step; static map -> odom (identity) and "
+              "base_link -> sonar_NN (the sonars on the rim). Needs tf2_msgs, which every "
+              "ROS 2 install has."),
     ),
     interfaces=(
         "pub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (reliable, depth 24)",

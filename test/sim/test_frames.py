@@ -11,7 +11,7 @@ import pytest
 from fuzzy_avoid.core.constants import ROBOT_RADIUS
 from fuzzy_avoid.core.interfaces import SONAR_FRAMES
 from fuzzy_avoid.core.sensing import SONAR_ANGLES
-from sim_node.frames import Transform, odom_transform, sonar_transforms
+from sim_node.frames import Transform, odom_transform, sonar_transforms, static_transforms
 from sim_node.sonar import sensor_poses
 from sim_node.world import Pose
 
@@ -75,3 +75,10 @@ def test_frame_names_can_be_given() -> None:
     assert (t.parent, t.child) == ("robot1/odom", "robot1/base")
     assert (t.x, t.y, t.z) == (1.0, 2.0, 0.0)
     assert {s.parent for s in sonar_transforms("robot1/base")} == {"robot1/base"}
+
+
+def test_the_static_tree_joins_map_and_odom() -> None:
+    first, *sonars = static_transforms()
+    assert (first.parent, first.child) == ("map", "odom")
+    assert first[2:] == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)  # identity: exact odometry
+    assert sonars == sonar_transforms()

@@ -18,7 +18,7 @@ from conftest import ProcessLauncher, RosHarness, exe
 from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.interfaces import SONAR_TOPICS
 from fuzzy_avoid.core.laserscan import scan_to_sonar
-from sim_node.frames import odom_transform, sonar_transforms
+from sim_node.frames import odom_transform, static_transforms
 from sim_node.lidar import laser_ranges
 from sim_node.sim import Simulator
 from sim_node.world import load_world
@@ -218,7 +218,7 @@ def test_real_time_default_wall_stamps_no_clock_read_only_world_and_tf(
     probe.node.create_subscription(TFMessage, "/tf", dynamic.append, 10)
     ros.spin_until(lambda: bool(static) and bool(dynamic), what="/tf_static and /tf")
     got = {t.child_frame_id: t for t in static[0].transforms}
-    for expected in sonar_transforms():
+    for expected in static_transforms():
         t = got[expected.child]
         assert t.header.frame_id == expected.parent
         assert (t.transform.translation.x, t.transform.translation.y) == pytest.approx(
@@ -276,13 +276,14 @@ def test_the_tf_messages_carry_the_frames_numbers(ros: RosHarness) -> None:
 
     node._tf_msg_class = FakeTFMessage
     node._tf_pub, node._tf_static_pub = Capture(), Capture()
-    node._tf_static = sonar_transforms()
+    node._tf_static = static_transforms()
     node._step(0.3, 0.2)
     node._step(0.3, 0.0)
     assert len(node._tf_static_pub) == 1 and len(node._tf_pub) == 2
     sent = node._tf_static_pub[0].transforms
-    assert [t.child_frame_id for t in sent] == [t.child for t in sonar_transforms()]
-    for msg, t in zip(sent, sonar_transforms(), strict=True):
+    assert [t.child_frame_id for t in sent] == [t.child for t in static_transforms()]
+    assert sent[0].header.frame_id == "map" and sent[0].child_frame_id == "odom"
+    for msg, t in zip(sent, static_transforms(), strict=True):
         assert msg.header.frame_id == t.parent
         tr, q = msg.transform.translation, msg.transform.rotation
         assert (tr.x, tr.y, tr.z, q.x, q.y, q.z, q.w) == (t.x, t.y, t.z, t.qx, t.qy, t.qz,

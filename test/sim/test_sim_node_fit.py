@@ -297,3 +297,12 @@ def test_the_tf_messages_carry_the_frames_numbers(ros: RosHarness) -> None:
                                                                       expected.qw)
     assert seconds(odom.header.stamp) == pytest.approx(3 * TIME_STEP)  # the scan's stamp
     assert seconds(node._odom.header.stamp) == seconds(odom.header.stamp)
+
+
+def test_scan_limits_in_the_wrong_order_end_the_start_up(procs: ProcessLauncher) -> None:
+    proc = procs.start(sim_argv(scan=True, scan_range_min=0.9, scan_range_max=0.5),
+                       name="sim_node")
+    assert proc.wait(timeout=120) == 1
+    _, err = proc.output()
+    assert "parameter 'scan_range_min' (0.9) must be below 'scan_range_max' (0.5)" in err
+    assert "Traceback" not in err

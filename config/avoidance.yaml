@@ -20,5 +20,15 @@
     stamped: false
     # frame_id of a stamped cmd_vel.
     frame_id: 'base_link'
-    # The sonar topics are PREFIX/s01 .. PREFIX/s24.
+    # Where the 24 sonar readings come from: sonar = 24 sensor_msgs/Range topics
+    # PREFIX/s01 .. s24; scan = one sensor_msgs/LaserScan on 'scan' (remap it to the
+    # lidar), binned into the 24 sonar cones. One of: sonar, scan.
+    input: 'sonar'
+    # input sonar: the topics are PREFIX/s01 .. PREFIX/s24.
     sonar_prefix: 'sonar'
+    # input scan: x of the scan's frame in base_link (m). Range [-5, 5].
+    scan_x: 0.0
+    # input scan: y of the scan's frame in base_link (m). Range [-5, 5].
+    scan_y: 0.0
+    # input scan: yaw of the scan's frame in base_link (rad). Range [-3.1416, 3.1416].
+    scan_yaw: 0.0

@@ -44,6 +44,18 @@
     resend_after: 0.5
     # Log a progress line every N steps. Range [1, 1e+09].
     log_every: 1000
+    # Where the 24 sonar readings come from: sonar = 24 sensor_msgs/Range topics
+    # PREFIX/s01 .. s24; scan = one sensor_msgs/LaserScan on 'scan' (remap it to the
+    # lidar), binned into the 24 sonar cones. One of: sonar, scan.
+    input: 'sonar'
+    # input sonar: the topics are PREFIX/s01 .. PREFIX/s24.
+    sonar_prefix: 'sonar'
+    # input scan: x of the scan's frame in base_link (m). Range [-5, 5].
+    scan_x: 0.0
+    # input scan: y of the scan's frame in base_link (m). Range [-5, 5].
+    scan_y: 0.0
+    # input scan: yaw of the scan's frame in base_link (rad). Range [-3.1416, 3.1416].
+    scan_yaw: 0.0
     # Publish cmd_vel as geometry_msgs/TwistStamped (as Jazzy's diff_drive_controller and
     # Nav2 expect) instead of Twist.
     stamped: false

@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from geometry_msgs.msg import PoseWithCovarianceStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -179,21 +180,24 @@ class TeleopNode:
             except RecorderError as exc:
                 raise StartupError(str(exc)) from None
 
+        # Timers on the steady clock: under use_sim_time, with a lockstep simulator that
+        # waits for our command, a timer on the node clock would wait forever.
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.tap.recorder = self.recorder
         self.tap.discover()
-        self.node.create_timer(DISCOVERY_PERIOD, self.tap.discover)
-        self.node.create_timer(TICK_PERIOD, self._on_tick)
-        self.node.create_timer(1.0, self._on_waiting)
-        self.node.create_timer(1.0 / self.rate, self._on_control)
+        self.node.create_timer(DISCOVERY_PERIOD, self.tap.discover, clock=self._steady)
+        self.node.create_timer(TICK_PERIOD, self._on_tick, clock=self._steady)
+        self.node.create_timer(1.0, self._on_waiting, clock=self._steady)
+        self.node.create_timer(1.0 / self.rate, self._on_control, clock=self._steady)
         self.progress = None
         if self.source == "keyboard":
-            self.node.create_timer(KEY_PERIOD, self._on_keys)
+            self.node.create_timer(KEY_PERIOD, self._on_keys, clock=self._steady)
             self.terminal = Terminal(stdin_fd, self.stdout, full_screen=v["screen"])
             self.terminal.enter()  # last: nothing after this can fail and skip close()
         else:
             self.progress = Progress(self.max_steps or None, "teleop demonstrator",
                                      interval=5.0)
-            self.node.create_timer(0.1, self._on_pending)
+            self.node.create_timer(0.1, self._on_pending, clock=self._steady)
         # The view is drawn for the keyboard operator; the demonstrator prints progress.
         self.screen_on = self.terminal is not None and bool(v["screen"]) and \
             self._stdout_is_tty()

@@ -1,7 +1,9 @@
 """`ros2 run fuzzy_avoid avoidance`: a learned rule base as a drop-in obstacle-avoidance node.
 
 Sonars in, ``cmd_vel`` out, once per complete scan (:mod:`fuzzy_avoid.core.scan_assembler`:
-every sonar has a reading newer than the previous decision).  Per scan:
+every sonar has a reading newer than the previous decision).  The readings come from 24
+Range topics, or with ``input:=scan`` from a LaserScan binned into the 24 sonar cones
+(:mod:`fuzzy_avoid.ros.readings`).  Per scan:
 
 1. REP 117 and eq. (1) via :func:`fuzzy_avoid.core.sensing.group_distances` with
    ``unusable="very_near"``: +inf = free (l_max), -inf = blocked (l_min), NaN = unusable,
@@ -40,7 +42,6 @@ import math
 import threading
 import time
 from collections.abc import Sequence
-from functools import partial
 from typing import TYPE_CHECKING, Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -50,7 +51,6 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import Range
 from std_srvs.srv import Trigger
 
 from fuzzy_avoid.core.goal_tracker import GoalTracker
@@ -60,8 +60,6 @@ from fuzzy_avoid.core.interfaces import (
     GOAL_REACHED,
     ODOM,
     RELOAD_SERVICE,
-    SONAR_FRAMES,
-    sonar_topics,
 )
 from fuzzy_avoid.core.navigator import NavigatorParams
 from fuzzy_avoid.core.scan_assembler import ScanAssembler
@@ -70,9 +68,10 @@ from fuzzy_avoid.errors import FuzzyAvoidError, InputError, ParameterError, Star
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.ros.clock import NodeTime
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
-from fuzzy_avoid.ros.convert import stamp_to_seconds, yaw_of
+from fuzzy_avoid.ros.convert import yaw_of
 from fuzzy_avoid.ros.node_support import WARN_PERIOD, declare_parameters, run, waiting_for
 from fuzzy_avoid.ros.qos import POSE_QOS, SENSOR_SUB_QOS
+from fuzzy_avoid.ros.readings import ReadingInput
 from fuzzy_avoid.ros.specs import AVOIDANCE
 
 if TYPE_CHECKING:
@@ -108,7 +107,6 @@ class AvoidanceNode:
         values = declare_parameters(self.node, SPEC)
         self.time_step: float = values["time_step"]
         self.sensor_timeout: float = values["sensor_timeout"]
-        self.topics = sonar_topics(values["sonar_prefix"])
         try:
             self.nav_params = NavigatorParams(goal_tolerance=values["goal_tolerance"],
                                               time_step=self.time_step)
@@ -127,7 +125,6 @@ class AvoidanceNode:
         self.decisions = 0
         self.stops = 0  # zero commands from the watchdog
         self._stale = False
-        self._bad_frames: set[int] = set()
         self._foreign_stamps = False
         self._waiting_since = time.monotonic()
         self._waiting_said = -math.inf
@@ -144,11 +141,11 @@ class AvoidanceNode:
         # overshoot and zigzag).
         self._odom_sub = self.node.create_subscription(
             Odometry, ODOM, self._on_odom, SENSOR_SUB_QOS)
-        self._subs = [
-            self.node.create_subscription(Range, topic, partial(self._on_range, k),
-                                          SENSOR_SUB_QOS)
-            for k, topic in enumerate(self.topics)
-        ]
+        self.input = ReadingInput(self.node, self._on_reading, kind=values["input"],
+                                  sonar_prefix=values["sonar_prefix"],
+                                  scan_origin=(values["scan_x"], values["scan_y"],
+                                               values["scan_yaw"]))
+        self.topics = self.input.topics
         self._goal_sub = self.node.create_subscription(
             PoseStamped, GOAL_POSE, self._on_goal, POSE_QOS)
         self._reload_srv = self.node.create_service(Trigger, RELOAD_SERVICE, self._on_reload)
@@ -161,27 +158,20 @@ class AvoidanceNode:
         self._watchdog.start()
         self.log.info(f"serving rule base {_describe(self.rule_base, self.source)}; "
                       f"dT {self.time_step} s, sensor_timeout {self.sensor_timeout} s, "
-                      f"sonars on {self.topics[0]} .. {self.topics[-1]}")
+                      f"{self.input.describe()}")
 
     # ------------------------------------------------------------------ sonar path
 
-    def _on_range(self, index: int, msg: Any) -> None:
+    def _on_reading(self, index: int, value: float, stamp: float) -> None:
         try:
             now, rebased = self.clock.now()
             if rebased:
                 self.assembler.rebase(now)
-            value = float(msg.range)
-            stamp = stamp_to_seconds(msg.header.stamp)
-            if msg.header.frame_id != SONAR_FRAMES[index] and index not in self._bad_frames:
-                self._bad_frames.add(index)
-                self.log.warning(
-                    f"{self.topics[index]}: frame_id '{msg.header.frame_id}' (expected "
-                    f"'{SONAR_FRAMES[index]}'); using the reading by its topic")
             if self.assembler.add(index, value, stamp, now):
                 self._decide(now)
         except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
-            self.log.warning(f"{self.topics[index]}: ignored a reading: {exc}",
-                             throttle_duration_sec=WARN_PERIOD)
+            self.log.warning(f"{self.topics[min(index, len(self.topics) - 1)]}: ignored a "
+                             f"reading: {exc}", throttle_duration_sec=WARN_PERIOD)
 
     def _decide(self, now: float) -> None:
         scan = self.assembler.take()
@@ -246,7 +236,8 @@ class AvoidanceNode:
         self._stale = True
         self.stops += 1
         self.cmd_pub.stop()
-        names = ", ".join(f"s{k:02d}" for k in stale) or "all"
+        names = (", ".join(f"s{k:02d}" for k in stale) or "all") if self.input.kind == "sonar" \
+            else self.topics[0]
         reason = why or "no new stamp"
         self.log.warning(f"sonar data older than sensor_timeout {self.sensor_timeout} s "
                          f"(stale: {names}; {reason}): publishing zero cmd_vel",

@@ -106,6 +106,21 @@ CMD_VEL_PARAMS = (
     Param("frame_id", "base_link", "frame_id of a stamped cmd_vel."),
 )
 
+#: Where a node that reads the sonars gets them (fuzzy_avoid/ros/readings.py).
+INPUT_PARAMS = (
+    Param("input", "sonar", "Where the 24 sonar readings come from: sonar = 24 "
+          "sensor_msgs/Range topics PREFIX/s01 .. s24; scan = one sensor_msgs/LaserScan on "
+          "'scan' (remap it to the lidar), binned into the 24 sonar cones.",
+          choices=("sonar", "scan")),
+    Param("sonar_prefix", "sonar", "input sonar: the topics are PREFIX/s01 .. PREFIX/s24."),
+    Param("scan_x", 0.0, "input scan: x of the scan's frame in base_link (m).",
+          low=-5.0, high=5.0),
+    Param("scan_y", 0.0, "input scan: y of the scan's frame in base_link (m).",
+          low=-5.0, high=5.0),
+    Param("scan_yaw", 0.0, "input scan: yaw of the scan's frame in base_link (rad).",
+          low=-3.1416, high=3.1416),
+)
+
 TELEOP = NodeSpec(
     executable="teleop",
     node_name="teleop",
@@ -220,10 +235,12 @@ TRAINER = NodeSpec(
         Param("resend_after", 0.5, "Seconds an answered scan may be repeated before the "
               "same command is sent again (lost command in lockstep).", low=0.05, high=60.0),
         Param("log_every", 1000, "Log a progress line every N steps.", low=1, high=10**9),
+        *INPUT_PARAMS,
         *CMD_VEL_PARAMS,
     ),
     interfaces=(
-        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range  (sensor-data QoS)",
+        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range  (sensor-data QoS; input sonar)",
+        "sub  scan                    sensor_msgs/msg/LaserScan (sensor-data QoS; input scan)",
         "sub  bumper                  sensor_msgs/msg/Range  (-inf: the step collided)",
         "pub  cmd_vel                 geometry_msgs/msg/Twist (perturbed action; "
         "TwistStamped: stamped)",
@@ -262,10 +279,11 @@ AVOIDANCE = NodeSpec(
         Param("goal_tolerance", 0.2,
               "Arrival radius (m) around a goal_pose goal.", low=0.01, high=10.0),
         *CMD_VEL_PARAMS,
-        Param("sonar_prefix", "sonar", "The sonar topics are PREFIX/s01 .. PREFIX/s24."),
+        *INPUT_PARAMS,
     ),
     interfaces=(
-        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (sensor-data QoS)",
+        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (sensor-data QoS; input sonar)",
+        "sub  scan                    sensor_msgs/msg/LaserScan (sensor-data QoS; input scan)",
         "sub  odom                    nav_msgs/msg/Odometry (for navigation)",
         "sub  goal_pose               geometry_msgs/msg/PoseStamped (frame odom or map)",
         "pub  cmd_vel                 geometry_msgs/msg/Twist (or TwistStamped: stamped)",

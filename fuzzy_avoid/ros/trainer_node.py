@@ -29,10 +29,10 @@ import shlex
 import sys
 import time
 from collections.abc import Sequence
-from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Range
@@ -47,6 +47,7 @@ from fuzzy_avoid.ros.node_support import (
     run,
 )
 from fuzzy_avoid.ros.qos import SENSOR_SUB_QOS
+from fuzzy_avoid.ros.readings import ReadingInput
 from fuzzy_avoid.ros.specs import TRAINER
 from fuzzy_avoid.training.online import TrainerSetup, start_or_resume
 
@@ -107,30 +108,41 @@ class TrainerNode:
         self._last_cmd = (0.0, 0.0)
         self._waiting_logged = 0.0
         self.cmd_pub = CmdVelPublisher(self.node, stamped=v["stamped"], frame_id=v["frame_id"])
-        self._subs = [
-            self.node.create_subscription(Range, topic, partial(self._on_reading, k),
-                                          SENSOR_SUB_QOS)
-            for k, topic in enumerate((*SONAR_TOPICS, BUMPER))
-        ]
-        self._watchdog = self.node.create_timer(min(0.5, self.sim_timeout / 4),
-                                                self._on_watchdog)
+        self.input = ReadingInput(self.node, self._on_value, kind=v["input"],
+                                  sonar_prefix=v["sonar_prefix"],
+                                  scan_origin=(v["scan_x"], v["scan_y"], v["scan_yaw"]))
+        self._bumper_sub = self.node.create_subscription(
+            Range, BUMPER, self._on_bumper, SENSOR_SUB_QOS)
+        # on the steady clock: under use_sim_time a stopped simulator also stops /clock,
+        # and a timer on the node clock would never see it go
+        self._watchdog = self.node.create_timer(
+            min(0.5, self.sim_timeout / 4), self._on_watchdog,
+            clock=Clock(clock_type=ClockType.STEADY_TIME))
         if self.trainer.steps >= self.rl_steps:
             self._finish(f"{self.trainer.steps} of {self.rl_steps} reinforcement steps done")
         else:
             self.log.info(f"reinforcement learning: step {self.trainer.steps} of "
-                          f"{self.rl_steps}; waiting for scans on sonar/s01..s24 + {BUMPER}")
+                          f"{self.rl_steps}; waiting for scans ({self.input.describe()}) and "
+                          f"{BUMPER}")
 
     # -- start-up ---------------------------------------------------------------------------
 
     # -- scans ------------------------------------------------------------------------------
 
-    def _on_reading(self, index: int, msg: Any) -> None:
+    def _on_bumper(self, msg: Any) -> None:
+        try:
+            value, stamp = float(msg.range), stamp_to_seconds(msg.header.stamp)
+        except Exception as exc:  # noqa: BLE001 -- a bad message is no reading
+            self.log.warning(f"{BUMPER}: ignored a message: {exc}", throttle_duration_sec=5.0)
+            return
+        self._on_value(BUMPER_INDEX, value, stamp)
+
+    def _on_value(self, index: int, value: float, stamp: float) -> None:
         if self._finished:
             return
         now = time.monotonic()
         try:
-            stamp = stamp_to_seconds(msg.header.stamp)
-            if self.assembler.add(index, float(msg.range), stamp, now):
+            if self.assembler.add(index, value, stamp, now):
                 self._decide(now)
             elif (stamp == self._answered_stamp and stamp != 0.0
                   and now - self._answered_at > self.resend_after):

@@ -318,3 +318,19 @@ def test_trainer_against_sim_node_in_lockstep(ros_domain: int, procs: ProcessLau
     assert "200 reinforcement steps done" in err and "learning steps/s" in err
     prov = load_rulebase(out).provenance
     assert prov["rl_steps"] == 200 and prov["stage"] == "reinforcement"
+
+
+@pytest.mark.ros
+def test_trainer_learns_from_a_lidar_against_sim_node_on_sim_time(
+        ros_domain: int, procs: ProcessLauncher, tmp_path: Path, world_path: Path) -> None:
+    """input:=scan reads sim_node's LaserScan (binned into the sonar cones) with its bumper;
+    on use_sim_time the trainer's timers still run (they are on the steady clock)."""
+    procs.start([*exe("sim_node"), "--ros-args", "-p", f"world:={world_path}", "-p",
+                 "lockstep:=true", "-p", "collision_policy:=backtrack", "-p", "markers:=false",
+                 "-p", "scan:=true", "-p", "use_sim_time:=true"], name="sim_node")
+    out = tmp_path / "lidar.json"
+    proc = _trainer(procs, f"output:={out}", "rl_steps:=100", "init:=paper-initial",
+                    "input:=scan", "use_sim_time:=true", "log_every:=50")
+    assert proc.wait(120) == 0, proc.output()[1][-3000:]
+    err = proc.output()[1]
+    assert "LaserScan on scan" in err and "100 reinforcement steps done" in err

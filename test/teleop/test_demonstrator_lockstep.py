@@ -66,3 +66,17 @@ def test_lockstep_demonstration_gives_exact_pairs(ros: RosHarness, procs: Proces
     assert np.ptp(pairs.d, axis=0).min() > 0.5  # the groups saw near and far
     xy = np.asarray(poses)
     assert np.ptp(xy[:, 0]) > 2.0 or np.ptp(xy[:, 1]) > 2.0  # episodes moved the robot
+
+
+def test_the_demonstrator_drives_a_lockstep_simulator_on_sim_time(
+        ros_domain: int, procs: ProcessLauncher, tmp_path: Path) -> None:
+    """use_sim_time:=true: /clock only moves when the demonstrator's command steps the
+    simulator, so its timers must not run on that clock (they are on the steady clock)."""
+    procs.start([*exe("sim_node"), "--ros-args", "-p", "world:=rooms", "-p", "lockstep:=true",
+                 "-p", "use_sim_time:=true"], name="sim_node")
+    teleop = procs.start([*exe("teleop"), "--ros-args", "-p", "source:=demonstrator",
+                          "-p", "world:=rooms", "-p", "max_steps:=40", "-p", "episode_steps:=15",
+                          "-p", f"record:={tmp_path / 'sim_time_bag'}",
+                          "-p", "use_sim_time:=true"], name="teleop")
+    assert teleop.wait(timeout=120) == 0, teleop.output()[1][-3000:]
+    assert "teleop: demonstrator: 40 commands" in teleop.output()[1]

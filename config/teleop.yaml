@@ -46,6 +46,7 @@
       - 'sonar/s24'
       - 'cmd_vel'
       - 'odom'
+      - '/clock'
     # Who drives. One of: keyboard, demonstrator.
     source: 'keyboard'
     # Demonstrator only: world name or file whose map picks its episode starts (or travel

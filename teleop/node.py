@@ -44,6 +44,7 @@ from fuzzy_avoid.bag.recording import TopicTable
 from fuzzy_avoid.bag.writer import BagRecorder, default_custom_data
 from fuzzy_avoid.core.interfaces import (
     BUMPER,
+    CLOCK,
     CMD_VEL,
     INITIAL_POSE,
     MAP_FRAME,
@@ -309,8 +310,9 @@ class TeleopNode:
         if self._ready:
             return True
         waited = time.monotonic() - self.started
-        missing = self.table.missing_recorded(
+        missing = [name for name in self.table.missing_recorded(
             lambda t: self.tap.publisher_count(t.name) > 0)
+            if name != CLOCK]  # a real-time simulator (or robot) has none: not waited for
         listeners = self.cmd_pub.get_subscription_count() - self._own_cmd_listeners()
         if listeners < 1:
             return False  # nobody would act on the command: keep waiting, always

@@ -5,7 +5,8 @@ raw, and those it decodes for its own use (the screen, the demonstrator); a topi
 both.  :class:`TopicTable` holds them and decides, when a topic's publishers appear, which
 message type to subscribe with and what to warn about; :func:`adapted_qos` is the QoS that
 ``ros2 bag record`` requests for the publishers' offers.  The node only asks the ROS graph
-and creates the subscriptions.
+and creates the subscriptions.  :class:`LogClock` gives each recorded message its log
+time: the receive time, or sim time when a ``/clock`` runs.
 """
 
 from __future__ import annotations
@@ -117,4 +118,50 @@ class TopicTable:
                 if t.record and (not t.subscribed or not has_publisher(t))]
 
 
-__all__ = ["RECORD_DEPTH", "Plan", "Topic", "TopicTable", "adapted_qos"]
+class LogClock:
+    """Log times for a recording: wall-clock receive times, or sim time from ``/clock``.
+
+    As ``ros2 bag record --use-sim-time``: when a ``/clock`` is present as the first message
+    is written, the whole recording is on sim time (otherwise on the wall clock; the mode
+    never changes within a bag, so log times stay comparable).  On sim time a message's
+    log time is the latest clock value plus the wall time since that value arrived, kept
+    strictly increasing: messages of one step keep their arrival order instead of sharing
+    one time, so the pair rule still tells the scan a command answered from the scan the
+    command caused, and log times span what the header stamps span.  Before the first
+    clock value the sim-time log times start at 0.  A clock that goes back is followed
+    only in order (times keep increasing); :attr:`went_back` says it happened.
+    """
+
+    def __init__(self) -> None:
+        #: "sim" or "wall" once the first message is stamped, else None.
+        self.mode: str | None = None
+        self.went_back = False
+        self._clock_ns: int | None = None
+        self._clock_wall = 0
+        self._first_wall = 0
+        self._last = -1
+
+    def clock(self, sim_ns: int, wall_ns: int) -> None:
+        """A ``/clock`` message of ``sim_ns`` arrived at ``wall_ns``."""
+        if self._clock_ns is not None and sim_ns < self._clock_ns:
+            self.went_back = True
+        self._clock_ns, self._clock_wall = int(sim_ns), int(wall_ns)
+
+    def log_time(self, wall_ns: int, clock_present: bool) -> int:
+        """The log time of a message received at ``wall_ns``; ``clock_present`` decides
+        the mode at the first call."""
+        if self.mode is None:
+            self.mode = "sim" if clock_present or self._clock_ns is not None else "wall"
+            self._first_wall = int(wall_ns)
+        if self.mode == "wall":
+            return int(wall_ns)
+        if self._clock_ns is None:
+            t = max(0, int(wall_ns) - self._first_wall)
+        else:
+            t = self._clock_ns + max(0, int(wall_ns) - self._clock_wall)
+        t = max(t, self._last + 1)
+        self._last = t
+        return t
+
+
+__all__ = ["RECORD_DEPTH", "LogClock", "Plan", "Topic", "TopicTable", "adapted_qos"]

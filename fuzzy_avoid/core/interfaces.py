@@ -85,8 +85,9 @@ POSE_STAMPED_TYPE = "geometry_msgs/msg/PoseStamped"
 POSE_COV_TYPE = "geometry_msgs/msg/PoseWithCovarianceStamped"
 MARKER_ARRAY_TYPE = "visualization_msgs/msg/MarkerArray"
 
-#: What a demonstration recording holds by default: the sonars, the commands, odometry.
-DEFAULT_RECORD_TOPICS: tuple[str, ...] = (*SONAR_TOPICS, CMD_VEL, ODOM)
+#: What a demonstration recording holds by default: the sonars, the commands, odometry and
+#: the clock of a simulation (absent on a real robot; recorded as ros2 bag record -a would).
+DEFAULT_RECORD_TOPICS: tuple[str, ...] = (*SONAR_TOPICS, CMD_VEL, ODOM, CLOCK)
 
 
 def sonar_index_of_topic(topic: str) -> int | None:

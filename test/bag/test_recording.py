@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from fuzzy_avoid.bag.metadata import qos_profile_dict
-from fuzzy_avoid.bag.recording import RECORD_DEPTH, TopicTable, adapted_qos
+from fuzzy_avoid.bag.recording import RECORD_DEPTH, LogClock, TopicTable, adapted_qos
 
 
 def test_qos_is_reliable_or_latched_only_if_every_publisher_is() -> None:
@@ -52,3 +52,41 @@ def test_several_types_take_the_first_in_order_with_a_warning() -> None:
     table.record(["/x"])
     plan = table.plan(table.topics["/x"], ["b/msg/B", "a/msg/A", "b/msg/B"])
     assert plan.msgtype == "a/msg/A" and "several types" in plan.warnings[0]
+
+
+# ----------------------------------------------------------------------------- LogClock
+
+
+def test_without_a_clock_log_times_are_the_receive_times() -> None:
+    clock = LogClock()
+    assert [clock.log_time(t, clock_present=False) for t in (10, 5, 30)] == [10, 5, 30]
+    assert clock.mode == "wall"
+    clock.clock(1_000, 40)  # a clock that appears later does not change the bag's mode
+    assert clock.log_time(50, clock_present=True) == 50 and clock.mode == "wall"
+
+
+def test_on_sim_time_a_step_keeps_its_arrival_order_and_the_clock_span() -> None:
+    clock = LogClock()
+    step = 300_000_000  # dT = 0.3 s of sim time, stepped every 2 ms of wall time
+    clock.clock(step, 1_000_000)
+    times = []
+    for k in range(1, 4):
+        wall = 1_000_000 + (k - 1) * 2_000_000
+        clock.clock(k * step, wall)
+        times += [clock.log_time(wall + 10 + i, clock_present=True) for i in range(3)]
+    assert clock.mode == "sim"
+    assert times == sorted(times) and len(set(times)) == len(times)  # strictly increasing
+    assert all(abs(t - k * step) < 1_000 for t, k in zip(times, [1] * 3 + [2] * 3 + [3] * 3,
+                                                       strict=True))
+
+
+def test_sim_time_before_the_first_clock_starts_at_zero_and_a_clock_going_back_is_flagged(
+        ) -> None:
+    clock = LogClock()
+    assert clock.log_time(5_000, clock_present=True) == 0
+    assert clock.log_time(7_000, clock_present=True) == 2_000
+    clock.clock(1_000_000_000, 8_000)
+    assert clock.log_time(8_000, clock_present=True) == 1_000_000_000
+    clock.clock(300_000_000, 9_000)  # a restarted simulator
+    assert clock.went_back
+    assert clock.log_time(9_000, clock_present=True) == 1_000_000_001  # order kept

@@ -67,6 +67,23 @@ def test_lockstep_demonstration_gives_exact_pairs(ros: RosHarness, procs: Proces
     xy = np.asarray(poses)
     assert np.ptp(xy[:, 0]) > 2.0 or np.ptp(xy[:, 1]) > 2.0  # episodes moved the robot
 
+    # Log times on sim time (issue 15.3): /clock is recorded, and each sonar message is
+    # logged within a step of its header stamp, so `ros2 bag play --clock` lines up.
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    lags = []
+    with Reader(bag) as reader:
+        assert "/clock" in {c.topic for c in reader.connections}
+        for conn, log_time, raw in reader.messages():
+            if conn.topic == "/sonar/s01":
+                stamp = store.deserialize_cdr(raw, conn.msgtype).header.stamp
+                lags.append(log_time - (stamp.sec * 1_000_000_000 + stamp.nanosec))
+    assert len(lags) >= 300
+    assert -300_000_000 <= min(lags) and max(lags) < 300_000_000, (min(lags), max(lags))
+    assert "recording log times on sim time (/clock)" in err
+
 
 def test_the_demonstrator_drives_a_lockstep_simulator_on_sim_time(
         ros_domain: int, procs: ProcessLauncher, tmp_path: Path) -> None:

@@ -42,16 +42,29 @@ def git_commit() -> str | None:
 
 
 def provenance(parameters: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """How a result was produced: command, version, commit, time, machine, parameters."""
+    """How a result was produced: command, version, commit, time, machine, parameters.
+
+    The date is now, or ``SOURCE_DATE_EPOCH`` when set (the reproducible-builds convention:
+    the tool that re-makes the shipped files sets it to the commit's time, so two runs
+    write the same bytes).
+    """
     return {
         "command": " ".join(["fuzzy-avoid", *sys.argv[1:]]) if sys.argv else "",
         "fuzzy_avoid_version": __version__,
         "git_commit": git_commit(),
-        "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "date": build_date(),
         "python": platform.python_version(),
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
         "parameters": dict(parameters or {}),
     }
+
+
+def build_date() -> str:
+    """ISO date of now, or of ``SOURCE_DATE_EPOCH`` (seconds since 1970, UTC) when set."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
+    when = (_dt.datetime.fromtimestamp(int(epoch), _dt.UTC) if epoch.isdigit() else
+            _dt.datetime.now(_dt.UTC))
+    return when.isoformat(timespec="seconds")
 
 
 def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:

@@ -81,7 +81,7 @@ def test_lockstep_demonstration_gives_exact_pairs(ros: RosHarness, procs: Proces
                 stamp = store.deserialize_cdr(raw, conn.msgtype).header.stamp
                 lags.append(log_time - (stamp.sec * 1_000_000_000 + stamp.nanosec))
     assert len(lags) >= 300
-    assert -300_000_000 <= min(lags) and max(lags) < 300_000_000, (min(lags), max(lags))
+    assert min(lags) >= -300_000_000 and max(lags) < 300_000_000, (min(lags), max(lags))
     assert "recording log times on sim time (/clock)" in err
 
 

@@ -310,9 +310,14 @@ class TeleopNode:
         if self._ready:
             return True
         waited = time.monotonic() - self.started
+        # /clock only when one runs (a real-time simulator or robot has none): messages
+        # recorded before the tap hears the clock would count from 0, not on sim time
         missing = [name for name in self.table.missing_recorded(
             lambda t: self.tap.publisher_count(t.name) > 0)
-            if name != CLOCK]  # a real-time simulator (or robot) has none: not waited for
+            if name != CLOCK or self.node.count_publishers(CLOCK) > 0]
+        if CLOCK not in missing and self.node.count_publishers(CLOCK) > 0 \
+                and not self.tap.log_clock.heard:
+            missing.append(CLOCK)
         listeners = self.cmd_pub.get_subscription_count() - self._own_cmd_listeners()
         if listeners < 1:
             return False  # nobody would act on the command: keep waiting, always

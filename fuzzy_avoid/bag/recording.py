@@ -11,6 +11,7 @@ time: the receive time, or sim time when a ``/clock`` runs.
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -124,44 +125,81 @@ class LogClock:
     As ``ros2 bag record --use-sim-time``: when a ``/clock`` is present as the first message
     is written, the whole recording is on sim time (otherwise on the wall clock; the mode
     never changes within a bag, so log times stay comparable).  On sim time a message's
-    log time is the latest clock value plus the wall time since that value arrived, kept
-    strictly increasing: messages of one step keep their arrival order instead of sharing
-    one time, so the pair rule still tells the scan a command answered from the scan the
-    command caused, and log times span what the header stamps span.  Before the first
-    clock value the sim-time log times start at 0.  A clock that goes back is followed
-    only in order (times keep increasing); :attr:`went_back` says it happened.
+    log time is the clock value that was latest when the message was *received* plus the
+    wall time since that value arrived (never beyond the clock's next step).  Everything
+    is computed from receive times, not from the order in which the executor hands the
+    messages over: an executor serves one subscription after another, so a clock value
+    can be processed before the older scans still queued, and log times taken at
+    processing time would put those scans after the command that answered them -- the
+    pair rule would then pair the command with the wrong scan.  Messages received before
+    the first clock value count from 0.  A clock that goes back (a restarted simulator) is
+    followed only in order (times keep increasing); :attr:`went_back` says it happened.
     """
+
+    #: Clock samples kept for messages that are processed late.
+    HISTORY = 1024
 
     def __init__(self) -> None:
         #: "sim" or "wall" once the first message is stamped, else None.
         self.mode: str | None = None
         self.went_back = False
-        self._clock_ns: int | None = None
-        self._clock_wall = 0
+        self._walls: list[int] = []  # receive times of the clock samples, sorted
+        self._sims: list[int] = []   # their sim times, non-decreasing
         self._first_wall = 0
-        self._last = -1
+        self._out_t, self._out_wall = -1, -1  # the latest log time handed out, received at
+
+    @property
+    def heard(self) -> bool:
+        """Whether a clock value has arrived."""
+        return bool(self._walls)
 
     def clock(self, sim_ns: int, wall_ns: int) -> None:
-        """A ``/clock`` message of ``sim_ns`` arrived at ``wall_ns``."""
-        if self._clock_ns is not None and sim_ns < self._clock_ns:
-            self.went_back = True
-        self._clock_ns, self._clock_wall = int(sim_ns), int(wall_ns)
+        """A ``/clock`` message of ``sim_ns`` arrived (was received) at ``wall_ns``."""
+        sim_ns, wall_ns = int(sim_ns), int(wall_ns)
+        k = bisect.bisect_right(self._walls, wall_ns)
+        if k > 0 and sim_ns < self._sims[k - 1]:
+            self.went_back = True  # continue from the last value, at the wall clock's pace
+            sim_ns = self._sims[k - 1] + max(1, wall_ns - self._walls[k - 1])
+        if k < len(self._sims) and sim_ns > self._sims[k]:
+            sim_ns = self._sims[k]  # a late sample never overtakes a newer one
+        if wall_ns > self._out_wall and sim_ns <= self._out_t:
+            sim_ns = self._out_t + 1  # nor falls behind a log time already handed out
+        self._walls.insert(k, wall_ns)
+        self._sims.insert(k, sim_ns)
+        if len(self._walls) > 2 * self.HISTORY:
+            del self._walls[:-self.HISTORY], self._sims[:-self.HISTORY]
 
     def log_time(self, wall_ns: int, clock_present: bool) -> int:
         """The log time of a message received at ``wall_ns``; ``clock_present`` decides
         the mode at the first call."""
+        wall_ns = int(wall_ns)
         if self.mode is None:
-            self.mode = "sim" if clock_present or self._clock_ns is not None else "wall"
-            self._first_wall = int(wall_ns)
+            self.mode = "sim" if clock_present or self._walls else "wall"
+            self._first_wall = min([wall_ns, *self._walls[:1]])
         if self.mode == "wall":
-            return int(wall_ns)
-        if self._clock_ns is None:
-            t = max(0, int(wall_ns) - self._first_wall)
-        else:
-            t = self._clock_ns + max(0, int(wall_ns) - self._clock_wall)
-        t = max(t, self._last + 1)
-        self._last = t
+            return wall_ns
+        k = bisect.bisect_right(self._walls, wall_ns) - 1
+        if k < 0:  # before the first clock value: from 0, below that value
+            t = max(0, wall_ns - self._first_wall)
+            return min(t, self._sims[0] - 1) if self._sims and self._sims[0] > 0 else t
+        since = wall_ns - self._walls[k]
+        step = self._step_after(k)
+        if step is not None:  # squeezed below the next step, strictly increasing in since
+            since = since * step // (since + step + 1)
+        t = self._sims[k] + since
+        if t > self._out_t:
+            self._out_t, self._out_wall = t, wall_ns
         return t
+
+    def _step_after(self, k: int) -> int | None:
+        """The sim time from sample ``k`` to the next (known, or as the last step was)."""
+        for j in range(k + 1, len(self._sims)):
+            if self._sims[j] > self._sims[k]:
+                return self._sims[j] - self._sims[k]
+        for j in range(k, 0, -1):
+            if self._sims[j] > self._sims[j - 1]:
+                return self._sims[j] - self._sims[j - 1]
+        return None
 
 
 __all__ = ["RECORD_DEPTH", "LogClock", "Plan", "Topic", "TopicTable", "adapted_qos"]

@@ -89,4 +89,31 @@ def test_sim_time_before_the_first_clock_starts_at_zero_and_a_clock_going_back_i
     assert clock.log_time(8_000, clock_present=True) == 1_000_000_000
     clock.clock(300_000_000, 9_000)  # a restarted simulator
     assert clock.went_back
-    assert clock.log_time(9_000, clock_present=True) == 1_000_000_001  # order kept
+    assert 1_000_000_000 < clock.log_time(9_000, clock_present=True) < 1_000_100_000  # in order
+
+
+def test_log_times_follow_the_receive_times_not_the_order_messages_are_processed() -> None:
+    """The executor may hand over a clock value before older scans still queued (seen
+    under load): those scans keep the sim time of the step they were received in, so a
+    command that answered them stays after them and the pair rule pairs it right."""
+    step, wall_step = 300_000_000, 2_000_000
+    clock = LogClock()
+    clock.clock(0, 0)
+    assert clock.log_time(10, clock_present=True) == 10
+    # step 1's clock arrives first, then a scan received before it, then one after it
+    clock.clock(step, wall_step)
+    late_scan = clock.log_time(wall_step - 100, clock_present=True)
+    command = clock.log_time(wall_step + 500, clock_present=True)
+    assert 0 < late_scan < step <= command < step + 1_000
+    # three steps of clock processed at once, then the scans received between them
+    for k in (2, 3, 4):
+        clock.clock(k * step, k * wall_step)
+    scans = [clock.log_time(k * wall_step + 50, clock_present=True) for k in (4, 2, 3)]
+    assert [t // step for t in scans] == [4, 2, 3]
+    # a message received after the last step, long after: stays below where the next
+    # step would be, and later messages still come later
+    waits = [clock.log_time(4 * wall_step + w, clock_present=True)
+             for w in (10**6, 10**8, 10**10)]
+    assert waits == sorted(waits) and 4 * step < waits[0] and waits[-1] < 5 * step
+    clock.clock(5 * step, 4 * wall_step + 10**10 + 1)
+    assert clock.log_time(4 * wall_step + 10**10 + 2, clock_present=True) > waits[-1]

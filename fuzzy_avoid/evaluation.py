@@ -29,6 +29,17 @@ than half remain, so long tails cost little.
 Controllers implement :class:`Controller`: ``act(ranges (N, 24)) -> (speed (N,), steer (N,))``
 on raw REP 117 scans; :class:`FuzzyController` wraps a rule base.
 
+The guard (``guard``, :class:`fuzzy_avoid.safety.GuardConfig`; off unless given) puts the
+sonar filter and the safety layer around the controller exactly as the avoidance node
+does: the controller and the navigator decide on the filtered scan, the safety layer
+limits the fused command, and the filter compensates the turn the robot made:
+
+    scan -> filter -> controller -> navigator -> safety layer -> simulator step
+
+Without a goal (``goal=None``) the robot just drives: the controller's command goes to the
+safety layer directly, a run ends at a collision or after ``max_steps`` (the no-goal runs
+of the held-out experiment; ``starts`` then gives every run a start pose of its own).
+
 Two readings of the paper's noise model (§VI-C: "a Gaussian distribution with mean d, the
 actual distance, and standard deviation n x d") are supported, because the text does not
 say which distance d is and the results differ greatly:
@@ -37,11 +48,16 @@ say which distance d is and the results differ greatly:
   with sigma = n l, then eq. (1) takes the minimum of three noisy readings per group;
 * ``inputs`` (:class:`InputNoise`): the readings are exact and each of the five inputs
   d_i of eq. (1) -- the paper's own symbol d -- is drawn with sigma = n d_i and clipped
-  to [d_min, d_max]; only rule-base controllers have such inputs.
+  to [d_min, d_max]; only rule-base controllers have such inputs.  The navigator's two
+  free-path distances (d_g along the goal direction, d_c of the corridor) are distance
+  inputs of the same kind and get the same noise (:meth:`InputNoise.perturb`), so the
+  fusion sees as noisy a world as the rule base; the sonar filter and the safety layer
+  read the exact readings under this model.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -51,6 +67,7 @@ from numpy.typing import NDArray
 from .constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX
 from .navigator import NavigatorParams, navigate
 from .rulebase import RuleBase, infer_raw
+from .safety import GuardConfig
 from .sensing import group_distances
 
 FloatArray = NDArray[np.float64]
@@ -110,6 +127,19 @@ class InputNoise(FuzzyController):
                         D_MIN, D_MAX)
         return d
 
+    def perturb(self, distances: FloatArray) -> FloatArray:
+        """The navigator's free-path distances with the same noise: x (1 + n z), >= 0.
+
+        +inf (nothing in the way) has nothing to perturb and stays +inf, as a reading
+        without an echo does under the readings model.
+        """
+        x = np.asarray(distances, dtype=np.float64)
+        if not self.noise:
+            return x
+        z = self._rng.standard_normal(x.shape)
+        with np.errstate(invalid="ignore"):
+            return np.where(np.isfinite(x), np.maximum(x * (1.0 + self.noise * z), 0.0), x)
+
 
 @dataclass
 class NavigationRuns:
@@ -118,7 +148,7 @@ class NavigationRuns:
     controller: str
     world: str
     start: tuple[float, float, float]
-    goal: tuple[float, float]
+    goal: tuple[float, float] | None
     noise: float
     seed: int | None
     time_step: float
@@ -133,6 +163,12 @@ class NavigationRuns:
     #: per run, (T_i + 1, 3) poses and (T_i, 2) commands (speed, steer), when recorded
     trajectories: list[FloatArray] = field(default_factory=list)
     commands: list[FloatArray] = field(default_factory=list)
+    #: per run start poses (N, 3) when the runs did not share one start
+    starts: FloatArray | None = None
+    #: what guarded the controller (GuardConfig.describe())
+    guard: str = "off (raw readings, no safety layer)"
+    #: per run, steps in which the safety layer turned the robot in place
+    turning_steps: NDArray[np.int64] | None = None
 
     @property
     def runs(self) -> int:
@@ -159,6 +195,14 @@ class NavigationRuns:
         """VSI (Definition 3), m/s: the mean over runs of each run's mean |dv|."""
         return float(np.nanmean(self.mean_abs_dv))
 
+    def collision_free_rate(self) -> float:
+        """The share of runs that ended without a collision."""
+        return float(np.mean(~self.collided))
+
+    def mean_speed(self) -> FloatArray:
+        """Per run, the distance covered over the run's time (m/s; 0 for a 0-step run)."""
+        return np.where(self.steps > 0, self.path_length / np.maximum(self.time, 1e-12), 0.0)
+
     def summary(self) -> dict[str, Any]:
         """JSON-able figures of this batch (SI units)."""
         ok = self.arrived & ~self.collided
@@ -176,6 +220,7 @@ class NavigationRuns:
             "mean_time_s_arrived": float(self.time[ok].mean()) if ok.any() else None,
             "mean_path_m_arrived": float(self.path_length[ok].mean()) if ok.any() else None,
             "min_clearance_m": float(self.min_clearance.min()),
+            "guard": self.guard,
         }
 
 
@@ -187,21 +232,36 @@ def _clamp(speed: FloatArray, steer: FloatArray) -> tuple[FloatArray, FloatArray
 
 def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
                    start: str | tuple[float, float, float] = "start",
-                   goal: str | tuple[float, float] = "goal", noise: float = 0.0,
+                   goal: str | tuple[float, float] | None = "goal", noise: float = 0.0,
                    seed: int | None = 0, max_steps: int = 1000,
                    params: NavigatorParams | None = None, record: bool = False,
-                   time_step: float = TIME_STEP, progress: Any = None) -> NavigationRuns:
+                   time_step: float = TIME_STEP, progress: Any = None,
+                   guard: GuardConfig | None = None,
+                   starts: Any = None) -> NavigationRuns:
     """Run ``runs`` independent navigations from ``start`` to ``goal`` in ``world``.
 
-    ``start``/``goal`` are names in the world file or explicit (x, y, theta) / (x, y).
+    ``start``/``goal`` are names in the world file or explicit (x, y, theta) / (x, y);
+    ``goal=None``: no goal, the robot just drives until it collides or ``max_steps``.
+    ``starts`` (runs, 3): a start pose per run instead of ``start``.
     ``noise`` is the sonar noise ratio n (sigma = n d).  ``record`` keeps trajectories.
+    ``guard``: sonar filter and safety layer around the controller (module docstring);
+    None: raw readings, commands as the controller and navigator give them.
     ``progress(done_runs)`` is called now and then if given.
     """
     from sim_node.sim import BatchSimulator
 
     params = params or NavigatorParams(time_step=time_step)
-    pose0 = np.asarray(world.start(start) if isinstance(start, str) else start, dtype=float)
-    g = np.asarray(world.goal(goal) if isinstance(goal, str) else goal, dtype=float)
+    config = guard or GuardConfig(filter=None, safety=None)
+    if starts is not None:
+        start_poses = np.asarray(starts, dtype=float).reshape(-1, 3)
+        runs = len(start_poses)
+    else:
+        pose = np.asarray(world.start(start) if isinstance(start, str) else start, dtype=float)
+        start_poses = np.tile(pose, (int(runs), 1))
+    pose0 = start_poses[0]
+    g = None if goal is None else np.asarray(world.goal(goal) if isinstance(goal, str)
+                                             else goal, dtype=float)
+    perturb: Callable[[FloatArray], FloatArray] | None = getattr(controller, "perturb", None)
     rng = np.random.default_rng(seed)
 
     def make(starts: FloatArray) -> Any:
@@ -219,25 +279,34 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
     n_dv = np.zeros(n, dtype=np.int64)
     last_v = np.full(n, np.nan)
     min_clear = np.full(n, np.inf)
-    traj: list[list[FloatArray]] = [[pose0.copy()] for _ in range(n)] if record else []
+    turning = np.zeros(n, dtype=np.int64)
+    traj: list[list[FloatArray]] = [[p.copy()] for p in start_poses] if record else []
     cmds: list[list[tuple[float, float]]] = [[] for _ in range(n)] if record else []
 
     ids = np.arange(n)  # run index of each robot in the current batch
     active = np.ones(n, dtype=bool)  # per batch robot: still running
-    sim = make(np.tile(pose0, (n, 1)))
+    sim = make(start_poses)
+    grd = config.make(n)
     for _step in range(max_steps):
         if not active.any():
             break
         poses = sim.poses
         ai = ids[active]
         min_clear[ai] = np.minimum(min_clear[ai], sim.clearance()[active])
-        ranges = sim.scan()
+        ranges = grd.sense(sim.scan())
         va, sa = controller.act(ranges)
-        cmd = navigate(poses, np.broadcast_to(g, (len(ids), 2)), ranges, va, sa, params)
-        arrive = active & cmd.arrived
-        arrived[ids[arrive]] = True
-        active &= ~arrive
-        v, s = _clamp(cmd.speed, cmd.steer)
+        if g is not None:
+            cmd = navigate(poses, np.broadcast_to(g, (len(ids), 2)), ranges, va, sa, params,
+                           perturb=perturb)
+            arrive = active & cmd.arrived
+            arrived[ids[arrive]] = True
+            active &= ~arrive
+            v, s = _clamp(cmd.speed, cmd.steer)
+        else:
+            v, s = _clamp(va, sa)
+        v, s = grd.limit(ranges, v, s)
+        if grd.safety is not None:
+            turning[ids[active]] += grd.safety.turning[active]
         v = np.where(active, v, 0.0)
         s = np.where(active, s, 0.0)
         hit = sim.step(v, s)
@@ -264,6 +333,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
             ids = ids[active]
             if len(ids):
                 sim = make(new[active])
+                grd.keep(active)
             active = np.ones(len(ids), dtype=bool)
         if progress is not None:
             progress(int(n - active.sum()))
@@ -274,12 +344,14 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
     return NavigationRuns(
         controller=controller.name, world=str(getattr(world, "name", "?")),
         start=(float(pose0[0]), float(pose0[1]), float(pose0[2])),
-        goal=(float(g[0]), float(g[1])), noise=float(noise), seed=seed,
-        time_step=time_step, max_steps=max_steps, steps=steps, arrived=arrived,
+        goal=None if g is None else (float(g[0]), float(g[1])), noise=float(noise),
+        seed=seed, time_step=time_step, max_steps=max_steps, steps=steps, arrived=arrived,
         collided=collided, path_length=path, min_clearance=min_clear,
         mean_abs_steer=mean_steer, mean_abs_dv=mean_dv,
         trajectories=[np.array(t) for t in traj] if record else [],
         commands=[np.array(c, dtype=float).reshape(-1, 2) for c in cmds] if record else [],
+        starts=start_poses.copy() if starts is not None else None,
+        guard=config.describe(), turning_steps=turning if grd.safety is not None else None,
     )
 
 

@@ -58,6 +58,7 @@ The rule, per robot and decision step (all angles in ``base_link``, radians):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,6 +75,7 @@ from .constants import (
     Y2_MAX,
     Y2_MIN,
 )
+from .free_path import contact_distance
 from .sensing import SONAR_ANGLES, clean_ranges
 
 FloatArray = NDArray[np.float64]
@@ -175,15 +177,17 @@ def goal_group(bearing: ArrayLike) -> NDArray[np.intp]:
 
 
 def goal_free_distance(ranges: ArrayLike, bearing: ArrayLike) -> FloatArray:
-    """d_g (N,): R_v + the nearest usable reading of the dynamic group, eq. (1) style.
+    """d_g (N,): how far the robot's path along the goal bearing is free, R_v + contact (m).
 
-    ``ranges`` (N, 24) raw REP 117 readings; a group with no usable reading gives d_min.
+    ``ranges`` (N, 24) REP 117 scans (the filtered scan where there is one); the contact
+    distance of :func:`fuzzy_avoid.free_path.contact_distance` along phi for the robot's
+    own disc: only echoes whose cones reach the swept path of width 2 R_v count (the
+    sonar around phi and its neighbours far out, more of the ring close by), blocked or
+    unusable readings at the worst case.  Clipped to [d_min, d_max] like eq. (1).
     """
-    cleaned, usable = clean_ranges(np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT))
-    idx = goal_group(bearing)
-    rows = np.arange(idx.shape[0])[:, None]
-    vals = np.where(usable[rows, idx], cleaned[rows, idx], np.inf).min(axis=1)
-    return np.where(np.isfinite(vals), ROBOT_RADIUS + vals, D_MIN)
+    scans = np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT)
+    phi = np.asarray(bearing, dtype=np.float64).reshape(-1)
+    return np.clip(ROBOT_RADIUS + contact_distance(scans, phi, ROBOT_RADIUS), D_MIN, D_MAX)
 
 
 def corridor_free_distance(ranges: ArrayLike, direction: ArrayLike,
@@ -221,12 +225,16 @@ def fusion_weight(goal_free: ArrayLike, distance: ArrayLike,
 
 
 def navigate(poses: ArrayLike, goals: ArrayLike, ranges: ArrayLike, avoid_speed: ArrayLike,
-             avoid_steer: ArrayLike, params: NavigatorParams | None = None) -> NavCommand:
+             avoid_steer: ArrayLike, params: NavigatorParams | None = None,
+             perturb: Callable[[FloatArray], FloatArray] | None = None) -> NavCommand:
     """Fuse goal seeking with the avoidance command for N robots (module docstring).
 
     ``poses`` (N, 3) [x, y, theta] and ``goals`` (N, 2) in one frame; ``ranges`` (N, 24) the
-    raw scan the avoidance command was computed from; ``avoid_speed`` / ``avoid_steer`` (N,)
-    the avoidance module's output (m/s, rad per step).
+    scan the avoidance command was computed from -- the filtered scan of
+    :mod:`fuzzy_avoid.sonar_filter` where one is kept, so that no single raw reading decides
+    the fusion; ``avoid_speed`` / ``avoid_steer`` (N,) the avoidance module's output (m/s,
+    rad per step).  ``perturb``, if given, is applied to the free-path distances d_g and
+    d_c before they are used (the ``inputs`` noise model of :mod:`fuzzy_avoid.evaluation`).
     """
     p = params or NavigatorParams()
     bearing, distance = goal_bearing(poses, goals)
@@ -236,6 +244,9 @@ def navigate(poses: ArrayLike, goals: ArrayLike, ranges: ArrayLike, avoid_speed:
         corridor_free_distance(ranges, bearing, p.corridor_half_width),
         corridor_free_distance(ranges, steer_goal, p.corridor_half_width),
     )
+    if perturb is not None:
+        free = np.clip(perturb(free), D_MIN, D_MAX)
+        corridor = perturb(corridor)
     cap = np.clip((corridor - p.near_stop) / (p.near_full - p.near_stop), 0.0, 1.0)
     w = np.minimum(fusion_weight(free, distance, p), cap)
     v_a = np.asarray(avoid_speed, dtype=np.float64).reshape(-1)

@@ -1,0 +1,463 @@
+"""The safety layer: never drive into what the sonars see (ROS-free, vectorised over N).
+
+Whatever the obstacle-avoidance module and the navigator ask for, the command that reaches
+the wheels obeys this contract (per robot, per decision step):
+
+1. **Time to contact.**  Forward motion is limited so that the time to contact with any
+   echo in the cones that cross the robot's swept path is at least ``time_to_contact``
+   plus the filter's delay: v <= max(0, s - stop_distance) / (T + tau), where s is the
+   *contact distance* (below) along the direction of the move, T = ``time_to_contact``
+   and tau the delay of the sonar filter (:attr:`fuzzy_avoid.sonar_filter.FilterParams.delay`:
+   the filtered view may be tau old, and the robot may have come v tau closer since).
+   Reverse motion is checked the same way along the opposite direction.
+2. **Blocked front: turn in place, committed.**  When that limit leaves less than
+   ``creep_speed`` (the robot would stand still), the layer takes over: speed 0 and a turn
+   in place of ``turn_step`` per step toward the freer side.  The side is chosen once, on
+   entry (the side with the smaller turn to a direction free for ``release_distance``;
+   if neither has one, the side with the longer free direction; a tie goes to the
+   requested steering's side, then to the left), and kept until the path straight ahead
+   is free for ``release_distance`` beyond ``stop_distance``.  So it neither dithers
+   between sides nor deadlocks: in a dead end it keeps turning the same way until it
+   faces the way out, a full turn if need be (a disc turning on the spot cannot collide).
+   For ``commit_steps`` after a release it does not steer back toward the side it
+   escaped from, and a new block within ``side_memory_steps`` turns the same way again.
+3. **Nothing usable.**  With all 24 sonars blocked (-inf) or unusable (NaN) the command
+   is (0, 0).
+4. **Turn limit.**  |y2| <= ``max_steer`` (30deg per 0.3 s step = 1.745 rad/s, the robot's
+   limit) always.
+
+Contact distance (:func:`fuzzy_avoid.free_path.contact_distance`): how far the robot's
+centre can move along a direction before a disc of R_v + ``lateral_margin`` touches a point
+of an echo arc -- the arc of radius l across sonar k's cone, where its reading says the
+nearest obstacle point is.  Only the sonars whose cones cross the swept path count.
++inf (no echo) counts nothing; -inf (closer than l_min), a finite reading below l_min and
+NaN (unusable) are taken at the worst case, an echo on the rim at the sensor -- so a
+blocked or unusable sonar ahead of the robot's centre line stops all forward motion that
+would bring the rim toward it.
+
+Near-field memory.  The 24 cones do not cover the ring completely: between two adjacent
+cones lies a strip about 5 cm wide that no sonar sees, and the strips beside the heading
+run almost parallel to it, so the end of a thin wall met nearly head-on can vanish into one
+while the robot closes in.  The layer therefore also keeps, for ``memory_steps`` steps,
+the echo arcs of every reading it was given that lay within ``memory_range`` (finite,
+at least l_min), carried along with the robot's motion, and counts them like the current
+ones.  What was seen near the robot a moment ago still blocks the path it was on.
+
+Usable by the avoidance node (N = 1, per scan) and by the batch evaluation (N = 1000s)
+through :class:`Guard`, which holds the sonar filter (:mod:`fuzzy_avoid.sonar_filter`) and
+the per-robot state of this layer (turn side, commitment, near-field memory) with
+``reset()``.  Numpy only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .constants import L_MAX, L_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX
+from .free_path import (
+    ARC_SAMPLES,
+    as_scans,
+    contact_distance,
+    echo_arcs,
+    echo_points,
+    points_contact,
+)
+from .sonar_filter import FilterParams, SonarFilter, motion_from_command, rep117_ordered
+
+FloatArray = NDArray[np.float64]
+
+#: Echo arc points per scan (24 sonars x ARC_SAMPLES).
+SONAR_POINTS = 24 * ARC_SAMPLES
+#: Candidate headings (rad, base_link) for choosing the freer side: 15deg .. 180deg.
+_SIDE_STEPS = np.deg2rad(np.arange(15.0, 181.0, 15.0))
+
+
+@dataclass(frozen=True)
+class SafetyParams:
+    """Parameters of the safety layer (SI units; see the module docstring).
+
+    ``time_to_contact`` (s): the smallest time to contact allowed for a move (the filter's
+    delay is added to it); ``stop_distance`` (m): contact distance that is never used up;
+    ``lateral_margin`` (m): added to R_v for the swept path; ``creep_speed`` (m/s): below
+    this allowed speed the robot counts as blocked and turns in place; ``turn_step`` (rad
+    per step): the turn in place; ``release_distance`` (m): free path straight ahead
+    (beyond ``stop_distance``) that ends the turn; ``commit_steps``: steps after a
+    release without steering back toward the escaped side; ``side_memory_steps``: a new
+    block within this many steps of a release turns the same way; ``memory_steps`` and
+    ``memory_range`` (m): how long and how near echoes are remembered (0 steps: no
+    memory); ``max_steer`` (rad per step): the turn limit; ``time_step`` (s): dT.
+    """
+
+    time_to_contact: float = 1.0
+    stop_distance: float = 0.05
+    lateral_margin: float = 0.02
+    creep_speed: float = 0.02
+    turn_step: float = math.radians(30.0)
+    release_distance: float = 0.30
+    commit_steps: int = 4
+    side_memory_steps: int = 20
+    memory_steps: int = 6
+    memory_range: float = 0.6
+    max_steer: float = Y2_MAX
+    time_step: float = TIME_STEP
+
+    def __post_init__(self) -> None:
+        for name in ("time_to_contact", "time_step", "max_steer", "turn_step"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        for name in ("stop_distance", "lateral_margin", "creep_speed", "release_distance",
+                     "memory_range"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if self.turn_step > self.max_steer + 1e-12:
+            raise ValueError(f"turn_step {self.turn_step} exceeds max_steer {self.max_steer}")
+        if self.max_steer > Y2_MAX + 1e-12:
+            raise ValueError(f"max_steer must be <= {Y2_MAX:.4f} rad (30deg per step)")
+        for name in ("commit_steps", "side_memory_steps", "memory_steps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+
+    @property
+    def radius(self) -> float:
+        """Half width of the swept path (m): R_v + lateral_margin."""
+        return ROBOT_RADIUS + self.lateral_margin
+
+
+def all_unusable(ranges: ArrayLike) -> NDArray[np.bool_]:
+    """True (N,) where no sonar has a usable reading at or beyond l_min (all -inf/NaN)."""
+    raw = rep117_ordered(as_scans(ranges))
+    with np.errstate(invalid="ignore"):
+        return ~(raw >= L_MIN).any(axis=1)
+
+
+def speed_limit(ranges: ArrayLike, steer: ArrayLike, params: SafetyParams | None = None,
+                delay: float = 0.0, reverse: ArrayLike | bool = False) -> FloatArray:
+    """The largest speed (N,) the time-to-contact rule allows for a move after turning
+    by ``steer`` (forward, or backward where ``reverse``): max(0, s - stop) / (T + delay).
+
+    Stateless (no near-field memory): what one scan alone allows.
+    """
+    p = params or SafetyParams()
+    st = np.asarray(steer, dtype=np.float64).reshape(-1)
+    back = np.broadcast_to(np.asarray(reverse, dtype=bool), st.shape)
+    s = contact_distance(ranges, np.where(back, st + math.pi, st), p.radius)
+    return _allowed(s, p, delay)
+
+
+def _allowed(contact: FloatArray, p: SafetyParams, delay: float) -> FloatArray:
+    return np.maximum(contact - p.stop_distance, 0.0) / (p.time_to_contact + delay)
+
+
+def free_side(points: ArrayLike, params: SafetyParams | None = None,
+              prefer: ArrayLike | None = None) -> NDArray[np.int8]:
+    """The freer side (N,) to turn to: +1 left (CCW), -1 right, for obstacle ``points``
+    (N, P) complex in base_link (:func:`fuzzy_avoid.free_path.echo_points` of a scan).
+
+    Per side, the smallest turn (15deg steps up to 180deg) to a direction whose contact
+    distance exceeds stop + release distance; the side with the smaller such turn wins; if
+    neither side has one, the side with the longer free distance.  Ties go to the sign of
+    ``prefer`` (the requested steering), then to the left.
+    """
+    p = params or SafetyParams()
+    pts = np.asarray(points)
+    n = pts.shape[0]
+    k = len(_SIDE_STEPS)
+    dirs = np.concatenate([_SIDE_STEPS, -_SIDE_STEPS])[None, :].repeat(n, axis=0)
+    s = np.minimum(points_contact(pts, dirs, p.radius), 10.0 * L_MAX)
+    left, right = s[:, :k], s[:, k:]
+    need = p.stop_distance + p.release_distance
+    big = k + 1
+
+    def first_free(side: FloatArray) -> NDArray[np.intp]:
+        ok = side >= need
+        return np.where(ok.any(axis=1), ok.argmax(axis=1), big)
+
+    fl, fr = first_free(left), first_free(right)
+    score = np.where(fl != fr, np.sign(fr - fl), np.sign(left.max(axis=1) - right.max(axis=1)))
+    pref = np.zeros(n) if prefer is None else np.sign(
+        np.nan_to_num(np.asarray(prefer, dtype=np.float64).reshape(-1)))
+    score = np.where(score == 0, pref, score)
+    return np.where(score < 0, -1, 1).astype(np.int8)
+
+
+def near_points(ranges: ArrayLike, near: float) -> NDArray[np.complex128]:
+    """The echo arc points (N, 24 * ARC_SAMPLES) of finite readings in [l_min, near]; NaN
+    elsewhere (what the near-field memory keeps)."""
+    scans = rep117_ordered(as_scans(ranges))
+    with np.errstate(invalid="ignore"):
+        keep = (scans >= L_MIN) & (scans <= near)
+    pts = echo_points(scans)
+    return np.where(np.repeat(keep, ARC_SAMPLES, axis=1), pts, np.nan + 0j)
+
+
+@dataclass(frozen=True)
+class SafeCommand:
+    """The safety layer's output for N robots (arrays of shape (N,)).
+
+    ``speed`` (m/s) and ``steer`` (rad per step) go to the robot; ``limit`` is the speed
+    the time-to-contact rule allowed for the requested steering; ``turning`` where the
+    layer turns in place (blocked); ``limited`` where it changed the requested command.
+    """
+
+    speed: FloatArray
+    steer: FloatArray
+    limit: FloatArray
+    turning: NDArray[np.bool_]
+    limited: NDArray[np.bool_]
+
+
+class SafetyLayer:
+    """The safety layer's per-robot state for N robots (turn side, commitment, memory).
+
+    ``apply(ranges, speed, steer, motion)`` returns the :class:`SafeCommand` for one
+    decision step: ``ranges`` the scans the command was computed from (filtered or raw),
+    ``motion`` (N, 3) [dx, dy, dtheta] how the robots moved since the previous call (for
+    the near-field memory; None: not at all); ``delay`` is the age of the view in seconds,
+    added to the time to contact.
+    """
+
+    def __init__(self, n: int = 1, params: SafetyParams | None = None,
+                 delay: float = 0.0) -> None:
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"n must be a positive integer, got {n!r}")
+        if not (math.isfinite(delay) and delay >= 0):
+            raise ValueError(f"delay must be a finite number >= 0 s, got {delay!r}")
+        self.params = params or SafetyParams()
+        self.delay = float(delay)
+        self.n = int(n)
+        self._side = np.zeros(self.n, dtype=np.int8)  # side of the current/last turn
+        self._turning = np.zeros(self.n, dtype=bool)
+        self._since = np.full(self.n, 10**9, dtype=np.int64)  # steps since the last release
+        points = SONAR_POINTS * self.params.memory_steps
+        self._memory = np.full((self.n, points), np.nan + 0j)  # newest scan first
+
+    @property
+    def turning(self) -> NDArray[np.bool_]:
+        """Which robots are turning in place (a copy)."""
+        return self._turning.copy()
+
+    def reset(self, robots: ArrayLike | None = None) -> None:
+        """Forget the state of ``robots`` (indices or a bool mask; all when None)."""
+        idx = slice(None) if robots is None else _indices(robots, self.n)
+        self._side[idx] = 0
+        self._turning[idx] = False
+        self._since[idx] = 10**9
+        self._memory[idx] = np.nan
+
+    def keep(self, robots: ArrayLike) -> None:
+        """Keep only ``robots`` (indices or a bool mask), in that order."""
+        idx = _indices(robots, self.n)
+        if len(idx) == 0:
+            raise ValueError("keep: at least one robot must remain")
+        self._side = self._side[idx].copy()
+        self._turning = self._turning[idx].copy()
+        self._since = self._since[idx].copy()
+        self._memory = self._memory[idx].copy()
+        self.n = len(idx)
+
+    def apply(self, ranges: ArrayLike, speed: ArrayLike, steer: ArrayLike,
+              motion: ArrayLike | None = None) -> SafeCommand:
+        """Make one step's requested commands (N,) safe (module docstring, rules 1-4)."""
+        p = self.params
+        scans = as_scans(ranges)
+        if scans.shape[0] != self.n:
+            raise ValueError(f"expected {self.n} scans, got {scans.shape[0]}")
+        v_req = np.nan_to_num(np.asarray(speed, dtype=np.float64).reshape(-1), nan=0.0)
+        s_req = np.nan_to_num(np.asarray(steer, dtype=np.float64).reshape(-1), nan=0.0)
+        v_req = np.broadcast_to(v_req, (self.n,))
+        s_req = np.broadcast_to(s_req, (self.n,))
+        if motion is not None and p.memory_steps:
+            self._move(np.asarray(motion, dtype=np.float64))
+        points = np.concatenate([echo_points(scans), self._memory], axis=1)
+        steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
+        # Commitment after a release: no steering back toward the escaped side.
+        hold = ~self._turning & (self._since < p.commit_steps) & (self._side != 0)
+        steer_c = np.where(hold & (steer_c * self._side < 0), 0.0, steer_c)
+        reverse = v_req < 0
+        heading = np.where(reverse, steer_c + math.pi, steer_c)
+        contact = points_contact(points, np.stack([heading, np.zeros(self.n)], axis=1),
+                                 p.radius)
+        limit = _allowed(contact[:, 0], p, self.delay)
+        speed_c = np.where(reverse, -np.minimum(-v_req, limit), np.minimum(v_req, limit))
+        # Rule 2: blocked -> turn in place; released once the front is free.
+        ahead = contact[:, 1] - p.stop_distance
+        blocked = limit < p.creep_speed
+        release = self._turning & (ahead >= p.release_distance)
+        self._since = np.where(release, 0, self._since + 1)
+        still = self._turning & ~release
+        enter = ~self._turning & blocked
+        if enter.any():
+            idx = np.flatnonzero(enter)
+            remembered = (self._since[idx] < p.side_memory_steps) & (self._side[idx] != 0)
+            side = free_side(points[idx], p, s_req[idx])
+            self._side[idx] = np.where(remembered, self._side[idx], side)
+        turning = still | enter
+        none = all_unusable(scans)
+        turning &= ~none
+        self._turning = turning
+        if p.memory_steps:
+            self._memory = np.concatenate(
+                [near_points(scans, p.memory_range), self._memory[:, :-SONAR_POINTS]], axis=1)
+        out_v = np.where(turning | none, 0.0, speed_c)
+        out_s = np.where(turning, self._side * p.turn_step, np.where(none, 0.0, steer_c))
+        limited = (np.abs(out_v - v_req) > 1e-12) | (np.abs(out_s - s_req) > 1e-12)
+        return SafeCommand(speed=out_v, steer=out_s, limit=limit, turning=turning.copy(),
+                           limited=limited)
+
+    def _move(self, motion: FloatArray) -> None:
+        m = np.nan_to_num(np.broadcast_to(motion.reshape(-1, 3), (self.n, 3)))
+        shift = m[:, 0] + 1j * m[:, 1]
+        self._memory = (self._memory - shift[:, None]) * np.exp(-1j * m[:, 2])[:, None]
+
+
+class Guard:
+    """The sonar filter and the safety layer around any controller, for N robots.
+
+    Per decision step: ``filtered = guard.sense(raw)``; the controller (and the navigator)
+    decide on ``filtered``; ``speed, steer = guard.limit(filtered, speed, steer)``.  The
+    robot's motion since the previous scan, which the filter compensates, is taken to be
+    the command :meth:`limit` returned last (eq. 19: turn by y2, then move v dT), unless
+    ``sense`` is given it (e.g. from odometry).  ``filter_params=None`` reads raw
+    scans, ``safety=None`` passes commands through unchanged: with both None the guard
+    does nothing (the paper's method as published).
+    """
+
+    def __init__(self, n: int = 1, *, filter_params: FilterParams | None = None,
+                 safety: SafetyParams | None = None) -> None:
+        self.n = int(n)
+        self.filter = SonarFilter(n, filter_params) if filter_params is not None else None
+        delay = self.filter.delay if self.filter is not None else 0.0
+        self.safety = SafetyLayer(n, safety, delay) if safety is not None else None
+        self._last_steer = np.zeros(self.n)
+        self._last_speed = np.zeros(self.n)
+        self._motion: FloatArray | None = None
+
+    @classmethod
+    def default(cls, n: int = 1) -> Guard:
+        """Filter and safety layer with their default parameters."""
+        return cls(n, filter_params=FilterParams(), safety=SafetyParams())
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the guard filters or limits anything."""
+        return self.filter is not None or self.safety is not None
+
+    def sense(self, ranges: ArrayLike, motion: ArrayLike | None = None) -> FloatArray:
+        """The scan the controller should decide on: filtered (or raw without a filter).
+
+        ``motion`` (N, 3) [dx, dy, dtheta]: how the robots moved since the previous scan
+        (e.g. from odometry); None: as the last command from :meth:`limit` moves it.
+        """
+        if motion is None:
+            step = self.filter.params.time_step if self.filter is not None else TIME_STEP
+            motion = motion_from_command(self._last_speed, self._last_steer, step)
+        self._motion = np.asarray(motion, dtype=np.float64)
+        if self.filter is None:
+            return np.asarray(ranges, dtype=np.float64)
+        return self.filter.update(ranges, self._motion)
+
+    def limit(self, ranges: ArrayLike, speed: ArrayLike, steer: ArrayLike
+              ) -> tuple[FloatArray, FloatArray]:
+        """The safe command (speed m/s, steer rad per step), each (N,), for ``ranges``."""
+        if self.safety is None:
+            v = np.asarray(speed, dtype=np.float64).reshape(-1)
+            s = np.asarray(steer, dtype=np.float64).reshape(-1)
+        else:
+            cmd = self.safety.apply(ranges, speed, steer, self._motion)
+            self._motion = None
+            v, s = cmd.speed, cmd.steer
+        self._last_steer = np.broadcast_to(np.clip(np.nan_to_num(s), -Y2_MAX, Y2_MAX),
+                                           (self.n,)).copy()
+        self._last_speed = np.broadcast_to(np.nan_to_num(v), (self.n,)).copy()
+        return v, s
+
+    def reset(self, robots: ArrayLike | None = None) -> None:
+        """Forget filter history and turn state (all robots, or ``robots``)."""
+        if self.filter is not None:
+            self.filter.reset(robots)
+        if self.safety is not None:
+            self.safety.reset(robots)
+        idx = slice(None) if robots is None else _indices(robots, self.n)
+        self._last_steer[idx] = 0.0
+        self._last_speed[idx] = 0.0
+
+    def keep(self, robots: ArrayLike) -> None:
+        """Keep only ``robots`` (indices or a bool mask), in that order."""
+        idx = _indices(robots, self.n)
+        if self.filter is not None:
+            self.filter.keep(idx)
+        if self.safety is not None:
+            self.safety.keep(idx)
+        self._last_steer = self._last_steer[idx].copy()
+        self._last_speed = self._last_speed[idx].copy()
+        self.n = len(idx)
+
+
+@dataclass(frozen=True)
+class GuardConfig:
+    """What a :class:`Guard` holds: the filter's and the safety layer's parameters.
+
+    ``None`` switches a part off; :data:`GUARD_OFF` (both off) is the paper's method as
+    published, :data:`GUARD_ON` (both at their defaults) the shipped one.
+    """
+
+    filter: FilterParams | None = field(default_factory=FilterParams)
+    safety: SafetyParams | None = field(default_factory=SafetyParams)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether anything is switched on."""
+        return self.filter is not None or self.safety is not None
+
+    def make(self, n: int = 1) -> Guard:
+        """A fresh guard for ``n`` robots."""
+        return Guard(n, filter_params=self.filter, safety=self.safety)
+
+    def describe(self) -> str:
+        """One line for reports: which parts are on."""
+        parts = []
+        if self.filter is not None:
+            parts.append(f"sonar filter (lower median of {self.filter.window} scans)")
+        if self.safety is not None:
+            parts.append(f"safety layer (time to contact >= {self.safety.time_to_contact:g} s "
+                         "+ filter delay)")
+        return " + ".join(parts) if parts else "off (raw readings, no safety layer)"
+
+
+#: Filter and safety layer off: the paper's method as published (``--no-safety``).
+GUARD_OFF = GuardConfig(filter=None, safety=None)
+#: Filter and safety layer at their defaults.
+GUARD_ON = GuardConfig()
+
+
+def _indices(robots: ArrayLike, n: int) -> NDArray[np.intp]:
+    raw = np.asarray(robots)
+    idx = np.flatnonzero(raw) if raw.dtype == bool else raw.astype(np.intp).ravel()
+    if len(idx) and (idx.min() < 0 or idx.max() >= n):
+        raise ValueError(f"robot indices must be in 0..{n - 1}")
+    return idx
+
+
+__all__ = [
+    "ARC_SAMPLES",
+    "GUARD_OFF",
+    "GUARD_ON",
+    "Guard",
+    "GuardConfig",
+    "SafeCommand",
+    "SafetyLayer",
+    "SafetyParams",
+    "all_unusable",
+    "contact_distance",
+    "echo_arcs",
+    "free_side",
+    "near_points",
+    "speed_limit",
+]

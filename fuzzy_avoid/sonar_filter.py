@@ -1,0 +1,282 @@
+"""Per-sonar filtering over recent scans: a lower median with REP 117 handled explicitly.
+
+A sonar ring's driver does not act on one reading: a single spurious echo (multipath,
+crosstalk, a noisy reading below the minimum range) would otherwise stop or swerve the
+robot.  :class:`SonarFilter` keeps the last ``window`` scans of every sonar and answers the
+*lower median* of each sonar's usable readings, so an isolated wrong reading -- near or
+far -- never reaches the controller.  The same filtered scan feeds the rule base, the
+navigator's free-path checks and the safety layer (:mod:`fuzzy_avoid.safety`), so all
+three see the same world.
+
+REP 117 values, each with its own meaning in the median:
+
+* ``+inf`` -- no echo within range: ranks above every finite reading;
+* ``-inf`` -- an echo closer than the minimum range: ranks below every finite reading
+  (finite readings below l_min, zero or negative, are invalid and mean the same: they are
+  read as ``-inf``);
+* ``NaN`` -- unusable: left out of the median; a sonar with no usable reading in the window
+  answers ``NaN`` (the callers then treat it as very near / blocked).
+
+The output is a REP 117 scan again (finite readings, ``+inf``, ``-inf``, ``NaN``), so every
+consumer of raw scans takes it unchanged.
+
+Why the *lower* median (the element at index (k - 1) // 2 of the k usable readings sorted):
+with an odd k it is the median; with an even k (a window not yet full, or a NaN in it) it
+takes the nearer of the two middle readings -- on the safe side.  A real obstacle appearing
+(a step down in range) passes after ``(window - 1) // 2 + 1`` scans, and a reading falling
+steadily (approach) lags by ``(window - 1) // 2`` scans: that delay,
+:attr:`FilterParams.delay`, is what the safety layer adds to its time-to-contact rule.
+
+Motion.  Between two scans the robot moves (eq. 19: it turns by y2, then drives v dT), so
+what sonar k saw a scan ago is now seen elsewhere -- by another sonar after a turn, nearer
+or farther after a move.  A per-sonar median of raw histories would lag behind every
+obstacle that sweeps across the cones (a corner passing beside the robot, a wall while it
+turns).  So the filter keeps each past reading as an *echo point* (the sensor position
+plus the range along the sonar's axis; -inf at the sensor itself, the worst case; +inf far
+out along the axis) and moves the points with the robot: given the motion since the
+previous scan, every kept point is carried into the new robot frame and counted, at its
+distance from that sensor, for the sonar whose 15deg sector (seen from the robot centre)
+now holds it; a sector no kept point falls in has no vote from that scan.  The median
+then compares readings of the same place.  Without a motion (None) the points stay put.
+What the filter still lags on is what *newly* appears (out of range, from behind an
+occlusion): that takes :attr:`FilterParams.delay`, counted by the safety layer.
+
+Vectorised over N robots (arrays with a leading axis N); the avoidance node uses N = 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .constants import L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP
+from .sensing import SONAR_ANGLES
+
+FloatArray = NDArray[np.float64]
+
+#: Angular spacing of the sonars (rad): sonar k's axis is at (8 - k) * spacing.
+SONAR_SPACING = 2.0 * math.pi / SONAR_COUNT
+
+
+@dataclass(frozen=True)
+class FilterParams:
+    """Parameters of :class:`SonarFilter`.
+
+    ``window``: scans per sonar in the median (1 = no filtering; odd values give a true
+    median once the window is full; the default 5 suppresses any wrong reading that shows
+    in fewer than three of five consecutive scans); ``time_step`` (s): the scan period
+    dT, for :attr:`delay`; ``compensate_motion``: carry the kept echo points with the
+    robot's motion between scans (module docstring).
+    """
+
+    window: int = 5
+    time_step: float = TIME_STEP
+    compensate_motion: bool = True
+
+    def __post_init__(self) -> None:
+        if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 1:
+            raise ValueError(f"window must be an integer >= 1, got {self.window!r}")
+        if not (math.isfinite(self.time_step) and self.time_step > 0):
+            raise ValueError(f"time_step must be > 0 s, got {self.time_step}")
+
+    @property
+    def delay_scans(self) -> int:
+        """Scans by which a falling reading (an approaching obstacle) lags: (window-1)//2."""
+        return (self.window - 1) // 2
+
+    @property
+    def delay(self) -> float:
+        """That lag in seconds: how much older than the newest scan the filtered view is."""
+        return self.delay_scans * self.time_step
+
+
+def rep117_ordered(ranges: ArrayLike) -> FloatArray:
+    """Readings (..., 24) with invalid finite readings below l_min (0, negative) as -inf.
+
+    +inf, -inf and NaN are kept; finite readings above l_max are kept as they are (the
+    consumers clip them to l_max).  The result orders correctly for a median.
+    """
+    raw = np.asarray(ranges, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        return np.where(raw < L_MIN, -np.inf, raw)
+
+
+def majority_median(history: ArrayLike, axis: int = 0) -> FloatArray:
+    """The median of the usable (non-NaN) values along ``axis``; NaN where none is.
+
+    With k usable values the answer is the element at index k // 2 of them sorted (NaN
+    sorts last): the median for odd k, the upper of the two middle values for even k --
+    so a value (a spurious -inf, say) decides only when it holds a strict majority of
+    the votes.  ``history`` holds REP 117 readings ordered as by :func:`rep117_ordered`.
+    """
+    h = np.moveaxis(np.asarray(history, dtype=np.float64), axis, -1)
+    ordered = np.sort(h, axis=-1)
+    k = (~np.isnan(h)).sum(axis=-1)
+    idx = np.minimum(k // 2, h.shape[-1] - 1)
+    med = np.take_along_axis(ordered, idx[..., None], axis=-1)[..., 0]
+    return np.where(k > 0, med, np.nan)
+
+
+def motion_from_command(speed: ArrayLike, steer: ArrayLike,
+                        time_step: float = TIME_STEP) -> FloatArray:
+    """The motion (N, 3) [dx, dy, dtheta] in the old robot frame of a command (eq. 19).
+
+    The robot turns by ``steer`` first, then moves ``speed * time_step`` along its new
+    heading: dx + i dy = v dT e^(i y2), dtheta = y2.
+    """
+    v = np.asarray(speed, dtype=np.float64).reshape(-1)
+    y2 = np.asarray(steer, dtype=np.float64).reshape(-1)
+    v, y2 = np.broadcast_arrays(v, y2)
+    step = v * time_step
+    return np.stack([step * np.cos(y2), step * np.sin(y2), y2], axis=-1)
+
+
+#: Sensor positions on the rim (complex, base_link), the sonar axes, shape (24,).
+_AXES = np.exp(1j * SONAR_ANGLES)
+_SENSORS = ROBOT_RADIUS * _AXES
+#: How far out a "no echo" (+inf) reading is kept as a point along its axis (m).
+_FAR = 100.0
+
+
+def echo_points(ranges: ArrayLike) -> NDArray[np.complex128]:
+    """Readings (..., 24) as echo points in base_link (complex x + iy; NaN: none).
+
+    A finite reading l at its sensor + l along the axis (clipped to l_max); -inf (and a
+    finite reading below l_min) half-way between the sensor and l_min, the middle of
+    where it can be (the point only decides where the reading votes after a move; a
+    filtered -inf is still read at the worst case by the safety layer); +inf far out
+    along the axis.
+    """
+    raw = rep117_ordered(ranges)
+    dist = np.where(raw == -np.inf, 0.5 * L_MIN,
+                    np.where(raw == np.inf, _FAR, np.minimum(raw, L_MAX)))
+    pts = _SENSORS + dist * _AXES
+    return np.where(np.isnan(raw), np.nan + 0j, pts)
+
+
+def sector_of(points: ArrayLike) -> NDArray[np.intp]:
+    """0-based sonar index whose 15deg sector (bearing seen from the centre) holds each point."""
+    b = np.angle(np.asarray(points))
+    return np.mod(7 - np.rint(b / SONAR_SPACING).astype(np.intp), SONAR_COUNT)
+
+
+def reading_at(points: ArrayLike, sonar: ArrayLike) -> FloatArray:
+    """The REP 117 reading sonar ``sonar`` (0-based) gives of an echo point.
+
+    Its distance from that sensor; -inf when the point is within l_min of the sensor or
+    inside the robot's disc; +inf beyond l_max; NaN for a NaN point.
+    """
+    q = np.asarray(points)
+    k = np.asarray(sonar)
+    r = np.abs(q - _SENSORS[k])
+    with np.errstate(invalid="ignore"):
+        inside = np.abs(q) <= ROBOT_RADIUS
+        out = np.where(inside | (r < L_MIN), -np.inf, np.where(r > L_MAX, np.inf, r))
+    return np.where(np.isnan(q.real), np.nan, out)
+
+
+class SonarFilter:
+    """Stateful lower-median filter of the last ``params.window`` scans for N robots.
+
+    ``update(ranges, motion)`` adds one scan (N, 24) -- or (24,) for one robot -- and
+    returns the filtered scan of the same shape; ``reset`` forgets the history (all robots,
+    or some); ``keep`` keeps only some robots (a batch that drops finished runs).  Until a
+    robot's window has filled, its median is over the scans it has.
+    """
+
+    def __init__(self, n: int = 1, params: FilterParams | None = None) -> None:
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"n must be a positive integer, got {n!r}")
+        self.params = params or FilterParams()
+        self.n = int(n)
+        # Echo points of the previous window - 1 scans, in the current robot frame,
+        # newest first; NaN = no point.
+        self._pts = np.full((self.params.window - 1, self.n, SONAR_COUNT), np.nan + 0j)
+
+    @property
+    def delay(self) -> float:
+        """The filter's lag (s) on what newly appears: :attr:`FilterParams.delay`."""
+        return self.params.delay
+
+    def reset(self, robots: ArrayLike | None = None) -> None:
+        """Forget the history of ``robots`` (indices or a bool mask; all when None)."""
+        if robots is None:
+            self._pts[:] = np.nan
+            return
+        self._pts[:, _indices(robots, self.n)] = np.nan
+
+    def keep(self, robots: ArrayLike) -> None:
+        """Keep only ``robots`` (indices or a bool mask), in that order."""
+        idx = _indices(robots, self.n)
+        if len(idx) == 0:
+            raise ValueError("keep: at least one robot must remain")
+        self._pts = self._pts[:, idx].copy()
+        self.n = len(idx)
+
+    def update(self, ranges: ArrayLike, motion: ArrayLike | None = None) -> FloatArray:
+        """Add a scan and return the filtered scan (same shape as ``ranges``).
+
+        ``motion``: how each robot moved since the previous scan, (N, 3) or (3,)
+        [dx, dy, dtheta] in the previous robot frame (:func:`motion_from_command`);
+        None: not at all.  Ignored with ``compensate_motion=False``.
+        """
+        raw = np.asarray(ranges, dtype=np.float64)
+        single = raw.ndim == 1
+        if raw.shape[-1:] != (SONAR_COUNT,) or raw.reshape(-1, SONAR_COUNT).shape[0] != self.n:
+            raise ValueError(f"expected ({self.n}, {SONAR_COUNT}) readings, got {raw.shape}")
+        scan = rep117_ordered(raw.reshape(-1, SONAR_COUNT))
+        w = self.params.window
+        if w == 1:
+            return scan[0] if single else scan
+        if motion is not None and self.params.compensate_motion:
+            self._move(np.asarray(motion, dtype=np.float64))
+        votes = np.full((w, self.n, SONAR_COUNT), np.nan)
+        votes[0] = scan
+        pts = self._pts
+        ok = ~np.isnan(pts.real)
+        if ok.any():
+            j, r, _ = np.nonzero(ok)
+            q = pts[ok]
+            k = sector_of(q)
+            vals = reading_at(q, k)
+            flat = ((j + 1) * self.n + r) * SONAR_COUNT + k
+            acc = np.full(votes.size, np.inf)
+            np.minimum.at(acc, flat, vals)
+            hit = np.zeros(votes.size, dtype=bool)
+            hit[flat] = True
+            votes.reshape(-1)[hit] = acc[hit]
+        out = majority_median(votes, axis=0)
+        # Age the kept points by one scan; the new scan's points go in front.
+        self._pts = np.concatenate([echo_points(scan)[None], pts[:-1]], axis=0)
+        return out[0] if single else out
+
+    def _move(self, motion: FloatArray) -> None:
+        m = np.broadcast_to(motion.reshape(-1, 3), (self.n, 3))
+        m = np.nan_to_num(m)
+        shift = m[:, 0] + 1j * m[:, 1]
+        turn = np.exp(-1j * m[:, 2])
+        self._pts = (self._pts - shift[None, :, None]) * turn[None, :, None]
+
+
+def _indices(robots: ArrayLike, n: int) -> NDArray[np.intp]:
+    raw = np.asarray(robots)
+    idx = np.flatnonzero(raw) if raw.dtype == bool else raw.astype(np.intp).ravel()
+    if len(idx) and (idx.min() < 0 or idx.max() >= n):
+        raise ValueError(f"robot indices must be in 0..{n - 1}")
+    return idx
+
+
+__all__ = [
+    "SONAR_SPACING",
+    "FilterParams",
+    "SonarFilter",
+    "echo_points",
+    "majority_median",
+    "motion_from_command",
+    "reading_at",
+    "rep117_ordered",
+    "sector_of",
+]

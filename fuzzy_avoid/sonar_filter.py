@@ -72,7 +72,7 @@ class FilterParams:
     robot's motion between scans (module docstring).
     """
 
-    window: int = 5
+    window: int = 9
     time_step: float = TIME_STEP
     compensate_motion: bool = True
 

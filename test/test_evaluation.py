@@ -20,6 +20,7 @@ from fuzzy_avoid.evaluation import (
 )
 from fuzzy_avoid.navigator import NavigatorParams
 from fuzzy_avoid.rulebase import paper_initial
+from fuzzy_avoid.rulebase_io import load_rulebase
 from fuzzy_avoid.sensing import group_distances
 from fuzzy_avoid.visibility import Obstacles, shortest_path
 
@@ -223,3 +224,46 @@ def test_navigator_params_reach_the_runs(tmp_path: Path) -> None:
                           params=NavigatorParams(goal_tolerance=0.5))
     assert near.path_length[0] == pytest.approx(3.5, abs=0.06)
     assert math.isfinite(near.min_clearance[0])
+
+
+def test_runs_without_a_goal_drive_until_a_collision_or_the_limit(tmp_path: Path) -> None:
+    w = world(tmp_path, WALLED)
+    starts = np.array([[1.0, 2.0, 0.0], [1.0, 1.0, math.pi], [5.0, 2.0, 0.0]])
+    runs = run_navigation(w, Constant(0.2, 0.0), starts=starts, goal=None, max_steps=50)
+    assert runs.goal is None and runs.runs == 3 and not runs.arrived.any()
+    # 1.8 m to the wall at x = 3: it hits it; the others hit the outer walls or run out
+    assert runs.collided[0] and runs.steps[0] < 50
+    assert runs.starts is not None and np.array_equal(runs.starts, starts)
+    assert runs.collision_free_rate() == pytest.approx(np.mean(~runs.collided))
+    assert np.allclose(runs.mean_speed(), runs.path_length / (runs.steps * 0.3))
+
+
+def test_guarded_runs_survive_dropping_finished_robots(tmp_path: Path) -> None:
+    """Many runs, some finishing early: the guard's per-robot state follows the robots
+    when the batch drops finished ones (same results as runs one at a time)."""
+    from fuzzy_avoid.safety import GUARD_ON
+
+    w = world(tmp_path, COURSE)
+    rng = np.random.default_rng(4)
+    starts = w.sample_free_poses(80, rng, clearance=0.4)
+    c = FuzzyController(load_rulebase("default"), "default")
+    batch = run_navigation(w, c, starts=starts, goal="goal", max_steps=400, guard=GUARD_ON)
+    assert batch.turning_steps is not None
+    # the runs end at very different times, so the batch was rebuilt on the way
+    assert np.sum(batch.steps < np.median(batch.steps)) >= 30
+    for k in np.argsort(batch.steps)[[-1, -5, -20]]:
+        one = run_navigation(w, c, starts=starts[k:k + 1], goal="goal", max_steps=400,
+                             guard=GUARD_ON)
+        assert one.steps[0] == batch.steps[k]
+        assert one.path_length[0] == pytest.approx(batch.path_length[k], abs=1e-6)
+    assert batch.summary()["guard"].startswith("sonar filter")
+
+
+def test_inputs_noise_reaches_the_navigators_free_path_distances() -> None:
+    c = InputNoise(FuzzyController(paper_initial()), 0.5, seed=1)
+    x = np.array([0.5, 1.0, np.inf, 2.0] * 500)
+    y = c.perturb(x)
+    assert np.isinf(y[2::4]).all() and (y >= 0).all()
+    rel = y[np.isfinite(x)] / x[np.isfinite(x)] - 1.0
+    assert abs(rel.mean()) < 0.05 and rel.std() == pytest.approx(0.5, rel=0.1)
+    assert np.array_equal(InputNoise(FuzzyController(paper_initial()), 0.0).perturb(x), x)

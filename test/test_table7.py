@@ -42,7 +42,13 @@ def test_table7_writes_tables_and_figures(tmp_path: Path,
                 100 * r["VSI_m_per_s"])
     noiseless = res["potential-field"][0]
     assert noiseless["SI"] in (0.0, 1.0)  # without noise all runs are the same run
-    assert res["paper-initial"][0]["VSI_m_per_s"] == pytest.approx(0.0, abs=1e-12)  # 0.15 m/s
+    # The paper-faithful runs (no guard) are measured beside: same shape.  Only there does
+    # paper-initial keep its constant 0.15 m/s -- the safety layer slows it near obstacles.
+    plain = data["results_no_safety"]
+    assert list(plain) == list(res)
+    assert all(r["guard"].startswith("off") for rows in plain.values() for r in rows)
+    assert all(r["guard"].startswith("sonar filter") for rows in res.values() for r in rows)
+    assert plain["paper-initial"][0]["VSI_m_per_s"] == pytest.approx(0.0, abs=1e-12)
     md = (out / "table7.md").read_text()
     assert "paper SSI" in md and "0.0297" in md and "Targets for `potential-field`" in md
     assert "Fig. 11" in md

@@ -78,3 +78,12 @@ def write_results(out_dir: Path, name: str, data: Mapping[str, Any], markdown: s
     )
     md_path = atomic_write_text(out_dir / f"{name}.md", markdown.rstrip() + "\n" + how)
     return json_path, md_path
+
+
+def guard_parameters(guard: Any) -> dict[str, Any]:
+    """The parameters of a :class:`fuzzy_avoid.safety.GuardConfig`, JSON-able."""
+    import dataclasses
+
+    return {part: (None if getattr(guard, part) is None
+                   else dataclasses.asdict(getattr(guard, part)))
+            for part in ("filter", "safety")}

@@ -265,7 +265,7 @@ def _run(args: argparse.Namespace) -> int:
 
     from fuzzy_avoid.baselines import available
     from fuzzy_avoid.cli import CliError
-    from fuzzy_avoid.experiments.common import write_results
+    from fuzzy_avoid.experiments.common import guard_parameters, write_results
     from fuzzy_avoid.progress import Progress
 
     if args.worlds < 1 or args.starts < 1 or args.steps < 1:
@@ -302,7 +302,7 @@ def _run(args: argparse.Namespace) -> int:
               "start_clearance_m": START_CLEARANCE, "no_safety": bool(args.no_safety)}
     data = {"results": results, "missing": missing,
             "guards": {g: cfg.describe() for g, cfg in guards.items()},
-            "guard_parameters": {g: _params_of(cfg) for g, cfg in guards.items()},
+            "guard_parameters": {g: guard_parameters(cfg) for g, cfg in guards.items()},
             "worst_runs": worst, "pictures": [pic.name],
             "controller_provenance": {c.name: getattr(getattr(c, "rule_base", None),
                                                       "provenance", {"method": c.name})
@@ -312,10 +312,3 @@ def _run(args: argparse.Namespace) -> int:
     print(md)
     return 0
 
-
-def _params_of(cfg: Any) -> dict[str, Any]:
-    import dataclasses
-
-    return {part: (None if getattr(cfg, part) is None
-                   else dataclasses.asdict(getattr(cfg, part)))
-            for part in ("filter", "safety")}

@@ -14,6 +14,11 @@ a 2 cm margin):
 * time -- steps x dT until arrival (within the goal tolerance, 0.2 m);
 * result -- arrived, collision (the robot disc touched an obstacle) or timeout.
 
+Each controller runs inside the guard the avoidance node ships (the sonar filter and the
+safety layer of :mod:`fuzzy_avoid.safety`); the same runs without them (raw readings, no
+safety layer: the paper's method as published) are measured beside (``results_no_safety``
+in the JSON).  ``--no-safety`` measures only the paper-faithful runs.
+
 The paper's Table VI has nine rows with 9, 8, 7, 6, 5, 4, 3, 2 and 0 obstacles; we run
 course_0 ... course_9 (course_1 has no paper row).  Every controller of
 :mod:`fuzzy_avoid.baselines` is measured the same way.  Outputs: ``table6.md`` (the default
@@ -63,6 +68,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help=f"time limit per run in steps of 0.3 s (default {DEFAULT_MAX_STEPS})")
     p.add_argument("--margin", type=float, default=None,
                    help="clearance margin beyond R_v for the shortest path (m, default 0.02)")
+    p.add_argument("--no-safety", action="store_true",
+                   help="paper-faithful only: raw readings, no sonar filter, no safety layer")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_run)
 
@@ -72,8 +79,14 @@ def _cm(v: float) -> str:
 
 
 def measure(controllers: list[Any], courses: list[str], *, max_steps: int,
-            margin: float, progress: Any = None) -> list[dict[str, Any]]:
-    """Run every controller on every course; one JSON-able dict per course."""
+            margin: float, progress: Any = None, guard: Any = None,
+            compare: Any = None) -> list[dict[str, Any]]:
+    """Run every controller on every course; one JSON-able dict per course.
+
+    ``guard`` (a :class:`fuzzy_avoid.safety.GuardConfig`, None = off) guards the runs in
+    ``results``; with ``compare`` the same runs under that guard go to
+    ``results_no_safety`` (without trajectories).
+    """
     from fuzzy_avoid.evaluation import path_metrics, run_navigation
     from fuzzy_avoid.navigator import NavigatorParams
     from fuzzy_avoid.visibility import Obstacles, shortest_path
@@ -93,15 +106,24 @@ def measure(controllers: list[Any], courses: list[str], *, max_steps: int,
             "p_e_m": sp.length_to_region(params.goal_tolerance), "p_e_to_goal_m": sp.length,
             "shortest_path": sp.points.tolist(), "results": {},
         }
+        if compare is not None:
+            row["results_no_safety"] = {}
         for c in controllers:
-            runs = run_navigation(world, c, runs=1, start="start", goal="goal",
-                                  max_steps=max_steps, params=params, record=True)
-            m = path_metrics(runs, 0, sp)
-            row["results"][c.name] = {
-                **m.as_dict(),
-                "result": "arrived" if m.arrived else "collision" if m.collided else "timeout",
-                "trajectory": runs.trajectories[0][:, :2].round(4).tolist(),
-            }
+            for key, cfg in (("results", guard), ("results_no_safety", compare)):
+                if key not in row:
+                    continue
+                runs = run_navigation(world, c, runs=1, start="start", goal="goal",
+                                      max_steps=max_steps, params=params, record=True,
+                                      guard=cfg)
+                m = path_metrics(runs, 0, sp)
+                row[key][c.name] = {
+                    **m.as_dict(),
+                    "result": ("arrived" if m.arrived else "collision" if m.collided
+                               else "timeout"),
+                }
+                if key == "results":
+                    row[key][c.name]["trajectory"] = (
+                        runs.trajectories[0][:, :2].round(4).tolist())
             done += 1
             if progress is not None:
                 progress(done)
@@ -125,9 +147,30 @@ def _cells(r: dict[str, Any]) -> list[str]:
     ]
 
 
-def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, str],
-             margin: float, max_steps: int) -> str:
+def _summary_rows(rows: list[dict[str, Any]], names: list[str], key: str) -> list[list[Any]]:
     from fuzzy_avoid.baselines import BASELINES
+
+    summary = []
+    for name in names:
+        res = [row[key][name] for row in rows]
+        arrived = [r for r in res if r["result"] == "arrived"]
+        hardest = max(rows, key=lambda row: row["obstacles"])
+        h = hardest[key][name]
+        summary.append([
+            f"`{name}`", BASELINES.get(name, "rule-base file"),
+            f"{len(arrived)}/{len(res)}", sum(r["result"] == "collision" for r in res),
+            sum(r["result"] == "timeout" for r in res),
+            f"{100 * sum(r['E_r'] for r in arrived) / len(arrived):.1f} %" if arrived else "—",
+            (f"{100 * h['E_r']:.1f} %" if h["result"] == "arrived" else h["result"]),
+            f"{sum(r['mean_d_ae_m'] for r in res) / len(res):.3f}",
+            f"{sum(r['time_s'] for r in arrived) / len(arrived):.1f}" if arrived else "—",
+        ])
+    return summary
+
+
+def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, str],
+             margin: float, max_steps: int, guard: str = "off (raw readings, no safety "
+             "layer)") -> str:
     from fuzzy_avoid.experiments.common import markdown_table
 
     out = ["# Table VI — navigation under various obstacle courses", ""]
@@ -137,7 +180,8 @@ def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, st
         f"{max_steps} steps of 0.3 s. p_e: shortest path of the robot's centre with "
         f"clearance R_v + {margin * 100:.0f} cm (tangent visibility graph) to the goal "
         "region (the robot stops within 0.2 m of the goal). Lengths in m, "
-        "times in s; the paper's values converted from cm. E_r only for runs that arrived."
+        "times in s; the paper's values converted from cm. E_r only for runs that arrived. "
+        f"Guard: {guard}."
     )
     first = names[0] if names else None
     if first is not None:
@@ -153,25 +197,16 @@ def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, st
                          *_paper_cells(row["obstacles"])])
         out.append(markdown_table(headers, body))
     out += ["", "## Every controller", ""]
-    summary = []
-    for name in names:
-        res = [row["results"][name] for row in rows]
-        arrived = [r for r in res if r["result"] == "arrived"]
-        hardest = max(rows, key=lambda row: row["obstacles"])
-        h = hardest["results"][name]
-        summary.append([
-            f"`{name}`", BASELINES.get(name, "rule-base file"),
-            f"{len(arrived)}/{len(res)}", sum(r["result"] == "collision" for r in res),
-            sum(r["result"] == "timeout" for r in res),
-            f"{100 * sum(r['E_r'] for r in arrived) / len(arrived):.1f} %" if arrived else "—",
-            (f"{100 * h['E_r']:.1f} %" if h["result"] == "arrived" else h["result"]),
-            f"{sum(r['mean_d_ae_m'] for r in res) / len(res):.3f}",
-            f"{sum(r['time_s'] for r in arrived) / len(arrived):.1f}" if arrived else "—",
-        ])
-    out.append(markdown_table(
-        ["controller", "what", "arrived", "collisions", "timeouts", "mean E_r (arrived)",
-         f"E_r on {max(r['obstacles'] for r in rows)} obstacles", "mean ave d_ae (m)",
-         "mean time (s)"], summary))
+    summary_headers = [
+        "controller", "what", "arrived", "collisions", "timeouts", "mean E_r (arrived)",
+        f"E_r on {max(r['obstacles'] for r in rows)} obstacles", "mean ave d_ae (m)",
+        "mean time (s)"]
+    out.append(markdown_table(summary_headers, _summary_rows(rows, names, "results")))
+    if rows and "results_no_safety" in rows[0]:
+        out += ["", "## Every controller without the guard (`--no-safety`: raw readings, "
+                "no safety layer, the paper's method as published)", ""]
+        out.append(markdown_table(summary_headers,
+                                  _summary_rows(rows, names, "results_no_safety")))
     for name in names[1:]:
         out += ["", f"### `{name}`", ""]
         body = []
@@ -247,7 +282,7 @@ def _run(args: argparse.Namespace) -> int:
 
     from fuzzy_avoid.baselines import available
     from fuzzy_avoid.cli import CliError
-    from fuzzy_avoid.experiments.common import write_results
+    from fuzzy_avoid.experiments.common import guard_parameters, write_results
     from fuzzy_avoid.progress import Progress
     from fuzzy_avoid.visibility import DEFAULT_MARGIN
 
@@ -263,22 +298,28 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError("no controller to measure: " + "; ".join(missing.values()))
     for why in missing.values():
         print(f"table6: skipping: {why}", file=sys.stderr)
+    from fuzzy_avoid.safety import GUARD_OFF, GUARD_ON
+
+    guard, compare = (GUARD_OFF, None) if args.no_safety else (GUARD_ON, GUARD_OFF)
     out: Path = args.output
     out.mkdir(parents=True, exist_ok=True)
     bar = Progress(len(courses) * len(controllers), "table6", enabled=not args.quiet)
     rows = measure(controllers, courses, max_steps=args.max_steps, margin=margin,
-                   progress=lambda d: bar.update(d))
+                   progress=lambda d: bar.update(d), guard=guard, compare=compare)
     bar.close(len(courses) * len(controllers))
     cnames = [c.name for c in controllers]
     pics = plots(rows, cnames, out)
     params = {"controllers": cnames, "courses": courses, "max_steps": args.max_steps,
-              "margin_m": margin, "noise": 0.0, "goal_tolerance_m": 0.2}
+              "margin_m": margin, "noise": 0.0, "goal_tolerance_m": 0.2,
+              "no_safety": bool(args.no_safety)}
     data = {"rows": rows, "missing": missing, "pictures": [p.name for p in pics],
+            "guard": guard.describe(), "guard_parameters": guard_parameters(guard),
             "controller_provenance": {c.name: getattr(getattr(c, "rule_base", None),
                                                       "provenance", {"method": c.name})
                                       for c in controllers},
             "paper": {str(k): v for k, v in PAPER.items()}}
     _, md = write_results(out, "table6", data, markdown(rows, cnames, missing, margin,
-                                                        args.max_steps), params)
+                                                        args.max_steps, guard.describe()),
+                          params)
     print(md)
     return 0

@@ -15,6 +15,14 @@ of eq. (1) instead (the other reading of the paper's text, see
 * VSI (Definition 3, m/s; cm/s beside the paper): the mean over runs of each run's mean
   |v_t - v_(t-1)|, the absolute velocity change per step.
 
+Every controller runs inside the guard the avoidance node ships (the sonar filter and the
+safety layer of :mod:`fuzzy_avoid.safety`); the same runs without them (raw readings, no
+safety layer: the paper's method as published) are measured beside
+(``results_no_safety`` in the JSON); ``--no-safety`` measures only those.  Under the
+``inputs`` model the navigator's free-path distances get the same noise as the rule
+base's inputs (:class:`fuzzy_avoid.evaluation.InputNoise`); the filter and the safety
+layer then read exact readings, which the Markdown says.
+
 Every controller of :mod:`fuzzy_avoid.baselines` is measured the same way.  Outputs:
 ``table7.md`` (each controller beside the paper's Table VII), ``table7.json``,
 ``table7_fig12.png`` (SI, SSI, VSI against n) and ``table7_fig11.png`` (one run of the first
@@ -45,7 +53,11 @@ NOISE_MODELS = ("readings", "inputs")
 MODEL_TEXT = {
     "readings": "Gaussian noise on every sonar reading, sigma = n l",
     "inputs": "exact readings, Gaussian noise on the five inputs d_i of eq. (1), "
-              "sigma = n d_i, clipped to [d_min, d_max]",
+              "sigma = n d_i, clipped to [d_min, d_max], and the same noise on the "
+              "navigator's two free-path distances d_g and d_c (the fusion sees as noisy "
+              "a world as the rule base); the sonar filter and the safety layer read the "
+              "exact readings, so under this model they only show what they cost "
+              "without noise to reject",
 }
 DEFAULT_RUNS = 1000
 DEFAULT_MAX_STEPS = 2000
@@ -77,15 +89,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "exact readings, sigma = n d_i on the five inputs of eq. (1) (rule bases "
                    "only)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--no-safety", action="store_true",
+                   help="paper-faithful only: raw readings, no sonar filter, no safety layer")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_run)
 
 
 def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int,
             start: str, goal: str, max_steps: int, seed: int, noise_model: str = "readings",
-            progress: Any = None) -> dict[str, list[dict[str, Any]]]:
+            progress: Any = None, guard: Any = None) -> dict[str, list[dict[str, Any]]]:
     """SI/SSI/VSI summaries per controller and noise level (``noise_model``: where the
-    noise goes, :data:`NOISE_MODELS`; ``inputs`` needs rule-base controllers)."""
+    noise goes, :data:`NOISE_MODELS`; ``inputs`` needs rule-base controllers; ``guard``: a
+    :class:`fuzzy_avoid.safety.GuardConfig` around every controller, None = off)."""
     from fuzzy_avoid.evaluation import InputNoise, run_navigation
 
     out: dict[str, list[dict[str, Any]]] = {}
@@ -103,10 +118,11 @@ def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int
             if noise_model == "inputs":
                 res = run_navigation(world, InputNoise(c, n, seed=run_seed), runs=runs,
                                      start=start, goal=goal, noise=0.0, seed=run_seed,
-                                     max_steps=max_steps, progress=tick)
+                                     max_steps=max_steps, progress=tick, guard=guard)
             else:
                 res = run_navigation(world, c, runs=runs, start=start, goal=goal, noise=n,
-                                     seed=run_seed, max_steps=max_steps, progress=tick)
+                                     seed=run_seed, max_steps=max_steps, progress=tick,
+                                     guard=guard)
             summary = res.summary()
             summary["noise"] = float(n)  # under the inputs model the simulator's is 0
             summary["noise_model"] = noise_model
@@ -118,9 +134,29 @@ def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int
     return out
 
 
+def _rows(rows: list[dict[str, Any]]) -> list[list[Any]]:
+    body = []
+    for s in rows:
+        paper = PAPER.get(round(s["noise"], 3))
+        body.append([
+            f"{s['noise']:.1f}", f"{s['SSI_rad']:.4f}", f"{s['VSI_cm_per_s']:.2f}",
+            f"{s['SI']:.3f}", s["collisions"], s["timeouts"],
+            f"{s['mean_time_s_arrived']:.1f}" if s["mean_time_s_arrived"] else "—",
+            *((f"{paper[0]:.4f}", f"{paper[1]:.2f}", f"{paper[2]:.3f}") if paper
+              else ("—", "—", "—")),
+        ])
+    return body
+
+
+_HEADERS = ["n", "SSI (rad)", "VSI (cm/s)", "SI", "collisions", "timeouts", "mean time (s)",
+            "paper SSI", "paper VSI", "paper SI"]
+
+
 def markdown(results: dict[str, list[dict[str, Any]]], missing: dict[str, str], runs: int,
              world: str, start: str, goal: str, max_steps: int,
-             fig11: dict[str, Any] | None = None, noise_model: str = "readings") -> str:
+             fig11: dict[str, Any] | None = None, noise_model: str = "readings",
+             guard: str = "off (raw readings, no safety layer)",
+             no_safety: dict[str, list[dict[str, Any]]] | None = None) -> str:
     from fuzzy_avoid.baselines import BASELINES
     from fuzzy_avoid.experiments.common import markdown_table
 
@@ -130,24 +166,16 @@ def markdown(results: dict[str, list[dict[str, Any]]], missing: dict[str, str], 
         f"on the batch simulator (noise model `{noise_model}`: {MODEL_TEXT[noise_model]}), "
         "navigator of "
         f"`fuzzy_avoid.navigator`, time limit {max_steps} steps of 0.3 s (a timeout counts "
-        "as a failure for SI). SSI in rad per step, VSI in cm/s per step (as the paper)."
+        "as a failure for SI). SSI in rad per step, VSI in cm/s per step (as the paper). "
+        f"Guard: {guard}."
     )
     names = list(results)
     for name in names:
         out += ["", f"## `{name}` — {BASELINES.get(name, 'rule-base file')}", ""]
-        body = []
-        for s in results[name]:
-            paper = PAPER.get(round(s["noise"], 3))
-            body.append([
-                f"{s['noise']:.1f}", f"{s['SSI_rad']:.4f}", f"{s['VSI_cm_per_s']:.2f}",
-                f"{s['SI']:.3f}", s["collisions"], s["timeouts"],
-                f"{s['mean_time_s_arrived']:.1f}" if s["mean_time_s_arrived"] else "—",
-                *((f"{paper[0]:.4f}", f"{paper[1]:.2f}", f"{paper[2]:.3f}") if paper
-                  else ("—", "—", "—")),
-            ])
-        out.append(markdown_table(
-            ["n", "SSI (rad)", "VSI (cm/s)", "SI", "collisions", "timeouts",
-             "mean time (s)", "paper SSI", "paper VSI", "paper SI"], body))
+        out.append(markdown_table(_HEADERS, _rows(results[name])))
+        if no_safety and name in no_safety:
+            out += ["", "Without the guard (`--no-safety`: raw readings, no safety layer):", ""]
+            out.append(markdown_table(_HEADERS, _rows(no_safety[name])))
     if names:
         first = names[0]
         worst = max(results[first], key=lambda s: s["noise"])
@@ -198,7 +226,7 @@ def plot_fig12(results: dict[str, list[dict[str, Any]]], path: Path) -> Path:
 
 
 def fig11(world: Any, controller: Any, start: str, goal: str, max_steps: int,
-          path: Path) -> dict[str, Any]:
+          path: Path, guard: Any = None) -> dict[str, Any]:
     """One noise-free run: path over the shortest path + v, a, omega, alpha over time."""
     import numpy as np
 
@@ -208,7 +236,7 @@ def fig11(world: Any, controller: Any, start: str, goal: str, max_steps: int,
     from fuzzy_avoid.visibility import Obstacles, shortest_path
 
     runs = run_navigation(world, controller, runs=1, start=start, goal=goal,
-                          max_steps=max_steps, record=True)
+                          max_steps=max_steps, record=True, guard=guard)
     s = world.start(start)
     g = world.goal(goal)
     sp = shortest_path(Obstacles.from_world(world), s[:2], g)
@@ -247,7 +275,7 @@ def _run(args: argparse.Namespace) -> int:
 
     from fuzzy_avoid.baselines import available
     from fuzzy_avoid.cli import CliError
-    from fuzzy_avoid.experiments.common import write_results
+    from fuzzy_avoid.experiments.common import guard_parameters, write_results
     from fuzzy_avoid.progress import Progress
     from sim_node.world import load_world
 
@@ -276,27 +304,42 @@ def _run(args: argparse.Namespace) -> int:
     world.goal(args.goal)
     out: Path = args.output
     out.mkdir(parents=True, exist_ok=True)
-    total = len(controllers) * len(noise) * args.runs
+    from fuzzy_avoid.safety import GUARD_OFF, GUARD_ON
+
+    guard, compare = (GUARD_OFF, None) if args.no_safety else (GUARD_ON, GUARD_OFF)
+    batches = 1 if compare is None else 2
+    total = batches * len(controllers) * len(noise) * args.runs
     bar = Progress(total, "table7", enabled=not args.quiet)
     results = measure(world, controllers, noise, runs=args.runs, start=args.start,
                       goal=args.goal, max_steps=args.max_steps, seed=args.seed,
-                      noise_model=args.noise_model, progress=lambda d: bar.update(d))
+                      noise_model=args.noise_model, progress=lambda d: bar.update(d),
+                      guard=guard)
+    no_safety = None
+    if compare is not None:
+        base = total // 2
+        no_safety = measure(world, controllers, noise, runs=args.runs, start=args.start,
+                            goal=args.goal, max_steps=args.max_steps, seed=args.seed,
+                            noise_model=args.noise_model,
+                            progress=lambda d: bar.update(base + d), guard=compare)
     bar.close(total)
     f12 = plot_fig12(results, out / "table7_fig12.png")
     f11 = fig11(world, controllers[0], args.start, args.goal, args.max_steps,
-                out / "table7_fig11.png")
+                out / "table7_fig11.png", guard)
     params = {"runs": args.runs, "noise": noise, "world": args.world, "start": args.start,
               "goal": args.goal, "max_steps": args.max_steps, "seed": args.seed,
               "controllers": [c.name for c in controllers], "goal_tolerance_m": 0.2,
-              "noise_model": args.noise_model}
+              "noise_model": args.noise_model, "no_safety": bool(args.no_safety)}
     data = {"results": results, "fig11": f11, "missing": missing,
+            "guard": guard.describe(), "guard_parameters": guard_parameters(guard),
             "controller_provenance": {c.name: getattr(getattr(c, "rule_base", None),
                                                       "provenance", {"method": c.name})
                                       for c in controllers},
             "pictures": [f12.name, "table7_fig11.png"],
             "paper": {f"{k:.1f}": v for k, v in PAPER.items()}}
+    if no_safety is not None:
+        data["results_no_safety"] = no_safety
     md_text = markdown(results, missing, args.runs, args.world, args.start, args.goal,
-                       args.max_steps, f11, args.noise_model)
+                       args.max_steps, f11, args.noise_model, guard.describe(), no_safety)
     _, md = write_results(out, "table7", data, md_text, params)
     print(md)
     return 0

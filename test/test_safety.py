@@ -1,0 +1,240 @@
+"""The safety layer (fuzzy_avoid.safety): its contract on single scans and in the simulator."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fuzzy_avoid.constants import L_MAX, L_MIN, ROBOT_RADIUS, Y2_MAX
+from fuzzy_avoid.evaluation import FuzzyController, run_navigation
+from fuzzy_avoid.rulebase_io import load_rulebase
+from fuzzy_avoid.safety import (
+    GUARD_OFF,
+    GUARD_ON,
+    Guard,
+    GuardConfig,
+    SafetyLayer,
+    SafetyParams,
+    contact_distance,
+)
+from fuzzy_avoid.sensing import SONAR_ANGLES, group_distances
+from fuzzy_avoid.sonar_filter import FilterParams
+
+FREE = np.full(24, np.inf)
+
+
+def scan(**sonars: float) -> np.ndarray:
+    """A scan with every sonar free (+inf) but the ones named s01..s24."""
+    out = FREE.copy()
+    for name, value in sonars.items():
+        out[int(name[1:]) - 1] = value
+    return out
+
+
+def node_command(ranges: np.ndarray, rule_base: str = "default") -> tuple[float, float]:
+    """What the avoidance node's path gives for one scan: guard + rule base, N = 1."""
+    rb = load_rulebase(rule_base)
+    guard = Guard.default(1)
+    filtered = guard.sense(ranges)
+    d, _ = group_distances(filtered, unusable="very_near")
+    y = rb.infer(d)
+    v, s = guard.limit(filtered, [y[0]], [y[1]])
+    return float(v[0]), float(s[0])
+
+
+@pytest.mark.parametrize("blocked", [-np.inf, np.nan, 0.0, -1.0])
+def test_blocked_front_stops_and_turns(blocked: float) -> None:
+    v, s = node_command(scan(s07=blocked, s08=blocked, s09=blocked))
+    assert v <= 0.0
+    assert abs(s) > math.radians(5)  # a real turn in place, not a twitch
+    assert abs(s) <= Y2_MAX + 1e-12
+
+
+def test_blocked_front_turns_toward_the_freer_side() -> None:
+    near_left = {f"s{k:02d}": 0.4 for k in range(1, 7)}  # s01..s06: +105 .. +30 deg
+    near_right = {f"s{k:02d}": 0.4 for k in range(10, 16)}  # s10..s15: -30 .. -105 deg
+    front = {"s07": -np.inf, "s08": -np.inf, "s09": -np.inf}
+    v, s = node_command(scan(**front, **near_left))
+    assert v <= 0 and s < 0  # right is free: turn right (CW)
+    v, s = node_command(scan(**front, **near_right))
+    assert v <= 0 and s > 0
+
+
+def test_all_blocked_or_unusable_means_zero_speed() -> None:
+    assert node_command(np.full(24, -np.inf))[0] == 0.0
+    assert node_command(np.full(24, np.nan))[0] == 0.0
+    mixed = np.where(np.arange(24) % 2 == 0, -np.inf, np.nan)
+    assert node_command(mixed)[0] == 0.0
+
+
+def test_wall_close_ahead_caps_the_speed() -> None:
+    v, s = node_command(scan(s06=0.12, s07=0.12, s08=0.12, s09=0.12, s10=0.12))
+    assert 0.0 <= v <= 0.10
+    assert abs(s) <= Y2_MAX
+
+
+def test_free_surroundings_pass_the_command_through() -> None:
+    layer = SafetyLayer(1)
+    cmd = layer.apply(FREE, [0.2], [0.1])
+    assert cmd.speed[0] == pytest.approx(0.2) and cmd.steer[0] == pytest.approx(0.1)
+    assert not cmd.limited[0] and not cmd.turning[0]
+
+
+def _dense_arcs(ranges: np.ndarray) -> np.ndarray:
+    """Echo points of one scan, independently of the module: 61 samples per 15 deg cone,
+    blocked and unusable readings on the rim at the sensor."""
+    pts = []
+    for k, reading in enumerate(ranges):
+        if reading == np.inf:
+            continue
+        dist = 0.0 if not (reading >= L_MIN) else min(float(reading), L_MAX)
+        for a in np.linspace(-7.5, 7.5, 61):
+            u = SONAR_ANGLES[k] + math.radians(a)
+            pts.append((ROBOT_RADIUS * math.cos(SONAR_ANGLES[k]) + dist * math.cos(u),
+                        ROBOT_RADIUS * math.sin(SONAR_ANGLES[k]) + dist * math.sin(u)))
+    return np.asarray(pts).reshape(-1, 2)
+
+
+def _sweep_clearance(points: np.ndarray, heading: float, length: float) -> float:
+    """Smallest distance from the centre's straight sweep (0 .. length along heading) to
+    any point ahead of the start (points behind the centre line move away)."""
+    if len(points) == 0:
+        return math.inf
+    e = np.array([math.cos(heading), math.sin(heading)])
+    along = points @ e
+    ahead = along > 0
+    if not ahead.any():
+        return math.inf
+    t = np.clip(along[ahead], 0.0, length)
+    foot = t[:, None] * e[None, :]
+    return float(np.hypot(*(points[ahead] - foot).T).min())
+
+
+def test_time_to_contact_on_random_scans() -> None:
+    """For random scans and requests, the commanded move continued for T + tau never
+    brings the disc onto an echo arc (checked with a denser arc than the module's)."""
+    rng = np.random.default_rng(12)
+    params = SafetyParams()
+    delay = FilterParams().delay
+    horizon = params.time_to_contact + delay
+    for _ in range(300):
+        kind = rng.random(24)
+        ranges = np.where(kind < 0.55, rng.uniform(0.1, 2.1, 24),
+                          np.where(kind < 0.85, np.inf, np.where(kind < 0.95, -np.inf, np.nan)))
+        layer = SafetyLayer(1, params, delay)
+        v_req, s_req = rng.uniform(0.0, 0.5), rng.uniform(-1.0, 1.0)
+        cmd = layer.apply(ranges, [v_req], [s_req])
+        v, s = float(cmd.speed[0]), float(cmd.steer[0])
+        assert abs(s) <= Y2_MAX + 1e-12
+        assert 0.0 <= v <= v_req + 1e-12
+        if v > 0:
+            clear = _sweep_clearance(_dense_arcs(ranges), s, v * horizon)
+            # the module samples 7 points per arc: allow the chord error of that sampling
+            assert clear >= ROBOT_RADIUS - 0.005, (ranges, v, s, clear)
+
+
+def test_contact_distance_head_on_and_beside() -> None:
+    wall = scan(s08=0.5)
+    assert contact_distance(wall[None], np.zeros(1), ROBOT_RADIUS)[0] == pytest.approx(
+        0.5, abs=0.01)
+    # 90 deg to the side, the same echo is not in the way of a forward move
+    assert contact_distance(scan(s02=0.05)[None], np.zeros(1), ROBOT_RADIUS)[0] == np.inf
+    # a blocked sensor ahead of the centre line blocks at once
+    assert contact_distance(scan(s04=-np.inf)[None], np.zeros(1), ROBOT_RADIUS)[0] == 0.0
+
+
+@pytest.mark.parametrize("steer", [5.0, -5.0, np.nan, np.inf])
+def test_steering_stays_within_the_turn_limit(steer: float) -> None:
+    layer = SafetyLayer(3)
+    scans = np.stack([FREE, scan(s08=-np.inf), scan(s05=0.3, s06=0.3)])
+    for _ in range(5):
+        cmd = layer.apply(scans, [0.3, 0.3, 0.3], [steer] * 3)
+        assert np.all(np.abs(cmd.steer) <= Y2_MAX + 1e-12)
+        assert np.all(np.isfinite(cmd.speed)) and np.all(np.isfinite(cmd.steer))
+
+
+def test_turn_side_is_committed_until_the_front_is_free() -> None:
+    """A symmetric dead end straight ahead: the layer picks a side once and keeps it, even
+    when the requested steering keeps changing sides."""
+    layer = SafetyLayer(1)
+    blocked = scan(s05=0.15, s06=-np.inf, s07=-np.inf, s08=-np.inf, s09=-np.inf,
+                   s10=-np.inf, s11=0.15)
+    sides = []
+    for k in range(6):
+        cmd = layer.apply(blocked, [0.2], [0.3 if k % 2 else -0.3])
+        assert cmd.speed[0] == 0.0 and cmd.turning[0]
+        sides.append(np.sign(cmd.steer[0]))
+    assert len(set(sides)) == 1
+    cmd = layer.apply(FREE, [0.2], [0.0])
+    assert not cmd.turning[0] and cmd.speed[0] == pytest.approx(0.2)
+    layer.reset()
+    assert not layer.turning[0]
+
+
+def test_guard_off_is_the_identity() -> None:
+    g = GUARD_OFF.make(2)
+    raw = np.stack([scan(s08=-np.inf), scan(s01=0.5)])
+    assert np.array_equal(g.sense(raw), raw, equal_nan=True)
+    v, s = g.limit(raw, [0.3, 0.1], [1.0, -0.2])
+    assert v.tolist() == [0.3, 0.1] and s.tolist() == [1.0, -0.2]
+    assert not GUARD_OFF.enabled and GUARD_ON.enabled
+    assert GuardConfig(safety=None).describe().startswith("sonar filter")
+
+
+def test_guard_keep_and_reset_follow_the_robots() -> None:
+    g = Guard.default(3)
+    blocked = scan(s07=-np.inf, s08=-np.inf, s09=-np.inf)
+    scans = np.stack([FREE, blocked, FREE])
+    f = g.sense(scans)
+    v, _ = g.limit(f, [0.2, 0.2, 0.2], [0.0, 0.0, 0.0])
+    assert v[1] == 0.0 and v[0] > 0 and v[2] > 0
+    g.keep([1, 2])
+    assert g.n == 2 and g.safety is not None and g.safety.turning.tolist() == [True, False]
+    g.reset([0])
+    assert g.safety.turning.tolist() == [False, False]
+    with pytest.raises(ValueError):
+        g.keep([5])
+
+
+DEAD_END = """
+name: dead_end
+bounds: [0, 0, 8, 6]
+walls:
+  - [[2.0, 2.4], [4.0, 2.4], [4.0, 3.4], [2.0, 3.4]]
+starts: {inside: {x: 3.2, y: 2.9, theta_deg: 0}}
+"""
+
+
+class Straight:
+    """A controller that always asks for straight ahead at 0.2 m/s."""
+
+    name = "straight"
+
+    def act(self, ranges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n = len(ranges)
+        return np.full(n, 0.2), np.zeros(n)
+
+
+@pytest.mark.parametrize("ctrl", ["straight", "default"])
+def test_no_deadlock_in_a_dead_end(tmp_path: Path, ctrl: str) -> None:
+    """Started deep in a 1 m wide dead end facing its closed end, the guarded robot turns
+    round and drives out -- never touching a wall -- even with a controller that only
+    ever asks for straight ahead."""
+    from sim_node.world import load_world
+
+    path = tmp_path / "dead_end.yaml"
+    path.write_text(DEAD_END)
+    world = load_world(path)
+    c = Straight() if ctrl == "straight" else FuzzyController(load_rulebase("default"),
+                                                              "default")
+    res = run_navigation(world, c, start="inside", goal=None, max_steps=200,
+                         guard=GUARD_ON, record=True, runs=3, noise=0.1, seed=3)
+    assert not res.collided.any()
+    for traj in res.trajectories:
+        assert traj[:, 0].min() < 1.9  # left the dead end through its opening (x = 2)
+    plain = run_navigation(world, Straight(), start="inside", goal=None, max_steps=200,
+                           guard=GUARD_OFF)
+    assert plain.collided.all()  # without the layer the same controller hits the end wall

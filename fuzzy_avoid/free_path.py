@@ -52,8 +52,7 @@ def echo_arcs(ranges: ArrayLike) -> tuple[NDArray[np.complex128], NDArray[np.boo
     """
     raw = rep117_ordered(as_scans(ranges))
     echo = raw != np.inf
-    with np.errstate(invalid="ignore"):
-        worst = ~(raw >= L_MIN)  # -inf or NaN
+    worst = ~(raw >= L_MIN)  # -inf or NaN
     dist = np.where(worst | ~echo, 0.0, np.minimum(raw, L_MAX))
     pts = _SENSORS[None, :, None] + dist[..., None] * _ARC_UNITS[None]
     return pts, echo
@@ -86,9 +85,8 @@ def points_contact(points: ArrayLike, directions: ArrayLike,
     z = pts[:, None, :] * rot[:, :, None]  # (N, K, P)
     a = z.real
     c = z.imag
-    with np.errstate(invalid="ignore"):
-        hit = (np.abs(c) < radius) & (a > 0.0)
-        s = np.where(hit, a - np.sqrt(np.maximum(radius * radius - c * c, 0.0)), np.inf)
+    hit = (np.abs(c) < radius) & (a > 0.0)
+    s = np.where(hit, a - np.sqrt(np.maximum(radius * radius - c * c, 0.0)), np.inf)
     out = np.maximum(s.min(axis=2, initial=np.inf), 0.0)
     return out[:, 0] if flat else out
 

@@ -133,8 +133,7 @@ class SafetyParams:
 def all_unusable(ranges: ArrayLike) -> NDArray[np.bool_]:
     """True (N,) where no sonar has a usable reading at or beyond l_min (all -inf/NaN)."""
     raw = rep117_ordered(as_scans(ranges))
-    with np.errstate(invalid="ignore"):
-        return ~(raw >= L_MIN).any(axis=1)
+    return ~(raw >= L_MIN).any(axis=1)
 
 
 def speed_limit(ranges: ArrayLike, steer: ArrayLike, params: SafetyParams | None = None,
@@ -191,8 +190,7 @@ def near_points(ranges: ArrayLike, near: float) -> NDArray[np.complex128]:
     """The echo arc points (N, 24 * ARC_SAMPLES) of finite readings in [l_min, near]; NaN
     elsewhere (what the near-field memory keeps)."""
     scans = rep117_ordered(as_scans(ranges))
-    with np.errstate(invalid="ignore"):
-        keep = (scans >= L_MIN) & (scans <= near)
+    keep = (scans >= L_MIN) & (scans <= near)
     pts = echo_points(scans)
     return np.where(np.repeat(keep, ARC_SAMPLES, axis=1), pts, np.nan + 0j)
 
@@ -269,13 +267,14 @@ class SafetyLayer:
         scans = as_scans(ranges)
         if scans.shape[0] != self.n:
             raise ValueError(f"expected {self.n} scans, got {scans.shape[0]}")
-        v_req = np.nan_to_num(np.asarray(speed, dtype=np.float64).reshape(-1), nan=0.0)
-        s_req = np.nan_to_num(np.asarray(steer, dtype=np.float64).reshape(-1), nan=0.0)
-        v_req = np.broadcast_to(v_req, (self.n,))
-        s_req = np.broadcast_to(s_req, (self.n,))
+        v_req = np.broadcast_to(_nan_to_zero(speed), (self.n,))
+        s_req = np.broadcast_to(_nan_to_zero(steer), (self.n,))
         if motion is not None and p.memory_steps:
             self._move(np.asarray(motion, dtype=np.float64))
-        points = np.concatenate([echo_points(scans), self._memory], axis=1)
+        clean = rep117_ordered(scans)
+        usable = clean >= L_MIN  # False for -inf and NaN
+        now = echo_points(clean)
+        points = np.concatenate([now, self._memory], axis=1) if p.memory_steps else now
         steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
         # Commitment after a release: no steering back toward the escaped side.
         hold = ~self._turning & (self._since < p.commit_steps) & (self._side != 0)
@@ -299,12 +298,13 @@ class SafetyLayer:
             side = free_side(points[idx], p, s_req[idx])
             self._side[idx] = np.where(remembered, self._side[idx], side)
         turning = still | enter
-        none = all_unusable(scans)
+        none = ~usable.any(axis=1)
         turning &= ~none
         self._turning = turning
         if p.memory_steps:
+            near = np.repeat(usable & (clean <= p.memory_range), ARC_SAMPLES, axis=1)
             self._memory = np.concatenate(
-                [near_points(scans, p.memory_range), self._memory[:, :-SONAR_POINTS]], axis=1)
+                [np.where(near, now, np.nan + 0j), self._memory[:, :-SONAR_POINTS]], axis=1)
         out_v = np.where(turning | none, 0.0, speed_c)
         out_s = np.where(turning, self._side * p.turn_step, np.where(none, 0.0, steer_c))
         limited = (np.abs(out_v - v_req) > 1e-12) | (np.abs(out_s - s_req) > 1e-12)
@@ -312,7 +312,7 @@ class SafetyLayer:
                            limited=limited)
 
     def _move(self, motion: FloatArray) -> None:
-        m = np.nan_to_num(np.broadcast_to(motion.reshape(-1, 3), (self.n, 3)))
+        m = _nan_to_zero(np.broadcast_to(motion.reshape(-1, 3), (self.n, 3)))
         shift = m[:, 0] + 1j * m[:, 1]
         self._memory = (self._memory - shift[:, None]) * np.exp(-1j * m[:, 2])[:, None]
 
@@ -373,9 +373,10 @@ class Guard:
             cmd = self.safety.apply(ranges, speed, steer, self._motion)
             self._motion = None
             v, s = cmd.speed, cmd.steer
-        self._last_steer = np.broadcast_to(np.clip(np.nan_to_num(s), -Y2_MAX, Y2_MAX),
+        self._last_steer = np.broadcast_to(np.clip(_nan_to_zero(s), -Y2_MAX, Y2_MAX),
                                            (self.n,)).copy()
-        self._last_speed = np.broadcast_to(np.nan_to_num(v), (self.n,)).copy()
+        self._last_speed = np.broadcast_to(np.clip(_nan_to_zero(v), -L_MAX, L_MAX),
+                                           (self.n,)).copy()
         return v, s
 
     def reset(self, robots: ArrayLike | None = None) -> None:
@@ -435,6 +436,12 @@ class GuardConfig:
 GUARD_OFF = GuardConfig(filter=None, safety=None)
 #: Filter and safety layer at their defaults.
 GUARD_ON = GuardConfig()
+
+
+def _nan_to_zero(x: ArrayLike) -> FloatArray:
+    a = np.asarray(x, dtype=np.float64)
+    return np.where(np.isnan(a), 0.0, a).reshape(-1) if a.ndim < 2 else np.where(
+        np.isnan(a), 0.0, a)
 
 
 def _indices(robots: ArrayLike, n: int) -> NDArray[np.intp]:

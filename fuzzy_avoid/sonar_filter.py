@@ -100,8 +100,7 @@ def rep117_ordered(ranges: ArrayLike) -> FloatArray:
     consumers clip them to l_max).  The result orders correctly for a median.
     """
     raw = np.asarray(ranges, dtype=np.float64)
-    with np.errstate(invalid="ignore"):
-        return np.where(raw < L_MIN, -np.inf, raw)
+    return np.where(raw < L_MIN, -np.inf, raw)
 
 
 def majority_median(history: ArrayLike, axis: int = 0) -> FloatArray:
@@ -172,9 +171,8 @@ def reading_at(points: ArrayLike, sonar: ArrayLike) -> FloatArray:
     q = np.asarray(points)
     k = np.asarray(sonar)
     r = np.abs(q - _SENSORS[k])
-    with np.errstate(invalid="ignore"):
-        inside = np.abs(q) <= ROBOT_RADIUS
-        out = np.where(inside | (r < L_MIN), -np.inf, np.where(r > L_MAX, np.inf, r))
+    inside = np.abs(q) <= ROBOT_RADIUS
+    out = np.where(inside | (r < L_MIN), -np.inf, np.where(r > L_MAX, np.inf, r))
     return np.where(np.isnan(q.real), np.nan, out)
 
 

@@ -116,7 +116,7 @@ def rule_coverage(rule_base: RuleBase, d: ArrayLike, threshold: float = 0.5,
         peak = np.maximum(peak, w.max(axis=0))
         total += w.sum(axis=0)
     return RuleCoverage(threshold=float(threshold), min_pairs=int(min_pairs),
-                        inputs=int(len(arr)), hits=hits, max_strength=peak,
+                        inputs=len(arr), hits=hits, max_strength=peak,
                         total_strength=total)
 
 

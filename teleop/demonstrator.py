@@ -38,6 +38,25 @@ How it covers the world (so the data shows many situations), :class:`Demonstrato
   ``rooms``, 4 x 20000 steps: no collision, all rooms visited, RMS(y2 - f(d)) about 6 deg).
 * ``none``: f(d) alone (no map, e.g. on a real robot).
 
+The near field (:class:`NearField`, on by default).  A careful operator who steers away as
+early as f(d) does hardly ever gets near anything: without help the demonstrations hold
+almost no pairs with an obstacle close ahead, so a learner never sees what to do there.
+So, as a human demonstrator would be asked to, it also shows the near field:
+
+* *near-field episodes* (``episodes`` mode): whenever fewer than 40 % of the commands
+  so far came from near-field episodes, the next episode starts close to an
+  obstacle -- a grid cell whose clearance (rim to obstacle) is 0.05-0.35 m, heading
+  within 45 deg of the nearest obstacle -- and lasts until the robot has been clear of
+  the near field (d2, d3, d4 beyond 0.9 m) for three commands (at most 40): it turns away
+  by f(d), slowly, and drives off.  The steering is still exactly f(d), so the pairs stay
+  exactly learnable; only where the episodes start changes;
+* *speed* (every mode): it slows down as the front closes in (from 0.15 m/s when the
+  nearest of d2, d3, d4 is beyond 0.9 m down to a creep of 0.03 m/s at 0.35 m), and in a
+  dead end (d2, d3 and d4 all within 0.55 m) it backs out at 0.05 m/s while turning by
+  f(d) -- if the sonars behind it are clear by 0.3 m; otherwise it turns on the spot at
+  the creep speed.  The supervised learner trains steering only (as the paper does); the
+  speed is what lets the demonstration get close without touching anything.
+
 What it uses of the simulator (the ``world`` parameter of the teleop node): the world file
 (walls, circles, polygons, bounds via :meth:`sim_node.world.World.distance_to_obstacles`)
 to lay a 0.1 m clearance grid -- for episode starts, or for travel goals and grid paths --
@@ -79,6 +98,55 @@ class PolicyParams:
 
 
 DEFAULT_PARAMS = PolicyParams()
+
+
+@dataclass(frozen=True)
+class NearField:
+    """How the demonstrator shows the near field (SI units; module docstring).
+
+    ``share``: the fraction of commands the near-field episodes should make up (a new
+    episode is a near-field one while they make up less); ``clearance``: (lowest,
+    highest) rim-to-obstacle clearance of a near-field start, m; ``facing``: its heading
+    lies within this of the direction to the nearest obstacle, rad; a near-field episode
+    ends once d2, d3, d4 have all been beyond ``slow_from`` for ``clear_steps`` commands,
+    or after ``episode_steps``; ``slow_from`` > ``slow_to``: front distance (min of d2,
+    d3, d4, m) where slowing starts and where it reaches ``creep`` (m/s); ``dead_end``:
+    d2, d3, d4 all within this (m) is a dead end: back out at ``back_speed`` (m/s) if
+    every rear sonar reads beyond ``rear_clear`` (m).
+    """
+
+    share: float = 0.4
+    clearance: tuple[float, float] = (0.05, 0.35)
+    facing: float = math.radians(45.0)
+    clear_steps: int = 3
+    episode_steps: int = 40
+    slow_from: float = 0.9
+    slow_to: float = 0.35
+    creep: float = 0.03
+    dead_end: float = 0.55
+    back_speed: float = 0.05
+    rear_clear: float = 0.3
+
+
+DEFAULT_NEAR_FIELD = NearField()
+#: 0-based indices of the sonars that look backwards (s18..s22: 135..225 deg).
+_REAR = np.arange(17, 22)
+
+
+def careful_speed(d: ArrayLike, ranges: ArrayLike | None = None,
+                  speed: float = SUPERVISED_SPEED,
+                  near: NearField = DEFAULT_NEAR_FIELD) -> float:
+    """The careful operator's speed (m/s) for group distances d (5,) and, for backing out,
+    the raw readings (24,): slower as the front closes in, backwards out of a dead end."""
+    dd = np.asarray(d, dtype=np.float64)
+    front = float(min(dd[1], dd[2], dd[3]))
+    if front <= near.dead_end and float(max(dd[1], dd[2], dd[3])) <= near.dead_end:
+        rear = None if ranges is None else np.asarray(ranges, dtype=np.float64)[_REAR]
+        if rear is not None and bool(np.all(rear > near.rear_clear)):
+            return -near.back_speed
+        return near.creep
+    ramp = (front - near.slow_to) / (near.slow_from - near.slow_to)
+    return float(near.creep + (speed - near.creep) * np.clip(ramp, 0.0, 1.0))
 
 
 def proximity(d: ArrayLike, params: PolicyParams = DEFAULT_PARAMS) -> FloatArray:
@@ -306,7 +374,8 @@ class Demonstrator:
                  params: PolicyParams = DEFAULT_PARAMS, wander: str = "episodes",
                  episode_steps: int = 300, loop_steps: int = 150, loop_size: float = 0.6,
                  start_clearance: float = 0.6, goal_patience: int = 900,
-                 goal_radius: float = 0.5) -> None:
+                 goal_radius: float = 0.5,
+                 near_field: NearField | None = DEFAULT_NEAR_FIELD) -> None:
         if wander not in WANDER_MODES:
             raise ValueError(f"wander must be one of {', '.join(WANDER_MODES)}, got {wander!r}")
         if world is None:
@@ -326,8 +395,15 @@ class Demonstrator:
         self.goals_set = 0
         self.episode_commands = 0
         self.episodes = 1
+        self.near_field = near_field
+        self.near_episodes = 0
+        self.near_commands = 0
+        self.commands = 0
+        self._near_episode = False
+        self._clear_for = 0
         self._recent: list[tuple[float, float]] = []
         self._starts: list[tuple[float, float]] = []
+        self._near_starts: list[tuple[float, float]] = []
 
     @property
     def goal(self) -> tuple[float, float] | None:
@@ -362,7 +438,14 @@ class Demonstrator:
                 seek = float(seek_gate(d, self.params) * seek_turn(err, self.params))
         y2 = float(np.clip(avoid + seek, -Y2_MAX, Y2_MAX))
         self.episode_commands += 1
-        return Decision(self.params.speed, y2, avoid, y2 - avoid, dt)
+        speed = self.params.speed
+        self.commands += 1
+        if self.near_field is not None:
+            speed = careful_speed(d, ranges, self.params.speed, self.near_field)
+            clear = float(min(d[1], d[2], d[3])) > self.near_field.slow_from
+            self._clear_for = self._clear_for + 1 if clear else 0
+            self.near_commands += int(self._near_episode)
+        return Decision(speed, y2, avoid, y2 - avoid, dt)
 
     def _episode_over(self, pose: tuple[float, float, float]) -> tuple[float, float, float] | None:
         """A new start pose when this episode has run its course (or loops), else None."""
@@ -375,13 +458,25 @@ class Demonstrator:
         if len(self._recent) == self.loop_steps:
             xy = np.asarray(self._recent)
             looping = bool(np.hypot(*(xy.max(axis=0) - xy.min(axis=0))) < self.loop_size)
-        if self.episode_commands < self.episode_steps and not looping:
+        over = self.episode_commands >= self.episode_steps or looping
+        nf = self.near_field
+        if self._near_episode and nf is not None:
+            over = (self.episode_commands >= nf.episode_steps
+                    or (self.episode_commands > 0 and self._clear_for >= nf.clear_steps))
+        if not over:
             return None
-        start = self.random_start()
+        start = None
+        if nf is not None and self.near_commands < nf.share * self.commands:
+            start = self.near_start()
+        self._near_episode = start is not None
+        if start is None:
+            start = self.random_start()
         if start is None:
             return None
         self.episode_commands = 0
+        self._clear_for = 0
         self.episodes += 1
+        self.near_episodes += int(self._near_episode)
         self._recent.clear()
         return start
 
@@ -408,6 +503,39 @@ class Demonstrator:
             best = 0
         theta = float(self.rng.uniform(-math.pi, math.pi))
         x, y = float(centres[best, 0]), float(centres[best, 1])
+        self._starts.append((x, y))
+        return (x, y, theta)
+
+    def near_start(self) -> tuple[float, float, float] | None:
+        """A start close to an obstacle, facing it (:class:`NearField`), or None.
+
+        A grid cell whose clearance from the robot's rim lies in ``near_field.clearance``
+        (of 32 random candidates the one farthest from earlier near starts), heading toward
+        the nearest obstacle (down the clearance map's gradient) within ``facing``.
+        """
+        planner, near = self.planner, self.near_field
+        if planner is None or near is None:
+            return None
+        lo, hi = (ROBOT_RADIUS + c for c in near.clearance)
+        cmap = planner.clearance_map
+        cells = np.argwhere((cmap > lo) & (cmap < hi))
+        if len(cells) == 0:
+            return None
+        picks = cells[self.rng.integers(len(cells), size=32)]
+        centres = planner.origin + (picks + 0.5) * planner.res
+        previous = np.asarray(self._near_starts, dtype=np.float64).reshape(-1, 2)
+        best = 0
+        if len(previous):
+            gaps = np.hypot(centres[:, None, 0] - previous[None, :, 0],
+                            centres[:, None, 1] - previous[None, :, 1]).min(axis=1)
+            best = int(np.argmax(gaps))
+        gx, gy = np.gradient(cmap, planner.res)
+        i, j = (int(v) for v in picks[best])
+        toward = math.atan2(-float(gy[i, j]), -float(gx[i, j]))
+        theta = toward + float(self.rng.uniform(-near.facing, near.facing))
+        theta = math.atan2(math.sin(theta), math.cos(theta))
+        x, y = float(centres[best, 0]), float(centres[best, 1])
+        self._near_starts.append((x, y))
         self._starts.append((x, y))
         return (x, y, theta)
 

@@ -10,10 +10,12 @@ import pytest
 
 from fuzzy_avoid.constants import D_MAX, D_MIN, SUPERVISED_SPEED, Y2_MAX
 from teleop.demonstrator import (
+    DEFAULT_NEAR_FIELD,
     DEFAULT_PARAMS,
     Demonstrator,
     GridPlanner,
     avoid_steer,
+    careful_speed,
     demonstrator_steer,
     seek_gate,
     seek_turn,
@@ -144,7 +146,8 @@ def test_demonstrator_is_deterministic_and_sets_reachable_goals() -> None:
 
 def test_episodes_steer_by_f_of_d_and_restart_at_free_poses() -> None:
     world = TwoRooms()
-    demo = Demonstrator(world, seed=3, episode_steps=5)
+    # the far-field episodes alone (near-field starts and speeds: the tests below)
+    demo = Demonstrator(world, seed=3, episode_steps=5, near_field=None)
     ranges = np.full(24, np.inf)
     ranges[2:7] = 0.5
     x = 1.0
@@ -165,7 +168,7 @@ def test_episodes_steer_by_f_of_d_and_restart_at_free_poses() -> None:
             assert world.distance_to_obstacles(np.array([tx, ty]))[0] > 0.6
             assert -math.pi <= th <= math.pi
     assert demo.episodes == 3
-    again = Demonstrator(world, seed=3, episode_steps=5)
+    again = Demonstrator(world, seed=3, episode_steps=5, near_field=None)
     x = 1.0
     replay = []
     for _ in range(17):
@@ -238,3 +241,72 @@ def test_closed_loop_travel_in_rooms() -> None:
     assert "C" in regions and len(regions) >= 3
     assert demo.goals_reached >= 3
     assert gated > 100 and exact == gated
+
+
+def test_careful_speed_slows_near_the_front_and_backs_out_of_dead_ends() -> None:
+    nf = DEFAULT_NEAR_FIELD
+    rear_free = np.full(24, np.inf)
+    assert careful_speed([2.3] * 5, rear_free) == SUPERVISED_SPEED
+    assert careful_speed([0.4, 2.3, 0.35, 2.3, 0.4], rear_free) == pytest.approx(nf.creep)
+    mid = careful_speed([2.3, 2.3, 0.6, 2.3, 2.3], rear_free)
+    assert nf.creep < mid < SUPERVISED_SPEED
+    dead_end = [0.4, 0.45, 0.4, 0.5, 0.4]
+    assert careful_speed(dead_end, rear_free) == -nf.back_speed
+    rear_blocked = rear_free.copy()
+    rear_blocked[19] = 0.2  # something right behind: no backing out, turn on the spot
+    assert careful_speed(dead_end, rear_blocked) == pytest.approx(nf.creep)
+
+
+def test_near_field_episodes_start_close_to_obstacles_facing_them() -> None:
+    world = TwoRooms()
+    demo = Demonstrator(world, seed=5, episode_steps=3)
+    ranges = np.full(24, np.inf)
+    starts = []
+    x = 1.0
+    for _ in range(200):
+        dec = demo.decide(ranges, (x, 1.5, 0.0))
+        x += 0.045
+        if dec.teleport is not None:
+            starts.append(dec.teleport)
+    assert demo.near_episodes >= 10 and demo.episodes > demo.near_episodes + 5
+    near = [s for s in starts
+            if world.distance_to_obstacles(np.array(s[:2]))[0] < 0.2 + 0.36]
+    assert len(near) >= demo.near_episodes
+    for sx, sy, th in near:
+        clear = world.distance_to_obstacles(np.array([sx, sy]))[0] - 0.2
+        assert 0.05 <= clear <= 0.36
+        # a step ahead along the heading is nearer the obstacle than a step behind
+        ahead = world.distance_to_obstacles(np.array([sx + 0.1 * math.cos(th),
+                                                      sy + 0.1 * math.sin(th)]))[0]
+        behind = world.distance_to_obstacles(np.array([sx - 0.1 * math.cos(th),
+                                                       sy - 0.1 * math.sin(th)]))[0]
+        assert ahead < behind
+
+
+def test_near_field_demonstrations_in_rooms() -> None:
+    """With the near field the demonstrations hold many pairs with an obstacle close
+    ahead, every steering is still f(d), nothing is touched, no command is a zero Twist."""
+    sim_mod = pytest.importorskip("sim_node.sim")
+    from sim_node.world import Pose, load_world
+
+    world = load_world("rooms")
+    d3 = []
+    for near_field in (DEFAULT_NEAR_FIELD, None):
+        sim = sim_mod.Simulator(world, collision_policy="stop", start="corridor")
+        demo = Demonstrator(world, seed=1, near_field=near_field)
+        collisions = commands = 0
+        fronts = []
+        while commands < 2000:
+            pose = sim.pose
+            dec = demo.decide(sim.scan(), (pose.x, pose.y, pose.theta))
+            if dec.teleport is not None:
+                sim.reset(Pose(*dec.teleport))
+                continue
+            assert dec.y2 == float(avoid_steer(dec.d))
+            assert dec.speed != 0.0
+            collisions += bool(sim.step(dec.speed, dec.y2).collided)
+            commands += 1
+            fronts.append(dec.d[2])
+        assert collisions == 0
+        d3.append(np.mean(np.asarray(fronts) < 0.6))
+    assert d3[0] > 0.03 and d3[0] > 5 * d3[1]

@@ -43,11 +43,17 @@ def test_lockstep_demonstration_gives_exact_pairs(ros: RosHarness, procs: Proces
                    what="the demonstrator to finish 300 steps")
     _, err = teleop.output()
     assert teleop.popen.returncode == 0, err
-    assert "teleop: demonstrator: 300 commands, 2 new episodes, 0 collisions" in err
+    # 100-command episodes plus the short near-field episodes of the demonstrator: every
+    # new episode is one initialpose the simulator acted on
+    summary = re.search(r"teleop: demonstrator: 300 commands, (\d+) new episodes, "
+                        r"0 collisions", err)
+    assert summary is not None, err
+    episodes = int(summary.group(1))
+    assert episodes >= 2
     assert sim.popen.poll() is None  # the simulator is still waiting for the next command
     sim.stop()
     _, sim_err = sim.output()
-    assert len(re.findall(r"initialpose: robot at", sim_err)) == 2
+    assert len(re.findall(r"initialpose: robot at", sim_err)) == episodes
     assert re.search(r"stopping after \d+ steps, 0 collisions", sim_err), sim_err
 
     assert scan_bag(bag).closed

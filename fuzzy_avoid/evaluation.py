@@ -304,7 +304,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
             v, s = _clamp(cmd.speed, cmd.steer)
         else:
             v, s = _clamp(va, sa)
-        v, s = grd.limit(ranges, v, s)
+        v, s = grd.limit(v, s)
         if grd.safety is not None:
             turning[ids[active]] += grd.safety.turning[active]
         v = np.where(active, v, 0.0)

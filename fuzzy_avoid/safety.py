@@ -320,13 +320,20 @@ class SafetyLayer:
 class Guard:
     """The sonar filter and the safety layer around any controller, for N robots.
 
-    Per decision step: ``filtered = guard.sense(raw)``; the controller (and the navigator)
-    decide on ``filtered``; ``speed, steer = guard.limit(filtered, speed, steer)``.  The
-    robot's motion since the previous scan, which the filter compensates, is taken to be
-    the command :meth:`limit` returned last (eq. 19: turn by y2, then move v dT), unless
-    ``sense`` is given it (e.g. from odometry).  ``filter_params=None`` reads raw
-    scans, ``safety=None`` passes commands through unchanged: with both None the guard
-    does nothing (the paper's method as published).
+    Per decision step::
+
+        view = guard.sense(raw)                      # filtered scan for the controller
+        speed, steer = controller / navigator (view)
+        speed, steer = guard.limit(speed, steer)     # safe command
+
+    ``sense`` keeps the filter's majority-median view of the same scan for ``limit`` (the
+    view whose delay the time-to-contact rule counts) and returns the smoothed view for
+    the controller and the navigator (:mod:`fuzzy_avoid.sonar_filter`).  The robot's
+    motion since the previous scan, which the filter and the near-field memory
+    compensate, is taken to be the command ``limit`` returned last (eq. 19: turn by y2,
+    then move v dT), unless ``sense`` is given it (e.g. from odometry).
+    ``filter_params=None`` reads raw scans, ``safety=None`` passes commands through
+    unchanged: with both None the guard does nothing (the paper's method as published).
     """
 
     def __init__(self, n: int = 1, *, filter_params: FilterParams | None = None,
@@ -338,6 +345,7 @@ class Guard:
         self._last_steer = np.zeros(self.n)
         self._last_speed = np.zeros(self.n)
         self._motion: FloatArray | None = None
+        self._view: FloatArray | None = None
 
     @classmethod
     def default(cls, n: int = 1) -> Guard:
@@ -350,27 +358,42 @@ class Guard:
         return self.filter is not None or self.safety is not None
 
     def sense(self, ranges: ArrayLike, motion: ArrayLike | None = None) -> FloatArray:
-        """The scan the controller should decide on: filtered (or raw without a filter).
+        """The scan the controller and the navigator should decide on (N, 24) or (24,):
+        the filter's smoothed view (or the raw scan without a filter).
 
         ``motion`` (N, 3) [dx, dy, dtheta]: how the robots moved since the previous scan
-        (e.g. from odometry); None: as the last command from :meth:`limit` moves it.
+        (e.g. from odometry); None: as the last command from :meth:`limit` moves them.
         """
         if motion is None:
             step = self.filter.params.time_step if self.filter is not None else TIME_STEP
             motion = motion_from_command(self._last_speed, self._last_steer, step)
         self._motion = np.asarray(motion, dtype=np.float64)
         if self.filter is None:
-            return np.asarray(ranges, dtype=np.float64)
-        return self.filter.update(ranges, self._motion)
+            self._view = np.asarray(ranges, dtype=np.float64)
+            return self._view
+        self._view = self.filter.update(ranges, self._motion)
+        return self.filter.smoothed
 
-    def limit(self, ranges: ArrayLike, speed: ArrayLike, steer: ArrayLike
+    @property
+    def safety_view(self) -> FloatArray | None:
+        """The majority-median view of the last sensed scan (what :meth:`limit` reads)."""
+        return self._view
+
+    def limit(self, speed: ArrayLike, steer: ArrayLike, ranges: ArrayLike | None = None
               ) -> tuple[FloatArray, FloatArray]:
-        """The safe command (speed m/s, steer rad per step), each (N,), for ``ranges``."""
+        """The safe command (speed m/s, steer rad per step), each (N,).
+
+        ``ranges``: the scan to judge the command by; None (the normal use): the safety
+        view of the scan last given to :meth:`sense`.
+        """
         if self.safety is None:
             v = np.asarray(speed, dtype=np.float64).reshape(-1)
             s = np.asarray(steer, dtype=np.float64).reshape(-1)
         else:
-            cmd = self.safety.apply(ranges, speed, steer, self._motion)
+            view = ranges if ranges is not None else self._view
+            if view is None:
+                raise ValueError("limit: no scan (call sense first, or give ranges)")
+            cmd = self.safety.apply(view, speed, steer, self._motion)
             self._motion = None
             v, s = cmd.speed, cmd.steer
         self._last_steer = np.broadcast_to(np.clip(_nan_to_zero(s), -Y2_MAX, Y2_MAX),
@@ -425,7 +448,7 @@ class GuardConfig:
         """One line for reports: which parts are on."""
         parts = []
         if self.filter is not None:
-            parts.append(f"sonar filter (lower median of {self.filter.window} scans)")
+            parts.append(f"sonar filter ({self.filter.window} scans, motion-compensated)")
         if self.safety is not None:
             parts.append(f"safety layer (time to contact >= {self.safety.time_to_contact:g} s "
                          "+ filter delay)")

@@ -18,7 +18,14 @@ REP 117 values, each with its own meaning in the median:
   answers ``NaN`` (the callers then treat it as very near / blocked).
 
 The output is a REP 117 scan again (finite readings, ``+inf``, ``-inf``, ``NaN``), so every
-consumer of raw scans takes it unchanged.
+consumer of raw scans takes it unchanged.  Two views of the same votes are formed:
+
+* the *majority median* (:func:`majority_median`), whose delay on a newly appearing echo
+  is stated exactly (:attr:`FilterParams.delay`) -- what the safety layer reads;
+* the *smoothed* view (:func:`central_mean`, :attr:`SonarFilter.smoothed`): the mean of
+  the middle half of the votes where they are finite, the majority median elsewhere --
+  as robust to a few wrong readings, less noisy for a real echo (a median throws away
+  more of the information in the votes); what the rule base and the navigator read.
 
 Why the *lower* median (the element at index (k - 1) // 2 of the k usable readings sorted):
 with an odd k it is the median; with an even k (a window not yet full, or a NaN in it) it
@@ -69,12 +76,14 @@ class FilterParams:
     median once the window is full; the default 5 suppresses any wrong reading that shows
     in fewer than three of five consecutive scans); ``time_step`` (s): the scan period
     dT, for :attr:`delay`; ``compensate_motion``: carry the kept echo points with the
-    robot's motion between scans (module docstring).
+    robot's motion between scans (module docstring); ``smooth``: also form the smoothed
+    view (:func:`central_mean`) for the controller and the navigator.
     """
 
     window: int = 9
     time_step: float = TIME_STEP
     compensate_motion: bool = True
+    smooth: bool = True
 
     def __post_init__(self) -> None:
         if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 1:
@@ -117,6 +126,30 @@ def majority_median(history: ArrayLike, axis: int = 0) -> FloatArray:
     idx = np.minimum(k // 2, h.shape[-1] - 1)
     med = np.take_along_axis(ordered, idx[..., None], axis=-1)[..., 0]
     return np.where(k > 0, med, np.nan)
+
+
+def central_mean(history: ArrayLike, axis: int = 0) -> FloatArray:
+    """The mean of the middle half of the usable values along ``axis`` where that middle
+    half is finite and there are at least 5 usable values; :func:`majority_median`
+    elsewhere.
+
+    With k usable values sorted, the k // 4 lowest and highest are dropped and the rest
+    averaged: as robust to a few wrong readings as the median (a value needs more than a
+    quarter of the votes to reach the middle half) but less noisy for a real echo.  Where
+    +inf or -inf reach the middle half, the majority decides, as for the median.
+    """
+    h = np.moveaxis(np.asarray(history, dtype=np.float64), axis, -1)
+    ordered = np.sort(h, axis=-1)
+    k = (~np.isnan(h)).sum(axis=-1)
+    cut = k // 4
+    pos = np.arange(h.shape[-1])
+    middle = (pos >= cut[..., None]) & (pos < (k - cut)[..., None])
+    mid_vals = np.where(middle, ordered, 0.0)
+    finite = np.all(np.isfinite(mid_vals), axis=-1)
+    mean = np.where(np.isfinite(mid_vals), mid_vals, 0.0).sum(axis=-1) / np.maximum(
+        k - 2 * cut, 1)
+    med = majority_median(h, axis=-1)
+    return np.where((k >= 5) & finite, mean, med)
 
 
 def motion_from_command(speed: ArrayLike, steer: ArrayLike,
@@ -193,6 +226,8 @@ class SonarFilter:
         # Echo points of the previous window - 1 scans, in the current robot frame,
         # newest first; NaN = no point.
         self._pts = np.full((self.params.window - 1, self.n, SONAR_COUNT), np.nan + 0j)
+        #: The smoothed view of the last scan given to :meth:`update` (module docstring).
+        self.smoothed: FloatArray = np.full((self.n, SONAR_COUNT), np.nan)
 
     @property
     def delay(self) -> float:
@@ -215,7 +250,9 @@ class SonarFilter:
         self.n = len(idx)
 
     def update(self, ranges: ArrayLike, motion: ArrayLike | None = None) -> FloatArray:
-        """Add a scan and return the filtered scan (same shape as ``ranges``).
+        """Add a scan and return the filtered scan (same shape as ``ranges``): the majority
+        median, whose delay :attr:`delay` states; :attr:`smoothed` then holds the smoothed
+        view of the same votes.
 
         ``motion``: how each robot moved since the previous scan, (N, 3) or (3,)
         [dx, dy, dtheta] in the previous robot frame (:func:`motion_from_command`);
@@ -228,7 +265,8 @@ class SonarFilter:
         scan = rep117_ordered(raw.reshape(-1, SONAR_COUNT))
         w = self.params.window
         if w == 1:
-            return scan[0] if single else scan
+            self.smoothed = scan[0] if single else scan
+            return self.smoothed
         if motion is not None and self.params.compensate_motion:
             self._move(np.asarray(motion, dtype=np.float64))
         votes = np.full((w, self.n, SONAR_COUNT), np.nan)
@@ -247,6 +285,8 @@ class SonarFilter:
             hit[flat] = True
             votes.reshape(-1)[hit] = acc[hit]
         out = majority_median(votes, axis=0)
+        smooth = central_mean(votes, axis=0) if self.params.smooth else out
+        self.smoothed = smooth[0] if single else smooth
         # Age the kept points by one scan; the new scan's points go in front.
         self._pts = np.concatenate([echo_points(scan)[None], pts[:-1]], axis=0)
         return out[0] if single else out
@@ -271,6 +311,7 @@ __all__ = [
     "SONAR_SPACING",
     "FilterParams",
     "SonarFilter",
+    "central_mean",
     "echo_points",
     "majority_median",
     "motion_from_command",

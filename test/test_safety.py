@@ -41,7 +41,7 @@ def node_command(ranges: np.ndarray, rule_base: str = "default") -> tuple[float,
     filtered = guard.sense(ranges)
     d, _ = group_distances(filtered, unusable="very_near")
     y = rb.infer(d)
-    v, s = guard.limit(filtered, [y[0]], [y[1]])
+    v, s = guard.limit([y[0]], [y[1]])
     return float(v[0]), float(s[0])
 
 
@@ -178,7 +178,7 @@ def test_guard_off_is_the_identity() -> None:
     g = GUARD_OFF.make(2)
     raw = np.stack([scan(s08=-np.inf), scan(s01=0.5)])
     assert np.array_equal(g.sense(raw), raw, equal_nan=True)
-    v, s = g.limit(raw, [0.3, 0.1], [1.0, -0.2])
+    v, s = g.limit([0.3, 0.1], [1.0, -0.2])
     assert v.tolist() == [0.3, 0.1] and s.tolist() == [1.0, -0.2]
     assert not GUARD_OFF.enabled and GUARD_ON.enabled
     assert GuardConfig(safety=None).describe().startswith("sonar filter")
@@ -188,8 +188,8 @@ def test_guard_keep_and_reset_follow_the_robots() -> None:
     g = Guard.default(3)
     blocked = scan(s07=-np.inf, s08=-np.inf, s09=-np.inf)
     scans = np.stack([FREE, blocked, FREE])
-    f = g.sense(scans)
-    v, _ = g.limit(f, [0.2, 0.2, 0.2], [0.0, 0.0, 0.0])
+    g.sense(scans)
+    v, _ = g.limit([0.2, 0.2, 0.2], [0.0, 0.0, 0.0])
     assert v[1] == 0.0 and v[0] > 0 and v[2] > 0
     g.keep([1, 2])
     assert g.n == 2 and g.safety is not None and g.safety.turning.tolist() == [True, False]

@@ -151,3 +151,33 @@ def test_filter_reduces_sonar_noise(tmp_path: Path) -> None:
     filt_err = np.abs(out[ok] - true[ok]).mean()
     assert filt_err < 0.6 * raw_err
     assert np.mean(out == -np.inf) < 0.2 * max(np.mean(raw == -np.inf), 1e-9)
+
+
+def test_central_mean_averages_the_middle_half_or_falls_back_to_the_majority() -> None:
+    from fuzzy_avoid.sonar_filter import central_mean
+
+    votes = np.array([[1.0, 1.1, 0.9, 1.2, 0.8, 0.1, 2.0, 1.05, 0.95]]).T  # (9, 1)
+    # drop the 2 lowest (0.1, 0.8) and the 2 highest (2.0, 1.2): mean of the middle five
+    assert central_mean(votes)[0] == pytest.approx(np.mean([0.9, 0.95, 1.0, 1.05, 1.1]))
+    with_inf = np.array([[1.0, np.inf, np.inf, np.inf, 1.1, np.inf, 0.9, 1.2, np.inf]]).T
+    assert central_mean(with_inf)[0] == np.inf  # +inf holds the majority
+    few = np.array([[1.0, 0.2, 1.1, np.nan]]).T
+    assert central_mean(few)[0] == pytest.approx(1.0)  # fewer than 5 votes: the median
+
+
+def test_smoothed_view_is_less_noisy_than_the_median(tmp_path: Path) -> None:
+    from sim_node.sim import BatchSimulator
+
+    world = _world(tmp_path)
+    n = 64
+    starts = world.sample_free_poses(n, np.random.default_rng(3), clearance=0.5)
+    sim = BatchSimulator(world, n, noise=0.3, seed=4, starts=starts)
+    f = SonarFilter(n)
+    true = sim.true_ranges()
+    med_err, smooth_err = [], []
+    for _ in range(30):
+        med = f.update(sim.scan())
+        ok = np.isfinite(true) & np.isfinite(med) & np.isfinite(f.smoothed)
+        med_err.append(np.abs(med[ok] - true[ok]).mean())
+        smooth_err.append(np.abs(f.smoothed[ok] - true[ok]).mean())
+    assert np.mean(smooth_err[10:]) < 0.95 * np.mean(med_err[10:])

@@ -112,6 +112,28 @@ def rep117_ordered(ranges: ArrayLike) -> FloatArray:
     return np.where(raw < L_MIN, -np.inf, raw)
 
 
+def _median_of_sorted(ordered: FloatArray, k: NDArray[np.intp]) -> FloatArray:
+    idx = np.minimum(k // 2, ordered.shape[-1] - 1)
+    med = np.take_along_axis(ordered, idx[..., None], axis=-1)[..., 0]
+    return np.where(k > 0, med, np.nan)
+
+
+def _central_of_sorted(ordered: FloatArray, k: NDArray[np.intp], med: FloatArray
+                       ) -> FloatArray:
+    cut = k // 4
+    pos = np.arange(ordered.shape[-1])
+    middle = (pos >= cut[..., None]) & (pos < (k - cut)[..., None])
+    mid_vals = np.where(middle, ordered, 0.0)
+    finite = np.isfinite(mid_vals)
+    mean = np.where(finite, mid_vals, 0.0).sum(axis=-1) / np.maximum(k - 2 * cut, 1)
+    return np.where((k >= 5) & finite.all(axis=-1), mean, med)
+
+
+def _sorted_votes(history: ArrayLike, axis: int) -> tuple[FloatArray, NDArray[np.intp]]:
+    h = np.moveaxis(np.asarray(history, dtype=np.float64), axis, -1)
+    return np.sort(h, axis=-1), (~np.isnan(h)).sum(axis=-1)
+
+
 def majority_median(history: ArrayLike, axis: int = 0) -> FloatArray:
     """The median of the usable (non-NaN) values along ``axis``; NaN where none is.
 
@@ -120,12 +142,8 @@ def majority_median(history: ArrayLike, axis: int = 0) -> FloatArray:
     so a value (a spurious -inf, say) decides only when it holds a strict majority of
     the votes.  ``history`` holds REP 117 readings ordered as by :func:`rep117_ordered`.
     """
-    h = np.moveaxis(np.asarray(history, dtype=np.float64), axis, -1)
-    ordered = np.sort(h, axis=-1)
-    k = (~np.isnan(h)).sum(axis=-1)
-    idx = np.minimum(k // 2, h.shape[-1] - 1)
-    med = np.take_along_axis(ordered, idx[..., None], axis=-1)[..., 0]
-    return np.where(k > 0, med, np.nan)
+    ordered, k = _sorted_votes(history, axis)
+    return _median_of_sorted(ordered, k)
 
 
 def central_mean(history: ArrayLike, axis: int = 0) -> FloatArray:
@@ -138,18 +156,8 @@ def central_mean(history: ArrayLike, axis: int = 0) -> FloatArray:
     quarter of the votes to reach the middle half) but less noisy for a real echo.  Where
     +inf or -inf reach the middle half, the majority decides, as for the median.
     """
-    h = np.moveaxis(np.asarray(history, dtype=np.float64), axis, -1)
-    ordered = np.sort(h, axis=-1)
-    k = (~np.isnan(h)).sum(axis=-1)
-    cut = k // 4
-    pos = np.arange(h.shape[-1])
-    middle = (pos >= cut[..., None]) & (pos < (k - cut)[..., None])
-    mid_vals = np.where(middle, ordered, 0.0)
-    finite = np.all(np.isfinite(mid_vals), axis=-1)
-    mean = np.where(np.isfinite(mid_vals), mid_vals, 0.0).sum(axis=-1) / np.maximum(
-        k - 2 * cut, 1)
-    med = majority_median(h, axis=-1)
-    return np.where((k >= 5) & finite, mean, med)
+    ordered, k = _sorted_votes(history, axis)
+    return _central_of_sorted(ordered, k, _median_of_sorted(ordered, k))
 
 
 def motion_from_command(speed: ArrayLike, steer: ArrayLike,
@@ -284,8 +292,9 @@ class SonarFilter:
             hit = np.zeros(votes.size, dtype=bool)
             hit[flat] = True
             votes.reshape(-1)[hit] = acc[hit]
-        out = majority_median(votes, axis=0)
-        smooth = central_mean(votes, axis=0) if self.params.smooth else out
+        ordered, k = _sorted_votes(votes, 0)
+        out = _median_of_sorted(ordered, k)
+        smooth = _central_of_sorted(ordered, k, out) if self.params.smooth else out
         self.smoothed = smooth[0] if single else smooth
         # Age the kept points by one scan; the new scan's points go in front.
         self._pts = np.concatenate([echo_points(scan)[None], pts[:-1]], axis=0)

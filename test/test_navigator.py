@@ -45,13 +45,25 @@ def test_goal_group_is_the_covering_sonar_and_its_neighbours(k: int) -> None:
         assert sorted(int(s) for s in group) == sorted({(k - 2) % 24, k - 1, k % 24})
 
 
-def test_goal_free_distance_uses_the_nearest_reading_of_the_group() -> None:
-    ranges = np.full((2, 24), 1.5)
-    ranges[0, 6] = 0.7  # s7, neighbour of s8 (straight ahead)
+def test_goal_free_distance_uses_the_sonars_whose_cones_reach_the_path() -> None:
+    """d_g = R_v + how far the robot's disc can move along the goal bearing: an echo of a
+    neighbouring sonar counts only where its cone reaches the robot's path, and then at
+    the cone edge nearest the path (this was the plain minimum of the three sonars of the
+    goal group, which let echoes beside the path shorten it)."""
+    ranges = np.full((3, 24), 1.5)
+    ranges[0, 6] = 0.7  # s7 (+15 deg), neighbour of s8 (straight ahead): reaches the path
     ranges[1, 6] = 0.7
-    free = goal_free_distance(ranges, [0.0, math.pi])  # ahead / behind
-    assert free[0] == pytest.approx(ROBOT_RADIUS + 0.7)
-    assert free[1] == pytest.approx(ROBOT_RADIUS + 1.5)
+    ranges[2, 6] = 1.9  # that far out, s7's cone passes beside the path
+    free = goal_free_distance(ranges, [0.0, math.pi, 0.0])  # ahead / behind / ahead
+    # the echo arc's point nearest the path: the cone edge at 7.5 deg from s7's sensor
+    edge = math.radians(7.5)
+    px = ROBOT_RADIUS * math.cos(math.radians(15)) + 0.7 * math.cos(edge)
+    py = ROBOT_RADIUS * math.sin(math.radians(15)) + 0.7 * math.sin(edge)
+    expected = ROBOT_RADIUS + px - math.sqrt(ROBOT_RADIUS**2 - py**2)
+    assert free[0] == pytest.approx(expected, abs=1e-9)
+    assert ROBOT_RADIUS + 0.7 < free[0] < ROBOT_RADIUS + 1.5
+    assert free[1] == pytest.approx(ROBOT_RADIUS + 1.5)  # behind: s20 at 1.5 m head-on
+    assert free[2] == pytest.approx(ROBOT_RADIUS + 1.5)  # s8 at 1.5 m decides
 
 
 def test_goal_free_distance_rep117() -> None:

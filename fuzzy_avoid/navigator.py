@@ -13,13 +13,16 @@ The rule, per robot and decision step (all angles in ``base_link``, radians):
 2. **Goal seeking** steers straight at the goal: y2_goal = clip(phi, -30°, +30°).  With
    eq. (19) (turn first, then move) the robot heads exactly at the goal whenever
    |phi| <= 30°.
-3. **Dynamic sensor group** along the goal direction: the sonar whose 15° cone contains phi
-   and its two neighbours -- three sonars, 45° of the ring, like the fixed groups of eq. (1),
-   taken from all 24 sonars so a goal behind the robot uses the rear ones.  Its free
-   distance d_g = R_v + min(l over the group), with REP 117 handled as for the avoidance
-   inputs (+inf -> l_max, -inf -> l_min, a group with no usable reading -> d_min).  Three
-   cones cover a corridor at least the robot's width (2 R_v) out to ~0.5 m and the centre
-   cone alone covers it beyond ~1.5 m.
+3. **Free distance along the goal direction**: d_g = R_v + the contact distance of the
+   robot's own disc moving along phi (:func:`fuzzy_avoid.free_path.contact_distance`):
+   only the sonars whose cones reach that path count, each at the point of its echo arc
+   nearest the path -- far out that is the sonar whose cone holds phi and its neighbours
+   (the old *dynamic sensor group*, :func:`goal_group`), close by more of the ring, from
+   all 24 sonars so a goal behind the robot uses the rear ones.  A blocked (-inf) or
+   unusable (NaN) sonar ahead counts as an echo on the rim; d_g is clipped to
+   [d_min, d_max] like eq. (1).  The scan is the filtered one
+   (:mod:`fuzzy_avoid.sonar_filter`) wherever a filter is kept, so no single raw reading
+   decides the fusion.
 4. **Fusion weight** of goal seeking, from how far the goal direction is free compared with
    the distance to the goal, capped at a look-ahead H = 1.5 m (an obstacle farther along the
    goal direction than that is no reason to leave it yet): rho = d_g / min(D, H) and

@@ -8,7 +8,8 @@ the wheels obeys this contract (per robot, per decision step):
    plus the filter's delay: v <= max(0, s - stop_distance) / (T + tau), where s is the
    *contact distance* (below) along the direction of the move, T = ``time_to_contact``
    and tau the delay of the sonar filter (:attr:`fuzzy_avoid.sonar_filter.FilterParams.delay`:
-   the filtered view may be tau old, and the robot may have come v tau closer since).
+   an echo that newly appears takes tau to pass the filter, and the robot may have come
+   v tau closer to it meanwhile).
    Reverse motion is checked the same way along the opposite direction.
 2. **Blocked front: turn in place, committed.**  When that limit leaves less than
    ``creep_speed`` (the robot would stand still), the layer takes over: speed 0 and a turn
@@ -46,7 +47,14 @@ ones.  What was seen near the robot a moment ago still blocks the path it was on
 Usable by the avoidance node (N = 1, per scan) and by the batch evaluation (N = 1000s)
 through :class:`Guard`, which holds the sonar filter (:mod:`fuzzy_avoid.sonar_filter`) and
 the per-robot state of this layer (turn side, commitment, near-field memory) with
-``reset()``.  Numpy only.
+``reset()``::
+
+    guard = GUARD_ON.make(1)          # GUARD_OFF.make(1): the paper's method, untouched
+    view = guard.sense(raw_scan)      # (24,) REP 117 readings in, filtered scan out
+    speed, steer = rule base / navigator on ``view``
+    speed, steer = guard.limit([speed], [steer])   # (1,) arrays: the command to send
+
+Numpy only.
 """
 
 from __future__ import annotations

@@ -68,6 +68,32 @@ def echo_points(ranges: ArrayLike) -> NDArray[np.complex128]:
     return pts.reshape(pts.shape[0], -1)
 
 
+#: Points sampled along each bridge between adjacent echo arcs.
+BRIDGE_SAMPLES = 5
+_BRIDGE_T = np.linspace(0.0, 1.0, BRIDGE_SAMPLES + 2)[1:-1]
+
+
+def bridge_points(ranges: ArrayLike, max_gap: float) -> NDArray[np.complex128]:
+    """Points (N, 24 * BRIDGE_SAMPLES) closing the gaps between adjacent echo arcs.
+
+    Between two adjacent cones lies a strip no sonar sees.  Where both neighbours have an
+    echo (finite, at least l_min) and the facing ends of their arcs are less than
+    ``max_gap`` apart -- too narrow for the robot to pass anyway -- the straight segment
+    between those ends is taken as obstacle too (a wall seen by both cones also runs
+    through the strip between them).  NaN points elsewhere.
+    """
+    raw = rep117_ordered(as_scans(ranges))
+    ok = (raw >= L_MIN) & np.isfinite(raw)
+    dist = np.where(ok, np.minimum(raw, L_MAX), 0.0)
+    arcs = _SENSORS[None, :, None] + dist[..., None] * _ARC_UNITS[None]
+    low_end = arcs[:, :, 0]  # sonar k's arc end toward sonar k + 1 (lower bearing)
+    high_end = np.roll(arcs[:, :, -1], -1, axis=1)  # sonar k + 1's end toward sonar k
+    both = ok & np.roll(ok, -1, axis=1) & (np.abs(high_end - low_end) < max_gap)
+    pts = low_end[..., None] + (high_end - low_end)[..., None] * _BRIDGE_T
+    pts = np.where(both[..., None], pts, np.nan + 0j)
+    return pts.reshape(pts.shape[0], -1)
+
+
 def points_contact(points: ArrayLike, directions: ArrayLike,
                    radius: float = ROBOT_RADIUS) -> FloatArray:
     """How far (m) each robot's centre can move along each direction before its disc of
@@ -102,5 +128,5 @@ def contact_distance(ranges: ArrayLike, directions: ArrayLike,
     return points_contact(echo_points(ranges), directions, radius)
 
 
-__all__ = ["ARC_SAMPLES", "as_scans", "contact_distance", "echo_arcs", "echo_points",
-           "points_contact"]
+__all__ = ["ARC_SAMPLES", "BRIDGE_SAMPLES", "as_scans", "bridge_points", "contact_distance",
+           "echo_arcs", "echo_points", "points_contact"]

@@ -69,12 +69,19 @@ from .constants import L_MAX, L_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX
 from .free_path import (
     ARC_SAMPLES,
     as_scans,
+    bridge_points,
     contact_distance,
     echo_arcs,
     echo_points,
     points_contact,
 )
-from .sonar_filter import FilterParams, SonarFilter, motion_from_command, rep117_ordered
+from .sonar_filter import (
+    FAST_VOTES,
+    FilterParams,
+    SonarFilter,
+    motion_from_command,
+    rep117_ordered,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -269,8 +276,15 @@ class SafetyLayer:
         self.n = len(idx)
 
     def apply(self, ranges: ArrayLike, speed: ArrayLike, steer: ArrayLike,
-              motion: ArrayLike | None = None) -> SafeCommand:
-        """Make one step's requested commands (N,) safe (module docstring, rules 1-4)."""
+              motion: ArrayLike | None = None, fast: ArrayLike | None = None,
+              fast_delay: float = 0.0) -> SafeCommand:
+        """Make one step's requested commands (N,) safe (module docstring, rules 1-4).
+
+        ``fast`` (optional, (N, 24)): a quicker but less confirmed view of the same scans
+        (the filter's fast view, delay ``fast_delay`` s): it limits the speed by the same
+        time-to-contact rule, but only the confirmed ``ranges`` make the robot turn in
+        place -- a reading not yet confirmed may stop the robot, never steer it.
+        """
         p = self.params
         scans = as_scans(ranges)
         if scans.shape[0] != self.n:
@@ -282,7 +296,10 @@ class SafetyLayer:
         clean = rep117_ordered(scans)
         usable = clean >= L_MIN  # False for -inf and NaN
         now = echo_points(clean)
-        points = np.concatenate([now, self._memory], axis=1) if p.memory_steps else now
+        parts = [now, bridge_points(clean, 2.0 * p.radius)]
+        if p.memory_steps:
+            parts.append(self._memory)
+        points = np.concatenate(parts, axis=1)
         steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
         # Commitment after a release: no steering back toward the escaped side.
         hold = ~self._turning & (self._since < p.commit_steps) & (self._side != 0)
@@ -292,10 +309,16 @@ class SafetyLayer:
         contact = points_contact(points, np.stack([heading, np.zeros(self.n)], axis=1),
                                  p.radius)
         limit = _allowed(contact[:, 0], p, self.delay)
+        blocked = limit < p.creep_speed
+        if fast is not None:
+            quick = as_scans(fast)
+            quick_pts = np.concatenate([echo_points(quick), bridge_points(quick, 2.0 * p.radius)],
+                                       axis=1)
+            limit = np.minimum(limit, _allowed(points_contact(quick_pts, heading, p.radius), p,
+                                               fast_delay))
         speed_c = np.where(reverse, -np.minimum(-v_req, limit), np.minimum(v_req, limit))
         # Rule 2: blocked -> turn in place; released once the front is free.
         ahead = contact[:, 1] - p.stop_distance
-        blocked = limit < p.creep_speed
         release = self._turning & (ahead >= p.release_distance)
         self._since = np.where(release, 0, self._since + 1)
         still = self._turning & ~release
@@ -354,6 +377,7 @@ class Guard:
         self._last_speed = np.zeros(self.n)
         self._motion: FloatArray | None = None
         self._view: FloatArray | None = None
+        self._fast: FloatArray | None = None
 
     @classmethod
     def default(cls, n: int = 1) -> Guard:
@@ -380,6 +404,7 @@ class Guard:
             self._view = np.asarray(ranges, dtype=np.float64)
             return self._view
         self._view = self.filter.update(ranges, self._motion)
+        self._fast = self.filter.fast
         return self.filter.smoothed
 
     @property
@@ -401,7 +426,10 @@ class Guard:
             view = ranges if ranges is not None else self._view
             if view is None:
                 raise ValueError("limit: no scan (call sense first, or give ranges)")
-            cmd = self.safety.apply(view, speed, steer, self._motion)
+            fast = self._fast if ranges is None else None
+            delay = ((FAST_VOTES - 1) // 2) * (self.filter.params.time_step if self.filter
+                                               is not None else TIME_STEP)
+            cmd = self.safety.apply(view, speed, steer, self._motion, fast, delay)
             self._motion = None
             v, s = cmd.speed, cmd.steer
         self._last_steer = np.broadcast_to(np.clip(_nan_to_zero(s), -Y2_MAX, Y2_MAX),

@@ -22,6 +22,9 @@ consumer of raw scans takes it unchanged.  Two views of the same votes are forme
 
 * the *majority median* (:func:`majority_median`), whose delay on a newly appearing echo
   is stated exactly (:attr:`FilterParams.delay`) -- what the safety layer reads;
+* the *fast* view (:attr:`SonarFilter.fast`): the majority median of the newest three
+  votes -- a wrong reading passes it only when it shows in two scans of three, and a new
+  echo passes after two; the safety layer limits speed by it too (it reacts sooner);
 * the *smoothed* view (:func:`central_mean`, :attr:`SonarFilter.smoothed`): the mean of
   the middle half of the votes where they are finite, the majority median elsewhere --
   as robust to a few wrong readings, less noisy for a real echo (a median throws away
@@ -64,6 +67,8 @@ from .sensing import SONAR_ANGLES
 
 FloatArray = NDArray[np.float64]
 
+#: Votes (newest scans) in the fast view; its delay is (FAST_VOTES - 1) // 2 scans.
+FAST_VOTES = 3
 #: Angular spacing of the sonars (rad): sonar k's axis is at (8 - k) * spacing.
 SONAR_SPACING = 2.0 * math.pi / SONAR_COUNT
 
@@ -236,6 +241,8 @@ class SonarFilter:
         self._pts = np.full((self.params.window - 1, self.n, SONAR_COUNT), np.nan + 0j)
         #: The smoothed view of the last scan given to :meth:`update` (module docstring).
         self.smoothed: FloatArray = np.full((self.n, SONAR_COUNT), np.nan)
+        #: The fast view: the majority median of the newest FAST_VOTES votes only.
+        self.fast: FloatArray = np.full((self.n, SONAR_COUNT), np.nan)
 
     @property
     def delay(self) -> float:
@@ -273,7 +280,7 @@ class SonarFilter:
         scan = rep117_ordered(raw.reshape(-1, SONAR_COUNT))
         w = self.params.window
         if w == 1:
-            self.smoothed = scan[0] if single else scan
+            self.smoothed = self.fast = scan[0] if single else scan
             return self.smoothed
         if motion is not None and self.params.compensate_motion:
             self._move(np.asarray(motion, dtype=np.float64))
@@ -296,6 +303,9 @@ class SonarFilter:
         out = _median_of_sorted(ordered, k)
         smooth = _central_of_sorted(ordered, k, out) if self.params.smooth else out
         self.smoothed = smooth[0] if single else smooth
+        fast_o, fast_k = _sorted_votes(votes[:FAST_VOTES], 0)
+        fast = _median_of_sorted(fast_o, fast_k)
+        self.fast = fast[0] if single else fast
         # Age the kept points by one scan; the new scan's points go in front.
         self._pts = np.concatenate([echo_points(scan)[None], pts[:-1]], axis=0)
         return out[0] if single else out
@@ -317,6 +327,7 @@ def _indices(robots: ArrayLike, n: int) -> NDArray[np.intp]:
 
 
 __all__ = [
+    "FAST_VOTES",
     "SONAR_SPACING",
     "FilterParams",
     "SonarFilter",

@@ -238,3 +238,39 @@ def test_no_deadlock_in_a_dead_end(tmp_path: Path, ctrl: str) -> None:
     plain = run_navigation(world, Straight(), start="inside", goal=None, max_steps=200,
                            guard=GUARD_OFF)
     assert plain.collided.all()  # without the layer the same controller hits the end wall
+
+
+def test_bridges_close_narrow_gaps_between_adjacent_echoes() -> None:
+    from fuzzy_avoid.free_path import BRIDGE_SAMPLES, bridge_points
+
+    pts = bridge_points(scan(s07=0.3, s08=0.3)[None], 0.44)
+    ok = ~np.isnan(pts[0])
+    assert ok.sum() == BRIDGE_SAMPLES  # the one pair s07/s08
+    # the bridge lies across the blind strip at +7.5 deg, about 0.3 m out from the rim
+    b = pts[0][ok]
+    assert np.all(np.abs(np.angle(b) - math.radians(7.5)) < math.radians(4))
+    assert np.all(np.abs(np.abs(b) - (ROBOT_RADIUS + 0.3)) < 0.02)
+    # a wide gap (far and near echo) is left open: the robot might pass there
+    assert np.isnan(bridge_points(scan(s07=0.3, s08=1.5)[None], 0.44)).all()
+    assert np.isnan(bridge_points(scan(s07=-np.inf, s08=0.3)[None], 0.44)).all()
+
+
+def test_unconfirmed_near_echo_slows_but_does_not_steer() -> None:
+    """A near echo seen in the last two scans only: the fast view limits the speed at
+    once, but the turn in place waits until the majority of the window confirms it."""
+    g = Guard.default(1)
+    far = scan(s08=1.8)
+    for _ in range(9):
+        g.sense(far)
+        g.limit([0.2], [0.0])
+    near = scan(s06=0.12, s07=0.12, s08=0.12, s09=0.12, s10=0.12)
+    speeds, turning = [], []
+    for _ in range(6):
+        g.sense(near, motion=np.zeros(3))
+        v, _ = g.limit([0.2], [0.0])
+        speeds.append(float(v[0]))
+        assert g.safety is not None
+        turning.append(bool(g.safety.turning[0]))
+    assert speeds[0] == pytest.approx(0.2)  # one scan: not even the fast view believes it
+    assert speeds[1] <= 0.06 and not turning[1]  # two of three: slowed, not steered
+    assert all(s <= 0.06 for s in speeds[1:])

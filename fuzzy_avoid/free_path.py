@@ -68,9 +68,13 @@ def echo_points(ranges: ArrayLike) -> NDArray[np.complex128]:
     return pts.reshape(pts.shape[0], -1)
 
 
+#: A point counts as ahead of the direction of motion only beyond this (m): one exactly
+#: abeam (rounding leaves it a few 1e-17 m either side) is not brought closer by the move.
+_AHEAD = 1e-9
 #: Points sampled along each bridge between adjacent echo arcs.
 BRIDGE_SAMPLES = 5
 _BRIDGE_T = np.linspace(0.0, 1.0, BRIDGE_SAMPLES + 2)[1:-1]
+_NEXT = (np.arange(SONAR_COUNT) + 1) % SONAR_COUNT
 
 
 def bridge_points(ranges: ArrayLike, max_gap: float) -> NDArray[np.complex128]:
@@ -87,8 +91,8 @@ def bridge_points(ranges: ArrayLike, max_gap: float) -> NDArray[np.complex128]:
     dist = np.where(ok, np.minimum(raw, L_MAX), 0.0)
     arcs = _SENSORS[None, :, None] + dist[..., None] * _ARC_UNITS[None]
     low_end = arcs[:, :, 0]  # sonar k's arc end toward sonar k + 1 (lower bearing)
-    high_end = np.roll(arcs[:, :, -1], -1, axis=1)  # sonar k + 1's end toward sonar k
-    both = ok & np.roll(ok, -1, axis=1) & (np.abs(high_end - low_end) < max_gap)
+    high_end = arcs[:, _NEXT, -1]  # sonar k + 1's end toward sonar k
+    both = ok & ok[:, _NEXT] & (np.abs(high_end - low_end) < max_gap)
     pts = low_end[..., None] + (high_end - low_end)[..., None] * _BRIDGE_T
     pts = np.where(both[..., None], pts, np.nan + 0j)
     return pts.reshape(pts.shape[0], -1)
@@ -111,7 +115,7 @@ def points_contact(points: ArrayLike, directions: ArrayLike,
     z = pts[:, None, :] * rot[:, :, None]  # (N, K, P)
     a = z.real
     c = z.imag
-    hit = (np.abs(c) < radius) & (a > 0.0)
+    hit = (np.abs(c) < radius) & (a > _AHEAD)
     s = np.where(hit, a - np.sqrt(np.maximum(radius * radius - c * c, 0.0)), np.inf)
     out = np.maximum(s.min(axis=2, initial=np.inf), 0.0)
     return out[:, 0] if flat else out

@@ -300,15 +300,18 @@ class SafetyLayer:
         if p.memory_steps:
             parts.append(self._memory)
         points = np.concatenate(parts, axis=1)
+        # Rule 2, release first: a turn ends once the path straight ahead is free.
+        ahead = points_contact(points, np.zeros(self.n), p.radius) - p.stop_distance
+        release = self._turning & (ahead >= p.release_distance)
+        self._since = np.where(release, 0, self._since + 1)
+        # Commitment from the release on: no steering back toward the escaped side.
         steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
-        # Commitment after a release: no steering back toward the escaped side.
-        hold = ~self._turning & (self._since < p.commit_steps) & (self._side != 0)
+        hold = ((release | ~self._turning) & (self._since < p.commit_steps)
+                & (self._side != 0))
         steer_c = np.where(hold & (steer_c * self._side < 0), 0.0, steer_c)
         reverse = v_req < 0
         heading = np.where(reverse, steer_c + math.pi, steer_c)
-        contact = points_contact(points, np.stack([heading, np.zeros(self.n)], axis=1),
-                                 p.radius)
-        limit = _allowed(contact[:, 0], p, self.delay)
+        limit = _allowed(points_contact(points, heading, p.radius), p, self.delay)
         blocked = limit < p.creep_speed
         if fast is not None:
             quick = as_scans(fast)
@@ -317,10 +320,6 @@ class SafetyLayer:
             limit = np.minimum(limit, _allowed(points_contact(quick_pts, heading, p.radius), p,
                                                fast_delay))
         speed_c = np.where(reverse, -np.minimum(-v_req, limit), np.minimum(v_req, limit))
-        # Rule 2: blocked -> turn in place; released once the front is free.
-        ahead = contact[:, 1] - p.stop_distance
-        release = self._turning & (ahead >= p.release_distance)
-        self._since = np.where(release, 0, self._since + 1)
         still = self._turning & ~release
         enter = ~self._turning & blocked
         if enter.any():

@@ -274,3 +274,20 @@ def test_unconfirmed_near_echo_slows_but_does_not_steer() -> None:
     assert speeds[0] == pytest.approx(0.2)  # one scan: not even the fast view believes it
     assert speeds[1] <= 0.06 and not turning[1]  # two of three: slowed, not steered
     assert all(s <= 0.06 for s in speeds[1:])
+
+
+def test_release_does_not_hand_the_robot_back_toward_the_obstacle() -> None:
+    """The step a turn ends, the controller asking to steer straight back toward what the
+    robot escaped from is held (no steering back); otherwise the robot would stand still
+    and turn back and forth between the two sides for ever."""
+    layer = SafetyLayer(1, SafetyParams(memory_steps=0))  # the turn logic alone
+    blocked = scan(s02=-np.inf, s03=0.15, s04=0.15, s05=0.15, s06=0.15, s07=-np.inf,
+                   s08=-np.inf, s09=-np.inf)
+    cmd = layer.apply(blocked, [0.15], [0.5])
+    assert cmd.turning[0] and cmd.steer[0] < 0  # left is blocked: it turns right
+    # straight ahead is free now, but something touches the left side (s02, at 90 deg):
+    # any move to the left would bring the rim onto it
+    after = scan(s02=-np.inf, s08=1.5)
+    cmd = layer.apply(after, [0.15], [0.5])  # the controller wants to go back left
+    assert not cmd.turning[0]
+    assert cmd.steer[0] == 0.0 and cmd.speed[0] > 0.05

@@ -13,13 +13,16 @@ The rule, per robot and decision step (all angles in ``base_link``, radians):
 2. **Goal seeking** steers straight at the goal: y2_goal = clip(phi, -30°, +30°).  With
    eq. (19) (turn first, then move) the robot heads exactly at the goal whenever
    |phi| <= 30°.
-3. **Dynamic sensor group** along the goal direction: the sonar whose 15° cone contains phi
-   and its two neighbours -- three sonars, 45° of the ring, like the fixed groups of eq. (1),
-   taken from all 24 sonars so a goal behind the robot uses the rear ones.  Its free
-   distance d_g = R_v + min(l over the group), with REP 117 handled as for the avoidance
-   inputs (+inf -> l_max, -inf -> l_min, a group with no usable reading -> d_min).  Three
-   cones cover a corridor at least the robot's width (2 R_v) out to ~0.5 m and the centre
-   cone alone covers it beyond ~1.5 m.
+3. **Free distance along the goal direction**: d_g = R_v + the contact distance of the
+   robot's own disc moving along phi (:func:`fuzzy_avoid.core.free_path.contact_distance`):
+   only the sonars whose cones reach that path count, each at the point of its echo arc
+   nearest the path -- far out that is the sonar whose cone holds phi and its neighbours
+   (the old *dynamic sensor group*, :func:`goal_group`), close by more of the ring, from
+   all 24 sonars so a goal behind the robot uses the rear ones.  A blocked (-inf) or
+   unusable (NaN) sonar ahead counts as an echo on the rim; d_g is clipped to
+   [d_min, d_max] like eq. (1).  The scan is the filtered one
+   (:mod:`fuzzy_avoid.core.sonar_filter`) wherever a filter is kept, so no single raw reading
+   decides the fusion.
 4. **Fusion weight** of goal seeking, from how far the goal direction is free compared with
    the distance to the goal, capped at a look-ahead H = 1.5 m (an obstacle farther along the
    goal direction than that is no reason to leave it yet): rho = d_g / min(D, H) and
@@ -58,6 +61,7 @@ The rule, per robot and decision step (all angles in ``base_link``, radians):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,6 +79,7 @@ from fuzzy_avoid.core.constants import (
     Y2_MAX,
     Y2_MIN,
 )
+from fuzzy_avoid.core.free_path import contact_distance
 from fuzzy_avoid.core.sensing import SONAR_ANGLES, clean_ranges
 from fuzzy_avoid.errors import InputError
 
@@ -171,15 +176,17 @@ def goal_group(bearing: ArrayLike) -> NDArray[np.intp]:
 
 
 def goal_free_distance(ranges: ArrayLike, bearing: ArrayLike) -> FloatArray:
-    """d_g (N,): R_v + the nearest usable reading of the dynamic group, eq. (1) style.
+    """d_g (N,): how far the robot's path along the goal bearing is free, R_v + contact (m).
 
-    ``ranges`` (N, 24) raw REP 117 readings; a group with no usable reading gives d_min.
+    ``ranges`` (N, 24) REP 117 scans (the filtered scan where there is one); the contact
+    distance of :func:`fuzzy_avoid.core.free_path.contact_distance` along phi for the robot's
+    own disc: only echoes whose cones reach the swept path of width 2 R_v count (the
+    sonar around phi and its neighbours far out, more of the ring close by), blocked or
+    unusable readings at the worst case.  Clipped to [d_min, d_max] like eq. (1).
     """
-    cleaned, usable = clean_ranges(np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT))
-    idx = goal_group(bearing)
-    rows = np.arange(idx.shape[0])[:, None]
-    vals = np.where(usable[rows, idx], cleaned[rows, idx], np.inf).min(axis=1)
-    return np.where(np.isfinite(vals), ROBOT_RADIUS + vals, D_MIN)
+    scans = np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT)
+    phi = np.asarray(bearing, dtype=np.float64).reshape(-1)
+    return np.clip(ROBOT_RADIUS + contact_distance(scans, phi, ROBOT_RADIUS), D_MIN, D_MAX)
 
 
 def corridor_free_distance(ranges: ArrayLike, direction: ArrayLike,
@@ -217,12 +224,17 @@ def fusion_weight(goal_free: ArrayLike, distance: ArrayLike,
 
 
 def navigate(poses: ArrayLike, goals: ArrayLike, ranges: ArrayLike, avoid_speed: ArrayLike,
-             avoid_steer: ArrayLike, params: NavigatorParams | None = None) -> NavCommand:
+             avoid_steer: ArrayLike, params: NavigatorParams | None = None,
+             perturb: Callable[[FloatArray], FloatArray] | None = None) -> NavCommand:
     """Fuse goal seeking with the avoidance command for N robots (module docstring).
 
     ``poses`` (N, 3) [x, y, theta] and ``goals`` (N, 2) in one frame; ``ranges`` (N, 24) the
-    raw scan the avoidance command was computed from; ``avoid_speed`` / ``avoid_steer`` (N,)
-    the avoidance module's output (m/s, rad per step).
+    scan the avoidance command was computed from -- the filtered scan of
+    :mod:`fuzzy_avoid.core.sonar_filter` where one is kept, so that no single raw reading decides
+    the fusion; ``avoid_speed`` / ``avoid_steer`` (N,) the avoidance module's output (m/s,
+    rad per step).  ``perturb``, if given, is applied to the free-path distances d_g and
+    d_c before they are used (the ``inputs`` noise model of
+    :mod:`fuzzy_avoid.experiments.evaluation`).
     """
     p = params or NavigatorParams()
     bearing, distance = goal_bearing(poses, goals)
@@ -232,6 +244,9 @@ def navigate(poses: ArrayLike, goals: ArrayLike, ranges: ArrayLike, avoid_speed:
         corridor_free_distance(ranges, bearing, p.corridor_half_width),
         corridor_free_distance(ranges, steer_goal, p.corridor_half_width),
     )
+    if perturb is not None:
+        free = np.clip(perturb(free), D_MIN, D_MAX)
+        corridor = perturb(corridor)
     cap = np.clip((corridor - p.near_stop) / (p.near_full - p.near_stop), 0.0, 1.0)
     w = np.minimum(fusion_weight(free, distance, p), cap)
     v_a = np.asarray(avoid_speed, dtype=np.float64).reshape(-1)

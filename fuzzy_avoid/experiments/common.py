@@ -8,6 +8,7 @@ the Markdown table.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import json
 import os
@@ -91,3 +92,11 @@ def write_results(out_dir: Path, name: str, data: Mapping[str, Any], markdown: s
     )
     md_path = atomic_write_text(out_dir / f"{name}.md", markdown.rstrip() + "\n" + how)
     return json_path, md_path
+
+
+def guard_parameters(guard: Any) -> dict[str, Any]:
+    """The parameters of a :class:`fuzzy_avoid.core.safety.GuardConfig`, JSON-able."""
+
+    return {part: (None if getattr(guard, part) is None
+                   else dataclasses.asdict(getattr(guard, part)))
+            for part in ("filter", "safety")}

@@ -14,6 +14,11 @@ by R_v plus a 2 cm margin):
 * time -- steps x dT until arrival (within the goal tolerance, 0.2 m);
 * result -- arrived, collision (the robot disc touched an obstacle) or timeout.
 
+Each controller runs inside the guard the avoidance node ships (the sonar filter and the
+safety layer of :mod:`fuzzy_avoid.core.safety`); the same runs without them (raw readings, no
+safety layer: the paper's method as published) are measured beside (``results_no_safety``
+in the JSON).  ``--no-safety`` measures only the paper-faithful runs.
+
 The paper's Table VI has nine rows with 9, 8, 7, 6, 5, 4, 3, 2 and 0 obstacles; we run
 course_0 ... course_9 (course_1 has no paper row).  Every controller of
 :mod:`fuzzy_avoid.experiments.baselines` is measured the same way.  Outputs: ``table6.md``
@@ -32,9 +37,10 @@ from typing import Any
 import numpy as np
 
 from fuzzy_avoid.core.navigator import GOAL_TOLERANCE, NavigatorParams
+from fuzzy_avoid.core.safety import GUARD_OFF, GUARD_ON
 from fuzzy_avoid.errors import CliError
 from fuzzy_avoid.experiments.baselines import BASELINES, available
-from fuzzy_avoid.experiments.common import markdown_table, write_results
+from fuzzy_avoid.experiments.common import guard_parameters, markdown_table, write_results
 from fuzzy_avoid.experiments.evaluation import path_metrics, run_navigation
 from fuzzy_avoid.experiments.visibility import (
     DEFAULT_MARGIN,
@@ -80,6 +86,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help=f"time limit per run in steps of 0.3 s (default {DEFAULT_MAX_STEPS})")
     p.add_argument("--margin", type=float, default=None,
                    help="clearance margin beyond R_v for the shortest path (m, default 0.02)")
+    p.add_argument("--no-safety", action="store_true",
+                   help="paper-faithful only: raw readings, no sonar filter, no safety layer")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_run)
 
@@ -89,8 +97,14 @@ def _cm(v: float) -> str:
 
 
 def measure(controllers: list[Any], courses: list[str], *, max_steps: int,
-            margin: float, progress: Any = None) -> list[dict[str, Any]]:
-    """Run every controller on every course; one JSON-able dict per course."""
+            margin: float, progress: Any = None, guard: Any = None,
+            compare: Any = None) -> list[dict[str, Any]]:
+    """Run every controller on every course; one JSON-able dict per course.
+
+    ``guard`` (a :class:`fuzzy_avoid.core.safety.GuardConfig`, None = off) guards the runs in
+    ``results``; with ``compare`` the same runs under that guard go to
+    ``results_no_safety`` (without trajectories).
+    """
 
     params = NavigatorParams()
     rows: list[dict[str, Any]] = []
@@ -106,15 +120,24 @@ def measure(controllers: list[Any], courses: list[str], *, max_steps: int,
             "p_e_m": sp.length_to_region(params.goal_tolerance), "p_e_to_goal_m": sp.length,
             "shortest_path": sp.points.tolist(), "results": {},
         }
+        if compare is not None:
+            row["results_no_safety"] = {}
         for c in controllers:
-            runs = run_navigation(world, c, runs=1, start="start", goal="goal",
-                                  max_steps=max_steps, params=params, record=True)
-            m = path_metrics(runs, 0, sp)
-            row["results"][c.name] = {
-                **m.as_dict(),
-                "result": "arrived" if m.arrived else "collision" if m.collided else "timeout",
-                "trajectory": runs.trajectories[0][:, :2].round(4).tolist(),
-            }
+            for key, cfg in (("results", guard), ("results_no_safety", compare)):
+                if key not in row:
+                    continue
+                runs = run_navigation(world, c, runs=1, start="start", goal="goal",
+                                      max_steps=max_steps, params=params, record=True,
+                                      guard=cfg)
+                m = path_metrics(runs, 0, sp)
+                row[key][c.name] = {
+                    **m.as_dict(),
+                    "result": ("arrived" if m.arrived else "collision" if m.collided
+                               else "timeout"),
+                }
+                if key == "results":
+                    row[key][c.name]["trajectory"] = (
+                        runs.trajectories[0][:, :2].round(4).tolist())
             done += 1
             if progress is not None:
                 progress(done)
@@ -138,8 +161,29 @@ def _cells(r: dict[str, Any]) -> list[str]:
     ]
 
 
+def _summary_rows(rows: list[dict[str, Any]], names: list[str], key: str) -> list[list[Any]]:
+
+    summary = []
+    for name in names:
+        res = [row[key][name] for row in rows]
+        arrived = [r for r in res if r["result"] == "arrived"]
+        hardest = max(rows, key=lambda row: row["obstacles"])
+        h = hardest[key][name]
+        summary.append([
+            f"`{name}`", BASELINES.get(name, "rule-base file"),
+            f"{len(arrived)}/{len(res)}", sum(r["result"] == "collision" for r in res),
+            sum(r["result"] == "timeout" for r in res),
+            f"{100 * sum(r['E_r'] for r in arrived) / len(arrived):.1f} %" if arrived else "—",
+            (f"{100 * h['E_r']:.1f} %" if h["result"] == "arrived" else h["result"]),
+            f"{sum(r['mean_d_ae_m'] for r in res) / len(res):.3f}",
+            f"{sum(r['time_s'] for r in arrived) / len(arrived):.1f}" if arrived else "—",
+        ])
+    return summary
+
+
 def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, str],
-             margin: float, max_steps: int) -> str:
+             margin: float, max_steps: int, guard: str = "off (raw readings, no safety "
+             "layer)") -> str:
 
     out = ["# Table VI — navigation under various obstacle courses", ""]
     out.append(
@@ -148,7 +192,8 @@ def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, st
         f"{max_steps} steps of 0.3 s. p_e: shortest path of the robot's centre with "
         f"clearance R_v + {margin * 100:.0f} cm (tangent visibility graph) to the goal "
         "region (the robot stops within 0.2 m of the goal). Lengths in m, "
-        "times in s; the paper's values converted from cm. E_r only for runs that arrived."
+        "times in s; the paper's values converted from cm. E_r only for runs that arrived. "
+        f"Guard: {guard}."
     )
     first = names[0] if names else None
     if first is not None:
@@ -164,25 +209,16 @@ def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, st
                          *_paper_cells(row["obstacles"])])
         out.append(markdown_table(headers, body))
     out += ["", "## Every controller", ""]
-    summary = []
-    for name in names:
-        res = [row["results"][name] for row in rows]
-        arrived = [r for r in res if r["result"] == "arrived"]
-        hardest = max(rows, key=lambda row: row["obstacles"])
-        h = hardest["results"][name]
-        summary.append([
-            f"`{name}`", BASELINES.get(name, "rule-base file"),
-            f"{len(arrived)}/{len(res)}", sum(r["result"] == "collision" for r in res),
-            sum(r["result"] == "timeout" for r in res),
-            f"{100 * sum(r['E_r'] for r in arrived) / len(arrived):.1f} %" if arrived else "—",
-            (f"{100 * h['E_r']:.1f} %" if h["result"] == "arrived" else h["result"]),
-            f"{sum(r['mean_d_ae_m'] for r in res) / len(res):.3f}",
-            f"{sum(r['time_s'] for r in arrived) / len(arrived):.1f}" if arrived else "—",
-        ])
-    out.append(markdown_table(
-        ["controller", "what", "arrived", "collisions", "timeouts", "mean E_r (arrived)",
-         f"E_r on {max(r['obstacles'] for r in rows)} obstacles", "mean ave d_ae (m)",
-         "mean time (s)"], summary))
+    summary_headers = [
+        "controller", "what", "arrived", "collisions", "timeouts", "mean E_r (arrived)",
+        f"E_r on {max(r['obstacles'] for r in rows)} obstacles", "mean ave d_ae (m)",
+        "mean time (s)"]
+    out.append(markdown_table(summary_headers, _summary_rows(rows, names, "results")))
+    if rows and "results_no_safety" in rows[0]:
+        out += ["", "## Every controller without the guard (`--no-safety`: raw readings, "
+                "no safety layer, the paper's method as published)", ""]
+        out.append(markdown_table(summary_headers,
+                                  _summary_rows(rows, names, "results_no_safety")))
     for name in names[1:]:
         out += ["", f"### `{name}`", ""]
         body = []
@@ -250,6 +286,7 @@ def plots(rows: list[dict[str, Any]], names: list[str], out: Path) -> list[Path]
 
 def _run(args: argparse.Namespace) -> int:
 
+
     if args.max_steps < 1:
         raise CliError("--max-steps must be >= 1", 2)
     margin = DEFAULT_MARGIN if args.margin is None else args.margin
@@ -262,22 +299,27 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError("no controller to measure: " + "; ".join(missing.values()))
     for why in missing.values():
         print(f"table6: skipping: {why}", file=sys.stderr)
+
+    guard, compare = (GUARD_OFF, None) if args.no_safety else (GUARD_ON, GUARD_OFF)
     out: Path = args.output
     out.mkdir(parents=True, exist_ok=True)
     bar = Progress(len(courses) * len(controllers), "table6", enabled=not args.quiet)
     rows = measure(controllers, courses, max_steps=args.max_steps, margin=margin,
-                   progress=lambda d: bar.update(d))
+                   progress=lambda d: bar.update(d), guard=guard, compare=compare)
     bar.close(len(courses) * len(controllers))
     cnames = [c.name for c in controllers]
     pics = plots(rows, cnames, out)
     params = {"controllers": cnames, "courses": courses, "max_steps": args.max_steps,
-              "margin_m": margin, "noise": 0.0, "goal_tolerance_m": 0.2}
+              "margin_m": margin, "noise": 0.0, "goal_tolerance_m": 0.2,
+              "no_safety": bool(args.no_safety)}
     data = {"rows": rows, "missing": missing, "pictures": [p.name for p in pics],
+            "guard": guard.describe(), "guard_parameters": guard_parameters(guard),
             "controller_provenance": {c.name: getattr(getattr(c, "rule_base", None),
                                                       "provenance", {"method": c.name})
                                       for c in controllers},
             "paper": {str(k): v for k, v in PAPER.items()}}
     _, md = write_results(out, "table6", data, markdown(rows, cnames, missing, margin,
-                                                        args.max_steps), params)
+                                                        args.max_steps, guard.describe()),
+                          params)
     print(md)
     return 0

@@ -15,6 +15,19 @@
     sensor_timeout: 0.9
     # Arrival radius (m) around a goal_pose goal. Range [0.01, 10].
     goal_tolerance: 0.2
+    # Sonar filter + safety layer (fuzzy_avoid.core.safety): never drive toward an echo
+    # closer than time_to_contact; a blocked front turns the robot in place. false = the
+    # paper's method as published (raw readings, no limit).
+    safety: true
+    # safety: the least time to contact (s) a forward or reverse move may have with an
+    # echo in the cones across its path (the filter's delay is added). Range [0.2, 10].
+    time_to_contact: 1.0
+    # safety: scans per sonar in the median filter (1 = no filtering; the filter delays an
+    # approaching echo by (window - 1) / 2 scans, counted in the limit). Range [1, 25].
+    filter_window: 9
+    # Turn limit (rad/s): |angular.z| never exceeds it (30 deg per 0.3 s step). Range
+    # [0.1, 10].
+    max_angular: 1.745329
     # Publish cmd_vel as geometry_msgs/TwistStamped (as Jazzy's diff_drive_controller and
     # Nav2 expect) instead of Twist.
     stamped: false

@@ -26,6 +26,14 @@ the wheels obeys this contract (per robot, per decision step):
    is (0, 0).
 4. **Turn limit.**  |y2| <= ``max_steer`` (30deg per 0.3 s step = 1.745 rad/s, the robot's
    limit) always.
+5. **What a sonar says of itself stands.**  A sonar whose raw reading was blocked (-inf, or
+   finite below l_min) or unusable (NaN) in each of the last ``blocked_scans`` scans is
+   taken as blocked whatever the filter's view says.  The filter carries echoes with the
+   robot's motion and leaves NaN out of its median, so a front that goes on reading
+   blocked or unusable while the robot turns (or while its wheels do not) would otherwise
+   be filled in from the readings of its neighbours; these values belong to the sensor,
+   not to a point in the world.  Noise (a spurious -inf now and then) rarely lasts that
+   many scans on one sonar.
 
 Contact distance (:func:`fuzzy_avoid.core.free_path.contact_distance`): how far the robot's
 centre can move along a direction before a disc of R_v + ``lateral_margin`` touches a point
@@ -104,7 +112,9 @@ class SafetyParams:
     release without steering back toward the escaped side; ``side_memory_steps``: a new
     block within this many steps of a release turns the same way; ``memory_steps`` and
     ``memory_range`` (m): how long and how near echoes are remembered (0 steps: no
-    memory); ``max_steer`` (rad per step): the turn limit; ``time_step`` (s): dT.
+    memory); ``blocked_scans``: raw scans in a row after which a blocked or unusable
+    sonar counts as blocked whatever the filter says (rule 5; 0: never);
+    ``max_steer`` (rad per step): the turn limit; ``time_step`` (s): dT.
     """
 
     time_to_contact: float = 1.0
@@ -117,6 +127,7 @@ class SafetyParams:
     side_memory_steps: int = 20
     memory_steps: int = 6
     memory_range: float = 0.6
+    blocked_scans: int = 3
     max_steer: float = Y2_MAX
     time_step: float = TIME_STEP
 
@@ -134,7 +145,7 @@ class SafetyParams:
             raise ValueError(f"turn_step {self.turn_step} exceeds max_steer {self.max_steer}")
         if self.max_steer > Y2_MAX + 1e-12:
             raise ValueError(f"max_steer must be <= {Y2_MAX:.4f} rad (30deg per step)")
-        for name in ("commit_steps", "side_memory_steps", "memory_steps"):
+        for name in ("commit_steps", "side_memory_steps", "memory_steps", "blocked_scans"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
@@ -377,6 +388,10 @@ class Guard:
         self._motion: FloatArray | None = None
         self._view: FloatArray | None = None
         self._fast: FloatArray | None = None
+        # rule 5: which sonars read blocked/unusable in each of the last blocked_scans scans
+        persist = safety.blocked_scans if safety is not None else 0
+        self._bad = np.zeros((persist, self.n, 24), dtype=bool)
+        self._bad_seen = np.zeros(self.n, dtype=np.int64)
 
     @classmethod
     def default(cls, n: int = 1) -> Guard:
@@ -399,6 +414,11 @@ class Guard:
             step = self.filter.params.time_step if self.filter is not None else TIME_STEP
             motion = motion_from_command(self._last_speed, self._last_steer, step)
         self._motion = np.asarray(motion, dtype=np.float64)
+        if len(self._bad):
+            raw = rep117_ordered(as_scans(ranges))
+            self._bad = np.roll(self._bad, 1, axis=0)
+            self._bad[0] = ~(raw >= L_MIN)  # -inf, below l_min, NaN
+            self._bad_seen += 1
         if self.filter is None:
             self._view = np.asarray(ranges, dtype=np.float64)
             return self._view
@@ -426,6 +446,11 @@ class Guard:
             if view is None:
                 raise ValueError("limit: no scan (call sense first, or give ranges)")
             fast = self._fast if ranges is None else None
+            if ranges is None and len(self._bad):
+                lasting = self._bad.all(axis=0) & (self._bad_seen >= len(self._bad))[:, None]
+                view = np.where(lasting, -np.inf, as_scans(view))
+                if fast is not None:
+                    fast = np.where(lasting, -np.inf, fast)
             delay = ((FAST_VOTES - 1) // 2) * (self.filter.params.time_step if self.filter
                                                is not None else TIME_STEP)
             cmd = self.safety.apply(view, speed, steer, self._motion, fast, delay)
@@ -444,6 +469,8 @@ class Guard:
         if self.safety is not None:
             self.safety.reset(robots)
         idx = slice(None) if robots is None else _indices(robots, self.n)
+        self._bad[:, idx] = False
+        self._bad_seen[idx] = 0
         self._last_steer[idx] = 0.0
         self._last_speed[idx] = 0.0
 
@@ -456,6 +483,8 @@ class Guard:
             self.safety.keep(idx)
         self._last_steer = self._last_steer[idx].copy()
         self._last_speed = self._last_speed[idx].copy()
+        self._bad = self._bad[:, idx].copy()
+        self._bad_seen = self._bad_seen[idx].copy()
         self.n = len(idx)
 
 

@@ -12,8 +12,15 @@ Range topics, or with ``input:=scan`` from a LaserScan binned into the 24 sonar 
 3. with a goal (``goal_pose``) and odometry (``odom``), :mod:`fuzzy_avoid.core.goal_tracker`
    fuses goal seeking with that avoidance command, stops within ``goal_tolerance`` of the
    goal and reports arrival on ``goal_reached`` (and in the log);
-4. ``cmd_vel`` = (linear.x = v, angular.z = y2 / time_step), as a Twist or, with
-   ``stamped``, a TwistStamped in ``frame_id``.
+4. the guard (``safety``, on by default; :mod:`fuzzy_avoid.core.safety`): steps 1-3 read
+   the sonar filter's view of the recent scans instead of the raw one, and the command
+   they give is limited so that its time to contact with any echo in the cones across
+   the robot's path stays above ``time_to_contact`` (plus the filter's delay); a blocked
+   front (-inf or no usable reading ahead) turns the robot in place toward the freer
+   side, all 24 sonars unusable stop it.  ``safety:=false`` serves the paper's method
+   as published (raw readings, no limit);
+5. ``cmd_vel`` = (linear.x = v, angular.z = y2 / time_step, within ``max_angular``), as a
+   Twist or, with ``stamped``, a TwistStamped in ``frame_id``.
 
 Safety: a watchdog stops the robot (zero command, repeated while it lasts, a warning that
 names the sonars) as soon as any sonar's stamp has not advanced for ``sensor_timeout``
@@ -62,8 +69,10 @@ from fuzzy_avoid.core.interfaces import (
     RELOAD_SERVICE,
 )
 from fuzzy_avoid.core.navigator import NavigatorParams
+from fuzzy_avoid.core.safety import GUARD_OFF, GuardConfig, SafetyParams
 from fuzzy_avoid.core.scan_assembler import ScanAssembler
 from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.core.sonar_filter import FilterParams
 from fuzzy_avoid.errors import FuzzyAvoidError, InputError, ParameterError, StartupError, one_line
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.ros.clock import NodeTime
@@ -119,6 +128,12 @@ class AvoidanceNode:
             raise StartupError(f"parameter 'rule_base': cannot load '{self.source}': "
                                f"{one_line(exc)}") from exc
 
+        self.max_angular: float = values["max_angular"]
+        self.guard_config = guard_config(values)
+        self.guard = self.guard_config.make(1)
+        self.interventions = 0  # decisions the safety layer changed
+        self.turns = 0  # decisions that turned in place (blocked front)
+        self._blocked = False
         self.clock = NodeTime(self.node)
         self.assembler = ScanAssembler()
         self.tracker = GoalTracker(self.nav_params, pose_timeout=self.sensor_timeout)
@@ -158,7 +173,7 @@ class AvoidanceNode:
         self._watchdog.start()
         self.log.info(f"serving rule base {_describe(self.rule_base, self.source)}; "
                       f"dT {self.time_step} s, sensor_timeout {self.sensor_timeout} s, "
-                      f"{self.input.describe()}")
+                      f"{self.input.describe()}; guard: {self.guard_config.describe()}")
 
     # ------------------------------------------------------------------ sonar path
 
@@ -196,18 +211,43 @@ class AvoidanceNode:
             self._stale = False
             self.log.info("all sonars fresh again: resuming")
         self.decisions += 1
-        self.cmd_pub.publish(speed, steer / self.time_step)
+        angular = max(-self.max_angular, min(self.max_angular, steer / self.time_step))
+        self.cmd_pub.publish(speed, angular)
 
     def _command(self, ranges: Sequence[float]) -> tuple[float, float]:
-        """(speed m/s, steering per step rad) for one raw scan."""
-        d, _ = group_distances(ranges, unusable="very_near")
+        """(speed m/s, steering per step rad) for one raw scan, through the guard."""
+        view = self.guard.sense([ranges])[0] if self.guard.enabled else ranges
+        d, _ = group_distances(view, unusable="very_near")
         y = self.rule_base.infer(d)
-        decision = self.tracker.decide(ranges, float(y[0]), float(y[1]), time.monotonic())
+        decision = self.tracker.decide(view, float(y[0]), float(y[1]), time.monotonic())
         if decision.problem:
             self.log.warning(f"{decision.problem}: stopping", throttle_duration_sec=WARN_PERIOD)
         if decision.arrived:
             self._report_arrival()
-        return decision.speed, decision.steer
+        if not self.guard.enabled:
+            return decision.speed, decision.steer
+        v, s = self.guard.limit([decision.speed], [decision.steer])
+        speed, steer = float(v[0]), float(s[0])
+        self._note_safety(decision.speed, decision.steer, speed, steer)
+        return speed, steer
+
+    def _note_safety(self, speed_in: float, steer_in: float, speed: float, steer: float
+                     ) -> None:
+        """Count the safety layer's changes; say when a blocked front begins and ends."""
+        safety = self.guard.safety
+        turning = bool(safety is not None and safety.turning[0])
+        if abs(speed - speed_in) > 1e-9 or abs(steer - steer_in) > 1e-9:
+            self.interventions += 1
+        if turning:
+            self.turns += 1
+        if turning and not self._blocked:
+            side = "left" if steer > 0 else "right"
+            self.log.info(f"safety: path ahead blocked (asked for {speed_in:+.3f} m/s): "
+                          f"turning in place to the {side}",
+                          throttle_duration_sec=WARN_PERIOD)
+        elif self._blocked and not turning:
+            self.log.info("safety: path ahead free again", throttle_duration_sec=WARN_PERIOD)
+        self._blocked = turning
 
     # ------------------------------------------------------------------ watchdog
 
@@ -233,6 +273,8 @@ class AvoidanceNode:
 
     def _stop_stale(self, now: float, why: str = "") -> None:
         stale = self.assembler.stale(now, self.sensor_timeout)
+        if not self._stale:
+            self.guard.reset()  # the filter's history is old now; the robot has stopped
         self._stale = True
         self.stops += 1
         self.cmd_pub.stop()
@@ -281,7 +323,15 @@ class AvoidanceNode:
             level=DiagnosticStatus.OK, message=f"{rate:.1f} per second",
             values=[KeyValue(key="decisions per second", value=f"{rate:.2f}"),
                     KeyValue(key="decisions", value=str(n))])
-        msg = DiagnosticArray(status=[sonars, rules, decisions])
+        safety = DiagnosticStatus(
+            name=f"{self.node.get_name()}: safety", hardware_id=self.node.get_name(),
+            level=DiagnosticStatus.OK,
+            message=("off (safety:=false)" if not self.guard.enabled else
+                     "turning in place: path ahead blocked" if self._blocked else "on"),
+            values=[KeyValue(key="guard", value=self.guard_config.describe()),
+                    KeyValue(key="safety interventions", value=str(self.interventions)),
+                    KeyValue(key="turns in place", value=str(self.turns))])
+        msg = DiagnosticArray(status=[sonars, rules, decisions, safety])
         msg.header.stamp = self.node.get_clock().now().to_msg()
         self.diag_pub.publish(msg)
 
@@ -369,6 +419,20 @@ class AvoidanceNode:
         self._closing.set()
         self._watchdog.join(timeout=1.0)
         self.cmd_pub.stop()
+
+
+def guard_config(values: dict[str, Any]) -> GuardConfig:
+    """The guard the node's parameters ask for (``safety``, ``time_to_contact``, ...)."""
+    if not values["safety"]:
+        return GUARD_OFF
+    step = float(values["time_step"])
+    try:
+        return GuardConfig(
+            filter=FilterParams(window=int(values["filter_window"]), time_step=step),
+            safety=SafetyParams(time_to_contact=float(values["time_to_contact"]),
+                                time_step=step))
+    except ValueError as exc:
+        raise ParameterError(f"safety parameters: {exc}") from exc
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -7,7 +7,7 @@ follow these specs, so a parameter is documented in exactly one place.
 from __future__ import annotations
 
 from fuzzy_avoid.bag.writer import COMPRESSIONS
-from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.core.constants import TIME_STEP, Y2_MAX
 from fuzzy_avoid.core.interfaces import DEFAULT_RECORD_TOPICS
 from fuzzy_avoid.ros.params import NodeSpec, Param
 from sim_node.sim import COLLISION_POLICIES
@@ -261,7 +261,9 @@ AVOIDANCE = NodeSpec(
         cmd_vel per complete scan of the 24 sonars (REP 117; a group with no usable reading
         counts as very near). With a goal on goal_pose and odometry on odom it navigates:
         goal seeking fused with obstacle avoidance (fuzzy_avoid.core.navigator), stopping within
-        goal_tolerance and reporting arrival on goal_reached. A watchdog publishes a zero
+        goal_tolerance and reporting arrival on goal_reached. The safety layer (safety) keeps
+        every command's time to contact with what the sonars see above time_to_contact and
+        turns in place when the front is blocked. A watchdog publishes a zero
         command while any sonar's stamp has not advanced for sensor_timeout (on the node
         clock: sim time under use_sim_time). Setting rule_base, or the reload service,
         loads the file; a bad file is refused and the running rule base kept.
@@ -278,6 +280,21 @@ AVOIDANCE = NodeSpec(
               low=0.05, high=10.0),
         Param("goal_tolerance", 0.2,
               "Arrival radius (m) around a goal_pose goal.", low=0.01, high=10.0),
+        Param("safety", True,
+              "Sonar filter + safety layer (fuzzy_avoid.core.safety): never drive toward an "
+              "echo closer than time_to_contact; a blocked front turns the robot in place. "
+              "false = the paper's method as published (raw readings, no limit)."),
+        Param("time_to_contact", 1.0,
+              "safety: the least time to contact (s) a forward or reverse move may have with "
+              "an echo in the cones across its path (the filter's delay is added).",
+              low=0.2, high=10.0),
+        Param("filter_window", 9,
+              "safety: scans per sonar in the median filter (1 = no filtering; the filter "
+              "delays an approaching echo by (window - 1) / 2 scans, counted in the limit).",
+              low=1, high=25),
+        Param("max_angular", round(Y2_MAX / TIME_STEP, 6),
+              "Turn limit (rad/s): |angular.z| never exceeds it (30 deg per 0.3 s step).",
+              low=0.1, high=10.0),
         *CMD_VEL_PARAMS,
         *INPUT_PARAMS,
     ),

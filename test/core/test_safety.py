@@ -53,6 +53,23 @@ def test_blocked_front_stops_and_turns(blocked: float) -> None:
     assert abs(s) <= Y2_MAX + 1e-12
 
 
+@pytest.mark.parametrize("blocked", [-np.inf, np.nan, 0.0])
+def test_a_front_that_stays_blocked_never_lets_the_robot_forward(blocked: float) -> None:
+    """Rule 5: the same scan again and again (a robot whose wheels slip, a driver that
+    repeats itself) -- the filter carries echoes with the commanded turn and leaves NaN
+    out, so without the rule the neighbours' free readings fill the front in."""
+    rb = load_rulebase("default")
+    guard = Guard.default(1)
+    raw = np.full(24, 2.3)
+    raw[6:9] = blocked
+    for step in range(12):
+        d, _ = group_distances(guard.sense(raw), unusable="very_near")
+        y = rb.infer(d)
+        v, s = guard.limit([y[0]], [y[1]])
+        assert v[0] <= 0.0, (step, float(v[0]))
+        assert abs(s[0]) > math.radians(5), step
+
+
 def test_blocked_front_turns_toward_the_freer_side() -> None:
     near_left = {f"s{k:02d}": 0.4 for k in range(1, 7)}  # s01..s06: +105 .. +30 deg
     near_right = {f"s{k:02d}": 0.4 for k in range(10, 16)}  # s10..s15: -30 .. -105 deg

@@ -27,7 +27,7 @@
     filter_window: 9
     # Turn limit (rad/s): |angular.z| never exceeds it (30 deg per 0.3 s step). Range
     # [0.1, 10].
-    max_angular: 1.745329
+    max_angular: 1.7453292519943295
     # Publish cmd_vel as geometry_msgs/TwistStamped (as Jazzy's diff_drive_controller and
     # Nav2 expect) instead of Twist.
     stamped: false

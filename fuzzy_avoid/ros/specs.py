@@ -292,7 +292,7 @@ AVOIDANCE = NodeSpec(
               "safety: scans per sonar in the median filter (1 = no filtering; the filter "
               "delays an approaching echo by (window - 1) / 2 scans, counted in the limit).",
               low=1, high=25),
-        Param("max_angular", round(Y2_MAX / TIME_STEP, 6),
+        Param("max_angular", Y2_MAX / TIME_STEP,
               "Turn limit (rad/s): |angular.z| never exceeds it (30 deg per 0.3 s step).",
               low=0.1, high=10.0),
         *CMD_VEL_PARAMS,

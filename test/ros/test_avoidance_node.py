@@ -3,7 +3,9 @@
 Most tests run the node in the test process (its own rclpy context, messages still go
 through DDS); the ones about start-up errors, the watchdog's warning and a clean exit run
 it as a separate process.  Expected commands are computed independently with
-``group_distances`` + ``RuleBase.infer`` and compared exactly (float64 crosses CDR intact).
+``group_distances`` + ``RuleBase.infer`` and compared exactly (float64 crosses CDR intact),
+so the node runs with ``safety:=false`` here (the paper's method as published); the guarded
+path the node ships is tested in test_avoidance_safety.py.
 """
 
 from __future__ import annotations
@@ -39,7 +41,8 @@ def start_node(ros: RosHarness) -> Iterator[Any]:
     def start(**overrides: Any) -> Any:
         from fuzzy_avoid.ros.avoidance_node import AvoidanceNode
 
-        params = {"rule_base": "paper-initial", "sensor_timeout": 10.0, **overrides}
+        params = {"rule_base": "paper-initial", "sensor_timeout": 10.0, "safety": False,
+                  **overrides}
         node = AvoidanceNode(ros.context, overrides=params)
         ros.add(node.node)
         made.append(node)

@@ -85,8 +85,10 @@ def _expected(ranges: np.ndarray, origin: tuple[float, float, float] = (0, 0, 0)
 
 def _start(procs: ProcessLauncher, *params: str) -> Any:
     args = [a for p in params for a in ("-p", p)]
+    # safety:=false: the commands are compared with the rule base's on the binned cones
     return procs.start([*exe("avoidance"), "--ros-args", "-p", "rule_base:=paper-initial",
-                        "-p", "input:=scan", *args], name="avoidance-scan")
+                        "-p", "input:=scan", "-p", "safety:=false", *args],
+                       name="avoidance-scan")
 
 
 def test_each_scan_is_one_decision_from_the_binned_cones(

@@ -1,0 +1,115 @@
+"""The avoidance node's guard over real DDS (issue 12): what it must never command.
+
+The node runs with its shipped defaults (the ``default`` rule base, ``safety`` on); the
+scans are the integrator's cases -- a blocked front, everything blocked, a wall close
+ahead -- published again and again with advancing stamps, as a driver would while the
+robot stands there, and every command that comes back is checked.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+import pytest
+from support.avoidance_probe import Probe, expected_command
+
+from conftest import RosHarness
+from fuzzy_avoid.core.constants import TIME_STEP, Y2_MAX
+from fuzzy_avoid.files.rulebase_json import load_rulebase
+
+pytestmark = pytest.mark.ros
+
+#: The robot's turn limit (rad/s): 30 deg per 0.3 s step.
+TURN_LIMIT = Y2_MAX / TIME_STEP
+FREE = 2.3
+
+
+@pytest.fixture
+def start_node(ros: RosHarness) -> Iterator[Any]:
+    made: list[Any] = []
+
+    def start(**overrides: Any) -> Any:
+        from fuzzy_avoid.ros.avoidance_node import AvoidanceNode
+
+        node = AvoidanceNode(ros.context, overrides={"sensor_timeout": 10.0, **overrides})
+        ros.add(node.node)
+        made.append(node)
+        return node
+
+    yield start
+    for node in made:
+        node.close()
+
+
+def _scan(**sonars: float) -> list[float]:
+    """Every sonar at FREE but the ones named s01..s24."""
+    values = [FREE] * 24
+    for name, value in sonars.items():
+        values[int(name[1:]) - 1] = value
+    return values
+
+
+def _commands(ros: RosHarness, values: Sequence[float], scans: int = 8) -> list[Any]:
+    probe = Probe(ros)
+    probe.wait_connected()
+    for i in range(scans):
+        probe.scan(values, stamp=1.0 + i * TIME_STEP)
+        probe.wait_cmds(i + 1)
+    return list(probe.cmds)
+
+
+@pytest.mark.parametrize("blocked", [-math.inf, math.nan, 0.0])
+def test_a_blocked_front_never_moves_forward_and_turns(ros: RosHarness, start_node: Any,
+                                                       blocked: float) -> None:
+    start_node()
+    values = _scan(s07=blocked, s08=blocked, s09=blocked)
+    # what the rule base alone would do: drive on (the defect this guards against)
+    assert expected_command(load_rulebase("default"), values)[0] > 0.1
+    cmds = _commands(ros, values)
+    assert all(c.linear.x <= 0.0 for c in cmds), [c.linear.x for c in cmds]
+    assert all(abs(c.angular.z) > 0.5 for c in cmds), [c.angular.z for c in cmds]
+    assert all(abs(c.angular.z) <= TURN_LIMIT + 1e-9 for c in cmds)
+    assert len({math.copysign(1.0, c.angular.z) for c in cmds}) == 1  # one side, kept
+
+
+def test_everything_blocked_means_no_linear_velocity(ros: RosHarness, start_node: Any) -> None:
+    start_node()
+    cmds = _commands(ros, [-math.inf] * 24)
+    assert all(c.linear.x == 0.0 for c in cmds), [c.linear.x for c in cmds]
+
+
+def test_a_wall_close_ahead_caps_the_speed(ros: RosHarness, start_node: Any) -> None:
+    start_node()
+    values = _scan(**{f"s{k:02d}": 0.12 for k in range(6, 11)})
+    assert expected_command(load_rulebase("default"), values)[0] > 0.1
+    cmds = _commands(ros, values)
+    assert all(c.linear.x <= 0.10 for c in cmds), [c.linear.x for c in cmds]
+
+
+def test_random_scans_stay_within_the_turn_limit_and_report_interventions(
+        ros: RosHarness, start_node: Any) -> None:
+    node = start_node()
+    probe = Probe(ros)
+    probe.wait_connected()
+    rng = np.random.default_rng(7)
+    for i in range(40):
+        values = rng.uniform(0.05, 2.5, 24)
+        values[rng.random(24) < 0.1] = -math.inf
+        probe.scan(values.tolist(), stamp=1.0 + i * TIME_STEP)
+        probe.wait_cmds(i + 1)
+    assert all(math.isfinite(c.linear.x) and abs(c.angular.z) <= TURN_LIMIT + 1e-9
+               for c in probe.cmds)
+    assert node.interventions > 0 and node.turns > 0
+
+
+def test_safety_false_serves_the_paper_method_unguarded(ros: RosHarness,
+                                                        start_node: Any) -> None:
+    start_node(safety=False)
+    values = _scan(s07=-math.inf, s08=-math.inf, s09=-math.inf)
+    cmd = _commands(ros, values, scans=1)[0]
+    lin, ang = expected_command(load_rulebase("default"), values)
+    assert (cmd.linear.x, cmd.angular.z) == pytest.approx((lin, ang), abs=1e-12)
+    assert cmd.linear.x > 0.1

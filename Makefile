@@ -13,7 +13,7 @@ PYTEST_ARGS ?=
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 unexport ROS_LOCALHOST_ONLY ROS_STATIC_PEERS
 
-.PHONY: venv demo test lint bench clean
+.PHONY: venv demo test lint bench defaults clean
 
 venv: $(STAMP)
 
@@ -36,6 +36,11 @@ lint: venv
 bench: venv
 	@fail=; for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || fail="$$fail $$b"; done; \
 	if [ -n "$$fail" ]; then echo "== exited non-zero (a target missed, or an error):$$fail"; exit 1; fi
+
+# Re-make the shipped bags, default rule base and baselines from a clean tree (slow:
+# minutes; see scripts/make_defaults.py). Review `git diff --stat`, then commit.
+defaults: venv
+	$(BIN)/python scripts/make_defaults.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

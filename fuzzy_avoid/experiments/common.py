@@ -22,9 +22,14 @@ from typing import Any
 from fuzzy_avoid import __version__
 from fuzzy_avoid.files.atomic import atomic_write_text
 
+#: The shipped data a pipeline run re-makes: changes there do not make the code "dirty".
+DATA_PATHS = ("bags", "fuzzy_avoid/data")
+
 
 def git_commit() -> str | None:
-    """The commit of the source tree this package runs from, if it is a git checkout."""
+    """The commit of the source tree this package runs from, if it is a git checkout;
+    ``-dirty`` when the code differs from it (the shipped data, :data:`DATA_PATHS`, does
+    not count: re-making it from a clean commit changes it on the way)."""
     here = Path(__file__).resolve().parent
     try:
         out = subprocess.run(
@@ -36,7 +41,8 @@ def git_commit() -> str | None:
     if out.returncode != 0:
         return None
     dirty = subprocess.run(
-        ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+        ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no", "--", ":/",
+         *(f":(top,exclude){p}" for p in DATA_PATHS)],
         capture_output=True, text=True, timeout=5,
     ).stdout.strip()
     return out.stdout.strip() + ("-dirty" if dirty else "")

@@ -16,7 +16,9 @@ from typing import TYPE_CHECKING, TextIO
 
 import numpy as np
 
+from fuzzy_avoid.bag.pairs import read_pairs
 from fuzzy_avoid.core.constants import D_MAX
+from fuzzy_avoid.core.coverage import rule_coverage
 from fuzzy_avoid.core.rulebase import coverage_gaps, rule_label_text
 from fuzzy_avoid.errors import CliError
 from fuzzy_avoid.files import fll
@@ -44,9 +46,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     show = actions.add_parser(
         "show", help="summary and the table of the 243 rules",
         description="Print where the rule base came from, its breakpoints, coverage, and "
-        "the 243 rules (labels -> speed m/s, steer in degrees per step).",
+        "the 243 rules (labels -> speed m/s, steer in degrees per step).  Rule coverage "
+        "(which rules training data fires: the rest keep their initial steering) is in the "
+        "provenance of a train-sl rule base; --bags measures it on any bags.",
     )
     show.add_argument("file", metavar="FILE", help=_FILE_HELP)
+    show.add_argument("--bags", metavar="BAG", nargs="+", type=Path,
+                      help="also print the rule coverage of these bags' training pairs")
     show.set_defaults(func=_show)
 
     ev = actions.add_parser(
@@ -129,6 +135,7 @@ def load_any(source: str) -> tuple[RuleBase, str]:
 def _show(args: argparse.Namespace) -> int:
 
     rb, label = load_any(args.file)
+    pairs = read_pairs(args.bags) if args.bags else None  # errors before any output
     out = sys.stdout
     print(f"rule base: {label}", file=out)
     print("provenance:", file=out)
@@ -151,6 +158,9 @@ def _show(args: argparse.Namespace) -> int:
             print(f"fuzzy-avoid: warning: {args.file}: {gap}", file=sys.stderr)
     else:
         print("coverage: complete (at every distance some set of every input fires)", file=out)
+    if pairs is not None:
+        print(f"pairs: {pairs.summary()}", file=out)
+        print(rule_coverage(rb, pairs.d).text(), file=out)
     print(f"rules ({len(rb.speed)}): j  d1 d2 d3 d4 d5 -> speed (m/s)  steer (deg)", file=out)
     for j in range(len(rb.speed)):
         print(f"  {j:3d}  {rule_label_text(j)}  ->  {rb.speed[j]:7.4f}  {steer_deg[j]:9.3f}",

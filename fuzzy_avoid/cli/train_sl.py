@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from fuzzy_avoid.bag.pairs import read_pairs
+from fuzzy_avoid.core.coverage import rule_coverage
 from fuzzy_avoid.core.supervised import (
     Settings,
     ese_to_degrees,
@@ -128,6 +129,9 @@ def _run(args: argparse.Namespace) -> int:
             "before_deg": steering_error_deg(init, pairs.d[held], pairs.y2d[held]),
             "after_deg": steering_error_deg(result.rulebase, pairs.d[held], pairs.y2d[held]),
         }
+    # which rules the demonstrations taught (the rest keep their initial steering)
+    coverage = rule_coverage(result.rulebase, d)
+    cov = {k: v for k, v in coverage.summary().items() if k != "uncovered_rules"}
     prov = provenance(params)
     made = {
         "made_by": "fuzzy-avoid train-sl (supervised learning, on-line scheme of §V-A)",
@@ -144,6 +148,7 @@ def _run(args: argparse.Namespace) -> int:
         "final_ese": result.final_ese,
         "final_error_deg": result.final_error_deg,
         "held_out": held_out,
+        "rule_coverage": cov,
     }
     trained = result.rulebase.replace(provenance=made)
     out = save_rulebase(trained, args.output)
@@ -164,7 +169,7 @@ def _run(args: argparse.Namespace) -> int:
         "output": str(out), "png": str(png) if png else None,
         "pairs_read": len(pairs), "skipped": pairs.skipped, "clipped": pairs.clipped,
         "warnings": list(pairs.warnings), **result.summary(), "held_out": held_out,
-        "parameters": params,
+        "rule_coverage": cov, "parameters": params,
         "learning_curve": {"pairs": result.ese_at.tolist(), "ese": result.ese.tolist()},
     }
     if args.json:
@@ -177,4 +182,5 @@ def _run(args: argparse.Namespace) -> int:
             line += (f"; held-out ({held_out['pairs']} pairs) steering error "
                      f"{held_out['before_deg']:.2f} -> {held_out['after_deg']:.2f} deg")
         print(line)
+        print(coverage.text())
     return 0

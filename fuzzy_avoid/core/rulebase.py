@@ -205,7 +205,7 @@ def paper_initial() -> RuleBase:
         speed=np.full(RULE_COUNT, SUPERVISED_SPEED),
         steer=paper_initial_steering(),
         provenance={
-            "made_by": "fuzzy_avoid.rulebase.paper_initial",
+            "made_by": "fuzzy_avoid.core.rulebase.paper_initial",
             "description": "Table II breakpoints; b_1j = 0.15 m/s; b_2j evenly over "
             "[-0.5236, 0.5236] rad in rule order",
         },

@@ -67,6 +67,21 @@ def test_show_prints_summary_and_every_rule(trained_like: Path) -> None:
     assert steer_deg == pytest.approx(np.degrees(rb.steer[25]), abs=1e-3)  # degrees
 
 
+def test_show_measures_rule_coverage_on_bags(tmp_path: Path) -> None:
+    from support.bags import messages_of, recording_of, write_rosbag
+    from support.drive import drive
+
+    ranges, _, _ = drive(300, seed=3)
+    bag = write_rosbag(tmp_path / "drive", messages_of(recording_of(ranges)))
+    res = run("show", "paper-initial", "--bags", str(bag))
+    assert res.returncode == 0, res.stderr
+    line = next(ln for ln in res.stdout.splitlines() if ln.startswith("rule coverage: "))
+    covered = int(line.split()[2].split("/")[0])
+    assert 0 < covered < 243 and "of 300 inputs" in line
+    res = run("show", "paper-initial", "--bags", str(tmp_path / "missing"))
+    assert_clean_error(res, "missing")
+
+
 @pytest.mark.parametrize("name", ["default", "paper-initial"])
 def test_show_builtin_names(name: str, tmp_path: Path) -> None:
     res = run("show", name, cwd=tmp_path)  # found without the source tree as cwd

@@ -50,6 +50,11 @@ def test_train_sl_writes_rule_base_png_and_json(
     # The speed centres are the initial ones; the breakpoints moved.
     np.testing.assert_array_equal(rb.speed, paper_initial().speed)
     assert not np.allclose(rb.breakpoints, paper_initial().breakpoints)
+    # Rule coverage (issue 12): how many of the 243 rules the data taught, in both places.
+    cov = prov["rule_coverage"]
+    assert cov == summary["rule_coverage"] and cov["rules"] == 243
+    assert 0 < cov["covered"] < 243 and cov["inputs"] == 1200
+    assert sum(v["covered"] for v in cov["front"].values()) == cov["covered"]
 
 
 def test_train_sl_options(drive_bag: Path, tmp_path: Path,
@@ -60,6 +65,7 @@ def test_train_sl_options(drive_bag: Path, tmp_path: Path,
     assert code == 0
     line = capsys.readouterr().out
     assert line.startswith(f"wrote {out}: 300 pairs, dr")
+    assert "\nrule coverage: " in line and "by the front input d3: VN " in line
     prov = load_rulebase(out).provenance
     assert prov["pairs_trained"] == 300 and prov["parameters"]["max_iterations"] == 5
     assert prov["parameters"]["eta"] == 0.5

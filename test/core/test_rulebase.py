@@ -333,7 +333,7 @@ def test_paper_initial_is_table_ii_in_metres() -> None:
     assert np.all(rb.speed == SUPERVISED_SPEED)
     assert rb.steer[0] == Y2_MIN and rb.steer[-1] == Y2_MAX
     assert np.allclose(np.diff(rb.steer), (Y2_MAX - Y2_MIN) / 242)
-    assert rb.provenance["made_by"] == "fuzzy_avoid.rulebase.paper_initial"
+    assert rb.provenance["made_by"] == "fuzzy_avoid.core.rulebase.paper_initial"
 
 
 def test_rulebase_is_immutable_and_replace_copies() -> None:

@@ -83,7 +83,7 @@ def test_file_is_readable_and_self_describing(tmp_path: Path) -> None:
     assert data["breakpoints"]["d1"] == [0.4, 0.4, 1.2, 1.2, 1.2, 2.0, 2.0]
     assert data["rules"][25] == {"j": 25, "labels": "VN VN FR FR NR", "speed": 0.15,
                                  "steer": data["rules"][25]["steer"]}
-    assert data["provenance"]["made_by"] == "fuzzy_avoid.rulebase.paper_initial"
+    assert data["provenance"]["made_by"] == "fuzzy_avoid.core.rulebase.paper_initial"
     # one rule per line, so a diff of two rule bases reads rule by rule
     rule_lines = [ln for ln in text.splitlines() if '"labels"' in ln]
     assert len(rule_lines) == RULE_COUNT

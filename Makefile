@@ -17,7 +17,8 @@ unexport ROS_LOCALHOST_ONLY ROS_STATIC_PEERS
 
 venv: $(STAMP)
 
-$(STAMP): setup.py setup.cfg package.xml $(wildcard launch/*.launch.py config/*.yaml)
+$(STAMP): setup.py setup.cfg package.xml $(wildcard launch/*.launch.py config/*.yaml) \
+		scripts/sim_node scripts/teleop scripts/trainer scripts/avoidance
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade --quiet pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'

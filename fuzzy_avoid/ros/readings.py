@@ -48,17 +48,18 @@ class ReadingInput:
         self._warned_frames: set[int] = set()
         self._warned_scan_frame = False
         self.subscriptions: list[Any] = []
+        self.topics: tuple[str, ...] = ()
         if kind == "sonar":
-            #: The topics read, as given (relative names resolve in the node's namespace).
-            self.topics: tuple[str, ...] = sonar_topics(sonar_prefix)
             self.subscriptions = [
                 node.create_subscription(Range, topic, partial(self._on_range, k),
                                          SENSOR_SUB_QOS)
-                for k, topic in enumerate(self.topics)]
+                for k, topic in enumerate(sonar_topics(sonar_prefix))]
         else:
             self.topics = (SCAN,)
             self.subscriptions = [node.create_subscription(LaserScan, SCAN, self._on_scan,
                                                            SENSOR_SUB_QOS)]
+        #: The topics read, resolved (namespace and remapping applied): what the log names.
+        self.topics = tuple(str(sub.topic_name) for sub in self.subscriptions)
 
     def describe(self) -> str:
         """One phrase for the start-up log line."""
@@ -66,7 +67,7 @@ class ReadingInput:
             return f"sonars on {self.topics[0]} .. {self.topics[-1]}"
         where = ("at the robot centre" if not any(self.origin) else
                  f"at ({self.origin[0]:g}, {self.origin[1]:g}) m, yaw {self.origin[2]:g} rad")
-        return f"LaserScan on {SCAN} ({where}) binned into the 24 sonar cones"
+        return f"LaserScan on {self.topics[0]} ({where}) binned into the 24 sonar cones"
 
     def _on_range(self, index: int, msg: Any) -> None:
         try:
@@ -90,15 +91,16 @@ class ReadingInput:
                                      msg.range_max, origin=self.origin)
             stamp = stamp_to_seconds(msg.header.stamp)
         except Exception as exc:  # noqa: BLE001 -- InputError or a broken message
-            self.log.warning(f"{SCAN}: ignored a scan: {exc}", throttle_duration_sec=_WARN_PERIOD)
+            self.log.warning(f"{self.topics[0]}: ignored a scan: {exc}",
+                             throttle_duration_sec=_WARN_PERIOD)
             return
         frame = msg.header.frame_id
         if frame not in ("", BASE_FRAME) and not any(self.origin) and \
                 not self._warned_scan_frame:
             self._warned_scan_frame = True
-            self.log.warning(f"{SCAN}: frame_id '{frame}' is read as if the lidar sat at the "
-                             f"centre of {BASE_FRAME}; give its pose with scan_x, scan_y, "
-                             f"scan_yaw")
+            self.log.warning(f"{self.topics[0]}: frame_id '{frame}' is read as if the lidar "
+                             f"sat at the centre of {BASE_FRAME}; give its pose with scan_x, "
+                             f"scan_y, scan_yaw")
         for k, value in enumerate(readings.tolist()):
             self.deliver(k, value, stamp)
 

@@ -76,7 +76,7 @@ def test_waiting_for_sonars_is_said_once_then_every_few_seconds(
 
     proc = _start(procs)
     end = time.monotonic() + 60
-    needle = "waiting for sonar/s01..s24 (no publisher yet"
+    needle = "waiting for /sonar/s01..s24 (no publisher yet"
     while needle not in proc.output()[1]:
         assert proc.popen.poll() is None and time.monotonic() < end, proc.output()[1]
         time.sleep(0.2)

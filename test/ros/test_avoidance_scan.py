@@ -104,7 +104,7 @@ def test_each_scan_is_one_decision_from_the_binned_cones(
             f"the command {want}")
     assert proc.stop() == 0
     _, err = proc.output()
-    assert "LaserScan on scan" in err and "Traceback" not in err
+    assert "LaserScan on /scan" in err and "Traceback" not in err
 
 
 def test_a_lidar_that_stops_stops_the_robot(ros: RosHarness, procs: ProcessLauncher) -> None:
@@ -118,7 +118,7 @@ def test_a_lidar_that_stops_stops_the_robot(ros: RosHarness, procs: ProcessLaunc
     ros.spin_until(lambda: any(c.linear.x == 0.0 and c.angular.z == 0.0
                                for c in lidar.cmds[n:]), timeout=30, what="the watchdog stop")
     assert proc.stop() == 0
-    assert "stale: scan" in proc.output()[1]
+    assert "stale: /scan" in proc.output()[1]
 
 
 def test_an_offset_lidar_is_placed_by_its_pose_and_an_unplaced_frame_is_named(

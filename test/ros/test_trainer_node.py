@@ -333,4 +333,4 @@ def test_trainer_learns_from_a_lidar_against_sim_node_on_sim_time(
                     "input:=scan", "use_sim_time:=true", "log_every:=50")
     assert proc.wait(120) == 0, proc.output()[1][-3000:]
     err = proc.output()[1]
-    assert "LaserScan on scan" in err and "100 reinforcement steps done" in err
+    assert "LaserScan on /scan" in err and "100 reinforcement steps done" in err

@@ -111,5 +111,30 @@ def test_safety_false_serves_the_paper_method_unguarded(ros: RosHarness,
     values = _scan(s07=-math.inf, s08=-math.inf, s09=-math.inf)
     cmd = _commands(ros, values, scans=1)[0]
     lin, ang = expected_command(load_rulebase("default"), values)
+    ang = max(-TURN_LIMIT, min(TURN_LIMIT, ang))  # the robot's turn limit holds either way
     assert (cmd.linear.x, cmd.angular.z) == pytest.approx((lin, ang), abs=1e-12)
     assert cmd.linear.x > 0.1
+
+
+def test_diagnostics_count_the_safety_interventions(ros: RosHarness, start_node: Any) -> None:
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    start_node()
+    seen: list[Any] = []
+    ros.node("diag_listener").create_subscription(DiagnosticArray, "/diagnostics",
+                                                  seen.append, 10)
+    _commands(ros, _scan(s07=-math.inf, s08=-math.inf, s09=-math.inf), scans=5)
+
+    def safety() -> dict[str, str]:
+        for msg in reversed(seen):
+            for status in msg.status:
+                if status.name == "avoidance: safety":
+                    return {kv.key: kv.value for kv in status.values} | {"": status.message}
+        return {}
+
+    ros.spin_until(lambda: int(safety().get("safety interventions", "0")) >= 5, timeout=30,
+                   what="/diagnostics counting the interventions")
+    values = safety()
+    assert int(values["turns in place"]) >= 5
+    assert values[""] == "turning in place: path ahead blocked"
+    assert "safety layer" in values["guard"]

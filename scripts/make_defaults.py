@@ -40,6 +40,14 @@ SUPERVISED = "fuzzy_avoid/data/baselines/supervised.json"
 DEFAULT = "fuzzy_avoid/data/default_rulebase.json"
 REINFORCEMENT = "fuzzy_avoid/data/baselines/reinforcement.json"
 RL_STEPS = 100_000
+#: Why the default's reinforcement phase reads eq. (14) as printed (kept in its provenance).
+WHY_DEFAULT = (
+    "critic as printed (eq. 14), chosen by measurement among the pipeline's four variants "
+    "(critic gradient/printed x failure contact/zone, same bags, seed 0) on the tune split "
+    "of `experiment generalize` and Tables VI/VII: it steers the most smoothly under noise "
+    "(Table VII SSI at n = 0.6 with the guard 0.068 rad against 0.081-0.093), collides the "
+    "least without the guard in Table VII (SI 0.785 at n = 0.6 against 0.470-0.670), and "
+    "stays collision-free in 99.2-99.6 % of held-out runs with the guard")
 
 
 def git(*args: str) -> str:
@@ -111,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         (ROOT / old).unlink(missing_ok=True)  # a fresh run, never a resumed one
     run([fa, "train-sl", *bags, "-o", SUPERVISED, "--png", "none", "--json", "--quiet"])
     run([fa, "train-rl", "--init", SUPERVISED, "--world", "rl_arena", "--steps", str(RL_STEPS),
-         "--seed", "0", "--eligibility", "perturbation", "--relocate-trapped", "-o", DEFAULT,
+         "--seed", "0", "--eligibility", "perturbation", "--relocate-trapped",
+         "--critic", "printed", "--why", WHY_DEFAULT, "-o", DEFAULT,
          "--checkpoint", str(WORK / "default_rl.ckpt.json"), "--png", "none", "--json",
          "--quiet"])
     run([fa, "train-rl", "--init", "paper-initial", "--no-spg", "--world", "rl_arena",

@@ -61,6 +61,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="move a robot trapped in a small loop (or colliding back and forth) "
                    "to a random free pose, as the paper did by hand (§V-B)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--why", default=None, metavar="TEXT",
+                   help="why this run was made this way, kept in the rule base's provenance "
+                   "(e.g. the measurements that chose its settings)")
     p.add_argument("--checkpoint-every", type=int, default=0, metavar="K",
                    help="write a checkpoint every K steps (default: only at the end / on "
                    "interrupt)")
@@ -120,7 +123,8 @@ def _run(args: argparse.Namespace) -> int:
             noise=args.noise, relocation=Relocation() if args.relocate_trapped else None,
             meta={"init": str(args.init), "start": args.start or next(iter(world.starts)),
                   "commands": [prov["command"]],
-                  "output": str(Path(args.output).expanduser().resolve())},
+                  "output": str(Path(args.output).expanduser().resolve()),
+                  **({"why": args.why} if args.why else {})},
         )
     out: Path = args.output or Path(str(training.meta.get("output") or _beside(args.resume)))
     ckpt: Path = args.checkpoint or (args.resume if args.resume else
@@ -185,6 +189,7 @@ def _run(args: argparse.Namespace) -> int:
         "git_commit": prov["git_commit"],
         "date": prov["date"],
         "checkpoint": str(ckpt),
+        **({"why": training.meta["why"]} if training.meta.get("why") else {}),
     })
     try:
         save_rulebase(rb, out)

@@ -47,7 +47,8 @@ def _train(world_file: Path, out: Path, *extra: str) -> dict[str, object]:
 def test_train_rl_writes_rulebase_png_checkpoint_and_summary(world_file: Path,
                                                             tmp_path: Path) -> None:
     out = tmp_path / "rl.json"
-    summary = _train(world_file, out, "--steps", "600", "--tau", "0.4", "--seed", "3")
+    summary = _train(world_file, out, "--steps", "600", "--tau", "0.4", "--seed", "3",
+                     "--why", "a test: tau 0.4 explores more")
     assert summary["steps"] == 600
     assert isinstance(summary["collisions"], int) and summary["collisions"] > 0
     assert len(summary["final_dw_norm"]) == 2  # type: ignore[arg-type]
@@ -60,6 +61,7 @@ def test_train_rl_writes_rulebase_png_checkpoint_and_summary(world_file: Path,
     assert prov["rl_steps"] == 600 and prov["rl_tau"] == 0.4 and prov["seed"] == 3
     assert prov["rl_collisions"] == summary["collisions"]
     assert prov["rl_parameters"]["tau"] == 0.4
+    assert prov["why"] == "a test: tau 0.4 explores more"
     # the steering centres moved away from the initial ones, within eq. 17's range
     init = load_rulebase("paper-initial")
     moved = np.abs(rb.steer - init.steer)
@@ -188,7 +190,8 @@ def test_train_rl_from_default_keeps_its_speeds(tmp_path: Path) -> None:
     assert (init.speed != 0.15).sum() > 100  # the shipped speeds differ from rule to rule
     learner, _, _ = load_checkpoint(tmp_path / "d.ckpt.json")
     untouched = learner.state.w[0, 0] == 0.0
-    assert untouched.sum() > 200  # most rules did not fire in 300 steps
+    # both kinds exist (how many rules 300 steps fire depends on the shipped default)
+    assert 0 < untouched.sum() < len(untouched)
     speed = load_rulebase(out).speed
     np.testing.assert_array_equal(speed[untouched], init.speed[untouched])
     bound = learner.params.f1 / (learner.params.k + 1.0)

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 38894811999
+    nanoseconds: 1384500513303
   starting_time:
-    nanoseconds_since_epoch: 1797148876041272567
-  message_count: 117375
+    nanoseconds_since_epoch: 300000000
+  message_count: 124516
   topics_with_message_count:
   - topic_metadata:
       name: /cmd_vel
@@ -30,6 +30,28 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a
     message_count: 4500
   - topic_metadata:
+      name: /clock
+      type: rosgraph_msgs/msg/Clock
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564
+    message_count: 4616
+  - topic_metadata:
       name: /sonar/s01
       type: sensor_msgs/msg/Range
       serialization_format: cdr
@@ -50,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s02
       type: sensor_msgs/msg/Range
@@ -72,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s03
       type: sensor_msgs/msg/Range
@@ -94,7 +116,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s04
       type: sensor_msgs/msg/Range
@@ -116,7 +138,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s05
       type: sensor_msgs/msg/Range
@@ -138,7 +160,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s06
       type: sensor_msgs/msg/Range
@@ -160,7 +182,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s07
       type: sensor_msgs/msg/Range
@@ -182,7 +204,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s08
       type: sensor_msgs/msg/Range
@@ -204,7 +226,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s09
       type: sensor_msgs/msg/Range
@@ -226,7 +248,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s10
       type: sensor_msgs/msg/Range
@@ -248,7 +270,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s11
       type: sensor_msgs/msg/Range
@@ -270,7 +292,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s12
       type: sensor_msgs/msg/Range
@@ -292,7 +314,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s13
       type: sensor_msgs/msg/Range
@@ -314,7 +336,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s14
       type: sensor_msgs/msg/Range
@@ -336,7 +358,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s15
       type: sensor_msgs/msg/Range
@@ -358,7 +380,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s16
       type: sensor_msgs/msg/Range
@@ -380,7 +402,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s17
       type: sensor_msgs/msg/Range
@@ -402,7 +424,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s18
       type: sensor_msgs/msg/Range
@@ -424,7 +446,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s19
       type: sensor_msgs/msg/Range
@@ -446,7 +468,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s20
       type: sensor_msgs/msg/Range
@@ -468,7 +490,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s21
       type: sensor_msgs/msg/Range
@@ -490,7 +512,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s22
       type: sensor_msgs/msg/Range
@@ -512,7 +534,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s23
       type: sensor_msgs/msg/Range
@@ -534,7 +556,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /sonar/s24
       type: sensor_msgs/msg/Range
@@ -556,7 +578,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
-    message_count: 4515
+    message_count: 4616
   - topic_metadata:
       name: /odom
       type: nav_msgs/msg/Odometry
@@ -578,7 +600,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 4515
+    message_count: 4616
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -586,10 +608,10 @@ rosbag2_bagfile_information:
   files:
   - path: rooms_demo_a_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797148876041272567
+      nanoseconds_since_epoch: 300000000
     duration:
-      nanoseconds: 38894811999
-    message_count: 117375
+      nanoseconds: 1384500513303
+    message_count: 124516
   custom_data:
     recorded_by: fuzzy_avoid 0.1.0 teleop
     teleop_parameters: source=demonstrator speed=0.15 turn=1.0 rate=3.333333 key_timeout=0.6

@@ -13,9 +13,10 @@ relative paths only (so the provenance the files record names no machine path):
 4. ``fuzzy_avoid/data/baselines/reinforcement.json``: reinforcement learning alone from the
    paper's initial rule base, no SPG (the paper's Fig. 10 comparison).
 
-It refuses a tree with uncommitted changes (the files would name a commit that did not
-make them) and sets ``SOURCE_DATE_EPOCH`` to the commit's time, so the provenance dates are
-the commit's.  Run twice, it writes the same rule bases byte for byte and bags with the
+It refuses a tree with uncommitted changes to the code (the files would name a commit
+that did not make them; the shipped data it re-makes does not count) and sets
+``SOURCE_DATE_EPOCH`` to the commit's time, so the provenance dates are the commit's.
+Run twice, it writes the same rule bases byte for byte and bags with the
 same training pairs; the bags' bytes differ (log times are reception times, and how often
 the lockstep simulator re-publishes a waiting scan depends on timing).
 Intermediate files (checkpoints, logs) go to ``build/defaults/``.
@@ -98,9 +99,15 @@ def main(argv: list[str] | None = None) -> int:
                         help="keep the bags, re-make only the rule bases")
     args = parser.parse_args(argv)
     os.chdir(ROOT)
-    if git("status", "--porcelain", "--untracked-files=no") and not args.allow_dirty:
-        print("make_defaults: the tree has uncommitted changes; commit or stash them first "
-              "(the files record the commit that made them)", file=sys.stderr)
+    from fuzzy_avoid.experiments.common import DATA_PATHS
+
+    code_changes = git("status", "--porcelain", "--untracked-files=no", "--", ":/",
+                       *(f":(top,exclude){p}" for p in DATA_PATHS))
+    if code_changes and not args.allow_dirty:
+        print("make_defaults: the code has uncommitted changes; commit or stash them first "
+              "(the files record the commit that made them; changes to the shipped data "
+              f"itself, {', '.join(DATA_PATHS)}, do not count):\n{code_changes}",
+              file=sys.stderr)
         return 1
     os.environ["SOURCE_DATE_EPOCH"] = git("log", "-1", "--format=%ct")
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"

@@ -2,9 +2,9 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 1384500513303
+    nanoseconds: 1384801572918
   starting_time:
-    nanoseconds_since_epoch: 300000000
+    nanoseconds_since_epoch: 0
   message_count: 124516
   topics_with_message_count:
   - topic_metadata:
@@ -29,6 +29,28 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a
     message_count: 4500
+  - topic_metadata:
+      name: /odom
+      type: nav_msgs/msg/Odometry
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+    message_count: 4616
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -579,28 +601,6 @@ rosbag2_bagfile_information:
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_b42b62562e93cbfe9d42b82fe5994dfa3d63d7d5c90a317981703f7388adff3a
     message_count: 4616
-  - topic_metadata:
-      name: /odom
-      type: nav_msgs/msg/Odometry
-      serialization_format: cdr
-      offered_qos_profiles:
-      - history: unknown
-        depth: 0
-        reliability: reliable
-        durability: volatile
-        deadline:
-          sec: 9223372036
-          nsec: 854775807
-        lifespan:
-          sec: 9223372036
-          nsec: 854775807
-        liveliness: automatic
-        liveliness_lease_duration:
-          sec: 9223372036
-          nsec: 854775807
-        avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 4616
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -608,9 +608,9 @@ rosbag2_bagfile_information:
   files:
   - path: rooms_demo_a_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 300000000
+      nanoseconds_since_epoch: 0
     duration:
-      nanoseconds: 1384500513303
+      nanoseconds: 1384801572918
     message_count: 124516
   custom_data:
     recorded_by: fuzzy_avoid 0.1.0 teleop

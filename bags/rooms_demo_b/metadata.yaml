@@ -2,7 +2,7 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 1387501343800
+    nanoseconds: 1387500747240
   starting_time:
     nanoseconds_since_epoch: 0
   message_count: 124750
@@ -610,7 +610,7 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 0
     duration:
-      nanoseconds: 1387501343800
+      nanoseconds: 1387500747240
     message_count: 124750
   custom_data:
     recorded_by: fuzzy_avoid 0.1.0 teleop

@@ -13,8 +13,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Record a demonstration with the scripted demonstrator (teleop + "
         "sim_node), train with the trainer node (supervised + a short reinforcement phase, "
         "lockstep), run the avoidance node with the navigator in an unseen course, print "
-        "a summary and write the report. Nodes run as subprocesses on loopback with a "
-        "ROS_DOMAIN_ID of their own.",
+        "a summary and write the report. Nodes run as subprocesses on loopback "
+        "(ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST), on the exported ROS_DOMAIN_ID when one "
+        "is set, else on a free one the demo picks (domain_coordinator).  Exits 1 with the "
+        "reason when a stage fails, the robot does not reach the goal included.",
     )
     p.add_argument("-o", "--output", type=Path, default=Path("demo_out"),
                    help="directory for the demo's files (default: demo_out)")

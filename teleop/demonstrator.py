@@ -34,8 +34,8 @@ How it covers the world (so the data shows many situations), :class:`Demonstrato
   no obstacle is within reach and 0 once any group's proximity reaches 0.25 (d3 < 0.825 m
   ahead, d2 or d4 < 0.6 m, d1 or d5 < 0.525 m); the turn is clip(e, ±25 deg) for the
   heading error e toward a point 0.6 m ahead on a grid path to the goal.  Near obstacles
-  y2 = f(d) exactly; in open space it also steers toward where it is going (measured in
-  ``rooms``, 4 x 20000 steps: no collision, all rooms visited, RMS(y2 - f(d)) about 6 deg).
+  y2 = f(d) exactly; in open space it also steers toward where it is going, so the pairs
+  are f(d) only approximately there (test/teleop/test_demonstrator.py measures how far).
 * ``none``: f(d) alone (no map, e.g. on a real robot).
 
 The near field (:class:`NearField`, on by default).  A careful operator who steers away as

@@ -78,8 +78,8 @@ class FilterParams:
     """Parameters of :class:`SonarFilter`.
 
     ``window``: scans per sonar in the median (1 = no filtering; odd values give a true
-    median once the window is full; the default 5 suppresses any wrong reading that shows
-    in fewer than three of five consecutive scans); ``time_step`` (s): the scan period
+    median once the window is full; the default 9 suppresses any wrong reading that shows
+    in fewer than five of nine consecutive scans); ``time_step`` (s): the scan period
     dT, for :attr:`delay`; ``compensate_motion``: carry the kept echo points with the
     robot's motion between scans (module docstring); ``smooth``: also form the smoothed
     view (:func:`central_mean`) for the controller and the navigator.

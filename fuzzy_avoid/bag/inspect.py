@@ -5,8 +5,10 @@ time span, and whether it was closed.  A closed MCAP file is described from its 
 one that was never closed (the recorder was killed) is read with
 :func:`fuzzy_avoid.bag.mcap_stream.stream_records` up to its last complete record, which is
 exactly what ``bag recover`` (:mod:`fuzzy_avoid.bag.recovery`) keeps.  A bag directory is
-closed when every file has its summary and its ``metadata.yaml`` is readable and lists
-only files that exist; a single ``.mcap`` file is closed when it has its summary.
+closed when every file has its summary and its ``metadata.yaml`` is readable, holds the
+fields rosbag2 needs to open the bag (:data:`REQUIRED_METADATA`) and lists only files that
+exist; a single ``.mcap`` file is closed when it has its summary.  What is wrong with a
+``metadata.yaml`` is kept in :attr:`BagScan.metadata_problem`, so ``bag info`` can say it.
 """
 
 from __future__ import annotations
@@ -28,6 +30,11 @@ from fuzzy_avoid.bag.metadata import (
 )
 from fuzzy_avoid.errors import BagError, InputError
 from fuzzy_avoid.files.atomic import not_regular
+
+#: Fields of ``rosbag2_bagfile_information`` without which rosbag2 cannot open a bag (the
+#: later versions' additions are optional); a metadata.yaml cut short lacks some of them.
+REQUIRED_METADATA = ("version", "storage_identifier", "relative_file_paths", "duration",
+                     "starting_time", "message_count", "topics_with_message_count")
 
 SQLITE_NOTE = ("a sqlite3 bag: `bag info` and `bag recover` handle MCAP storage only "
                "(train-sl and the trainer read sqlite3 bags as they are)")
@@ -71,7 +78,7 @@ class BagScan:
     metadata_yaml: dict[str, Any] | None  # parsed rosbag2_bagfile_information, if present
     custom_data: dict[str, str] = field(default_factory=dict)
     single_file: bool = False  # given one .mcap file, not a bag directory
-    metadata_problem: str | None = None  # metadata.yaml present but unreadable
+    metadata_problem: str | None = None  # metadata.yaml present but unreadable or incomplete
     missing_files: list[str] = field(default_factory=list)  # listed, but not there
 
     @property
@@ -80,7 +87,8 @@ class BagScan:
         files_closed = all(f.closed for f in self.files)
         if self.single_file:
             return files_closed
-        return (files_closed and self.metadata_yaml is not None and not self.missing_files)
+        return (files_closed and self.metadata_yaml is not None
+                and self.metadata_problem is None and not self.missing_files)
 
     @property
     def message_count(self) -> int:
@@ -133,6 +141,8 @@ def bag_files(path: str | os.PathLike[str]) -> BagFiles:
         meta = read_metadata(p)
     except BagError as exc:
         meta, problem = None, str(exc)
+    if meta is not None:
+        problem = _incomplete(p / "metadata.yaml", meta)
     files = listed_files(p, meta)
     listed = meta.get("relative_file_paths") if meta else None
     missing = tuple(str(n) for n in listed if not (p / Path(str(n)).name).is_file()) \
@@ -143,6 +153,17 @@ def bag_files(path: str | os.PathLike[str]) -> BagFiles:
             raise BagError(f"{p}: {SQLITE_NOTE}")
         raise BagError(f"{p}: no .mcap file in this directory (not an MCAP bag)")
     return BagFiles(p, files, meta, problem, missing)
+
+
+def _incomplete(meta_path: Path, meta: dict[str, Any]) -> str | None:
+    """What a parsed ``metadata.yaml`` lacks for rosbag2 to open the bag; None if nothing."""
+    lacking = [key for key in REQUIRED_METADATA if key not in meta]
+    if lacking:
+        return (f"{meta_path}: incomplete metadata (no {', '.join(lacking)} in "
+                "rosbag2_bagfile_information)")
+    if not isinstance(meta["relative_file_paths"], list):
+        return f"{meta_path}: relative_file_paths is not a list of file names"
+    return None
 
 
 def scan_bag(path: str | os.PathLike[str]) -> BagScan:
@@ -234,5 +255,5 @@ def _topic_of(topics: dict[str, TopicScan], channel: Any, schema: Any) -> TopicS
     return topic
 
 
-__all__ = ["BagFiles", "BagScan", "FileScan", "TopicScan", "bag_files",
+__all__ = ["REQUIRED_METADATA", "BagFiles", "BagScan", "FileScan", "TopicScan", "bag_files",
            "scan_bag", "topic_qos"]

@@ -12,6 +12,7 @@ copy and leaves the bag as it was.
 from __future__ import annotations
 
 import os
+import shlex
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,7 +45,10 @@ def recover_bag(path: str | os.PathLike[str], *, keep_original: bool = True) -> 
     """Rebuild the index, summary and metadata.yaml of an unclosed bag directory."""
     bag_dir = Path(path)
     if bag_dir.is_file():
-        raise BagError(f"{bag_dir}: give the bag directory, not the .mcap file")
+        # The directory, not the file: recovery rewrites the directory's metadata.yaml too
+        # (and `bag info FILE.mcap` advises the directory for the same reason).
+        raise BagError(f"{bag_dir}: give the bag directory, not the .mcap file "
+                       f"(`fuzzy-avoid bag recover {shlex.quote(str(bag_dir.parent))}`)")
     files = bag_files(bag_dir).files
     scan = scan_bag(bag_dir)
     if scan.closed:

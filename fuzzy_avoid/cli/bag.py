@@ -7,17 +7,24 @@
 * ``bag recover DIR`` -- rebuilds what a clean close would have written (MCAP summary and
   indexes, the ``rosbag2`` metadata record, ``metadata.yaml``) for a bag whose recorder was
   killed; the original file is kept as ``*.mcap.unrecovered`` unless ``--no-backup``.
+
+``bag recover`` takes the bag directory only (it rewrites the directory's metadata.yaml too),
+so when ``bag info`` is given a ``.mcap`` file that needs recovering, the command it
+advises names the file's bag directory.  When a bag is not closed, ``bag info`` says why:
+what is wrong with its ``metadata.yaml`` (unreadable, incomplete, listing missing files),
+and the warnings of reading its training pairs.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shlex
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from fuzzy_avoid.bag.inspect import scan_bag
+from fuzzy_avoid.bag.inspect import BagScan, bag_files, scan_bag
 from fuzzy_avoid.bag.pairs import read_pairs
 from fuzzy_avoid.bag.recovery import recover_bag
 from fuzzy_avoid.core.constants import TIME_STEP
@@ -72,7 +79,49 @@ def _pairs(path: Path, time_step: float | None) -> dict[str, Any]:
         "skipped": {k: v for k, v in pairs.skipped.items() if v},
         "clipped": pairs.clipped,
         "summary": pairs.summary(),
+        "warnings": list(pairs.warnings),
     }
+
+
+def _not_closed_because(scan: BagScan) -> str:
+    """Why a bag is not closed cleanly, in a few words."""
+    if not all(f.closed for f in scan.files):
+        return "recorder killed?"
+    if scan.metadata_problem is not None:
+        return "its metadata.yaml is unreadable or incomplete"
+    if scan.missing_files:
+        return "its metadata.yaml lists files that are not there"
+    return "no metadata.yaml: recorder killed?"
+
+
+def _recover_advice(scan: BagScan) -> str:
+    """A ``bag recover`` command that accepts this bag: the bag directory, also when ``bag
+    info`` was given one of its ``.mcap`` files (recover refuses a file)."""
+    if not scan.single_file:
+        return f"run `fuzzy-avoid bag recover {shlex.quote(str(scan.path))}`"
+    parent = scan.path.parent
+    try:
+        in_bag = any(f.name == scan.path.name for f in bag_files(parent).files)
+    except BagError:
+        in_bag = False
+    if in_bag:
+        return (f"run `fuzzy-avoid bag recover {shlex.quote(str(parent))}` (the bag "
+                f"directory of {scan.path.name})")
+    return (f"{scan.path.name} is not one of the files of the bag in {parent}: move it into "
+            "a directory of its own and run `fuzzy-avoid bag recover` on that directory")
+
+
+def _metadata_lines(scan: BagScan) -> list[str]:
+    """What is wrong with a bag directory's metadata.yaml (nothing for a single file)."""
+    if scan.single_file:
+        return []
+    lines = []
+    if scan.metadata_problem is not None:
+        lines.append(f"metadata:   {scan.metadata_problem}")
+    if scan.missing_files:
+        lines.append(f"metadata:   {scan.path / 'metadata.yaml'} lists "
+                     f"{', '.join(scan.missing_files)}, not in the bag directory")
+    return lines
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -87,6 +136,8 @@ def _info(args: argparse.Namespace) -> int:
         "closed": scan.closed,
         "storage": "mcap",
         "metadata_yaml": scan.metadata_yaml is not None,
+        "metadata_problem": scan.metadata_problem,
+        "missing_files": scan.missing_files,
         "files": [
             {"path": f.path.name, "bytes": f.size, "closed": f.closed,
              "compression": f.compression, "messages": f.message_count,
@@ -112,15 +163,18 @@ def _info(args: argparse.Namespace) -> int:
         return 0
     size = sum(f.size for f in scan.files)
     state = "closed cleanly" if scan.closed else (
-        "NOT CLOSED (recorder killed?): showing what is readable; "
-        f"run `fuzzy-avoid bag recover {scan.path}`")
+        f"NOT CLOSED ({_not_closed_because(scan)}): showing what is readable; "
+        + _recover_advice(scan))
+    no_metadata = (not scan.single_file and scan.metadata_yaml is None
+                   and scan.metadata_problem is None)
     lines = [
         f"bag:        {scan.path}",
         f"state:      {state}",
         f"storage:    mcap, {len(scan.files)} file(s), {size / 1e6:.2f} MB, chunks "
         f"{','.join(sorted({f.compression for f in scan.files}))}"
-        + ("" if scan.metadata_yaml is not None else "; no metadata.yaml"),
+        + ("; no metadata.yaml" if no_metadata else ""),
     ]
+    lines += _metadata_lines(scan)
     lines += [f"problem:    {f.path.name}: {f.problem}" for f in scan.files if f.problem]
     lines += [
         f"start:      {report['start'] or '-'}",
@@ -139,6 +193,7 @@ def _info(args: argparse.Namespace) -> int:
     else:
         lines.append(f"training pairs: {pairs['pairs']} (read_pairs, time step "
                      f"{pairs['time_step']:g} s): {pairs['summary']}")
+        lines += [f"  warning: {w}" for w in pairs["warnings"]]
     print("\n".join(lines))
     return 0
 

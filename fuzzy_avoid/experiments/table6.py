@@ -248,6 +248,8 @@ def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, st
 
 
 def plots(rows: list[dict[str, Any]], names: list[str], out: Path) -> list[Path]:
+    """One picture per course and one of all: trajectories over the shortest path, whose
+    label gives the row's p_e (to the goal region, as table6.md prints it)."""
     from fuzzy_avoid.plots import navigation as nvp
 
     plt = nvp.pyplot()
@@ -259,11 +261,17 @@ def plots(rows: list[dict[str, Any]], names: list[str], out: Path) -> list[Path]
                              squeeze=False)
     for i, row in enumerate(rows):
         world = load_world(row["world"])
-        sp = ShortestPath(row["p_e_to_goal_m"], np.asarray(row["shortest_path"]), 0.0)
+        # The path the table measured, with its own start and goal (without them the goal
+        # defaults to the origin and the length to the goal region comes out wrong), and
+        # labelled with the row's p_e so the picture prints the table's number.
+        sp = ShortestPath(row["p_e_to_goal_m"], np.asarray(row["shortest_path"]), 0.0,
+                          start=(float(row["start"][0]), float(row["start"][1])),
+                          goal=(float(row["goal"][0]), float(row["goal"][1])))
         fig, ax = plt.subplots(figsize=(7, 5.5))
         for target in (ax, axes[i // cols][i % cols]):
             nvp.draw_world(target, world)
-            nvp.draw_task(target, row["start"], row["goal"], sp, GOAL_TOLERANCE)
+            nvp.draw_task(target, row["start"], row["goal"], sp, GOAL_TOLERANCE,
+                          p_e=row["p_e_m"], decimals=3)
             for j, name in enumerate(names):
                 r = row["results"][name]
                 er = f", E_r {100 * r['E_r']:.1f} %" if r["result"] == "arrived" else ""

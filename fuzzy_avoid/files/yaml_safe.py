@@ -8,12 +8,18 @@ PyYAML's ``safe_load`` is safe from code execution but not from surprises:
   naming the key and its line;
 * aliases can expand a few hundred bytes into gigabytes (a "billion laughs" bomb); here a
   document may use at most :data:`MAX_ALIASES` aliases, and :func:`quote` keeps whatever an
-  error message shows of a value short, without building its full text first.
+  error message shows of a value short, without building its full text first;
+* an integer of thousands of digits ends in Python's digit-limit ``ValueError`` (or later in
+  an ``OverflowError`` wherever it is used as a float); here an integer beyond the range of
+  a float is a :class:`YamlError` naming its field and line, since no field of these files
+  can hold it.
 """
 
 from __future__ import annotations
 
 import re
+import sys
+from collections.abc import Callable
 from reprlib import Repr
 from typing import Any
 
@@ -33,8 +39,20 @@ class YamlError(InputError):
     """A YAML text that is not valid, or not acceptable; names the problem and the line."""
 
 
+class _BadScalarError(Exception):
+    """A number scalar that cannot be read (beyond the float range, or malformed under an
+    explicit ``!!int`` / ``!!float`` tag); :meth:`_StrictLoader.construct_document` names
+    its field, since only the document's root knows the path to it."""
+
+    def __init__(self, node: Any, problem: str) -> None:
+        super().__init__(problem)
+        self.node = node
+        self.problem = problem
+
+
 class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2 floats, no duplicate keys, and a cap on aliases."""
+    """SafeLoader with YAML 1.2 floats, no duplicate keys, a cap on aliases, and no integers
+    beyond the float range."""
 
     def __init__(self, stream: Any) -> None:
         super().__init__(stream)
@@ -63,6 +81,13 @@ class _StrictLoader(yaml.SafeLoader):
             seen[key] = key_node.start_mark.line + 1
         return super().construct_mapping(node, deep=deep)
 
+    def construct_document(self, node: Any) -> Any:
+        try:
+            return super().construct_document(node)
+        except _BadScalarError as exc:
+            raise YamlError(f"{_path_to(node, exc.node)} (line {exc.node.start_mark.line + 1})"
+                            f": {exc.problem}") from None
+
 
 # YAML 1.2 core-schema numbers (the 1.1 resolver reads "1e300" as a string) are tried
 # first; the resolvers of the safe loader stay for everything else (.inf, 0x1F, dates).
@@ -73,16 +98,80 @@ _StrictLoader.yaml_implicit_resolvers = {
 }
 
 
+def _checked_int(node: Any, make: Callable[[], Any]) -> int:
+    """``make()`` as an int; :class:`_BadScalarError` when it is beyond the float range (or so
+    long that Python's digit limit, far beyond that range, refuses to read it) or is no
+    integer at all."""
+    try:
+        value = int(make())
+    except ValueError:
+        digits = _digits(node.value)
+        if len(digits) > sys.float_info.max_10_exp and digits.isdigit():
+            raise _BadScalarError(node, _too_large(digits)) from None
+        raise _BadScalarError(node, f"not an integer: {quote(node.value)}") from None
+    if abs(value) > sys.float_info.max:
+        raise _BadScalarError(node, _too_large(_digits(node.value)))
+    return value
+
+
+def _too_large(digits: str) -> str:
+    """The problem, with the count of digits rather than the digits (they may be many)."""
+    return f"an integer of {len(digits)} digits, beyond the range of any number"
+
+
 def _int_or_float(loader: _StrictLoader, node: Any) -> Any:
+    """Plain decimal integers as int, every other YAML 1.2 / 1.1 float as float."""
     text = loader.construct_scalar(node)
     if re.fullmatch(r"[-+]?[0-9]+", text):
-        return int(text)
+        return _checked_int(node, lambda: int(text))
     if _FLOAT_12.match(text):
         return float(text)
-    return yaml.SafeLoader.construct_yaml_float(loader, node)  # .inf, .nan, 1_0.5, ...
+    try:  # .inf, .nan, 1_0.5, 1:30.5, ...
+        return yaml.SafeLoader.construct_yaml_float(loader, node)
+    except ValueError:  # only under an explicit !!float tag
+        raise _BadScalarError(node, f"not a number: {quote(text)}") from None
+
+
+def _int(loader: _StrictLoader, node: Any) -> int:
+    """The safe loader's integers (0x1F, 0b101, 1_000, !!int 42) within the float range."""
+    return _checked_int(node, lambda: yaml.SafeLoader.construct_yaml_int(loader, node))
+
+
+def _digits(text: str) -> str:
+    """The digits of an integer scalar, without sign, base prefix, separators or leading 0s."""
+    body = re.sub(r"^[-+]?(?:0[xXbBoO])?", "", text.replace("_", ""))
+    return re.sub(r"[^0-9a-fA-F]", "", body).lstrip("0") or "0"
+
+
+def _path_to(root: Any, target: Any) -> str:
+    """Where ``target`` sits below ``root``: ``circles[0].r`` (a key: ``... (key)``)."""
+    seen: set[int] = set()
+    stack: list[tuple[Any, str]] = [(root, "")]
+    while stack:
+        node, path = stack.pop()
+        if node is target:
+            return path or "the document"
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend((child, f"{path}[{i}]") for i, child in enumerate(node.value))
+        elif isinstance(node, yaml.MappingNode):
+            for key, value in node.value:
+                name = _key_name(key)
+                inner = f"{path}.{name}" if path else name
+                stack += [(key, f"{inner} (key)"), (value, inner)]
+    return "a value"
+
+
+def _key_name(node: Any) -> str:
+    """A mapping key as a field name, cut short (a key may itself be the long value)."""
+    text = str(node.value) if isinstance(node, yaml.ScalarNode) else "?"
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 _StrictLoader.add_constructor("tag:yaml.org,2002:float", _int_or_float)
+_StrictLoader.add_constructor("tag:yaml.org,2002:int", _int)
 
 
 def load_yaml(text: str) -> Any:

@@ -44,12 +44,19 @@ def draw_world(ax: Any, world: Any) -> None:
 
 
 def draw_task(ax: Any, start: Sequence[float], goal: Sequence[float], shortest: Any,
-              tolerance: float) -> None:
-    """Start (triangle), goal (star + tolerance circle), shortest path (solid black)."""
+              tolerance: float, p_e: float | None = None, decimals: int = 2) -> None:
+    """Start (triangle), goal (star + tolerance circle), shortest path (solid black).
+
+    The label gives p_e, the shortest path's length to the goal region (the disc of radius
+    ``tolerance`` around the goal, where the robot stops), as the experiments' text does:
+    ``p_e`` when the caller has it (so picture and table print one number), else measured
+    on ``shortest``, which must then know its goal.  ``decimals`` as the text prints it.
+    """
     plt = pyplot()
+    length = shortest.length_to_region(tolerance) if p_e is None else p_e
     ax.plot(shortest.points[:, 0], shortest.points[:, 1], color="black", lw=1.5,
-            label=f"shortest path, p_e = {shortest.length_to_region(tolerance):.2f} m to the "
-                  "goal region", zorder=3)
+            label=f"shortest path, p_e = {length:.{decimals}f} m to the goal region "
+                  f"({tolerance:g} m around the goal)", zorder=3)
     ax.plot([start[0]], [start[1]], marker="^", color="black", ms=8, zorder=4)
     ax.plot([goal[0]], [goal[1]], marker="*", color="black", ms=12, zorder=4)
     ax.add_patch(plt.Circle(tuple(goal[:2]), tolerance, fill=False, ls=":", color="black"))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 from pathlib import Path
 
@@ -66,6 +67,40 @@ def test_garbage_metadata_is_read_around_with_a_warning_and_rebuilt_by_recover(
     report = recover_bag(bag)
     assert report.recovered and report.note == "rebuilt metadata.yaml"
     assert scan_bag(bag).closed and not bag_info(bag).warnings
+
+
+def test_a_5000_digit_integer_in_metadata_names_file_and_field(tmp_path: Path) -> None:
+    bag = write_rosbag(tmp_path / "mb", messages_of(recording(5, seed=6)))
+    meta = bag / "metadata.yaml"
+    lines = meta.read_text().splitlines()
+    k = next(i for i, ln in enumerate(lines) if re.fullmatch(r"  message_count: \d+", ln))
+    lines[k] = "  message_count: " + "9" * 5000
+    meta.write_text("\n".join(lines) + "\n")
+    problem = (f"{meta}: unreadable metadata (rosbag2_bagfile_information.message_count "
+               f"(line {k + 1}): an integer of 5000 digits, beyond the range of any number)")
+    assert scan_bag(bag).metadata_problem == problem
+    pairs = read_pairs(bag)  # what train-sl reads: trained on, with the warning
+    assert len(pairs) == 5 and problem in pairs.warnings[0]
+    res = subprocess.run([*exe("fuzzy-avoid"), "bag", "info", str(bag)], capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode == 0 and "Traceback" not in res.stderr, res.stderr
+    assert f"metadata:   {problem}\n" in res.stdout
+
+
+def test_a_metadata_yaml_cut_short_is_incomplete_and_rebuilt_by_recover(tmp_path: Path) -> None:
+    bag = write_rosbag(tmp_path / "cut", messages_of(recording(8, seed=7)))
+    meta = bag / "metadata.yaml"
+    text = meta.read_text()
+    cut = text[:text.index("  relative_file_paths:")]  # still valid YAML, but cut short
+    meta.write_text(cut)
+    scan = scan_bag(bag)
+    assert not scan.closed and scan.metadata_yaml is not None
+    assert scan.metadata_problem is not None
+    assert scan.metadata_problem.startswith(f"{meta}: incomplete metadata (no ")
+    assert "relative_file_paths" in scan.metadata_problem
+    report = recover_bag(bag)
+    assert report.recovered and report.note == "rebuilt metadata.yaml"
+    assert scan_bag(bag).closed and len(read_pairs(bag)) == 8
 
 
 @pytest.mark.parametrize(("content", "needle"), [

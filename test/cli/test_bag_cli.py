@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import re
+import shlex
 import subprocess
 from pathlib import Path
 
@@ -109,3 +111,78 @@ def test_errors_are_one_line_without_traceback(tmp_path: Path) -> None:
         assert len(result.stderr.strip().splitlines()) == 1, result.stderr
         assert result.stderr.startswith("fuzzy-avoid: error:")
         assert "Traceback" not in result.stderr
+
+
+def test_info_on_the_mcap_of_an_unclosed_bag_advises_a_recover_that_works(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rec = demo_bag(tmp_path / "killed", close=False)
+    mcap = tmp_path / "killed" / "killed_0.mcap"
+    assert main(["bag", "info", str(mcap)]) == 0
+    out = capsys.readouterr().out
+    advice = re.search(r"NOT CLOSED .*run `(fuzzy-avoid bag recover [^`]+)`", out)
+    assert advice, out
+    command = shlex.split(advice.group(1))
+    assert command[-1] == str(tmp_path / "killed")  # the bag directory, not the file
+    assert main(command[1:]) == 0  # the advice works as printed
+    assert f"{rec.written_count} messages indexed" in capsys.readouterr().out
+    assert main(["bag", "info", str(mcap)]) == 0
+    assert "closed cleanly" in capsys.readouterr().out
+    # and recover, given the file, names the same directory
+    result = subprocess.run([*exe("fuzzy-avoid"), "bag", "recover", str(mcap)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1
+    assert f"`fuzzy-avoid bag recover {tmp_path / 'killed'}`" in result.stderr
+
+
+def test_info_on_an_mcap_outside_its_directorys_bag_says_to_move_it(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    demo_bag(tmp_path / "b")
+    demo_bag(tmp_path / "k", close=False)
+    stray = tmp_path / "b" / "stray.mcap"  # not listed in b/metadata.yaml
+    (tmp_path / "k" / "k_0.mcap").rename(stray)
+    assert main(["bag", "info", str(stray)]) == 0
+    out = capsys.readouterr().out
+    assert "stray.mcap is not one of the files of the bag in" in out
+    assert f"bag recover {tmp_path / 'b'}" not in out
+
+
+@pytest.mark.parametrize(("content", "problem"), [
+    ("rosbag2_bagfile_information: [not, a, mapping\n",
+     "metadata.yaml: unreadable metadata (invalid YAML at line 2"),
+    ("foo: 1\n", "metadata.yaml: no 'rosbag2_bagfile_information' mapping"),
+    ("rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n",
+     "metadata.yaml: incomplete metadata (no relative_file_paths, duration, starting_time, "
+     "message_count, topics_with_message_count in rosbag2_bagfile_information)"),
+])
+def test_info_says_what_is_wrong_with_a_metadata_yaml(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], content: str, problem: str) -> None:
+    bag = tmp_path / "gm"
+    demo_bag(bag)
+    (bag / "metadata.yaml").write_text(content)
+    assert main(["bag", "info", str(bag)]) == 0
+    out = capsys.readouterr().out
+    assert f"metadata:   {bag / problem}" in out, out
+    assert "no metadata.yaml" not in out  # it is there, but unreadable or incomplete
+    assert f"NOT CLOSED (its metadata.yaml is unreadable or incomplete): showing what is " \
+           f"readable; run `fuzzy-avoid bag recover {bag}`" in out
+    assert "1 warning(s)" in out and "\n  warning: " in out  # the warning itself is shown
+    assert main(["bag", "info", "--json", str(bag)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert problem in report["metadata_problem"] and report["training_pairs"]["warnings"]
+    assert main(["bag", "recover", str(bag)]) == 0
+    assert "rebuilt metadata.yaml" in capsys.readouterr().out
+    assert main(["bag", "info", str(bag)]) == 0
+    assert "closed cleanly" in capsys.readouterr().out
+
+
+def test_info_names_the_files_a_metadata_yaml_lists_but_the_bag_lacks(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bag = tmp_path / "mf"
+    demo_bag(bag)
+    meta = bag / "metadata.yaml"
+    meta.write_text(meta.read_text().replace("  relative_file_paths:\n",
+                                             "  relative_file_paths:\n  - gone_1.mcap\n"))
+    assert main(["bag", "info", str(bag)]) == 0
+    out = capsys.readouterr().out
+    assert f"metadata:   {meta} lists gone_1.mcap, not in the bag directory" in out, out
+    assert "NOT CLOSED (its metadata.yaml lists files that are not there)" in out

@@ -39,7 +39,7 @@ class YamlError(InputError):
     """A YAML text that is not valid, or not acceptable; names the problem and the line."""
 
 
-class _BadScalarError(Exception):
+class _BadScalarError(YamlError):
     """A number scalar that cannot be read (beyond the float range, or malformed under an
     explicit ``!!int`` / ``!!float`` tag); :meth:`_StrictLoader.construct_document` names
     its field, since only the document's root knows the path to it."""

@@ -42,36 +42,106 @@ def not_regular(path: str | os.PathLike[str]) -> str | None:
     return f"is {kind}, not a regular file"
 
 
+def _kind(mode: int) -> str:
+    """What a non-directory file of ``mode`` is, for an error message."""
+    return ("a regular file" if stat.S_ISREG(mode) else "a FIFO (named pipe)"
+            if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) else "a device"
+            if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "not a directory")
+
+
+def _blocking_ancestor(target: Path) -> NotADirectoryError | None:
+    """The error of an existing ancestor of ``target`` that is not a directory, or None.
+
+    ``mkdir(parents=True, exist_ok=True)`` reports such an ancestor as "File exists" and
+    ``open`` as a bare "Not a directory"; neither says which path is in the way.  The
+    nearest existing ancestor decides: a directory means the way is clear.
+    """
+    for parent in target.parents:
+        try:
+            mode = os.stat(parent).st_mode
+        except OSError:
+            continue  # missing (mkdir creates it) or itself under a non-directory
+        if stat.S_ISDIR(mode):
+            return None
+        return NotADirectoryError(
+            errno.ENOTDIR, f"Not a directory ({parent} is {_kind(mode)})", str(target))
+    return None
+
+
+def why_unwritable(path: str | os.PathLike[str]) -> str | None:
+    """Why :func:`atomic_write_bytes` could not write ``path``, or None if it looks possible.
+
+    For refusing a long run before it starts (and before anything is written) rather
+    than at its first save: ``path`` is a directory, an ancestor is not a directory, or
+    the nearest existing ancestor directory is not writable by this process.  A None
+    does not promise the write succeeds (a full disk, a change in between).
+    """
+    target = Path(path)
+    if target.is_dir():
+        return f"{target}: is a directory, not a file to write"
+    blocked = _blocking_ancestor(target)
+    if blocked is not None:
+        return f"{target}: {blocked.strerror}"
+    for parent in target.parents:
+        if parent.is_dir():
+            if not os.access(parent, os.W_OK | os.X_OK):
+                return f"{target}: Permission denied (directory {parent} is not writable)"
+            return None
+    return None
+
+
+def _naming_target(exc: OSError, target: Path, detail: str = "") -> OSError:
+    """One OSError of ``exc``'s kind that names ``target`` (not a temporary file) once.
+
+    A new exception rather than ``exc`` with its filenames changed: setting
+    ``filename2`` to None still prints "-> None", and the temporary file's name means
+    nothing to the user.
+    """
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    if detail:
+        reason = f"{reason} ({detail})"
+    if exc.errno is None:
+        return OSError(f"{target}: {reason}")
+    return OSError(exc.errno, reason, str(target))  # OSError picks the errno's subclass
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to a temporary file beside ``path``, fsync it, then rename over ``path``.
 
-    Every ``OSError`` names ``path`` (a full disk says which file it could not write, not
-    the temporary one); a directory at ``path`` is refused before anything is written.
+    Every failure is one ``OSError`` whose ``filename`` is ``path`` (a full disk says which
+    file it could not write, not the temporary one) and whose reason says what is wrong,
+    e.g. which ancestor is a regular file rather than a directory.  A directory at
+    ``path`` or a non-directory above it is refused before anything is written.
     """
     target = Path(path)
     if target.is_dir():
         raise IsADirectoryError(errno.EISDIR, "is a directory, not a file to write",
                                 str(target))
+    blocked = _blocking_ancestor(target)
+    if blocked is not None:
+        raise blocked
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        failed = exc.filename if exc.filename is not None else target.parent
+        raise _naming_target(exc, target, f"cannot create the directory {failed}") from None
+    try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
                                    dir=target.parent)
     except OSError as exc:
-        if exc.errno is not None:
-            exc.filename = str(target)
-        raise
+        raise _naming_target(exc, target, f"cannot create a file in {target.parent}") from None
     try:
-        os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; a saved file is a normal file
-        with os.fdopen(fd, "wb") as fh:
+        with os.fdopen(fd, "wb") as fh:  # owns fd from here: closed whatever happens
+            os.fchmod(fh.fileno(), 0o666 & ~_UMASK)  # mkstemp makes 0600; a normal file
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)
     except BaseException as exc:
-        with contextlib.suppress(FileNotFoundError):
+        with contextlib.suppress(OSError):
             os.unlink(tmp)
-        if isinstance(exc, OSError) and exc.errno is not None:
-            exc.filename, exc.filename2 = str(target), None
+        if isinstance(exc, OSError):
+            raise _naming_target(exc, target) from None
         raise
     with contextlib.suppress(OSError):  # make the rename itself durable
         dir_fd = os.open(target.parent, os.O_RDONLY)

@@ -20,6 +20,14 @@ SIGINT/SIGTERM (atomically), together with the rule base; with ``resume`` (defau
 restart continues from the checkpoint (the bags are not re-read).  If no complete scan
 arrives for ``sim_timeout`` seconds after the simulator was heard, the node stops the
 robot, saves, says so and exits with code 1.
+
+A save that fails never ends the run (hours of learning are worth more than one file):
+the node logs one warning naming each file it could not write and why, which file it did
+write, and the command that resumes from the checkpoint, then goes on learning; the next
+save tries again.  The final save (at the end, on SIGINT/SIGTERM, when the simulator is
+gone) writes what it could not write into a new temporary directory instead
+(:meth:`~fuzzy_avoid.training.online.OnlineTrainer.rescue`), says where and how to
+resume, and the node exits with code 1 if the rule base is not at ``output``.
 """
 
 from __future__ import annotations
@@ -49,7 +57,7 @@ from fuzzy_avoid.ros.node_support import (
 from fuzzy_avoid.ros.qos import SENSOR_SUB_QOS
 from fuzzy_avoid.ros.readings import ReadingInput
 from fuzzy_avoid.ros.specs import TRAINER
-from fuzzy_avoid.training.online import TrainerSetup, start_or_resume
+from fuzzy_avoid.training.online import SaveResult, TrainerSetup, start_or_resume
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -62,10 +70,41 @@ SPEC = TRAINER
 BUMPER_INDEX = len(SONAR_TOPICS)
 
 
-def _command_line() -> str:
-    """The command that started this process, as a user would type it."""
-    args = sys.argv[1:]
+#: Parameters :func:`_resume_command` sets itself (any earlier ``-p`` of them is dropped).
+_RESUME_PARAMS = ("checkpoint", "output", "resume")
+
+
+def _command_line(args: Sequence[str] | None = None) -> str:
+    """The command that started this process (or runs ``args``), as a user would type it."""
+    args = sys.argv[1:] if args is None else args
     return shlex.join(["ros2", "run", "fuzzy_avoid", "trainer", *args])
+
+
+def _resume_command(checkpoint: Path, output: Path, args: Sequence[str] | None = None) -> str:
+    """This process's command, set to resume from ``checkpoint`` and save to ``output``.
+
+    What a failed save tells the user to run: the same parameters (so the same
+    ``rl_steps``: a finished run only writes its rule base and exits, an unfinished one
+    goes on), with ``checkpoint`` pinned -- by default it follows ``output`` -- and
+    ``resume`` on.  Earlier ``-p`` settings of these are dropped, the new ones go at the
+    end of the last ``--ros-args`` section, where they win over a parameter file.
+    """
+    given = list(sys.argv[1:] if args is None else args)
+    kept: list[str] = []
+    i = 0
+    while i < len(given):
+        if (given[i] in ("-p", "--param") and i + 1 < len(given)
+                and given[i + 1].split(":=", 1)[0] in _RESUME_PARAMS):
+            i += 2
+            continue
+        kept.append(given[i])
+        i += 1
+    ours = ["-p", f"checkpoint:={checkpoint}", "-p", f"output:={output}"]
+    if "--ros-args" not in kept:
+        kept.append("--ros-args")
+    start = len(kept) - 1 - kept[::-1].index("--ros-args")
+    end = kept.index("--", start) if "--" in kept[start:] else len(kept)
+    return _command_line([*kept[:end], *ours, *kept[end:]])
 
 
 class TrainerNode:
@@ -100,6 +139,8 @@ class TrainerNode:
             raise ParameterError(str(exc)) from exc
 
         self.assembler = ScanAssembler(BUMPER_INDEX + 1)
+        # step of the newest checkpoint on disk (what a restart would resume from)
+        self._checkpoint_step: int = self.trainer.steps
         self._finished = False
         self._saved_final = False
         self._last_scan = time.monotonic()
@@ -169,7 +210,7 @@ class TrainerNode:
             self.log.info(f"step {t}/{self.rl_steps}: collisions {s['collisions']}, mean r "
                           f"{s['mean_r']:.3f}, |dw| {s['dw']:.3g}, {s['rate']:.0f} steps/s")
         if self.checkpoint_every and t % self.checkpoint_every == 0 and t < self.rl_steps:
-            self.trainer.save("reinforcement (in progress)")
+            self._save_periodic()
         if t >= self.rl_steps:
             self._finish(f"{t} reinforcement steps done")
 
@@ -206,16 +247,78 @@ class TrainerNode:
         self._publish(0.0, 0.0)
         self._save_final(why)
 
+    # -- saving -------------------------------------------------------------------------------
+
+    def _save_periodic(self) -> None:
+        """A save during training: on failure one warning, and learning goes on."""
+        saved = self.trainer.try_save("reinforcement (in progress)")
+        if saved.checkpoint_error is None:
+            self._checkpoint_step = saved.step
+        if not saved.ok:
+            self.log.warning(self._periodic_failure(saved))
+
+    def _periodic_failure(self, saved: SaveResult) -> str:
+        """The warning of a failed save during training: what failed and why, what was
+        kept, how to resume, and that training goes on."""
+        t, ck, out = saved.step, saved.checkpoint, saved.output
+        following = t + self.checkpoint_every
+        retry = (f"the next save (step {following})" if following < self.rl_steps
+                 else f"the final save (step {self.rl_steps})")
+        going_on = f"training goes on and {retry} tries again"
+        if saved.checkpoint_error is None:
+            return (f"cannot save the rule base {out} at step {t}: {saved.output_error}; "
+                    f"kept the checkpoint {ck} (step {t}), which a restart resumes from: "
+                    f"{_resume_command(ck, out)} (once {out} can be written, or with "
+                    f"another output:=); {going_on}")
+        on_disk = (f"a restart resumes from the checkpoint of step {self._checkpoint_step}"
+                   if ck.exists() else "no checkpoint is on disk")
+        if saved.output_error is None:
+            return (f"cannot save the checkpoint {ck} at step {t}: {saved.checkpoint_error}; "
+                    f"saved the rule base {out} (step {t}), but {on_disk}; {going_on}")
+        return (f"cannot save the checkpoint {ck} ({saved.checkpoint_error}) nor the rule "
+                f"base {out} ({saved.output_error}) at step {t}: {on_disk}; {going_on} "
+                "(if it still cannot, it saves to a temporary directory and says so)")
+
     def _save_final(self, why: str) -> None:
+        """The last save: whatever cannot be written goes to a temporary directory; exit
+        code 1 if the rule base is not at ``output``."""
         if self._saved_final:
             return
         self._saved_final = True
-        done = self.trainer.steps >= self.rl_steps
-        ck, out = self.trainer.save("reinforcement" if done else
-                                    f"reinforcement (stopped at step {self.trainer.steps})")
+        t = self.trainer.steps
+        stage = "reinforcement" if t >= self.rl_steps else f"reinforcement (stopped at step {t})"
+        saved = self.trainer.try_save(stage)
         rate = self.trainer.status()["rate"]
-        self.log.info(f"{why}; saved {out} and {ck} at step {self.trainer.steps} "
-                      f"({self.trainer.collisions} collisions; {rate:.1f} learning steps/s)")
+        summary = f"({self.trainer.collisions} collisions; {rate:.1f} learning steps/s)"
+        if saved.ok:
+            self.log.info(f"{why}; saved {saved.output} and {saved.checkpoint} at step {t} "
+                          f"{summary}")
+            return
+        rescued = self.trainer.rescue(stage, saved)
+        parts = [f"{why} (step {t}; {summary[1:]}"]
+        if saved.output_error is not None:
+            parts.append(f"could not write the final rule base {saved.output}: "
+                         f"{saved.output_error}")
+            parts.append(f"saved it as {rescued.output} instead" if rescued.output_error is None
+                         else f"nor a copy in a temporary directory ({rescued.output_error})")
+        if saved.checkpoint_error is not None:
+            parts.append(f"could not write the checkpoint {saved.checkpoint}: "
+                         f"{saved.checkpoint_error}")
+            parts.append(f"saved it as {rescued.checkpoint} instead"
+                         if rescued.checkpoint_error is None else
+                         f"nor in a temporary directory ({rescued.checkpoint_error}): this run "
+                         "cannot be resumed")
+        if rescued.checkpoint_error is None:
+            parts.append(f"to resume from it (a finished run just writes {saved.output}): "
+                         f"{_resume_command(rescued.checkpoint, saved.output)}"
+                         + (f" once {saved.output} can be written" if saved.output_error
+                            else ""))
+        text = "; ".join(parts)
+        if saved.output_error is None:
+            self.log.warning(text)
+        else:
+            self.log.error(text)
+            self.exit_code = 1
 
     def done(self) -> bool:
         return self._finished

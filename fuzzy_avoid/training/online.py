@@ -9,7 +9,9 @@ train_online`).
 scan (24 raw REP 117 readings plus the simulator's bumper) is one learning step of a
 :class:`~fuzzy_avoid.core.reinforcement.ReinforcementLearner` (N = 1), which returns the
 perturbed action to apply.  It saves the learned rule base (with provenance) and an exact
-checkpoint of the learner, both atomically, and resumes from that checkpoint.  The node
+checkpoint of the learner, both atomically, and resumes from that checkpoint; a save that
+fails (:meth:`OnlineTrainer.try_save`) says why and leaves the learner running, so that no
+unwritable file ends a run.  The node
 (:mod:`fuzzy_avoid.ros.trainer_node`) only moves messages; tests drive this class directly
 with the library simulator.
 """
@@ -17,6 +19,7 @@ with the library simulator.
 from __future__ import annotations
 
 import math
+import tempfile
 import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
@@ -37,14 +40,51 @@ from fuzzy_avoid.errors import (
     CheckpointError,
     FuzzyAvoidError,
     InputError,
+    RuleBaseFileError,
     StartupError,
     one_line,
 )
+from fuzzy_avoid.files.atomic import why_unwritable
 from fuzzy_avoid.files.checkpoint import checkpoint_paths, load_checkpoint, save_checkpoint
 from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
 
 #: Checkpoint ``extra`` tag of the trainer node.
 TRAINER_KIND = "fuzzy_avoid.trainer/1"
+#: Name prefix of the temporary directory a save falls back to (:meth:`OnlineTrainer.rescue`).
+RESCUE_PREFIX = "fuzzy_avoid-trainer-"
+
+
+def save_failure_reason(exc: BaseException) -> str:
+    """Why a save failed, without the file's name (the caller names the file once).
+
+    An ``OSError``'s reason is its ``strerror`` (e.g. "Not a directory (... is a regular
+    file)"); a rule base the file format refuses gives its field and problem.
+    """
+    if isinstance(exc, RuleBaseFileError):
+        return f"{exc.field}: {exc.problem}" if exc.field else exc.problem
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return one_line(exc)
+
+
+@dataclass(frozen=True)
+class SaveResult:
+    """What one save did: the paths written (or tried) and, for each failure, why.
+
+    The reasons name no file (:func:`save_failure_reason`); ``checkpoint`` is the JSON
+    file of the checkpoint.
+    """
+
+    step: int
+    checkpoint: Path
+    output: Path
+    checkpoint_error: str | None = None
+    output_error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        """Both files were written."""
+        return self.checkpoint_error is None and self.output_error is None
 
 
 def supervised_from_bags(bags: Sequence[str], init: RuleBase, *,
@@ -153,22 +193,89 @@ class OnlineTrainer:
 
     # -- saving -----------------------------------------------------------------------------
 
-    def rulebase(self, stage: str) -> RuleBase:
-        """The current rule base with provenance; ``stage`` says how far training got."""
+    def rulebase(self, stage: str, checkpoint: Path | None = None) -> RuleBase:
+        """The current rule base with provenance; ``stage`` says how far training got.
+
+        ``checkpoint`` is where the matching checkpoint was written, if not at the usual
+        place (a rescued one), so that the provenance points at a file that exists.
+        """
         return self.learner.rulebase(0, provenance={
             "made_by": "fuzzy_avoid trainer",
             "stage": stage,
             **self.meta,
-            "checkpoint": str(self.checkpoint),
+            "checkpoint": str(checkpoint or self.checkpoint),
         })
 
     def save(self, stage: str) -> tuple[Path, Path]:
-        """Write the checkpoint, then the rule base (both atomically); returns both paths."""
+        """Write the checkpoint, then the rule base (both atomically); returns both paths.
+
+        Raises on the first file that cannot be written; :meth:`try_save` never does.
+        """
 
         ck = save_checkpoint(self.checkpoint, self.learner,
                              extra={"kind": TRAINER_KIND, "meta": self.meta})
         save_rulebase(self.rulebase(stage), self.output)
         return ck, self.output
+
+    def _write_checkpoint(self, path: Path) -> str | None:
+        """Write the checkpoint to ``path``; None, or why it could not be written."""
+        try:
+            save_checkpoint(path, self.learner, extra={"kind": TRAINER_KIND, "meta": self.meta})
+        except OSError as exc:
+            return save_failure_reason(exc)
+        return None
+
+    def _write_rulebase(self, stage: str, path: Path, checkpoint: Path) -> str | None:
+        """Write the rule base to ``path``; None, or why it could not be written."""
+        try:
+            save_rulebase(self.rulebase(stage, checkpoint), path)
+        except (OSError, RuleBaseFileError) as exc:
+            return save_failure_reason(exc)
+        return None
+
+    def try_save(self, stage: str) -> SaveResult:
+        """Write the checkpoint, then the rule base, each whatever became of the other.
+
+        Never raises for a file that cannot be written (an unwritable directory, a full
+        disk, a rule base the file format refuses): a failed save must not end the run,
+        so the learner stays as it is and the result says what failed and why.  A
+        checkpoint that was written stays even when the rule base fails (a restart
+        resumes from it), and the rule base is still written when the checkpoint fails
+        (it is the result).
+        """
+        ck_error = self._write_checkpoint(self.checkpoint)
+        out_error = self._write_rulebase(stage, self.output, self.checkpoint)
+        return SaveResult(self.steps, self.checkpoint, self.output, ck_error, out_error)
+
+    def rescue(self, stage: str, failed: SaveResult, directory: Path | None = None
+               ) -> SaveResult:
+        """Write what ``failed`` could not write into a new temporary directory instead.
+
+        The last resort of a final save, when the process is about to end and the learner
+        would be lost with it.  The directory is made by :func:`tempfile.mkdtemp` in
+        ``directory`` (default: the system's, ``TMPDIR``); the files keep their names.
+        The result holds the rescued paths (and the original paths of what ``failed``
+        did write), with the reasons the rescue itself failed, if it did.
+        """
+        if failed.ok:
+            return failed
+        try:
+            where = Path(tempfile.mkdtemp(prefix=RESCUE_PREFIX, dir=directory))
+        except OSError as exc:
+            why = f"no temporary directory: {save_failure_reason(exc)}"
+            return SaveResult(failed.step, failed.checkpoint, failed.output,
+                              why if failed.checkpoint_error else None,
+                              why if failed.output_error else None)
+        ck, ck_error = failed.checkpoint, None
+        if failed.checkpoint_error is not None:
+            ck = where / failed.checkpoint.name
+            ck_error = self._write_checkpoint(ck)
+        out, out_error = failed.output, None
+        if failed.output_error is not None:
+            out = where / failed.output.name
+            out_error = self._write_rulebase(stage, out, ck if ck_error is None
+                                             else failed.checkpoint)
+        return SaveResult(failed.step, ck, out, ck_error, out_error)
 
 
 @dataclass(frozen=True)
@@ -197,12 +304,36 @@ class TrainerSetup:
         return self.checkpoint or self.output.with_suffix(".ckpt.json")
 
 
+def refuse_unwritable(setup: TrainerSetup) -> None:
+    """Raise :class:`~fuzzy_avoid.errors.StartupError` naming the parameter if the rule base
+    or the checkpoint of ``setup`` could not be written.
+
+    Checked before anything is read, trained or written: a run must not learn for hours
+    only to fail at its first save, nor leave a checkpoint beside an output it then
+    refuses (``output:=DIR`` used to write ``DIR.ckpt.json`` first).
+    """
+    ck_json = checkpoint_paths(setup.checkpoint_path)
+    why = why_unwritable(setup.output)
+    if why is not None:
+        raise StartupError(f"parameter 'output': {why}")
+    why = why_unwritable(ck_json)
+    if why is not None:
+        if setup.checkpoint:
+            raise StartupError(f"parameter 'checkpoint': {why}")
+        raise StartupError(f"parameter 'output' (the checkpoint beside it): {why}")
+    if ck_json.resolve() == setup.output.resolve():
+        raise StartupError(f"parameter 'checkpoint': {ck_json} is also the 'output': the rule "
+                           "base would overwrite the checkpoint")
+
+
 def start_or_resume(setup: TrainerSetup, say: Callable[[str], None] = print) -> OnlineTrainer:
     """The trainer of ``setup``: resumed from its checkpoint when there is one (and
     ``resume``), else started -- the supervised phase on the bags first, if any -- and
     saved at step 0.  Bad input raises a :class:`~fuzzy_avoid.errors.StartupError` naming
-    the parameter; ``say`` receives progress lines.
+    the parameter, an output that cannot be written before anything is written
+    (:func:`refuse_unwritable`); ``say`` receives progress lines.
     """
+    refuse_unwritable(setup)
     ck_json = checkpoint_paths(setup.checkpoint_path)
     if setup.resume and ck_json.exists():
         try:
@@ -242,6 +373,30 @@ def start_or_resume(setup: TrainerSetup, say: Callable[[str], None] = print) -> 
             f"({summary['final_error_deg']:.2f} deg)")
     trainer = OnlineTrainer.start(init, output=setup.output, checkpoint=setup.checkpoint_path,
                                   params=params, seed=setup.seed, meta=meta)
-    ck, out = trainer.save("supervised" if setup.bags else "initial")
-    say(f"saved {out} and {ck} (step 0)")
+    stage = "supervised" if setup.bags else "initial"
+    saved = trainer.try_save(stage)
+    if not saved.ok:
+        raise StartupError(_startup_save_failed(trainer, stage, saved, bool(setup.bags)))
+    say(f"saved {saved.output} and {saved.checkpoint} (step 0)")
     return trainer
+
+
+def _startup_save_failed(trainer: OnlineTrainer, stage: str, saved: SaveResult,
+                         supervised: bool) -> str:
+    """The error of a failed step-0 save (the files passed :func:`refuse_unwritable`, so
+    something changed or filled up in between).  Nothing of the reinforcement phase is
+    lost yet; a supervised phase's result is rescued to a temporary directory."""
+    failures = [f"{path} ({why})" for path, why in ((saved.checkpoint, saved.checkpoint_error),
+                                                    (saved.output, saved.output_error))
+                if why is not None]
+    text = f"cannot save at step 0: {' and '.join(failures)}"
+    if saved.checkpoint_error is None:
+        return (f"{text}; the checkpoint was written: a restart with the parameter "
+                f"checkpoint:={saved.checkpoint} resumes from it")
+    if not supervised:
+        return text
+    rescued = trainer.rescue(stage, saved)
+    if rescued.checkpoint_error is None:
+        return (f"{text}; the supervised phase's result is kept in {rescued.checkpoint}: "
+                f"resume from it with the parameter checkpoint:={rescued.checkpoint}")
+    return f"{text}; the supervised phase's result could not be kept ({rescued.checkpoint_error})"

@@ -5,6 +5,8 @@ fuzzy_avoid.core.interfaces), checkpoints, SIGINT, resume, simulator loss, bad i
 from __future__ import annotations
 
 import math
+import re
+import shlex
 import signal
 import subprocess
 import time
@@ -122,11 +124,12 @@ def bag(tmp_path: Path) -> Path:
     return write_rosbag(tmp_path / "demo_bag", messages_of(recording(200, seed=3)))
 
 
-def _trainer(procs: ProcessLauncher, *params: str, name: str = "trainer") -> Any:
+def _trainer(procs: ProcessLauncher, *params: str, name: str = "trainer",
+             env: dict[str, str] | None = None) -> Any:
     argv = [*exe("trainer"), "--ros-args"]
     for p in params:
         argv += ["-p", p]
-    return procs.start(argv, name=name)
+    return procs.start(argv, name=name, env=env)
 
 
 def _wait_exit(ros: RosHarness, proc: Any, timeout: float) -> int:
@@ -144,6 +147,19 @@ def test_help_lists_parameters_without_ros() -> None:
     for name in ("bags", "rl_steps", "output", "checkpoint", "resume", "tau", "sim_timeout"):
         assert name in out
     assert "bumper" in out and "cmd_vel" in out
+
+
+def test_the_resume_command_pins_the_checkpoint_and_keeps_the_rest() -> None:
+    from fuzzy_avoid.ros.trainer_node import _resume_command
+
+    args = ["--ros-args", "-p", "output:=/a/rb.json", "-p", "rl_steps:=500", "--param",
+            "resume:=false", "--params-file", "/a/p.yaml", "-r", "__ns:=/r1", "--"]
+    cmd = shlex.split(_resume_command(Path("/b/rb.ckpt.json"), Path("/a/rb.json"), args))
+    assert cmd == ["ros2", "run", "fuzzy_avoid", "trainer", "--ros-args", "-p",
+                   "rl_steps:=500", "--params-file", "/a/p.yaml", "-r", "__ns:=/r1", "-p",
+                   "checkpoint:=/b/rb.ckpt.json", "-p", "output:=/a/rb.json", "--"]
+    assert shlex.split(_resume_command(Path("/c k.json"), Path("/o.json"), []))[4:] == [
+        "--ros-args", "-p", "checkpoint:=/c k.json", "-p", "output:=/o.json"]
 
 
 @pytest.mark.ros
@@ -175,6 +191,8 @@ def test_an_output_that_is_a_directory_is_named_not_a_temporary_file(
     lines = [ln for ln in err.splitlines() if "error" in ln]
     assert lines and str(tmp_path) in lines[-1] and "is a directory" in lines[-1], err
     assert ".tmp" not in err and "Traceback" not in err
+    # refused before anything was written: no stray DIR.ckpt.json (issue 13.13)
+    assert not list(tmp_path.parent.glob(f"{tmp_path.name}.ckpt*"))
 
 
 @pytest.mark.ros
@@ -216,6 +234,119 @@ def test_supervised_then_lockstep_rl_then_resume(ros: RosHarness, procs: Process
     assert "supervised phase" not in proc2.output()[1]
     assert load_rulebase(out).provenance["rl_steps"] == 200
     assert len([c for c in sim.commands if c != (0.0, 0.0)]) == 200
+
+
+def _block(directory: Path) -> None:
+    """Replace ``directory`` by a regular file: nothing can be written under it any more
+    (unlike a read-only directory, also not by root)."""
+    for p in directory.iterdir():
+        p.unlink()
+    directory.rmdir()
+    directory.write_text("")
+
+
+def _recovery(line: str, ends: str) -> list[str]:
+    """The trainer's argv of the ``ros2 run fuzzy_avoid trainer ...`` command in ``line``."""
+    found = re.search(r"(ros2 run fuzzy_avoid trainer .+?)" + ends, line)
+    assert found, line
+    words = shlex.split(found.group(1))
+    assert words[:4] == ["ros2", "run", "fuzzy_avoid", "trainer"]
+    return [*exe("trainer"), *words[4:]]
+
+
+@pytest.mark.ros
+def test_an_output_that_cannot_be_written_keeps_training_and_says_how_to_recover(
+        ros: RosHarness, procs: ProcessLauncher, tmp_path: Path, world_path: Path) -> None:
+    """Issue 13.7: a failed save killed the trainer.  Now each failed save is one warning
+    (file, reason, the checkpoint kept, the resume command), learning goes on to the end,
+    the final rule base goes to a temporary directory, the exit code is 1, and the command
+    the trainer gives writes the rule base where it belongs once that is possible."""
+    from fuzzy_avoid.files.checkpoint import load_checkpoint
+    from fuzzy_avoid.files.rulebase_json import load_rulebase
+
+    sim = LockstepSim(ros, world_path)
+    out_dir, ck = tmp_path / "out", tmp_path / "ck" / "rb.ckpt.json"
+    out = out_dir / "rb.json"
+    spare = tmp_path / "tmp"
+    spare.mkdir()
+    proc = _trainer(procs, f"output:={out}", f"checkpoint:={ck}", "rl_steps:=60",
+                    "checkpoint_every:=20", "log_every:=20", "init:=paper-initial",
+                    env={"TMPDIR": str(spare)})
+    ros.spin_until(lambda: out.exists() and ck.exists(), timeout=60, what="the initial save")
+    _block(out_dir)
+    sim.publish_scan()
+    assert _wait_exit(ros, proc, 120) == 1, proc.output()[1][-3000:]
+    err = proc.output()[1]
+    assert "Traceback" not in err and "-> None" not in err and ".tmp" not in err, err
+    assert len([c for c in sim.commands if c != (0.0, 0.0)]) == 60  # it trained to the end
+    warnings = [ln for ln in err.splitlines() if "cannot save the rule base" in ln]
+    assert len(warnings) == 2, err  # one line per failed save, at steps 20 and 40
+    for ln, step in zip(warnings, (20, 40), strict=True):
+        assert "[WARN]" in ln and f"at step {step}:" in ln, ln
+    reason = f"Not a directory ({out_dir} is a regular file)"
+    for ln in warnings:
+        assert str(out) in ln and reason in ln and f"kept the checkpoint {ck}" in ln, ln
+        assert "training goes on" in ln, ln
+    assert "the next save (step 40) tries again" in warnings[0]
+    assert "the final save (step 60) tries again" in warnings[1]
+    final = [ln for ln in err.splitlines() if "could not write the final rule base" in ln]
+    assert len(final) == 1 and "[ERROR]" in final[0] and str(out) in final[0], err
+    assert reason in final[0] and "60 reinforcement steps done" in final[0]
+    rescued = re.search(r"saved it as (\S+) instead", final[0])
+    assert rescued and Path(rescued.group(1)).parent.parent == spare, final[0]
+    assert load_rulebase(rescued.group(1)).provenance["rl_steps"] == 60
+    assert load_checkpoint(ck)[0].t == 60  # the checkpoint holds the whole run
+
+    # the command it gives: once the output can be written it writes the rule base there
+    command = _recovery(final[0], f" once {re.escape(str(out))} can be written")
+    assert f"checkpoint:={ck}" in command and f"output:={out}" in command
+    out_dir.unlink()
+    again = procs.start(command, name="recovery")
+    assert _wait_exit(ros, again, 60) == 0, again.output()[1][-3000:]
+    assert load_rulebase(out).provenance["rl_steps"] == 60
+
+
+@pytest.mark.ros
+def test_no_file_that_can_be_written_still_keeps_the_run(
+        ros: RosHarness, procs: ProcessLauncher, tmp_path: Path, world_path: Path) -> None:
+    """Neither checkpoint nor rule base can be written (the checkpoint beside the output):
+    each failed save says so and learning goes on; the final save rescues both into a
+    temporary directory and gives the command that resumes from the rescued checkpoint."""
+    from fuzzy_avoid.files.rulebase_json import load_rulebase
+
+    sim = LockstepSim(ros, world_path)
+    out_dir = tmp_path / "out"
+    out = out_dir / "rb.json"
+    spare = tmp_path / "tmp"
+    spare.mkdir()
+    proc = _trainer(procs, f"output:={out}", "rl_steps:=40", "checkpoint_every:=20",
+                    "init:=paper-initial", env={"TMPDIR": str(spare)})
+    ros.spin_until(lambda: out.exists(), timeout=60, what="the initial save")
+    _block(out_dir)
+    sim.publish_scan()
+    assert _wait_exit(ros, proc, 120) == 1, proc.output()[1][-3000:]
+    err = proc.output()[1]
+    assert "Traceback" not in err and "-> None" not in err, err
+    assert len([c for c in sim.commands if c != (0.0, 0.0)]) == 40
+    reason = f"Not a directory ({out_dir} is a regular file)"
+    ck = out_dir / "rb.ckpt.json"
+    warnings = [ln for ln in err.splitlines() if "cannot save the checkpoint" in ln]
+    assert len(warnings) == 1 and "at step 20" in warnings[0], err
+    assert f"{ck} ({reason}) nor the rule base {out} ({reason})" in warnings[0]
+    assert "no checkpoint is on disk" in warnings[0] and "training goes on" in warnings[0]
+    final = [ln for ln in err.splitlines() if "could not write the final rule base" in ln]
+    assert len(final) == 1 and f"could not write the checkpoint {ck}: {reason}" in final[0]
+    saved = re.findall(r"saved it as (\S+) instead", final[0])
+    assert [Path(p).name for p in saved] == ["rb.json", "rb.ckpt.json"], final[0]
+    assert load_rulebase(saved[0]).provenance["rl_steps"] == 40
+
+    command = _recovery(final[0], f" once {re.escape(str(out))} can be written")
+    assert f"checkpoint:={saved[1]}" in command
+    out_dir.unlink()
+    again = procs.start(command, name="recovery")
+    assert _wait_exit(ros, again, 60) == 0, again.output()[1][-3000:]
+    assert "resuming from" in again.output()[1]
+    assert load_rulebase(out).provenance["rl_steps"] == 40
 
 
 @pytest.mark.ros

@@ -62,6 +62,11 @@ STUCK_DISTANCE = 1.0
 TARGETS = {"safe": {0.0: 0.99, 0.3: 0.98}, "paper": {0.0: 0.97}}
 TARGET_SPEED = 0.10
 GUARDS = ("safe", "paper")
+#: Budgets of `fuzzy-avoid report --budget tiny|small`.
+REPORT_ARGS = {
+    "tiny": ["--worlds", "3", "--starts", "4", "--controllers", "default,potential-field"],
+    "small": ["--worlds", "10", "--starts", "10"],
+}
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

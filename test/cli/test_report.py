@@ -24,6 +24,23 @@ def test_budget_arguments_only_use_accepted_options() -> None:
     assert budget_args("table7", "full", {"--runs"}) == []
 
 
+# experiments that are small at their defaults
+_SMALL_BY_DEFAULT = {"table6"}
+
+
+@pytest.mark.parametrize("name", experiment_names())
+def test_every_experiment_has_a_tiny_and_a_small_budget(name: str) -> None:
+    """The demo runs `report --budget tiny`: an experiment without a budget would run its
+    full default there (minutes, e.g. the held-out worlds)."""
+    from fuzzy_avoid.cli.report import _accepted_options
+
+    if name in _SMALL_BY_DEFAULT:
+        return
+    accepted = _accepted_options(name)
+    for budget in ("tiny", "small"):
+        assert budget_args(name, budget, accepted), (name, budget)
+
+
 def test_report_runs_experiments_and_embeds_pictures(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "rep"

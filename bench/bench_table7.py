@@ -1,6 +1,8 @@
 """Benchmark: the full Table VII (7 noise levels x 1000 runs of s1 -> g1 in lab_l4).
 
-Target (issue 8): <= 5 minutes on this machine for the default rule base.  The baseline,
+Target (issue 8): <= 5 minutes on this machine for the default rule base, inside the guard
+(the sonar filter and safety layer the experiment measures by default; the unguarded run
+of ``--no-safety`` is timed beside).  The baseline,
 measured in the same run: the same task run one robot at a time (``runs=1`` per call, the
 per-step numpy overhead paid per robot), timed on a sample of runs and extrapolated to the
 same 7000 runs -- so the ratio says what the batch simulator buys.
@@ -26,6 +28,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="single-robot runs timed for the baseline (spread over the noise)")
     args = ap.parse_args(argv)
 
+    from fuzzy_avoid.core.safety import GUARD_ON
     from fuzzy_avoid.experiments.baselines import controller
     from fuzzy_avoid.experiments.evaluation import run_navigation
     from fuzzy_avoid.experiments.table7 import DEFAULT_MAX_STEPS, NOISE, measure
@@ -37,8 +40,12 @@ def main(argv: list[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     results = measure(world, [ctrl], list(NOISE), runs=args.runs, start="s1", goal="g1",
-                      max_steps=DEFAULT_MAX_STEPS, seed=0)
+                      max_steps=DEFAULT_MAX_STEPS, seed=0, guard=GUARD_ON)
     batch = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    measure(world, [ctrl], list(NOISE), runs=args.runs, start="s1", goal="g1",
+            max_steps=DEFAULT_MAX_STEPS, seed=0)
+    unguarded = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     steps = 0
@@ -55,10 +62,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  n={row['noise']:.1f}  SI {row['SI']:.3f}  SSI {row['SSI_rad']:.4f} rad  "
               f"VSI {row['VSI_cm_per_s']:.2f} cm/s  collisions {row['collisions']}  "
               f"timeouts {row['timeouts']}")
-    print(f"Table VII, {len(NOISE)} x {args.runs} runs on the batch simulator: {batch:.1f} s "
-          f"({total / batch:.0f} runs/s)")
-    print(f"one robot at a time (baseline, {args.sample} runs, mean {steps / args.sample:.0f} "
-          f"steps, extrapolated to {total}): {single:.1f} s -> batch is x{single / batch:.1f}")
+    print(f"Table VII, {len(NOISE)} x {args.runs} runs on the batch simulator, guarded: "
+          f"{batch:.1f} s ({total / batch:.0f} runs/s); unguarded (--no-safety): "
+          f"{unguarded:.1f} s -> the guard costs x{batch / unguarded:.2f}")
+    print(f"one robot at a time (baseline, unguarded, {args.sample} runs, mean "
+          f"{steps / args.sample:.0f} steps, extrapolated to {total}): {single:.1f} s -> the "
+          f"unguarded batch is x{single / unguarded:.1f}")
     ok = batch <= 300.0 if args.runs >= 1000 else None
     if ok is not None:
         print(f"target (<= 300 s for 7 x 1000 runs): {'met' if ok else 'MISSED'}")

@@ -226,6 +226,8 @@ class AvoidanceNode:
             self._report_arrival()
         if not self.guard.enabled:
             return decision.speed, decision.steer
+        if decision.problem or self.tracker.arrived:
+            return 0.0, 0.0  # a stop the tracker asks for is a stop, not a turn in place
         v, s = self.guard.limit([decision.speed], [decision.steer])
         speed, steer = float(v[0]), float(s[0])
         self._note_safety(decision.speed, decision.steer, speed, steer)

@@ -138,3 +138,29 @@ def test_diagnostics_count_the_safety_interventions(ros: RosHarness, start_node:
     assert int(values["turns in place"]) >= 5
     assert values[""] == "turning in place: path ahead blocked"
     assert "safety layer" in values["guard"]
+
+
+def test_a_stop_the_navigation_asks_for_is_not_turned_into_a_turn(ros: RosHarness,
+                                                                  start_node: Any) -> None:
+    """At the goal (or with a goal and no odom) the robot stops, even with its front blocked:
+    the safety layer's turn in place is for a robot that wants to go forward."""
+    node = start_node(goal_tolerance=0.2)
+    probe = Probe(ros)
+    probe.wait_connected()
+    ros.spin_until(lambda: probe.goal_pub.get_subscription_count() > 0, timeout=30,
+                   what="the goal subscription")
+    probe.odom(0.0, 0.0, 0.0)
+    goal = probe.PoseStamped()
+    goal.header.frame_id = "odom"
+    goal.pose.position.x = 0.05  # within goal_tolerance: arrived at the first decision
+    probe.goal_pub.publish(goal)
+    ros.spin_until(lambda: node.tracker.goal is not None and node.tracker.pose is not None,
+                   timeout=30, what="goal and odom")
+    blocked = _scan(s07=-math.inf, s08=-math.inf, s09=-math.inf)
+    for i in range(5):
+        probe.odom(0.0, 0.0, 0.0)
+        probe.scan(blocked, stamp=1.0 + i * TIME_STEP)
+        probe.wait_cmds(i + 1)
+    assert node.tracker.arrived
+    assert all(c.linear.x == 0.0 and c.angular.z == 0.0 for c in probe.cmds), \
+        [(c.linear.x, c.angular.z) for c in probe.cmds]

@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.angles import wrap_angle
 from fuzzy_avoid.core.constants import L_MAX, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP, Y2_MAX
+from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.errors import InputError, WorldError
 from sim_node.alloc import keep_freed_memory
 from sim_node.geometry import (
@@ -407,13 +408,7 @@ class BatchSimulator:
 
         Raises ValueError if a pose touches an obstacle.
         """
-        if indices is None:
-            idx = np.arange(self.n)
-        else:
-            raw = np.asarray(indices)
-            idx = np.flatnonzero(raw) if raw.dtype == bool else raw.astype(np.intp).ravel()
-        if len(idx) and (idx.min() < 0 or idx.max() >= self.n):
-            raise InputError(f"robot indices must be in 0..{self.n - 1}")
+        idx = np.arange(self.n) if indices is None else robot_indices(indices, self.n)
         if poses is None:
             target = self.starts[idx]
         else:

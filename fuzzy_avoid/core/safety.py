@@ -83,6 +83,7 @@ from fuzzy_avoid.core.free_path import (
     echo_points,
     points_contact,
 )
+from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.core.sonar_filter import (
     FAST_VOTES,
     FilterParams,
@@ -269,7 +270,7 @@ class SafetyLayer:
 
     def reset(self, robots: ArrayLike | None = None) -> None:
         """Forget the state of ``robots`` (indices or a bool mask; all when None)."""
-        idx = slice(None) if robots is None else _indices(robots, self.n)
+        idx = slice(None) if robots is None else robot_indices(robots, self.n)
         self._side[idx] = 0
         self._turning[idx] = False
         self._since[idx] = 10**9
@@ -277,7 +278,7 @@ class SafetyLayer:
 
     def keep(self, robots: ArrayLike) -> None:
         """Keep only ``robots`` (indices or a bool mask), in that order."""
-        idx = _indices(robots, self.n)
+        idx = robot_indices(robots, self.n)
         if len(idx) == 0:
             raise ValueError("keep: at least one robot must remain")
         self._side = self._side[idx].copy()
@@ -468,7 +469,7 @@ class Guard:
             self.filter.reset(robots)
         if self.safety is not None:
             self.safety.reset(robots)
-        idx = slice(None) if robots is None else _indices(robots, self.n)
+        idx = slice(None) if robots is None else robot_indices(robots, self.n)
         self._bad[:, idx] = False
         self._bad_seen[idx] = 0
         self._last_steer[idx] = 0.0
@@ -476,7 +477,7 @@ class Guard:
 
     def keep(self, robots: ArrayLike) -> None:
         """Keep only ``robots`` (indices or a bool mask), in that order."""
-        idx = _indices(robots, self.n)
+        idx = robot_indices(robots, self.n)
         if self.filter is not None:
             self.filter.keep(idx)
         if self.safety is not None:
@@ -529,14 +530,6 @@ def _nan_to_zero(x: ArrayLike) -> FloatArray:
     a = np.asarray(x, dtype=np.float64)
     return np.where(np.isnan(a), 0.0, a).reshape(-1) if a.ndim < 2 else np.where(
         np.isnan(a), 0.0, a)
-
-
-def _indices(robots: ArrayLike, n: int) -> NDArray[np.intp]:
-    raw = np.asarray(robots)
-    idx = np.flatnonzero(raw) if raw.dtype == bool else raw.astype(np.intp).ravel()
-    if len(idx) and (idx.min() < 0 or idx.max() >= n):
-        raise ValueError(f"robot indices must be in 0..{n - 1}")
-    return idx
 
 
 __all__ = [

@@ -63,6 +63,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP
+from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.core.sensing import SONAR_ANGLES
 
 FloatArray = NDArray[np.float64]
@@ -254,11 +255,11 @@ class SonarFilter:
         if robots is None:
             self._pts[:] = np.nan
             return
-        self._pts[:, _indices(robots, self.n)] = np.nan
+        self._pts[:, robot_indices(robots, self.n)] = np.nan
 
     def keep(self, robots: ArrayLike) -> None:
         """Keep only ``robots`` (indices or a bool mask), in that order."""
-        idx = _indices(robots, self.n)
+        idx = robot_indices(robots, self.n)
         if len(idx) == 0:
             raise ValueError("keep: at least one robot must remain")
         self._pts = self._pts[:, idx].copy()
@@ -316,14 +317,6 @@ class SonarFilter:
         shift = m[:, 0] + 1j * m[:, 1]
         turn = np.exp(-1j * m[:, 2])
         self._pts = (self._pts - shift[None, :, None]) * turn[None, :, None]
-
-
-def _indices(robots: ArrayLike, n: int) -> NDArray[np.intp]:
-    raw = np.asarray(robots)
-    idx = np.flatnonzero(raw) if raw.dtype == bool else raw.astype(np.intp).ravel()
-    if len(idx) and (idx.min() < 0 or idx.max() >= n):
-        raise ValueError(f"robot indices must be in 0..{n - 1}")
-    return idx
 
 
 __all__ = [

@@ -124,6 +124,25 @@ def ros(ros_domain: int) -> Iterator[RosHarness]:
         harness.close()
 
 
+@pytest.fixture
+def avoidance_nodes(ros: RosHarness) -> Iterator[Callable[..., Any]]:
+    """``start(**overrides)``: an in-process avoidance node on the test's context (messages
+    still cross DDS), closed at the end of the test."""
+    made: list[Any] = []
+
+    def start(**overrides: Any) -> Any:
+        from fuzzy_avoid.ros.avoidance_node import AvoidanceNode
+
+        node = AvoidanceNode(ros.context, overrides=overrides)
+        ros.add(node.node)
+        made.append(node)
+        return node
+
+    yield start
+    for node in made:
+        node.close()
+
+
 class Proc:
     """A started executable: its Popen plus the paths of its captured output."""
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -35,22 +36,10 @@ def rulebase_io() -> Any:
 
 
 @pytest.fixture
-def start_node(ros: RosHarness) -> Iterator[Any]:
-    made: list[Any] = []
-
-    def start(**overrides: Any) -> Any:
-        from fuzzy_avoid.ros.avoidance_node import AvoidanceNode
-
-        params = {"rule_base": "paper-initial", "sensor_timeout": 10.0, "safety": False,
-                  **overrides}
-        node = AvoidanceNode(ros.context, overrides=params)
-        ros.add(node.node)
-        made.append(node)
-        return node
-
-    yield start
-    for node in made:
-        node.close()
+def start_node(avoidance_nodes: Callable[..., Any]) -> Callable[..., Any]:
+    """An in-process avoidance node with this module's defaults; overrides win."""
+    return partial(avoidance_nodes, rule_base="paper-initial", sensor_timeout=10.0,
+                   safety=False)
 
 
 def _scan_values(rng: np.random.Generator) -> list[float]:

@@ -4,7 +4,8 @@ header stamps, not on the wall clock)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import pytest
@@ -21,21 +22,9 @@ pytestmark = pytest.mark.ros
 
 
 @pytest.fixture
-def start_node(ros: RosHarness) -> Iterator[Any]:
-    made: list[Any] = []
-
-    def start(**overrides: Any) -> Any:
-        from fuzzy_avoid.ros.avoidance_node import AvoidanceNode
-
-        params = {"rule_base": "paper-initial", "safety": False, **overrides}
-        node = AvoidanceNode(ros.context, overrides=params)
-        ros.add(node.node)
-        made.append(node)
-        return node
-
-    yield start
-    for node in made:
-        node.close()
+def start_node(avoidance_nodes: Callable[..., Any]) -> Callable[..., Any]:
+    """An in-process avoidance node with this module's defaults; overrides win."""
+    return partial(avoidance_nodes, rule_base="paper-initial", safety=False)
 
 
 def test_a_sonar_ring_under_another_prefix(ros: RosHarness, start_node: Any) -> None:
@@ -76,14 +65,15 @@ def test_on_sim_time_freshness_follows_the_clock_not_the_wall(ros: RosHarness,
         msg.clock.sec, msg.clock.nanosec = int(seconds), round(seconds % 1 * 1e9)
         clock_pub.publish(msg)
 
+    def clock_at(seconds: float) -> bool:
+        return abs(node.clock.now()[0] - seconds) < 1e-6
+
     ros.spin_until(lambda: clock_pub.get_subscription_count() > 0, timeout=30,
                    what="the node's /clock subscription")
     # a lockstep simulator: clock and scan advance together, one command per scan
     for i in range(3):
         tick(t)
-        ros.spin_until(lambda t=t: abs(node.clock.now()[0] - t) < 1e-6,
-                       timeout=30,
-                       what=f"the node's clock at {t}")
+        ros.spin_until(partial(clock_at, t), timeout=30, what=f"the node's clock at {t}")
         probe.scan([1.5] * 24, stamp=t)
         probe.wait_cmds(i + 1)
         assert probe.cmds[i].linear.x > 0

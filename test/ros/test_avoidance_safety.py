@@ -9,7 +9,8 @@ robot stands there, and every command that comes back is checked.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -28,20 +29,9 @@ FREE = 2.3
 
 
 @pytest.fixture
-def start_node(ros: RosHarness) -> Iterator[Any]:
-    made: list[Any] = []
-
-    def start(**overrides: Any) -> Any:
-        from fuzzy_avoid.ros.avoidance_node import AvoidanceNode
-
-        node = AvoidanceNode(ros.context, overrides={"sensor_timeout": 10.0, **overrides})
-        ros.add(node.node)
-        made.append(node)
-        return node
-
-    yield start
-    for node in made:
-        node.close()
+def start_node(avoidance_nodes: Callable[..., Any]) -> Callable[..., Any]:
+    """An in-process avoidance node with this module's defaults; overrides win."""
+    return partial(avoidance_nodes, sensor_timeout=10.0)
 
 
 def _scan(**sonars: float) -> list[float]:

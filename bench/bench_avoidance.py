@@ -24,6 +24,7 @@ Exits 1 when a target is missed, like the other benchmarks.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import signal
@@ -31,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -190,12 +192,28 @@ class ProbeNode:
         rclpy.shutdown(context=self.context)
 
 
-def measure(probe: ProbeNode, argv: list[str], env: dict[str, str], scans: int,
-            warmup: int, log: Path, navigate: bool = False) -> tuple[list[float], float]:
+@contextlib.contextmanager
+def node_process(argv: list[str], env: dict[str, str], log: Path) -> Iterator[Any]:
+    """A node started in its own process group (output to ``log``); SIGINT at the end,
+    SIGKILL if it does not exit within 10 s."""
     with log.open("wb") as out:
         proc = subprocess.Popen(argv, env=env, stdout=out, stderr=subprocess.STDOUT,
                                 start_new_session=True)
     try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait(timeout=10)
+
+
+def measure(probe: ProbeNode, argv: list[str], env: dict[str, str], scans: int,
+            warmup: int, log: Path, navigate: bool = False) -> tuple[list[float], float]:
+    with node_process(argv, env, log) as proc:
         if not probe.spin_until(probe.connected, 60.0):
             raise RuntimeError(f"{argv[-1]}: no DDS connection within 60 s (log: {log})")
         if navigate:
@@ -218,36 +236,17 @@ def measure(probe: ProbeNode, argv: list[str], env: dict[str, str], scans: int,
             if proc.poll() is not None:
                 raise RuntimeError(f"node exited with {proc.returncode} (log: {log})")
         rss = _rss_mb(proc.pid)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait(timeout=10)
     return samples, rss
 
 
 def watchdog(probe: ProbeNode, argv: list[str], env: dict[str, str], stops: int,
              log: Path) -> list[float]:
     """Stop delays (s) of the avoidance node's watchdog over ``stops`` silences."""
-    with log.open("wb") as out:
-        proc = subprocess.Popen(argv, env=env, stdout=out, stderr=subprocess.STDOUT,
-                                start_new_session=True)
-    try:
+    with node_process(argv, env, log):
         if not probe.spin_until(probe.connected, 60.0):
             raise RuntimeError(f"watchdog: no DDS connection within 60 s (log: {log})")
         probe.scans_then_silence()  # warm-up: every best-effort reader matched
         return [probe.scans_then_silence() for _ in range(stops)]
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait(timeout=10)
 
 
 def main(argv: list[str] | None = None) -> int:

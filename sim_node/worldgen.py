@@ -46,6 +46,19 @@ FEATURES = ("circle", "box", "wall", "corridor", "dead_end")
 FEATURE_WEIGHTS = (0.25, 0.25, 0.2, 0.15, 0.15)
 #: Clearance (m) of the file's start pose from every obstacle (centre to obstacle).
 START_CLEARANCE = ROBOT_RADIUS + 0.3
+#: Disjoint seed splits (world i of a split has seed base + i): ``train`` for learning
+#: (reinforcement learning in many worlds), ``tune`` for choosing parameters and for
+#: validation during training, ``report`` for the figures reported, never used otherwise.
+SPLITS = {"tune": 0, "report": 1_000_000, "train": 2_000_000}
+
+
+def split_seeds(split: str, count: int, first: int = 0) -> list[int]:
+    """The world seeds of worlds ``first`` .. ``first + count - 1`` of ``split``."""
+    if split not in SPLITS:
+        raise WorldError(f"unknown world split {split!r} (known: {', '.join(SPLITS)})")
+    return [SPLITS[split] + first + i for i in range(count)]
+
+
 #: Passage widths (m) the generator makes: corridors, dead ends and doorways.
 PASSAGE = (0.7, 1.4)
 DOORWAY = (0.7, 1.3)

@@ -11,12 +11,16 @@ from types import FrameType
 
 import numpy as np
 
-from fuzzy_avoid.core.reinforcement import RLParams
+from fuzzy_avoid.cli.train_rl_shared import add_arguments as add_shared_arguments
+from fuzzy_avoid.cli.train_rl_shared import run_shared
+from fuzzy_avoid.core.rl_params import recipe_params
 from fuzzy_avoid.errors import CliError, RuleBaseFileError
 from fuzzy_avoid.experiments.common import provenance
+from fuzzy_avoid.files.checkpoint import checkpoint_paths
 from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
 from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.training.in_process import Relocation, RLTraining
+from fuzzy_avoid.training.shared import SHARED_KIND
 from sim_node.world import load_world
 
 
@@ -26,14 +30,22 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="fine-tune a rule base by reinforcement learning in the simulator (§III-C)",
         description="Reinforcement learning of the output centres (modified Sutton-Barto "
         "model with the stochastic perturbation generator, Table IV parameters) on the "
-        "library simulator, in-process.  At a collision the robot backtracks four steps and "
-        "reverses its heading; a new trial starts.  Writes the learned rule base (with "
-        "provenance), a trajectory picture like Fig. 9, and checkpoints to resume from.",
+        "library simulator, in-process.  The shared recipe (default) trains one rule base "
+        "from many robots in generated worlds and keeps the best one validated on the "
+        "held-out tune split; --recipe paper trains one robot in one world as the paper "
+        "does (at a collision it backtracks four steps and reverses its heading).  Writes "
+        "the learned rule base (with provenance), a picture (the validation curve, or a "
+        "trajectory like Fig. 9), and checkpoints to resume from.",
     )
+    p.add_argument("--recipe", choices=("shared", "paper"), default="shared",
+                   help="shared: many robots in many worlds learn one rule base (default; "
+                   "docs/design.md, 'Making RL learn'); paper: one robot in one world")
     p.add_argument("--init", default=None, metavar="FILE",
                    help="initial rule base: a file, 'default' or 'paper-initial' (required, "
                    "except with --resume)")
-    p.add_argument("--world", default="rl_arena", help="world name or file (default rl_arena)")
+    p.add_argument("--world", default=None,
+                   help="world name or file: --recipe paper trains in it (default rl_arena); "
+                   "the shared recipe adds it to its generated worlds")
     p.add_argument("--start", default=None, metavar="NAME",
                    help="named start pose of the world (default: its first)")
     p.add_argument("--steps", type=int, required=True, metavar="N",
@@ -44,15 +56,26 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--tau", type=float, default=None,
                    help="SPG threshold tau of eq. 18 (default Table IV: 0.25)")
     p.add_argument("--psi", type=float, default=None, help="psi of eq. 18 (default 1.0)")
-    p.add_argument("--eligibility", choices=("printed", "perturbation"), default=None,
-                   help="eq. 16 with the applied action y' (printed, default) or the "
-                   "perturbation y' - y (classic ASE)")
+    p.add_argument("--eligibility", choices=("printed", "perturbation", "noise"), default=None,
+                   help="eq. 16 with the applied action y' (printed, the paper's), the "
+                   "perturbation y' - y (classic ASE) or the SPG's draw (noise, the shared "
+                   "recipe's)")
     p.add_argument("--critic", choices=("gradient", "printed"), default=None,
                    help="eq. 14 along the slope of G (gradient) or with the sign as printed "
                    "(default: the learner's, see docs/design.md)")
-    p.add_argument("--failure", choices=("contact", "zone"), default=None,
-                   help="what ends a trial: a contact (default) or also entering eq. 9's "
-                   "r = -1 zone (the robot is then backtracked as after a contact)")
+    p.add_argument("--failure", choices=("contact", "zone", "entry"), default=None,
+                   help="what ends a trial: a contact (the paper's), also entering eq. 9's "
+                   "r = -1 zone with the robot backtracked (zone), or entering the zone "
+                   "where the robot goes on (entry, the shared recipe's)")
+    p.add_argument("--centres", choices=("eq17", "additive"), default=None,
+                   help="eq. 17's normalised centres (the paper's) or b = b_m + omega "
+                   "(additive, the shared recipe's)")
+    p.add_argument("--reward", choices=("eq9", "progress"), default=None,
+                   help="eq. 9 (the paper's) or eq. 9 with the reward scaled by the speed up "
+                   "to b_1 (progress, the shared recipe's)")
+    p.add_argument("--anneal", type=float, default=None, metavar="T",
+                   help="lower eq. 15's alpha to alpha T/(T + s) after s learning steps "
+                   "(default: the recipe's)")
     p.add_argument("--no-spg", action="store_true",
                    help="no stochastic perturbation (the original Sutton-Barto model)")
     p.add_argument("--noise", type=float, default=0.0,
@@ -76,7 +99,24 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--json", action="store_true",
                    help="print a JSON summary (collisions, steps, final ||Δω||) on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+    add_shared_arguments(p)
     p.set_defaults(func=_run)
+
+
+#: train-rl flag -> RLParams field, for the flags that change a learner parameter.
+PARAM_FLAGS = (("tau", "tau"), ("psi", "psi"), ("eligibility", "eligibility"),
+               ("critic", "critic_update"), ("failure", "failure"), ("centres", "centres"),
+               ("reward", "reward"), ("anneal", "anneal"))
+
+
+def _is_shared_checkpoint(path: Path) -> bool:
+    """Does the checkpoint at ``path`` hold a shared run (else the paper's recipe)?"""
+    try:
+        doc = json.loads(checkpoint_paths(path).read_text())
+    except (OSError, ValueError):
+        return False  # the resume itself then says what is wrong with the file
+    return isinstance(doc, dict) and isinstance(doc.get("extra"), dict) and \
+        doc["extra"].get("kind") == SHARED_KIND
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -89,6 +129,15 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError("--checkpoint-every must be >= 0", 2)
     if not args.resume and (args.init is None or args.output is None):
         raise CliError("give --init and -o (or --resume CKPT to continue a run)", 2)
+    args.world_given = args.world is not None
+    changes: dict[str, object] = {field: getattr(args, name) for name, field in PARAM_FLAGS
+                                  if getattr(args, name) is not None}
+    if args.no_spg:
+        changes["spg"] = False
+    shared = _is_shared_checkpoint(args.resume) if args.resume else args.recipe == "shared"
+    if shared:
+        return run_shared(args, changes)
+    args.world = args.world or "rl_arena"
     prov = provenance()
     if args.resume:
         training, _ = RLTraining.resume(args.resume)
@@ -96,22 +145,14 @@ def _run(args: argparse.Namespace) -> int:
         if args.init is not None and args.init != training.meta.get("init"):
             print(f"train-rl: resuming {args.resume}: it started from "
                   f"{training.meta.get('init')}; ignoring --init {args.init}", file=sys.stderr)
-        given = [name for name in ("tau", "psi", "eligibility", "critic", "failure")
-                 if getattr(args, name) is not None]
+        given = [name for name, _ in PARAM_FLAGS if getattr(args, name) is not None]
         if given or args.no_spg:
             print(f"train-rl: resuming {args.resume}: the run's parameters come from the "
                   f"checkpoint; ignoring --{', --'.join(given or ['no-spg'])}", file=sys.stderr)
     else:
-        changes: dict[str, object] = {}
-        for name, field in (("tau", "tau"), ("psi", "psi"), ("eligibility", "eligibility"),
-                            ("critic", "critic_update"), ("failure", "failure")):
-            if getattr(args, name) is not None:
-                changes[field] = getattr(args, name)
-        if args.no_spg:
-            changes["spg"] = False
         try:
-            params = RLParams(**changes)  # type: ignore[arg-type]
-        except ValueError as exc:
+            params = recipe_params("paper", **changes)
+        except (ValueError, TypeError) as exc:
             raise CliError(str(exc), 2) from None
         if args.noise < 0:
             raise CliError("--noise must be >= 0", 2)

@@ -1,10 +1,14 @@
 """Reinforcement learning of the output centres: the modified Sutton-Barto model (§III-C).
 
 The paper's fine-learning phase, eqs. (8)-(18), with Table IV as defaults, vectorised over
-N independent learners (one per simulation run; N = 1 is the normal case).  Input
-membership functions are frozen; both output centre sets (speed b_1j, steering b_2j) are
-tuned through eq. (17).  numpy only: the in-process loop (:mod:`fuzzy_avoid.training.in_process`),
-the experiments and the ``trainer`` node all drive the same :class:`ReinforcementLearner`.
+N runs (one per simulated robot; N = 1 is the normal case).  Input membership functions
+are frozen; both output centre sets (speed b_1j, steering b_2j) are tuned through eq. (17).
+numpy only: the in-process loops (:mod:`fuzzy_avoid.training`), the experiments and the
+``trainer`` node all drive the same :class:`ReinforcementLearner`.
+
+The N runs are independent learners (one rule base each), or -- with ``shared`` -- N robots
+gathering experience for ONE rule base: every run keeps its own traces, eligibilities and
+predictions, and the weights omega and v are one set updated from all of them.
 
 One call of :meth:`ReinforcementLearner.step` is one learning step t.  It receives the new
 state's five group distances d(t) and whether the transition into it ended the trial, and,
@@ -19,41 +23,34 @@ using only time-t quantities on the right-hand sides as printed, computes
 
 and returns y'(t), the action to apply for the next ΔT.
 
-Where the printed equations are ambiguous the learner takes one reading, offers the others
-as :class:`RLParams` options and has a test for each; why, and what each reading measured:
-docs/design.md, "Readings of the paper".
+Where the printed equations are ambiguous, and where this project changed the method so
+that it learns, the learner takes one reading and offers the others as
+:class:`~fuzzy_avoid.core.rl_params.RLParams` options, each with a test; why, and what each
+measured: docs/design.md, "Readings of the paper" and "Making RL learn".  The defaults:
 
-* **eqs. (13)/(14)** (``critic_update``): G(x) = 2/(1 + exp(xi x)) - 1 is decreasing, so
-  eq. (14) as printed moves p away from its target.  Default ``"gradient"``: the increment
-  is taken along the sign of G', v(t+1) = v(t) - beta r^ mu_bar, which moves p toward
-  r + gamma p'; ``"printed"`` is the literal form;
-* **eq. (16)** (``eligibility``): ``"printed"`` (default) uses the applied action y'_m(t),
-  ``"perturbation"`` the classic ASE form y'_m(t) - y_m(t); mu_mj is mu_j, one firing
-  strength per rule shared by both outputs;
-* **eq. (17)**: b_m is the initial rule base's centres B_1j, B_2j rule by rule (at step 0
-  the learner's rule base is its initial one); b_mj = b_m while all omega_mj are 0 (0/0);
-  centres are clipped to the universe a rule-base file accepts (:data:`CENTRE_LOW`,
-  :data:`CENTRE_HIGH`): the learner acts with, and saves, the clipped centres;
+* **eqs. (13)/(14)**: eq. (14) along the slope of G (G as printed is decreasing);
+* **eq. (16)**: the applied action y'_m(t); mu_mj is mu_j, one strength per rule;
+* **eq. (17)**: b_m is the initial rule base's centres rule by rule; b_mj = b_m while all
+  omega_mj are 0 (0/0); centres are clipped to the universe a rule-base file accepts
+  (:data:`CENTRE_LOW`, :data:`CENTRE_HIGH`), and with ``centres="additive"`` the speed
+  centres also to [0, V_max];
 * **eq. (9)**: the same r(t) for both ACEs, also -1 at the step that ends a trial; V_max =
-  b_1 + f_1/(k + 1) with Table IV's b_1 (:attr:`RLParams.v_max`).  An *eq. (9) failure* is
-  a step at which r = -1 begins (entering the zone); :attr:`_State.failures` counts them;
-* **what ends a trial** (``failure``): ``"contact"`` (default), or also an entry into
-  eq. (9)'s zone, ``"zone"`` (see :meth:`ReinforcementLearner.step`'s ``failed``);
-* **psi** of eq. (18), not in Table IV: 1.0, so after the worst surprise (r^ ~ -2, tau = 0)
-  sigma_2 = a_2 e^2 is about one step's whole steering range;
+  b_1 + f_1/(k + 1) with Table IV's b_1.  An *eq. (9) failure* is a step at which r = -1
+  begins (entering the zone); :attr:`_State.failures` counts them;
+* **psi** of eq. (18), not in Table IV: 1.0;
 * **applied actions** are clipped to what the robot can do, speed to [0, V_max], steering
   to [y2_min, y2_max]; eq. (16) uses the clipped value ("the actual action applied").
 
-Trial boundaries (§V-B).  The step that reports a collision (or, with ``failure="zone"``, a
-zone entry) is terminal: r = -1, r^ = r - p(t-1) (no gamma p(t) term, as in Barto et al.
-1983), and the weights are updated with the ending trial's traces -- the failure signal
-that blames the rules used at k, k-1, k-2, ...  Then e and mu_bar are zeroed (the
-backtracked, reversed pose is no successor of the steps before), p(t-1) becomes the
-prediction of the state the new trial starts in, and r^ is kept, so the new trial's first
-action is perturbed after the failure (eq. 18).  Weights, counters and the RNG carry on.
-At the very first step p(t-1) = 0 and all traces are zero.  Checkpoints
-(:mod:`fuzzy_avoid.files.checkpoint`) use :meth:`ReinforcementLearner.state_meta`,
-:meth:`~ReinforcementLearner.state_arrays` and :meth:`~ReinforcementLearner.from_state`.
+Trial boundaries (§V-B).  The step that reports a collision (or, with ``failure`` ``zone``
+or ``entry``, a zone entry) is terminal: r = -1, r^ = r - p(t-1) (no gamma p(t) term, as in
+Barto et al. 1983), and the weights are updated with the ending trial's traces -- the
+failure signal that blames the rules used at k, k-1, k-2, ...  Then e and mu_bar are zeroed
+(the next pose is no successor of the steps before), p(t-1) becomes the prediction of the
+state the new trial starts in, and r^ is kept, so the new trial's first action is perturbed
+after the failure (eq. 18).  Weights, counters and the RNG carry on.  At the very first step
+p(t-1) = 0 and all traces are zero.  Checkpoints (:mod:`fuzzy_avoid.files.checkpoint`) use
+:meth:`ReinforcementLearner.state_meta`, :meth:`~ReinforcementLearner.state_arrays` and
+:meth:`~ReinforcementLearner.from_state`.
 """
 
 from __future__ import annotations
@@ -61,188 +58,30 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, fields
-from typing import Any, Literal
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.core.constants import (
-    D_MIN,
-    RULE_COUNT,
-    SPEED_BOUNDS,
-    STEER_BOUNDS,
-    TIME_STEP,
-    Y2_MAX,
-    Y2_MIN,
+from fuzzy_avoid.core.constants import RULE_COUNT, Y2_MAX, Y2_MIN
+from fuzzy_avoid.core.rl_equations import (
+    CENTRE_HIGH,
+    CENTRE_LOW,
+    additive_centres,
+    bistable,
+    centres_from_weights,
+    external_reinforcement,
+    in_failure_zone,
+    progress_reward,
+    recommended_action,
+    spg_sigma,
 )
+from fuzzy_avoid.core.rl_params import R_FAIL, R_OK, RLParams
 from fuzzy_avoid.core.rulebase import RuleBase, ScalarInputs, firing_strengths
 from fuzzy_avoid.errors import CheckpointError, InputError
 
 FloatArray = NDArray[np.float64]
-
-#: Smallest normal float: the floor of eq. (17)'s denominator (see centres_from_weights).
-_TINY = float(np.finfo(np.float64).tiny)
-
-#: External reinforcement of eq. (9): failure and "otherwise".
-R_FAIL = -1.0
-R_OK = 0.05
-
-Eligibility = Literal["printed", "perturbation"]
-CriticUpdate = Literal["gradient", "printed"]
-Failure = Literal["contact", "zone"]
-
-
-@dataclass(frozen=True)
-class RLParams:
-    """Table IV (converted to SI) plus the choices the paper leaves open.
-
-    Speeds in m/s, steering per step in rad.  ``tau`` is the default exploration
-    threshold; a learner may be given one tau per run instead (Table V sweeps it).
-    """
-
-    a1: float = 0.03  # SPG scale for speed (3 cm/s)
-    a2: float = math.pi / 50  # SPG scale for steering (rad)
-    lam: float = 0.5  # lambda, rule-trace decay (eq. 8)
-    b1: float = 0.15  # Table IV's b_1 (15 cm/s): sets V_max (eq. 9); eq. 17's base is B_1j
-    beta: float = 0.8  # ACE learning rate (eq. 14)
-    alpha: float = 0.8  # ASE learning rate (eq. 15)
-    tau: float = 0.25  # SPG threshold (eq. 18)
-    delta: float = 0.85  # eligibility decay (eq. 16)
-    gamma: float = 0.95  # discount rate (eqs. 10-12)
-    f1: float = 0.15  # range of the speed centres (15 cm/s)
-    f2: float = math.pi / 5  # range of the steering centres (rad)
-    k: float = 0.2  # eq. (17)
-    xi: float = 1.5  # slope of G (eq. 13)
-    psi: float = 1.0  # eq. (18); not in Table IV, see the module docstring
-    eligibility: Eligibility = "printed"  # eq. (16): y' (printed) or y' - y (classic)
-    critic_update: CriticUpdate = "gradient"  # eq. (14) along sign(G') or literally
-    spg: bool = True  # False: y' = y (the original Sutton-Barto model, no perturbation)
-    failure: Failure = "contact"  # what ends a trial: a contact, or entering eq. 9's r = -1 zone
-    v_init: float = 0.01  # ACE weights start uniform in [-v_init, v_init] ("small nonzero")
-    time_step: float = TIME_STEP  # ΔT of eq. (9)
-
-    def __post_init__(self) -> None:
-        checks = [
-            ("a1", self.a1 >= 0), ("a2", self.a2 >= 0), ("lam", 0 <= self.lam < 1),
-            ("b1", self.b1 > 0), ("beta", self.beta > 0), ("alpha", 0 < self.alpha <= 1),
-            ("tau", 0 <= self.tau <= 1), ("delta", 0 <= self.delta < 1),
-            ("gamma", 0 < self.gamma < 1), ("f1", self.f1 > 0), ("f2", self.f2 > 0),
-            ("k", self.k > 0), ("xi", self.xi > 0), ("psi", self.psi >= 0),
-            ("v_init", self.v_init >= 0), ("time_step", self.time_step > 0),
-        ]
-        for name, ok in checks:
-            value = getattr(self, name)
-            if not (ok and math.isfinite(value)):
-                raise InputError(f"RL parameter {name} = {value!r} is out of range")
-        if self.eligibility not in ("printed", "perturbation"):
-            raise InputError(f"RL parameter eligibility must be 'printed' or 'perturbation', "
-                             f"got {self.eligibility!r}")
-        if self.critic_update not in ("gradient", "printed"):
-            raise InputError(f"RL parameter critic_update must be 'gradient' or 'printed', "
-                             f"got {self.critic_update!r}")
-        if self.failure not in ("contact", "zone"):
-            raise ValueError(f"RL parameter failure must be 'contact' or 'zone', "
-                             f"got {self.failure!r}")
-
-    @property
-    def v_max(self) -> float:
-        """Eq. (9)'s V_max: b_1 + f_1/(k+1), the largest speed eq. (17) allows from b_1.
-
-        A constant of the method (the robot's speed bound in eq. 9 and the clip of the
-        applied speed), independent of the initial rule base's speeds.
-        """
-        return self.b1 + self.f1 / (self.k + 1.0)
-
-    @property
-    def danger_distance(self) -> float:
-        """Eq. (9): r = -1 when some group distance is below d_min + V_max ΔT (m)."""
-        return D_MIN + self.v_max * self.time_step
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any], where: str = "parameters") -> RLParams:
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise InputError(f"{where}: unknown RL parameter(s) {', '.join(unknown)}")
-        return cls(**dict(data))
-
-
-# -- the equations, on raw arrays (each is tested on a hand-computed step) -------------------
-
-
-def bistable(x: ArrayLike, xi: float) -> FloatArray:
-    """G(x) = 2/(1 + exp(xi x)) - 1 (eq. 13), computed as -tanh(xi x/2) (no overflow)."""
-    return -np.tanh(0.5 * xi * np.asarray(x, dtype=np.float64))
-
-
-def in_failure_zone(d: FloatArray, danger_distance: float) -> NDArray[np.bool_]:
-    """Eq. (9)'s failure condition on the state: min_i d_i < d_min + V_max ΔT.  (N,)"""
-    return np.asarray(d.min(axis=1) < danger_distance)
-
-
-def external_reinforcement(d: FloatArray, collided: NDArray[np.bool_],
-                           danger_distance: float) -> FloatArray:
-    """Eq. (9): -1 if min_i d_i < d_min + V_max ΔT or the step collided, else 0.05. (N,)"""
-    fail = collided | in_failure_zone(d, danger_distance)
-    return np.where(fail, R_FAIL, R_OK)
-
-
-#: Universe of discourse of the output centres (speed m/s, steering rad): the bounds a
-#: rule-base file accepts (:mod:`fuzzy_avoid.files.rulebase_json`).  Eq. (17) keeps b_mj within
-#: f_m/(k+1) of b_m; from a base already near a bound that can leave the universe, so the
-#: learner clips to it (see ReinforcementLearner).
-CENTRE_LOW = np.array([SPEED_BOUNDS[0], STEER_BOUNDS[0]])
-CENTRE_HIGH = np.array([SPEED_BOUNDS[1], STEER_BOUNDS[1]])
-
-
-def centres_from_weights(base: FloatArray, w: FloatArray, f: FloatArray, k: float, *,
-                         low: FloatArray | None = None,
-                         high: FloatArray | None = None) -> FloatArray:
-    """Eq. (17): b_mj = b_m + omega_mj f_m / (k max_j |omega_mj| + |omega_mj|).
-
-    ``base`` (2, 243), ``w`` (N, 2, 243), ``f`` (2,); returns (N, 2, 243).  Where every
-    omega_mj of an output is 0 the fraction is 0/0; it is defined as 0 (b_mj = b_m).  (The
-    denominator is 0 only there: otherwise it is at least k max_j |omega_mj| > 0, so
-    flooring it at the smallest normal float changes nothing else.)  ``low``/``high``
-    (2,), when given, clip each output's centres to its universe of discourse.
-    """
-    aw = np.abs(w)
-    den = aw.max(axis=2, keepdims=True)
-    den *= k
-    den = den + aw
-    np.maximum(den, _TINY, out=den)
-    frac = np.divide(w, den, out=den)
-    frac *= f[None, :, None]
-    frac += base[None]
-    if low is not None and high is not None:
-        np.clip(frac, low[None, :, None], high[None, :, None], out=frac)
-    return frac
-
-
-def spg_sigma(rhat: FloatArray, a: FloatArray, tau: FloatArray, psi: float) -> FloatArray:
-    """Eq. (18): sigma_m = a_m (exp(-psi r^_m) - tau) where that is positive, else 0.
-
-    ``rhat`` (N, 2), ``a`` (2,), ``tau`` (N,).  The exponent is capped at 50 (e^50 is far
-    beyond any clip) so an absurd r^ cannot overflow.
-    """
-    g = np.exp(np.minimum(-psi * rhat, 50.0)) - tau[:, None]
-    return np.where(g > 0.0, a[None, :] * g, 0.0)
-
-
-def recommended_action(mu: FloatArray, b: FloatArray) -> FloatArray:
-    """Eq. (3) with the learner's centres: y_m = sum_j mu_j b_mj / sum_j mu_j, (N, 2).
-
-    Where no rule fires the output is (0, 0), as in :mod:`fuzzy_avoid.core.rulebase`.
-    """
-    num = np.matmul(b, mu[:, :, None])[:, :, 0]
-    den = mu.sum(axis=1)
-    if (den > 0.0).all():
-        return num / den[:, None]
-    return np.where(den[:, None] > 0.0, num / np.where(den > 0.0, den, 1.0)[:, None], 0.0)
 
 
 # -- the learner ---------------------------------------------------------------------------
@@ -265,8 +104,8 @@ class StepStats:
 class _State:
     """Every array that evolves; what a checkpoint stores."""
 
-    w: FloatArray  # (N, 2, 243) ASE weights omega_mj
-    v: FloatArray  # (N, 2, 243) ACE weights v_mj
+    w: FloatArray  # (N, 2, 243) ASE weights omega_mj ((1, 2, 243) when shared)
+    v: FloatArray  # (N, 2, 243) ACE weights v_mj ((1, 2, 243) when shared)
     e: FloatArray  # (N, 2, 243) eligibilities e_mj
     mubar: FloatArray  # (N, 243) rule traces mu_bar_j
     p_prev: FloatArray  # (N, 2) p_m(t-1)
@@ -277,11 +116,14 @@ class _State:
     trial_steps: NDArray[np.int64]  # (N,) steps since the current trial began
     se: FloatArray  # (N, 2) sum over steps of ||Δω_m|| (Table V's SE_m)
     r_sum: FloatArray  # (N,) sum of r(t)
+    last_speed: FloatArray  # (N,) applied speed of the last action (the progress reward)
 
 
 #: Names of the :class:`_State` arrays, in checkpoint order.
 _STATE_ARRAYS = ("w", "v", "e", "mubar", "p_prev", "rhat", "collisions", "failures", "in_zone",
-                 "trial_steps", "se", "r_sum")
+                 "trial_steps", "se", "r_sum", "last_speed")
+#: Arrays a checkpoint written before they existed may lack (they start at zero then).
+_OPTIONAL_ARRAYS = ("last_speed",)
 
 
 class _FrozenFiring:
@@ -334,11 +176,16 @@ class ReinforcementLearner:
         self._a = np.array([p.a1, p.a2])
         self._lo = np.array([0.0, Y2_MIN])
         self._hi = np.array([p.v_max, Y2_MAX])
+        # the universe of the centres: the file's, and for additive centres speed <= V_max
+        self._c_lo = CENTRE_LOW
+        self._c_hi = (np.array([min(CENTRE_HIGH[0], p.v_max), CENTRE_HIGH[1]])
+                      if p.centres == "additive" else CENTRE_HIGH)
         self.rng = np.random.default_rng(seed)
         shape = (self.n, 2, RULE_COUNT)
+        weights = (1 if p.shared else self.n, 2, RULE_COUNT)
         self.state = _State(
-            w=np.zeros(shape),
-            v=self.rng.uniform(-p.v_init, p.v_init, size=shape),
+            w=np.zeros(weights),
+            v=self.rng.uniform(-p.v_init, p.v_init, size=weights),
             e=np.zeros(shape),
             mubar=np.zeros((self.n, RULE_COUNT)),
             p_prev=np.zeros((self.n, 2)),
@@ -349,6 +196,7 @@ class ReinforcementLearner:
             trial_steps=np.zeros(self.n, dtype=np.int64),
             se=np.zeros((self.n, 2)),
             r_sum=np.zeros(self.n),
+            last_speed=np.zeros(self.n),
         )
         self.last: StepStats | None = None
 
@@ -390,7 +238,8 @@ class ReinforcementLearner:
         In the zone (min_i d_i < d_min + V_max ΔT) while the last state given to
         :meth:`step` was not.  With ``params.failure == "zone"`` such an entry ends the
         trial: the driver applies the simulator's collision policy to those runs and
-        passes them as ``failed`` to :meth:`step` with the state they were moved to.
+        passes them as ``failed`` to :meth:`step` with the state they were moved to; with
+        ``"entry"`` the driver passes them as ``failed`` with this very state.
         """
         dd, _ = self._states(d)
         if self.t == 0:  # the first state: a robot that starts in the zone did not enter it
@@ -404,10 +253,11 @@ class ReinforcementLearner:
         ``collided[i]`` says that run i's transition into d(t) ended in a collision (the
         simulator has already backtracked; d is the backtracked pose's state).
         ``failed[i]`` says that run i's transition entered eq. (9)'s failure zone and the
-        trial ended there (``failure="zone"``; the driver has applied the collision policy,
-        d is the state the robot was moved to).  Both are terminal (r = -1, a new trial
-        begins); only ``collided`` counts as a collision.  For N = 1, d may be (5,) and the
-        result is then (2,).  :attr:`last` holds the step's :class:`StepStats`.
+        trial ended there (``failure="zone"``: the driver has applied the collision policy,
+        d is the state the robot was moved to; ``"entry"``: d is the state entered).  Both
+        are terminal (r = -1, a new trial begins); only ``collided`` counts as a collision.
+        For N = 1, d may be (5,) and the result is then (2,).  :attr:`last` holds the
+        step's :class:`StepStats`.
         """
         dd, single = self._states(d)
         hit = self._mask(collided, "collided")
@@ -419,39 +269,57 @@ class ReinforcementLearner:
               failed: NDArray[np.bool_]) -> FloatArray:
         p, s = self.params, self.state
         mu = self._firing(d)  # (N, 243), eq. 4
+        if p.firing == "normalised":  # each rule's share of eq. (3)'s output
+            total = mu.sum(axis=1, keepdims=True)
+            mu = np.divide(mu, total, out=np.zeros_like(mu), where=total > 0.0)
         mu3 = mu[:, :, None]
         zone = in_failure_zone(d, p.danger_distance)
-        end = hit | failed  # the trial ends here (a contact, or a zone entry: failure="zone")
-        r = external_reinforcement(d, end, p.danger_distance)  # eq. 9
+        end = hit | failed  # the trial ends here (a contact, or a zone entry)
+        if p.failure == "entry":  # only the entry is a failure; the robot goes on in the zone
+            r = np.where(end, R_FAIL, R_OK)
+        else:
+            r = external_reinforcement(d, end, p.danger_distance)  # eq. 9
+        if p.reward == "progress":
+            r = np.where(r == R_FAIL, R_FAIL, progress_reward(s.last_speed, p.b1))
         pred = bistable(np.matmul(s.v, mu3)[:, :, 0], p.xi)  # eq. 13, p(t)
         rhat = r[:, None] + p.gamma * pred - s.p_prev  # eq. 12 (the TD error of eqs. 10-11)
         if end.any():  # a failed state is terminal: no gamma p(t) term (eq. 12)
             rhat[end] = r[end, None] - s.p_prev[end]
 
-        b = centres_from_weights(self.base, s.w, self._f, p.k,  # eq. 17, from omega(t)
-                                 low=CENTRE_LOW, high=CENTRE_HIGH)
+        b = self.centres()  # eq. 17, from omega(t)
         y = recommended_action(mu, b)  # eq. 3
         noise = self.rng.standard_normal((self.n, 2))  # drawn every step: stable streams
         sigma = (spg_sigma(rhat, self._a, self.tau, p.psi) if p.spg  # eq. 18
                  else np.zeros((self.n, 2)))
-        applied = np.minimum(np.maximum(y + sigma * noise, self._lo), self._hi)  # y' (eq. 18)
+        drawn = sigma * noise
+        applied = np.minimum(np.maximum(y + drawn, self._lo), self._hi)  # y' (eq. 18)
 
-        dw = (p.alpha * rhat)[:, :, None] * s.e  # eq. 15
-        s.w += dw
-        dw_norm = np.sqrt(np.matmul(dw[:, :, None, :], dw[:, :, :, None])[:, :, 0, 0])  # Table V SE
+        dw = (self.alpha() * rhat)[:, :, None] * s.e  # eq. 15
         sign = -1.0 if p.critic_update == "gradient" else 1.0  # sign of G' (see docstring)
-        s.v += ((sign * p.beta) * rhat)[:, :, None] * s.mubar[:, None, :]  # eq. 14
+        dv = ((sign * p.beta) * rhat)[:, :, None] * s.mubar[:, None, :]  # eq. 14
+        if p.shared:  # one rule base: the runs' steps pooled (RLParams.shared)
+            dw = dw.sum(axis=0, keepdims=True)
+            dv = dv.mean(axis=0, keepdims=True) * math.sqrt(self.n)
+        s.w += dw
+        if p.centres == "additive":  # keep omega where its centre is: no wind-up at a bound
+            np.clip(s.w, self._c_lo[None, :, None] - self.base[None],
+                    self._c_hi[None, :, None] - self.base[None], out=s.w)
+        dw_norm = np.sqrt(np.matmul(dw[:, :, None, :], dw[:, :, :, None])[:, :, 0, 0])  # Table V SE
+        dw_norm = np.broadcast_to(dw_norm, (self.n, 2))
+        s.v += dv
 
         if end.any():  # a new trial starts: forget the ended trial's traces
             s.e[end] = 0.0
             s.mubar[end] = 0.0
-        act = applied if p.eligibility == "printed" else applied - y  # eq. 16's y' (or y' - y)
+        act = {"printed": applied, "perturbation": applied - y,  # eq. 16's y', y' - y
+               "noise": drawn}[p.eligibility]  # or the SPG's draw
         s.e *= p.delta
         s.e += ((1.0 - p.delta) * act)[:, :, None] * mu[:, None, :]  # eq. 16
         s.mubar *= p.lam
         s.mubar += (1.0 - p.lam) * mu  # eq. 8
         s.p_prev = pred
         s.rhat = rhat
+        s.last_speed = applied[:, 0].copy()
 
         s.collisions += hit
         # eq. (9) failures: r = -1 begins (from outside the zone: a contact, a zone entry)
@@ -465,6 +333,14 @@ class ReinforcementLearner:
         self.last = StepStats(r=r, rhat=rhat, p=pred, y=y, applied=applied, sigma=sigma,
                               dw_norm=dw_norm)
         return applied
+
+    def alpha(self) -> float:
+        """Eq. (15)'s alpha at this step: constant, or annealed (``RLParams.anneal``)."""
+        p = self.params
+        if not p.anneal:
+            return p.alpha
+        learned = self.t * (self.n if p.shared else 1)
+        return p.alpha * p.anneal / (p.anneal + learned)
 
     def new_trial(self, runs: ArrayLike) -> None:
         """Start a fresh trial for ``runs`` (indices or a mask) without a failure signal.
@@ -485,27 +361,44 @@ class ReinforcementLearner:
     # -- results --------------------------------------------------------------------------
 
     def centres(self) -> FloatArray:
-        """Current b_mj of every run (eq. 17, clipped to the universe), shape (N, 2, 243)."""
+        """Current b_mj (eq. 17 or additive, clipped to the universe), (N, 2, 243).
+
+        With ``shared`` there is one rule base: the shape is (1, 2, 243).
+        """
+        if self.params.centres == "additive":
+            return additive_centres(self.base, self.state.w, self._c_lo, self._c_hi)
         return centres_from_weights(self.base, self.state.w, self._f, self.params.k,
-                                    low=CENTRE_LOW, high=CENTRE_HIGH)
+                                    low=self._c_lo, high=self._c_hi)
 
     def rulebase(self, run: int = 0, provenance: Mapping[str, Any] | None = None) -> RuleBase:
         """Run ``run``'s current rule base: frozen breakpoints, centres of eq. (17).
 
-        Centres lie within f_m/(k+1) of the initial B_mj (eq. 17) and inside the universe
-        of discourse (:data:`CENTRE_LOW`, :data:`CENTRE_HIGH`), so the rule base is always
-        one a file accepts.
+        Centres lie within f_m/(k+1) of the initial B_mj (eq. 17; additive centres within
+        the universe) and inside the universe of discourse (:data:`CENTRE_LOW`,
+        :data:`CENTRE_HIGH`), so the rule base is always one a file accepts.  With
+        ``shared`` there is one rule base (``run`` must be 0): its provenance counts the
+        steps, contacts and failures of all runs.
         """
-        b = self.centres()[run]
+        s = self.state
+        if self.params.shared:
+            if run != 0:
+                raise InputError(f"a shared learner has one rule base (run 0), not run {run}")
+            b = self.centres()[0]
+            runs = slice(None)
+        else:
+            b = self.centres()[run]
+            runs = slice(run, run + 1)
         prov: dict[str, Any] = {
             "made_by": "fuzzy_avoid.core.reinforcement",
-            "rl_steps": self.t,
-            "rl_collisions": int(self.state.collisions[run]),
-            "rl_eq9_failures": int(self.state.failures[run]),
+            "rl_steps": self.t * (self.n if self.params.shared else 1),
+            "rl_collisions": int(s.collisions[runs].sum()),
+            "rl_eq9_failures": int(s.failures[runs].sum()),
             "rl_parameters": self.params.to_dict(),
-            "rl_tau": float(self.tau[run]),
+            "rl_tau": float(self.tau[runs].mean()),
             "init_provenance": dict(self.init.provenance),
         }
+        if self.params.shared:
+            prov["rl_robots"] = self.n
         prov.update(provenance or {})
         return RuleBase(breakpoints=self.x, speed=b[0], steer=b[1], provenance=prov)
 
@@ -529,7 +422,7 @@ class ReinforcementLearner:
             "t": self.t,
             "seed": self.seed,
             "params": self.params.to_dict(),
-            "rng": _jsonable_rng_state(self.rng.bit_generator.state),
+            "rng": jsonable_rng_state(self.rng.bit_generator.state),
             "init_provenance": dict(self.init.provenance),
         }
 
@@ -547,6 +440,8 @@ class ReinforcementLearner:
             learner = cls(init, n, params, seed=meta.get("seed"), taus=arrays["tau"])
             for name in _STATE_ARRAYS:
                 current = getattr(learner.state, name)
+                if name not in arrays and name in _OPTIONAL_ARRAYS:
+                    continue
                 value = np.array(arrays[name], dtype=current.dtype)
                 if value.shape != current.shape:
                     raise CheckpointError(
@@ -571,8 +466,8 @@ class ReinforcementLearner:
         )
 
 
-def _jsonable_rng_state(state: Mapping[str, Any]) -> dict[str, Any]:
-    """numpy's bit-generator state with numpy scalars turned into Python ints."""
+def jsonable_rng_state(state: Mapping[str, Any]) -> dict[str, Any]:
+    """numpy's bit-generator state (or any nested dict) with numpy ints as Python ints."""
     def conv(v: Any) -> Any:
         if isinstance(v, Mapping):
             return {k: conv(x) for k, x in v.items()}
@@ -594,6 +489,7 @@ __all__ = [
     "centres_from_weights",
     "external_reinforcement",
     "in_failure_zone",
+    "jsonable_rng_state",
     "recommended_action",
     "spg_sigma",
 ]

@@ -6,5 +6,5 @@ the batch simulator), :mod:`.baselines` (the controllers compared) and :mod:`.vi
 """
 
 #: The experiment modules, in the order a report runs them.
-EXPERIMENTS = ("fig8", "table3", "table5", "compare", "rl_variants", "table6", "table7",
-               "generalize")
+EXPERIMENTS = ("fig8", "table3", "table5", "compare", "rl_variants", "learning_curve",
+               "table6", "table7", "generalize")

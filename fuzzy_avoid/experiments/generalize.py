@@ -44,11 +44,12 @@ from fuzzy_avoid.experiments.baselines import BASELINES, available
 from fuzzy_avoid.experiments.common import guard_parameters, markdown_table, write_results
 from fuzzy_avoid.experiments.evaluation import run_navigation
 from fuzzy_avoid.progress import Progress
+from sim_node.worldgen import SPLITS as WORLD_SPLITS
 from sim_node.worldgen import generate_world
 
 #: First world seed of each split (world i of a split has seed BASE + i).
-TUNE_BASE = 0
-REPORT_BASE = 1_000_000
+TUNE_BASE = WORLD_SPLITS["tune"]
+REPORT_BASE = WORLD_SPLITS["report"]
 SPLITS = {"tune": TUNE_BASE, "report": REPORT_BASE}
 NOISE = (0.0, 0.3, 0.6)
 DEFAULT_WORLDS = 25

@@ -177,6 +177,41 @@ def plot_curves(series: dict[str, NDArray[np.float64]], path: str | Path, *, tit
     return _save(fig, path)
 
 
+def plot_learning_curve(results: Sequence[Mapping[str, Any]], path: str | Path, *,
+                        main: Sequence[str] = ()) -> Path:
+    """``experiment learning-curve``: collision-free rate and speed against learning steps.
+
+    One column per start, one line per variant (``main`` variants solid, the others
+    dotted); the x axis is logarithmic, so step 0 is drawn at 300.
+    """
+
+    matplotlib.use("Agg")
+
+    starts = list(dict.fromkeys(r["start"] for r in results))
+    fig, axes = plt.subplots(2, len(starts), figsize=(6.0 * len(starts), 7.0), squeeze=False)
+    for c, start in enumerate(starts):
+        top, bottom = axes[0][c], axes[1][c]
+        for res in results:
+            if res["start"] != start:
+                continue
+            steps = np.array([max(r["step"], 300) for r in res["rows"]], dtype=float)
+            style = "-" if res["variant"] in main else ":"
+            top.plot(steps, [r["alone"]["collision_free"] for r in res["rows"]], style,
+                     marker="o", ms=3, label=res["variant"])
+            bottom.plot(steps, [r["alone"]["mean_speed"] for r in res["rows"]], style,
+                        marker="o", ms=3, label=res["variant"])
+        top.set_title(f"from {start}: collision-free runs, rule base alone", fontsize=10)
+        bottom.set_title(f"from {start}: mean speed (m/s)", fontsize=10)
+        for ax in (top, bottom):
+            ax.set_xscale("log")
+            ax.set_xlabel("learning steps (0 drawn at 300)")
+            ax.grid(alpha=0.3)
+        top.set_ylim(0, 1.02)
+        top.legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def _save(fig: Any, path: str | Path) -> Path:
 
     buf = io.BytesIO()

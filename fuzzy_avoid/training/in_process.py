@@ -32,11 +32,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
+from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams, jsonable_rng_state
 from fuzzy_avoid.core.rulebase import RuleBase
 from fuzzy_avoid.core.sensing import group_distances
 from fuzzy_avoid.errors import CheckpointError, InputError
 from fuzzy_avoid.files.checkpoint import load_checkpoint, save_checkpoint
+from sim_node.geometry import CentreDistances
 from sim_node.sim import BatchSimulator, Simulator
 from sim_node.world import Pose, load_world
 
@@ -464,7 +465,7 @@ class RLTraining:
         doc = {"kind": TRAINING_KIND, "meta": self.meta, "sim": sim_meta,
                "record": self.record,
                "relocation": asdict(self.relocation) if self.relocation else None,
-               "relocation_rng": _plain(self.relocation_rng.bit_generator.state),
+               "relocation_rng": jsonable_rng_state(self.relocation_rng.bit_generator.state),
                **dict(extra or {})}
         return save_checkpoint(path, self.learner, extra=doc, extra_arrays=arrays)
 
@@ -513,7 +514,7 @@ def simulator_state(sim: Any) -> tuple[dict[str, Any], dict[str, NDArray[Any]]]:
             "kind": "single", "time_step": float(one.time_step), "noise": float(one.noise),
             "collision_policy": str(one.collision_policy), "steps": int(one.steps),
             "time": float(one.time), "collisions": int(one.collisions),
-            "rng": _plain(one._rng.bit_generator.state),
+            "rng": jsonable_rng_state(one._rng.bit_generator.state),
         }
         hist = np.array([tuple(p) for p in one._history], dtype=np.float64).reshape(-1, 3)
         return meta, {"start": np.array(tuple(one.start)), "pose": np.array(tuple(one.pose)),
@@ -522,9 +523,11 @@ def simulator_state(sim: Any) -> tuple[dict[str, Any], dict[str, NDArray[Any]]]:
         "kind": "batch",
         "n": int(sim.n), "time_step": float(sim.time_step), "noise": float(sim.noise),
         "collision_policy": str(sim.collision_policy), "steps": int(sim.steps),
-        "time": float(sim.time), "rng": _plain(sim._rng.bit_generator.state),
+        "time": float(sim.time), "rng": jsonable_rng_state(sim._rng.bit_generator.state),
     }
     arrays = {name.lstrip("_"): np.array(getattr(sim, name)) for name in _SIM_ARRAYS}
+    if sim._dists is not None:  # the distances the next scan uses: kept, so it is bit-exact
+        arrays.update({f"dists_{k}": np.array(v) for k, v in sim._dists._asdict().items()})
     return meta, arrays
 
 
@@ -561,7 +564,9 @@ def restore_simulator(world: Any, meta: Mapping[str, Any], arrays: Mapping[str, 
             sim.steps = int(meta["steps"])
             sim.time = float(meta["time"])
             sim._rng.bit_generator.state = meta["rng"]
-            sim._dists = None
+            sim._dists = (CentreDistances(*(np.array(arrays[f"dists_{k}"])
+                                            for k in CentreDistances._fields))
+                          if "dists_seg" in arrays else None)
             step = sim.time_step
     except KeyError as exc:
         raise CheckpointError(f"checkpoint: simulator state lacks {exc.args[0]!r}") from None
@@ -569,12 +574,3 @@ def restore_simulator(world: Any, meta: Mapping[str, Any], arrays: Mapping[str, 
         raise CheckpointError(f"checkpoint: simulator ΔT {step} differs from the learner's "
                               f"{time_step}")
     return sim
-
-
-def _plain(value: Any) -> Any:
-    """numpy scalars inside nested dicts -> Python numbers (for JSON)."""
-    if isinstance(value, Mapping):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, np.integer):
-        return int(value)
-    return value

@@ -16,6 +16,10 @@ from conftest import exe
 from fuzzy_avoid.cli.app import main
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 
+#: The paper's single-robot recipe (the one these tests are about; the shared recipe, the
+#: default, has its own tests in test_train_rl_shared.py).
+PAPER = ("train-rl", "--recipe", "paper")
+
 BOX = """
 name: cli_box
 bounds: [0, 0, 2.6, 2.6]
@@ -38,7 +42,7 @@ def _train(world_file: Path, out: Path, *extra: str) -> dict[str, object]:
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        code = main(["train-rl", "--init", "paper-initial", "--world", str(world_file),
+        code = main([*PAPER, "--init", "paper-initial", "--world", str(world_file),
                      "-o", str(out), "--quiet", "--json", *extra])
     assert code == 0
     return json.loads(buf.getvalue().strip().splitlines()[-1])  # type: ignore[no-any-return]
@@ -84,15 +88,15 @@ def test_resume_gives_the_same_rulebase_as_one_run(world_file: Path, tmp_path: P
 
 def test_errors_are_one_line(world_file: Path, tmp_path: Path,
                              capsys: pytest.CaptureFixture[str]) -> None:
-    code = main(["train-rl", "--init", str(tmp_path / "missing.json"), "--world",
+    code = main([*PAPER, "--init", str(tmp_path / "missing.json"), "--world",
                  str(world_file), "--steps", "10", "-o", str(tmp_path / "o.json")])
     err = capsys.readouterr().err
     assert code != 0 and "missing.json" in err and len(err.strip().splitlines()) == 1
-    code = main(["train-rl", "--init", "paper-initial", "--world", str(world_file),
+    code = main([*PAPER, "--init", "paper-initial", "--world", str(world_file),
                  "--steps", "10", "--tau", "2", "-o", str(tmp_path / "o.json")])
     err = capsys.readouterr().err
     assert code == 2 and "tau" in err and len(err.strip().splitlines()) == 1
-    code = main(["train-rl", "--init", "paper-initial", "--world", "no_such_world",
+    code = main([*PAPER, "--init", "paper-initial", "--world", "no_such_world",
                  "--steps", "10", "-o", str(tmp_path / "o.json")])
     err = capsys.readouterr().err
     assert code != 0 and "no_such_world" in err and "Traceback" not in err
@@ -101,7 +105,7 @@ def test_errors_are_one_line(world_file: Path, tmp_path: Path,
 def test_resume_beyond_steps_is_refused(world_file: Path, tmp_path: Path,
                                         capsys: pytest.CaptureFixture[str]) -> None:
     _train(world_file, tmp_path / "a.json", "--steps", "50", "--png", "none")
-    code = main(["train-rl", "--init", "paper-initial", "--world", str(world_file),
+    code = main([*PAPER, "--init", "paper-initial", "--world", str(world_file),
                  "--steps", "20", "-o", str(tmp_path / "a.json"), "--resume",
                  str(tmp_path / "a.ckpt.json")])
     assert code == 2 and "already at step 50" in capsys.readouterr().err
@@ -113,7 +117,7 @@ def test_a_signal_saves_and_the_run_resumes(world_file: Path, tmp_path: Path,
     out = tmp_path / "int.json"
     ckpt = tmp_path / "int.ckpt.json"
     proc = subprocess.Popen(
-        [*exe("fuzzy-avoid"), "train-rl", "--init", "paper-initial", "--world",
+        [*exe("fuzzy-avoid"), *PAPER, "--init", "paper-initial", "--world",
          str(world_file), "--steps", "10000000", "-o", str(out), "--checkpoint-every", "100",
          "--png", "none", "--json", "--quiet"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -136,7 +140,8 @@ def test_a_signal_saves_and_the_run_resumes(world_file: Path, tmp_path: Path,
     steps = summary["steps"]
     prov = load_rulebase(out).provenance
     assert prov["rl_steps"] == steps
-    assert prov["command"] == (f"fuzzy-avoid train-rl --init paper-initial --world {world_file} "
+    assert prov["command"] == (f"fuzzy-avoid train-rl --recipe paper --init paper-initial "
+                               f"--world {world_file} "
                                f"--steps 10000000 -o {out} --checkpoint-every 100 --png none "
                                f"--json --quiet")
     resumed = _train(world_file, out, "--steps", str(steps + 50), "--png", "none",
@@ -183,7 +188,7 @@ def test_train_rl_from_default_keeps_its_speeds(tmp_path: Path) -> None:
     from fuzzy_avoid.files.checkpoint import load_checkpoint
 
     out = tmp_path / "d.json"
-    code = main(["train-rl", "--init", "default", "--steps", "300", "-o", str(out),
+    code = main([*PAPER, "--init", "default", "--steps", "300", "-o", str(out),
                  "--png", "none", "--quiet"])
     assert code == 0
     init = load_rulebase("default")
@@ -203,7 +208,7 @@ def test_a_failed_save_keeps_the_run_and_says_how_to_recover(
     blocker = tmp_path / "not_a_dir"
     blocker.write_text("a file where the output directory should be")
     ckpt = tmp_path / "run.ckpt.json"
-    code = main(["train-rl", "--init", "paper-initial", "--world", str(world_file),
+    code = main([*PAPER, "--init", "paper-initial", "--world", str(world_file),
                  "--steps", "120", "-o", str(blocker / "rl.json"), "--checkpoint", str(ckpt),
                  "--png", "none", "--quiet"])
     err = capsys.readouterr().err

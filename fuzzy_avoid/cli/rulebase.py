@@ -1,4 +1,4 @@
-"""`fuzzy-avoid rulebase show|eval|export|plot`: look at, evaluate and convert rule bases.
+"""`fuzzy-avoid rulebase show|eval|diff|export|plot`: look at, compare, evaluate, convert.
 
 FILE is a rule-base JSON file, a fuzzylite ``.fll`` file written by ``export``, or a
 built-in name (``paper-initial``, ``default``).  matplotlib is imported by the ``plot``
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 from pathlib import Path
@@ -19,6 +20,7 @@ import numpy as np
 from fuzzy_avoid.bag.pairs import read_pairs
 from fuzzy_avoid.core.constants import D_MAX
 from fuzzy_avoid.core.coverage import rule_coverage
+from fuzzy_avoid.core.rule_diff import SPEED_TOL, STEER_TOL, rule_diff
 from fuzzy_avoid.core.rulebase import coverage_gaps, rule_label_text
 from fuzzy_avoid.errors import CliError
 from fuzzy_avoid.files import fll
@@ -72,6 +74,24 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     ev.add_argument("--csv", metavar="IN.csv", type=Path,
                     help="CSV file of five distances per row ('-' = stdin)")
     ev.set_defaults(func=_eval)
+
+    diff = actions.add_parser(
+        "diff", help="which rules changed from A to B, how far, and how often they fire",
+        description="Compare two rule bases rule by rule: how many speed and steering "
+        "centres moved from A to B, in which direction (slower where the front is near? "
+        "turning further away from the nearer side?), and -- unless --no-usage -- how often "
+        "each rule fires when B drives alone (unguarded, no goal) in held-out generated "
+        "worlds of the tune split, so the changes that matter come first.",
+    )
+    diff.add_argument("a", metavar="A", help=_FILE_HELP)
+    diff.add_argument("b", metavar="B", help=_FILE_HELP)
+    diff.add_argument("--top", type=int, default=20, help="moved rules listed (default 20)")
+    diff.add_argument("--worlds", type=int, default=10,
+                      help="tune-split worlds B drives in to measure usage (default 10)")
+    diff.add_argument("--starts", type=int, default=5, help="starts per world (default 5)")
+    diff.add_argument("--no-usage", action="store_true", help="do not drive B (faster)")
+    diff.add_argument("--json", action="store_true", help="print the summary as JSON")
+    diff.set_defaults(func=_diff)
 
     ex = actions.add_parser(
         "export", help="write the rule base as JSON (.json) or fuzzylite FLL (.fll)",
@@ -183,6 +203,56 @@ def _print_mapping(value: object, out: TextIO, indent: str) -> None:
 
 
 # ----------------------------------------------------------------------------- eval
+
+
+def _diff(args: argparse.Namespace) -> int:
+
+    from fuzzy_avoid.experiments.validation import inputs_alone
+    from sim_node.worldgen import split_seeds
+
+    a, label_a = load_any(args.a)
+    b, label_b = load_any(args.b)
+    if args.top < 0 or args.worlds < 1 or args.starts < 1:
+        raise CliError("--top must be >= 0, --worlds and --starts >= 1", 2)
+    usage = None
+    if not args.no_usage:
+        seen = inputs_alone(b, split_seeds("tune", args.worlds), starts=args.starts,
+                            steps=300)
+        cov = rule_coverage(b, seen)
+        usage = cov.total_strength / max(cov.inputs, 1)
+    d = rule_diff(a, b, usage)
+    summary = d.summary()
+    if args.json:
+        print(json.dumps({"a": label_a, "b": label_b, **summary, "rules": d.ranked(args.top)}))
+        return 0
+    out = sys.stdout
+    print(f"A: {label_a}\nB: {label_b}", file=out)
+    print(f"rules moved (speed > {SPEED_TOL} m/s or steer > {math.degrees(STEER_TOL):.1f} deg): "
+          f"{summary['rules_moved']} of 243 (speed {summary['speed_moved']}, steer "
+          f"{summary['steer_moved']}); breakpoints moved by up to "
+          f"{summary['breakpoint_shift_m']:.4f} m", file=out)
+    print(f"mean change: speed {summary['mean_d_speed']:+.4f} m/s, |steer| "
+          f"{summary['mean_abs_d_steer_deg']:.2f} deg, away from the nearer side "
+          f"{summary['mean_away_deg']:+.2f} deg", file=out)
+    for label, row in summary["by_front"].items():
+        print(f"  front d3 {label}: {row['rules']} rules, speed {row['mean_d_speed']:+.4f} m/s, "
+              f"away {row['mean_away_deg']:+.2f} deg", file=out)
+    if "usage_weighted" in summary:
+        u = summary["usage_weighted"]
+        print(f"weighted by how often B's rules fire in {args.worlds} x {args.starts} held-out "
+              f"runs: speed {u['mean_d_speed']:+.4f} m/s, |steer| "
+              f"{u['mean_abs_d_steer_deg']:.2f} deg, away {u['mean_away_deg']:+.2f} deg; the "
+              f"moved rules carry {100 * u['share_of_use_in_moved_rules']:.1f} % of the use",
+              file=out)
+    rows = d.ranked(args.top)
+    if rows:
+        print("  rule  d1 d2 d3 d4 d5   speed (m/s)   steer (deg)   away (deg)   usage",
+              file=out)
+    for r in rows:
+        use = "" if r["usage"] is None else f"{100 * r['usage']:6.2f} %"
+        print(f"  {r['rule']:4d}  {r['labels']}  {r['d_speed']:+11.4f}  {r['d_steer_deg']:+11.2f}"
+              f"  {r['away_deg']:+10.2f}   {use}", file=out)
+    return 0
 
 
 def _eval(args: argparse.Namespace) -> int:

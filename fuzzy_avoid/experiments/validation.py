@@ -47,6 +47,34 @@ def score_alone(rb: RuleBase, seeds: Sequence[int], *, starts: int, steps: int,
             "mean_speed": float(np.concatenate(speed).mean()), "runs": float(len(c))}
 
 
+class _Recording(FuzzyController):
+    """A rule base that keeps every input (N, 5) it was asked to act on."""
+
+    def __init__(self, rb: RuleBase) -> None:
+        super().__init__(rb, "recorded")
+        self.seen: list[np.ndarray] = []
+
+    def inputs(self, ranges: np.ndarray) -> np.ndarray:
+        d = super().inputs(ranges)
+        self.seen.append(d)
+        return d
+
+
+def inputs_alone(rb: RuleBase, seeds: Sequence[int], *, starts: int, steps: int,
+                 seed: int = 0) -> np.ndarray:
+    """Every input d (K, 5) the rule base met driving alone over the runs of
+    :func:`score_alone` (no noise): where it drives, for rule usage
+    (``fuzzy-avoid rulebase diff``)."""
+    ctrl = _Recording(rb)
+    for wi, ws in enumerate(seeds):
+        world = generate_world(ws)
+        poses = world.sample_free_poses(starts, np.random.default_rng([seed, ws]),
+                                        clearance=START_CLEARANCE)
+        run_navigation(world, ctrl, starts=poses, goal=None, noise=0.0,
+                       seed=seed * 7919 + wi * 31, max_steps=steps, guard=GUARD_OFF)
+    return np.concatenate(ctrl.seen) if ctrl.seen else np.zeros((0, 5))
+
+
 def tune_validator(worlds: int = 20, starts: int = 10, steps: int = 300,
                    noise: Sequence[float] = (0.0,), seed: int = 0
                    ) -> tuple[Callable[[RuleBase], dict[str, float]], dict[str, Any]]:
@@ -61,4 +89,4 @@ def tune_validator(worlds: int = 20, starts: int = 10, steps: int = 300,
     return validate, desc
 
 
-__all__ = ["START_CLEARANCE", "score_alone", "tune_validator"]
+__all__ = ["START_CLEARANCE", "inputs_alone", "score_alone", "tune_validator"]

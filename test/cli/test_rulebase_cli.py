@@ -277,3 +277,27 @@ def test_no_action_prints_help() -> None:
     res = run()
     assert res.returncode == 2
     assert "show" in res.stderr and "export" in res.stderr
+
+
+# ----------------------------------------------------------------------------- diff
+
+
+def test_diff_lists_the_moved_rules_with_their_use_in_held_out_worlds(tmp_path: Path) -> None:
+    a = paper_initial()
+    steer = np.array(a.steer)
+    steer[242] += math.radians(3.0)  # all far: the rule a free robot uses most
+    steer[0] -= math.radians(1.0)
+    b = save_rulebase(a.replace(steer=steer), tmp_path / "b.json")
+    res = run("diff", "paper-initial", str(b), "--worlds", "1", "--starts", "2", "--json")
+    assert res.returncode == 0, res.stderr
+    data = json.loads(res.stdout)
+    assert data["rules_moved"] == 2 and data["steer_moved"] == 2
+    rules = {r["rule"]: r for r in data["rules"]}
+    assert set(rules) == {0, 242}
+    usage = [r["usage"] for r in data["rules"]]
+    assert usage == sorted(usage, reverse=True) and usage[0] > 0  # the most used first
+    assert rules[242]["d_steer_deg"] == pytest.approx(3.0)
+    assert 0 < data["usage_weighted"]["share_of_use_in_moved_rules"] <= 1
+    text = run("diff", "paper-initial", str(b), "--no-usage")
+    assert text.returncode == 0 and "rules moved" in text.stdout
+    assert "2 of 243" in text.stdout and "usage" not in text.stdout.split("rules moved")[0]

@@ -3,6 +3,7 @@ the best validated rule base kept, robots relocated after long trials."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +55,7 @@ def test_a_world_batch_restores_exactly() -> None:
         WorldBatch.restore(batch.describe(), metas[:2], arrays)
 
 
-def _scores(values: list[float]):  # noqa: ANN202 -- a test double
+def _scores(values: list[float]) -> Callable[[RuleBase], dict[str, float]]:
     calls = iter(values)
 
     def validate(rb: RuleBase) -> dict[str, float]:

@@ -1,9 +1,15 @@
-"""Benchmark: in-process reinforcement learning, 100 000 learning steps in <= 60 s.
+"""Benchmark: in-process reinforcement learning: the paper's single robot, 100 000 learning
+steps in <= 60 s; the shared recipe (``train-rl``'s default), 1 000 000 in <= 10 minutes.
 
 Measures, in one run on this machine:
 
-* the full in-process loop of ``fuzzy-avoid train-rl`` (scan, eq. 1, learner step, simulator
-  step, trace recording) for ``--steps`` steps (default 100 000) in ``rl_arena``;
+* the full in-process loop of ``fuzzy-avoid train-rl --recipe paper`` (scan, eq. 1, learner
+  step, simulator step, trace recording) for ``--steps`` steps (default 100 000) in
+  ``rl_arena``;
+* the shared recipe's loop (``fuzzy-avoid train-rl``: robots in generated worlds, one rule
+  base) for ``--shared-steps`` learning steps (default 1 000 000), and its rate against the
+  single robot's (the baseline, measured above in the same run); one validation on the tune
+  split is timed apart (train-rl validates every --validate-every steps);
 * the learner step alone, vectorised (fuzzy_avoid.core.reinforcement) against a baseline that
   implements the same step with a per-rule Python loop (eqs. 8-18 over the 243 rules, as
   one would transcribe the paper), on the same recorded inputs.
@@ -28,6 +34,8 @@ from sim_node.world import load_world
 
 TARGET_SECONDS = 60.0
 TARGET_STEPS = 100_000
+SHARED_TARGET_SECONDS = 600.0
+SHARED_TARGET_STEPS = 1_000_000
 
 
 class LoopStep:
@@ -100,6 +108,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=TARGET_STEPS)
     ap.add_argument("--world", default="rl_arena")
+    ap.add_argument("--shared-steps", type=int, default=SHARED_TARGET_STEPS)
     args = ap.parse_args()
 
     world = load_world(args.world)
@@ -146,7 +155,36 @@ def main() -> int:
     ok = projected <= TARGET_SECONDS
     print(f"  {'PASS' if ok else 'FAIL'}: 100 000 in-process learning steps "
           f"{'within' if ok else 'beyond'} {TARGET_SECONDS:.0f} s")
-    return 0 if ok else 1
+    shared_ok = bench_shared(args.shared_steps, args.steps / full)
+    return 0 if ok and shared_ok else 1
+
+
+def bench_shared(steps: int, single_rate: float) -> bool:
+    """The shared recipe's learning rate against the single robot's; True if on target."""
+    from fuzzy_avoid.experiments.validation import tune_validator
+    from fuzzy_avoid.training.shared import SharedTraining
+
+    tr = SharedTraining.create(paper_initial(), seed=0)
+    print(f"bench_rl: {steps} learning steps of the shared recipe ({tr.batch.n} robots in "
+          f"{len(tr.batch.sims)} generated worlds, one rule base), no validation")
+    t0 = time.perf_counter()
+    tr.run(steps)
+    took = time.perf_counter() - t0
+    rate = tr.steps / took
+    projected = SHARED_TARGET_STEPS / rate
+    print(f"  shared loop: {took:.1f} s for {tr.steps} learning steps = {rate:.0f} steps/s, "
+          f"{rate / single_rate:.1f}x the single robot's {single_rate:.0f} steps/s; "
+          f"1 000 000 steps -> {projected:.0f} s (target <= {SHARED_TARGET_SECONDS:.0f} s; "
+          f"{projected / SHARED_TARGET_SECONDS:.2f} of the budget)")
+    validate, desc = tune_validator()
+    t0 = time.perf_counter()
+    validate(tr.rulebase())
+    print(f"  one validation ({desc['worlds']} tune worlds x {desc['starts']} starts x "
+          f"{desc['steps']} steps): {time.perf_counter() - t0:.1f} s")
+    ok = projected <= SHARED_TARGET_SECONDS
+    print(f"  {'PASS' if ok else 'FAIL'}: 1 000 000 shared learning steps "
+          f"{'within' if ok else 'beyond'} {SHARED_TARGET_SECONDS:.0f} s")
+    return ok
 
 
 if __name__ == "__main__":

@@ -27,9 +27,13 @@
     tau: 0.25
     # psi of eq. (18). Range [0, 10].
     psi: 1.0
-    # Eq. (16) with the applied action (printed) or the perturbation y' - y. One of:
-    # printed, perturbation.
-    eligibility: 'printed'
+    # Learner readings: the shared recipe's (additive centres, the SPG's draw in eq. 16,
+    # the progress reward, zone entries as failures; docs/design.md, 'Making RL learn') or
+    # the paper's as printed. One of: shared, paper.
+    recipe: 'shared'
+    # Eq. (16): the recipe's, or with the applied action (printed), the perturbation y' -
+    # y, or the SPG's draw (noise). One of: recipe, printed, perturbation, noise.
+    eligibility: 'recipe'
     # Stochastic perturbation generator on (false: original Sutton-Barto).
     spg: true
     # Seed of the learner's random generator. Range [0, 2.14748e+09].

@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The flags of the shared recipe (``train-rl --recipe shared``)."""
     g = p.add_argument_group("shared recipe (the default)")
     g.add_argument("--train-worlds", type=int, default=None, metavar="W",
-                   help="generated worlds of the train split (default 16)")
+                   help="generated worlds of the train split (default 64)")
     g.add_argument("--robots", type=int, default=None, metavar="R",
                    help="robots per world (default 8)")
     g.add_argument("--train-noise", default=None, metavar="N,N,...",
@@ -42,8 +42,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--validate-every", type=int, default=None, metavar="K",
                    help="validate on the tune split every K learning steps (default: "
                    "--steps / 10; 0: never, and --keep last)")
-    g.add_argument("--validation", default="20,10", metavar="WORLDS,STARTS",
-                   help="tune-split worlds and starts of a validation (default 20,10)")
+    g.add_argument("--validation", default="20,20", metavar="WORLDS,STARTS",
+                   help="tune-split worlds and starts of a validation (default 20,20)")
     g.add_argument("--keep", choices=("best", "last"), default="best",
                    help="write the best validated rule base (default) or the last")
 
@@ -116,7 +116,7 @@ def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
     every = int(meta.get("validate_every", 0))
     keep = str(meta.get("keep", "best")) if every else "last"
     if every:
-        worlds, starts = meta.get("validation", [20, 10])
+        worlds, starts = meta.get("validation", [20, 20])
         validator, vdesc = tune_validator(worlds=int(worlds), starts=int(starts))
         training.validate_with(validator, every)
         meta["validation_description"] = vdesc

@@ -165,6 +165,7 @@ SHARED_RECIPE: dict[str, Any] = {
     "reward": "progress",
     "firing": "normalised",
     "shared": True,
+    "anneal": 1_000_000.0,
 }
 
 #: Recipe name -> RLParams changes.  ``paper`` is the paper as printed (with the readings

@@ -223,8 +223,13 @@ TRAINER = NodeSpec(
               "(0: only at the end and on shutdown).", low=0, high=10**9),
         Param("tau", 0.25, "SPG threshold tau of eq. (18) (Table IV: 0.25).", low=0.0, high=1.0),
         Param("psi", 1.0, "psi of eq. (18).", low=0.0, high=10.0),
-        Param("eligibility", "printed", "Eq. (16) with the applied action (printed) or the "
-              "perturbation y' - y.", choices=("printed", "perturbation")),
+        Param("recipe", "shared", "Learner readings: the shared recipe's (additive centres, "
+              "the SPG's draw in eq. 16, the progress reward, zone entries as failures; "
+              "docs/design.md, 'Making RL learn') or the paper's as printed.",
+              choices=("shared", "paper")),
+        Param("eligibility", "recipe", "Eq. (16): the recipe's, or with the applied action "
+              "(printed), the perturbation y' - y, or the SPG's draw (noise).",
+              choices=("recipe", "printed", "perturbation", "noise")),
         Param("spg", True, "Stochastic perturbation generator on (false: original "
               "Sutton-Barto)."),
         Param("seed", 0, "Seed of the learner's random generator.", low=0, high=2**31 - 1),

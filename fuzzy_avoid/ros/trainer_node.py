@@ -132,7 +132,8 @@ class TrainerNode:
                     output=Path(v["output"]).expanduser(),
                     checkpoint=Path(v["checkpoint"]).expanduser() if v["checkpoint"] else None,
                     resume=v["resume"], init=v["init"], bags=tuple(v["bags"]),
-                    tau=v["tau"], psi=v["psi"], eligibility=v["eligibility"], spg=v["spg"],
+                    recipe=v["recipe"], tau=v["tau"], psi=v["psi"],
+                    eligibility=v["eligibility"], spg=v["spg"],
                     seed=v["seed"], time_step=v["time_step"], command=_command_line()),
                 say=self.log.info)
         except InputError as exc:

@@ -32,6 +32,7 @@ import numpy as np
 from fuzzy_avoid.bag.pairs import read_pairs
 from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
+from fuzzy_avoid.core.rl_params import recipe_params
 from fuzzy_avoid.core.rulebase import RuleBase
 from fuzzy_avoid.core.sensing import group_distances
 from fuzzy_avoid.core.supervised import train_online
@@ -130,12 +131,13 @@ class OnlineTrainer:
     def start(cls, init: RuleBase, *, output: Path, checkpoint: Path,
               params: RLParams | None = None, seed: int | None = 0,
               meta: Mapping[str, Any] | None = None) -> OnlineTrainer:
-        """A fresh learner.  Only ``failure="contact"``: a zone failure would need the
-        simulator to move the robot back, and over ROS it backtracks on contact only."""
+        """A fresh learner.  Not ``failure="zone"``: that would need the simulator to move
+        the robot back at a zone entry, and over ROS it backtracks on contact only."""
         params = params or RLParams()
-        if params.failure != "contact":
-            raise ValueError("the trainer ends trials at contacts only (failure='contact'): "
-                             "sim_node backtracks on a collision, not on an eq. (9) zone entry")
+        if params.failure == "zone":
+            raise InputError("the trainer cannot end trials with failure='zone' (the robot "
+                             "moved back at a zone entry): sim_node backtracks on a contact; "
+                             "use 'entry' or 'contact'")
         learner = ReinforcementLearner(init, 1, params, seed=seed)
         return cls(learner, output=output, checkpoint=checkpoint,
                    meta={"seed": seed, **dict(meta or {})})
@@ -162,7 +164,10 @@ class OnlineTrainer:
             self.first_decision = time.monotonic()
             self.t0 = self.learner.t
         d, _ = group_distances(np.asarray(ranges, dtype=np.float64), unusable="very_near")
-        out = self.learner.step(d[None, :], [bool(collided)])
+        failed = None
+        if self.learner.params.failure == "entry":  # eq. (9): entering the zone fails
+            failed = self.learner.zone_entries(d[None, :]) & (not collided)
+        out = self.learner.step(d[None, :], [bool(collided)], failed)
         last = self.learner.last
         assert last is not None
         self.recent_r.append(float(last.r[0]))
@@ -291,9 +296,10 @@ class TrainerSetup:
     resume: bool = True
     init: str = "paper-initial"
     bags: tuple[str, ...] = ()
+    recipe: str = "shared"
     tau: float = 0.25
     psi: float = 1.0
-    eligibility: str = "printed"
+    eligibility: str = "recipe"
     spg: bool = True
     seed: int | None = 0
     time_step: float = TIME_STEP
@@ -344,8 +350,12 @@ def start_or_resume(setup: TrainerSetup, say: Callable[[str], None] = print) -> 
         say(f"resuming from {ck_json} at step {trainer.steps} "
             f"({trainer.collisions} collisions so far); bags not re-read")
         return trainer
-    params = RLParams(tau=setup.tau, psi=setup.psi, eligibility=setup.eligibility,  # type: ignore[arg-type]
-                      spg=setup.spg, time_step=setup.time_step)
+    own = {} if setup.eligibility == "recipe" else {"eligibility": setup.eligibility}
+    try:
+        params = recipe_params(setup.recipe, tau=setup.tau, psi=setup.psi, spg=setup.spg,
+                               time_step=setup.time_step, **own)
+    except InputError as exc:
+        raise StartupError(f"parameter 'recipe' or 'eligibility': {exc}") from exc
     try:
         init = load_rulebase(setup.init)
     except (FuzzyAvoidError, OSError) as exc:

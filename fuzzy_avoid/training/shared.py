@@ -57,7 +57,7 @@ Validator = Callable[[RuleBase], Score]
 class SharedSetup:
     """Where and how the robots of a shared run gather experience (JSON-able)."""
 
-    train_worlds: int = 16  # generated worlds of the train split
+    train_worlds: int = 64  # generated worlds of the train split
     robots: int = 8  # robots per world
     named_worlds: tuple[str, ...] = ()  # shipped worlds (or files) added to the generated ones
     noise: tuple[float, ...] = (0.0,)  # sonar noise ratio n per world, cycled

@@ -60,10 +60,12 @@ def test_shared_weights_take_the_sum_of_the_actor_steps_and_the_scaled_mean_crit
         lr.step(d)
     e, mubar = lr.state.e.copy(), lr.state.mubar.copy()
     w, v = lr.state.w.copy(), lr.state.v.copy()
+    alpha = lr.alpha()  # annealed in the recipe: the step's own
+    assert alpha < lr.params.alpha
     lr.step(rng.uniform(0.3, 2.3, size=(n, 5)))
     rhat = lr.last.rhat  # type: ignore[union-attr]
     p = lr.params
-    dw = (p.alpha * rhat[:, :, None] * e).sum(axis=0)
+    dw = (alpha * rhat[:, :, None] * e).sum(axis=0)
     dv = -(p.beta * rhat[:, :, None] * mubar[:, None, :]).mean(axis=0) * np.sqrt(n)
     np.testing.assert_allclose(lr.state.w[0], w[0] + dw, atol=1e-15)
     np.testing.assert_allclose(lr.state.v[0], v[0] + dv, atol=1e-15)

@@ -404,6 +404,7 @@ def test_learning_over_ros_matches_in_process(ros: RosHarness, procs: ProcessLau
                                               tmp_path: Path, world_path: Path) -> None:
     """Same seed, same world: the learner over DDS makes the in-process learner's decisions
     (up to float32 ranges in Range messages and angular.z = y2/ΔT round trips)."""
+    from fuzzy_avoid.core.rl_params import recipe_params
     from fuzzy_avoid.core.rulebase import paper_initial
     from fuzzy_avoid.files.rulebase_json import load_rulebase
     from fuzzy_avoid.training.online import OnlineTrainer
@@ -417,7 +418,8 @@ def test_learning_over_ros_matches_in_process(ros: RosHarness, procs: ProcessLau
     sim.publish_scan()
     assert _wait_exit(ros, proc, 90) == 0
     ref = OnlineTrainer.start(paper_initial(), output=tmp_path / "ref.json",
-                              checkpoint=tmp_path / "ref.ckpt.json", seed=11)
+                              checkpoint=tmp_path / "ref.ckpt.json", seed=11,
+                              params=recipe_params("shared"))  # the node's default recipe
     local = Simulator(sim.world, start=tuple(sim.world.default_start),
                       collision_policy="backtrack")
     collided = False

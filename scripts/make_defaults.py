@@ -9,9 +9,10 @@ relative paths only (so the provenance the files record names no machine path):
 2. ``fuzzy_avoid/data/baselines/supervised.json``: ``fuzzy-avoid train-sl`` on both bags
    (the supervised phase, §V-A);
 3. ``fuzzy_avoid/data/default_rulebase.json``: ``fuzzy-avoid train-rl`` from that supervised
-   rule base (the mixed method: supervised, then reinforcement learning, §V-B);
-4. ``fuzzy_avoid/data/baselines/reinforcement.json``: reinforcement learning alone from the
-   paper's initial rule base, no SPG (the paper's Fig. 10 comparison).
+   rule base (the mixed method: supervised, then reinforcement learning with the shared
+   recipe, the best rule base of its validations on the tune split kept);
+4. ``fuzzy_avoid/data/baselines/reinforcement.json``: reinforcement learning alone, the same
+   recipe from the paper's initial rule base.
 
 It refuses a tree with uncommitted changes to the code (the files would name a commit
 that did not make them; the shipped data it re-makes does not count) and sets
@@ -40,15 +41,14 @@ STEPS_PER_BAG = 4500
 SUPERVISED = "fuzzy_avoid/data/baselines/supervised.json"
 DEFAULT = "fuzzy_avoid/data/default_rulebase.json"
 REINFORCEMENT = "fuzzy_avoid/data/baselines/reinforcement.json"
-RL_STEPS = 100_000
-#: Why the default's reinforcement phase reads eq. (14) as printed (kept in its provenance).
+RL_STEPS = 3_000_000
+VALIDATE_EVERY = 250_000
+#: Why the rule bases are trained this way (kept in their provenance).
 WHY_DEFAULT = (
-    "critic as printed (eq. 14), chosen by measurement among the pipeline's four variants "
-    "(critic gradient/printed x failure contact/zone, same bags, seed 0) on the tune split "
-    "of `experiment generalize` and Tables VI/VII: it steers the most smoothly under noise "
-    "(Table VII SSI at n = 0.6 with the guard 0.068 rad against 0.081-0.093), collides the "
-    "least without the guard in Table VII (SI 0.785 at n = 0.6 against 0.470-0.670), and "
-    "stays collision-free in 99.2-99.6 % of held-out runs with the guard")
+    "train-rl's shared recipe (docs/design.md, 'Making RL learn'): the paper's recipe in one "
+    "arena did not improve its supervised start on held-out worlds; the shared recipe does "
+    "(`fuzzy-avoid experiment learning-curve`); the best of its validations on the tune split "
+    "is kept")
 
 
 def git(*args: str) -> str:
@@ -125,15 +125,12 @@ def main(argv: list[str] | None = None) -> int:
     for old in (WORK / "default_rl.ckpt.json", WORK / "reinforcement_rl.ckpt.json"):
         (ROOT / old).unlink(missing_ok=True)  # a fresh run, never a resumed one
     run([fa, "train-sl", *bags, "-o", SUPERVISED, "--png", "none", "--json", "--quiet"])
-    run([fa, "train-rl", "--init", SUPERVISED, "--world", "rl_arena", "--steps", str(RL_STEPS),
-         "--seed", "0", "--eligibility", "perturbation", "--relocate-trapped",
-         "--critic", "printed", "--why", WHY_DEFAULT, "-o", DEFAULT,
-         "--checkpoint", str(WORK / "default_rl.ckpt.json"), "--png", "none", "--json",
-         "--quiet"])
-    run([fa, "train-rl", "--init", "paper-initial", "--no-spg", "--world", "rl_arena",
-         "--steps", str(RL_STEPS), "--seed", "0", "-o", REINFORCEMENT,
-         "--checkpoint", str(WORK / "reinforcement_rl.ckpt.json"), "--png", "none", "--json",
-         "--quiet"])
+    for init, out, name in ((SUPERVISED, DEFAULT, "default"),
+                            ("paper-initial", REINFORCEMENT, "reinforcement")):
+        run([fa, "train-rl", "--init", init, "--steps", str(RL_STEPS), "--seed", "0",
+             "--validate-every", str(VALIDATE_EVERY), "--why", WHY_DEFAULT, "-o", out,
+             "--checkpoint", str(WORK / f"{name}_rl.ckpt.json"), "--png", "none", "--json",
+             "--quiet"])
     print(f"make_defaults: done in {time.monotonic() - t0:.0f} s; review `git diff --stat` "
           "and commit", flush=True)
     return 0

@@ -1,11 +1,14 @@
 """One robot's navigation state between decisions: goal, pose, arrival, path travelled.
 
 The avoidance node holds one :class:`GoalTracker`; ROS only brings it poses (``odom``) and
-goals (``goal_pose``) and publishes what it decides.  The decision itself is
-:func:`fuzzy_avoid.core.navigator.navigate` with N = 1: without a goal the avoidance command
-passes through unchanged; with one, goal seeking is fused in until the robot is within the
-goal tolerance, and it then stays stopped until the next goal.  A goal without a recent
-pose stops the robot: steering at a goal from a stale pose is steering blind.
+goals (``goal_pose``) and publishes what it decides.  :meth:`GoalTracker.pursuit` says what
+the decision step (:mod:`fuzzy_avoid.core.decision`, whose navigator is
+:func:`fuzzy_avoid.core.navigator.navigate`) is to do this step: without a goal, no goal (the
+avoidance command passes through); with one, the pose and the goal, until the robot is
+within the goal tolerance (:meth:`GoalTracker.reached`), after which it is held stopped
+until the next goal.  A goal without a recent pose holds the robot too: steering at a goal
+from a stale pose is steering blind.  :meth:`GoalTracker.decide` is the navigator alone,
+for a caller without the step.
 """
 
 from __future__ import annotations
@@ -16,6 +19,21 @@ from dataclasses import dataclass
 
 from fuzzy_avoid.core.interfaces import MAP_FRAME, ODOM_FRAME
 from fuzzy_avoid.core.navigator import NavigatorParams, navigate
+
+
+@dataclass(frozen=True)
+class Pursuit:
+    """What the tracker asks of one decision step.
+
+    ``pose`` (x, y, yaw) and ``goal`` (x, y) to navigate with, both None without a goal
+    to pursue; ``hold``: stop the robot (arrived, or a goal without a recent pose);
+    ``problem`` says why it is held when that is a fault (no pose).
+    """
+
+    pose: tuple[float, float, float] | None = None
+    goal: tuple[float, float] | None = None
+    hold: bool = False
+    problem: str | None = None
 
 
 @dataclass(frozen=True)
@@ -88,20 +106,33 @@ class GoalTracker:
 
     # -- the decision ---------------------------------------------------------------------
 
+    def pursuit(self, now: float) -> Pursuit:
+        """What the decision step at time ``now`` is to do (see :class:`Pursuit`)."""
+        if self.goal is None:
+            return Pursuit()
+        if self.arrived:
+            return Pursuit(hold=True)
+        if self.pose is None or now - self.pose_time > self.pose_timeout:
+            return Pursuit(hold=True, problem="a goal is set but odom is missing or stale")
+        return Pursuit(pose=self.pose, goal=self.goal)
+
+    def reached(self) -> None:
+        """The step found the robot within the goal tolerance: hold it until a new goal."""
+        self.arrived = True
+
     def decide(self, ranges: Sequence[float], speed: float, steer: float,
                now: float) -> Decision:
         """Fuse the avoidance command (``speed``, ``steer``) for the scan ``ranges``."""
-        if self.goal is None:
+        target = self.pursuit(now)
+        if target.pose is None or target.goal is None:
+            if target.hold:
+                return Decision(0.0, 0.0, problem=target.problem)
             return Decision(speed, steer)
-        if self.arrived:
-            return Decision(0.0, 0.0)
-        if self.pose is None or now - self.pose_time > self.pose_timeout:
-            return Decision(0.0, 0.0, problem="a goal is set but odom is missing or stale")
-        cmd = navigate([self.pose], [self.goal], [ranges], [speed], [steer], self.params)
+        cmd = navigate([target.pose], [target.goal], [ranges], [speed], [steer], self.params)
         if bool(cmd.arrived[0]):
-            self.arrived = True
+            self.reached()
             return Decision(0.0, 0.0, arrived=True)
         return Decision(float(cmd.speed[0]), float(cmd.steer[0]))
 
 
-__all__ = ["Decision", "GoalTracker"]
+__all__ = ["Decision", "GoalTracker", "Pursuit"]

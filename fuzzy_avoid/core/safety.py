@@ -33,7 +33,8 @@ the wheels obeys this contract (per robot, per decision step):
    blocked or unusable while the robot turns (or while its wheels do not) would otherwise
    be filled in from the readings of its neighbours; these values belong to the sensor,
    not to a point in the world.  Noise (a spurious -inf now and then) rarely lasts that
-   many scans on one sonar.
+   many scans on one sonar.  (The raw history is kept by :class:`Guard`; the layer is
+   given the sonars it marks.)
 
 Contact distance (:func:`fuzzy_avoid.core.free_path.contact_distance`): how far the robot's
 centre can move along a direction before a disc of R_v + ``lateral_margin`` touches a point
@@ -42,7 +43,8 @@ nearest obstacle point is.  Only the sonars whose cones cross the swept path cou
 +inf (no echo) counts nothing; -inf (closer than l_min), a finite reading below l_min and
 NaN (unusable) are taken at the worst case, an echo on the rim at the sensor -- so a
 blocked or unusable sonar ahead of the robot's centre line stops all forward motion that
-would bring the rim toward it.
+would bring the rim toward it.  Echoes farther than any of these rules can look for the
+command at hand are not weighed (:mod:`fuzzy_avoid.core.point_cloud`).
 
 Near-field memory.  The 24 cones do not cover the ring completely: between two adjacent
 cones lies a strip about 5 cm wide that no sonar sees, and the strips beside the heading
@@ -52,15 +54,21 @@ the echo arcs of every reading it was given that lay within ``memory_range`` (fi
 at least l_min), carried along with the robot's motion, and counts them like the current
 ones.  What was seen near the robot a moment ago still blocks the path it was on.
 
-Usable by the avoidance node (N = 1, per scan) and by the batch evaluation (N = 1000s)
-through :class:`Guard`, which holds the sonar filter (:mod:`fuzzy_avoid.core.sonar_filter`) and
-the per-robot state of this layer (turn side, commitment, near-field memory) with
-``reset()``::
+The decision.  Every step's outcome is a :class:`GuardDecision`: per robot the command to
+send, the command asked for, the :class:`Rule` that decided it, the speed limit the
+time-to-contact rule applied and the sonars behind it -- a value, so callers never compare
+floats to learn whether the layer acted.
 
-    guard = GUARD_ON.make(1)          # GUARD_OFF.make(1): the paper's method, untouched
-    view = guard.sense(raw_scan)      # (24,) REP 117 readings in, filtered scan out
+Usable by the avoidance node (N = 1, per scan), the batch evaluation (N = 1000s) and a
+learner that wants its own exploratory commands judged, through :class:`Guard` (which holds
+the sonar filter of :mod:`fuzzy_avoid.core.sonar_filter`, rule 5's raw history and this
+layer's per-robot state), or through the whole decision step of
+:mod:`fuzzy_avoid.core.decision`::
+
+    guard = GUARD_ON.make(1)              # GUARD_OFF.make(1): the paper's method, untouched
+    view = guard.sense(raw_scan)          # (24,) REP 117 readings in, filtered scan out
     speed, steer = rule base / navigator on ``view``
-    speed, steer = guard.limit([speed], [steer])   # (1,) arrays: the command to send
+    decision = guard.limit([speed], [steer])    # GuardDecision; decision[0].speed ...
 
 Numpy only.
 """
@@ -68,12 +76,19 @@ Numpy only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX
+from fuzzy_avoid.core.constants import (
+    L_MAX,
+    L_MIN,
+    ROBOT_RADIUS,
+    SONAR_COUNT,
+    TIME_STEP,
+    Y2_MAX,
+)
 from fuzzy_avoid.core.free_path import (
     ARC_SAMPLES,
     as_scans,
@@ -81,23 +96,43 @@ from fuzzy_avoid.core.free_path import (
     contact_distance,
     echo_arcs,
     echo_points,
+    point_contacts,
+    point_contacts_ahead,
     points_contact,
+)
+from fuzzy_avoid.core.guard_decision import (
+    INTERVENTIONS,
+    RULES,
+    GuardDecision,
+    RobotDecision,
+    Rule,
+    rule_code,
+)
+from fuzzy_avoid.core.point_cloud import (
+    Cloud,
+    EchoMemory,
+    arcs_within,
+    bridges_within,
+    join,
+    sonar_mask,
 )
 from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.core.sonar_filter import (
     FAST_VOTES,
     FilterParams,
+    PersistentBlocks,
     SonarFilter,
     motion_from_command,
     rep117_ordered,
 )
+from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
-#: Echo arc points per scan (24 sonars x ARC_SAMPLES).
-SONAR_POINTS = 24 * ARC_SAMPLES
 #: Candidate headings (rad, base_link) for choosing the freer side: 15deg .. 180deg.
 _SIDE_STEPS = np.deg2rad(np.arange(15.0, 181.0, 15.0))
+#: Relative and absolute slack (m) on how far the layer looks: rounding never hides a point.
+_REACH_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -116,6 +151,8 @@ class SafetyParams:
     memory); ``blocked_scans``: raw scans in a row after which a blocked or unusable
     sonar counts as blocked whatever the filter says (rule 5; 0: never);
     ``max_steer`` (rad per step): the turn limit; ``time_step`` (s): dT.
+
+    Raises :class:`fuzzy_avoid.errors.InputError` naming the field at fault.
     """
 
     time_to_contact: float = 1.0
@@ -133,23 +170,25 @@ class SafetyParams:
     time_step: float = TIME_STEP
 
     def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.type == "int":
+                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+                    raise InputError(f"{f.name} must be an integer >= 0, got {v!r}")
+            elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InputError(f"{f.name} must be a finite number, got {v!r}")
         for name in ("time_to_contact", "time_step", "max_steer", "turn_step"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+            if not getattr(self, name) > 0:
+                raise InputError(f"{name} must be > 0, got {getattr(self, name)!r}")
         for name in ("stop_distance", "lateral_margin", "creep_speed", "release_distance",
                      "memory_range"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-        if self.turn_step > self.max_steer + 1e-12:
-            raise ValueError(f"turn_step {self.turn_step} exceeds max_steer {self.max_steer}")
+            if not getattr(self, name) >= 0:
+                raise InputError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if self.max_steer > Y2_MAX + 1e-12:
-            raise ValueError(f"max_steer must be <= {Y2_MAX:.4f} rad (30deg per step)")
-        for name in ("commit_steps", "side_memory_steps", "memory_steps", "blocked_scans"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+            raise InputError(f"max_steer must be <= {Y2_MAX:.4f} rad (30deg per step), got "
+                             f"{self.max_steer!r}")
+        if self.turn_step > self.max_steer + 1e-12:
+            raise InputError(f"turn_step {self.turn_step} exceeds max_steer {self.max_steer}")
 
     @property
     def radius(self) -> float:
@@ -157,28 +196,13 @@ class SafetyParams:
         return ROBOT_RADIUS + self.lateral_margin
 
 
-def all_unusable(ranges: ArrayLike) -> NDArray[np.bool_]:
-    """True (N,) where no sonar has a usable reading at or beyond l_min (all -inf/NaN)."""
-    raw = rep117_ordered(as_scans(ranges))
-    return ~(raw >= L_MIN).any(axis=1)
-
-
-def speed_limit(ranges: ArrayLike, steer: ArrayLike, params: SafetyParams | None = None,
-                delay: float = 0.0, reverse: ArrayLike | bool = False) -> FloatArray:
-    """The largest speed (N,) the time-to-contact rule allows for a move after turning
-    by ``steer`` (forward, or backward where ``reverse``): max(0, s - stop) / (T + delay).
-
-    Stateless (no near-field memory): what one scan alone allows.
-    """
-    p = params or SafetyParams()
-    st = np.asarray(steer, dtype=np.float64).reshape(-1)
-    back = np.broadcast_to(np.asarray(reverse, dtype=bool), st.shape)
-    s = contact_distance(ranges, np.where(back, st + math.pi, st), p.radius)
-    return _allowed(s, p, delay)
-
-
 def _allowed(contact: FloatArray, p: SafetyParams, delay: float) -> FloatArray:
     return np.maximum(contact - p.stop_distance, 0.0) / (p.time_to_contact + delay)
+
+
+def _nearest(s: FloatArray) -> FloatArray:
+    """Per robot, the smallest of its point contacts (N, W), at least 0."""
+    return np.maximum(s.min(axis=1, initial=np.inf), 0.0)
 
 
 def free_side(points: ArrayLike, params: SafetyParams | None = None,
@@ -213,35 +237,10 @@ def free_side(points: ArrayLike, params: SafetyParams | None = None,
     return np.where(score < 0, -1, 1).astype(np.int8)
 
 
-def near_points(ranges: ArrayLike, near: float) -> NDArray[np.complex128]:
-    """The echo arc points (N, 24 * ARC_SAMPLES) of finite readings in [l_min, near]; NaN
-    elsewhere (what the near-field memory keeps)."""
-    scans = rep117_ordered(as_scans(ranges))
-    keep = (scans >= L_MIN) & (scans <= near)
-    pts = echo_points(scans)
-    return np.where(np.repeat(keep, ARC_SAMPLES, axis=1), pts, np.nan + 0j)
-
-
-@dataclass(frozen=True)
-class SafeCommand:
-    """The safety layer's output for N robots (arrays of shape (N,)).
-
-    ``speed`` (m/s) and ``steer`` (rad per step) go to the robot; ``limit`` is the speed
-    the time-to-contact rule allowed for the requested steering; ``turning`` where the
-    layer turns in place (blocked); ``limited`` where it changed the requested command.
-    """
-
-    speed: FloatArray
-    steer: FloatArray
-    limit: FloatArray
-    turning: NDArray[np.bool_]
-    limited: NDArray[np.bool_]
-
-
 class SafetyLayer:
     """The safety layer's per-robot state for N robots (turn side, commitment, memory).
 
-    ``apply(ranges, speed, steer, motion)`` returns the :class:`SafeCommand` for one
+    ``apply(ranges, speed, steer, motion)`` returns the :class:`GuardDecision` for one
     decision step: ``ranges`` the scans the command was computed from (filtered or raw),
     ``motion`` (N, 3) [dx, dy, dtheta] how the robots moved since the previous call (for
     the near-field memory; None: not at all); ``delay`` is the age of the view in seconds,
@@ -251,17 +250,16 @@ class SafetyLayer:
     def __init__(self, n: int = 1, params: SafetyParams | None = None,
                  delay: float = 0.0) -> None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise ValueError(f"n must be a positive integer, got {n!r}")
+            raise InputError(f"n must be a positive integer, got {n!r}")
         if not (math.isfinite(delay) and delay >= 0):
-            raise ValueError(f"delay must be a finite number >= 0 s, got {delay!r}")
+            raise InputError(f"delay must be a finite number >= 0 s, got {delay!r}")
         self.params = params or SafetyParams()
         self.delay = float(delay)
         self.n = int(n)
         self._side = np.zeros(self.n, dtype=np.int8)  # side of the current/last turn
         self._turning = np.zeros(self.n, dtype=bool)
         self._since = np.full(self.n, 10**9, dtype=np.int64)  # steps since the last release
-        points = SONAR_POINTS * self.params.memory_steps
-        self._memory = np.full((self.n, points), np.nan + 0j)  # newest scan first
+        self._memory = EchoMemory(self.n, self.params.memory_steps, self.params.memory_range)
 
     @property
     def turning(self) -> NDArray[np.bool_]:
@@ -274,89 +272,140 @@ class SafetyLayer:
         self._side[idx] = 0
         self._turning[idx] = False
         self._since[idx] = 10**9
-        self._memory[idx] = np.nan
+        self._memory.reset(robots)
 
     def keep(self, robots: ArrayLike) -> None:
         """Keep only ``robots`` (indices or a bool mask), in that order."""
         idx = robot_indices(robots, self.n)
         if len(idx) == 0:
-            raise ValueError("keep: at least one robot must remain")
+            raise InputError("keep: at least one robot must remain")
         self._side = self._side[idx].copy()
         self._turning = self._turning[idx].copy()
         self._since = self._since[idx].copy()
-        self._memory = self._memory[idx].copy()
+        self._memory.keep(idx)
         self.n = len(idx)
+
+    def _reach(self, v_req: FloatArray, fast_delay: float) -> FloatArray:
+        """How far from the centre (N,) an echo can decide anything this step (m): what the
+        speed limit for the request, the creep test and the release test can look at."""
+        p = self.params
+        horizon = np.maximum(np.abs(v_req), p.creep_speed) * (
+            p.time_to_contact + max(self.delay, fast_delay))
+        look = np.maximum(p.stop_distance + horizon, p.stop_distance + p.release_distance)
+        return p.radius + look * (1.0 + _REACH_SLACK) + _REACH_SLACK
 
     def apply(self, ranges: ArrayLike, speed: ArrayLike, steer: ArrayLike,
               motion: ArrayLike | None = None, fast: ArrayLike | None = None,
-              fast_delay: float = 0.0) -> SafeCommand:
+              fast_delay: float = 0.0, blind: NDArray[np.bool_] | None = None
+              ) -> GuardDecision:
         """Make one step's requested commands (N,) safe (module docstring, rules 1-4).
 
         ``fast`` (optional, (N, 24)): a quicker but less confirmed view of the same scans
         (the filter's fast view, delay ``fast_delay`` s): it limits the speed by the same
         time-to-contact rule, but only the confirmed ``ranges`` make the robot turn in
         place -- a reading not yet confirmed may stop the robot, never steer it.
+        ``blind`` (optional, (N, 24)): the sonars rule 5 marks, read as blocked in both.
         """
         p = self.params
         scans = as_scans(ranges)
         if scans.shape[0] != self.n:
-            raise ValueError(f"expected {self.n} scans, got {scans.shape[0]}")
-        v_req = np.broadcast_to(_nan_to_zero(speed), (self.n,))
-        s_req = np.broadcast_to(_nan_to_zero(steer), (self.n,))
+            raise InputError(f"expected {self.n} scans, got {scans.shape[0]}")
+        asked_v = np.broadcast_to(np.asarray(speed, dtype=np.float64).reshape(-1), (self.n,))
+        asked_s = np.broadcast_to(np.asarray(steer, dtype=np.float64).reshape(-1), (self.n,))
+        v_req = np.where(np.isnan(asked_v), 0.0, asked_v)
+        s_req = np.where(np.isnan(asked_s), 0.0, asked_s)
+        if blind is not None:
+            scans = np.where(blind, -np.inf, scans)
         if motion is not None and p.memory_steps:
-            self._move(np.asarray(motion, dtype=np.float64))
+            self._memory.move(np.asarray(motion, dtype=np.float64))
         clean = rep117_ordered(scans)
         usable = clean >= L_MIN  # False for -inf and NaN
-        now = echo_points(clean)
-        parts = [now, bridge_points(clean, 2.0 * p.radius)]
-        if p.memory_steps:
-            parts.append(self._memory)
-        points = np.concatenate(parts, axis=1)
-        # Rule 2, release first: a turn ends once the path straight ahead is free.
-        ahead = points_contact(points, np.zeros(self.n), p.radius) - p.stop_distance
-        release = self._turning & (ahead >= p.release_distance)
+        reach = self._reach(v_req, fast_delay)
+        cloud = join(arcs_within(clean, reach), bridges_within(clean, 2.0 * p.radius, reach),
+                     self._memory.cloud().within(reach))
+        # Rule 2, release first: a turn ends once the path straight ahead is free.  Straight
+        # ahead needs no rotation: the points are in base_link already.
+        was_turning = self._turning
+        rows_t = np.flatnonzero(was_turning)
+        ahead_t = point_contacts_ahead(cloud.points[rows_t], p.radius)
+        release = np.zeros(self.n, dtype=bool)
+        release[rows_t] = _nearest(ahead_t) - p.stop_distance >= p.release_distance
         self._since = np.where(release, 0, self._since + 1)
         # Commitment from the release on: no steering back toward the escaped side.
         steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
-        hold = ((release | ~self._turning) & (self._since < p.commit_steps)
-                & (self._side != 0))
-        steer_c = np.where(hold & (steer_c * self._side < 0), 0.0, steer_c)
+        hold = ((release | ~was_turning) & (self._since < p.commit_steps) & (self._side != 0))
+        back = hold & (steer_c * self._side < 0)
+        steer_c = np.where(back, 0.0, steer_c)
         reverse = v_req < 0
         heading = np.where(reverse, steer_c + math.pi, steer_c)
-        limit = _allowed(points_contact(points, heading, p.radius), p, self.delay)
+        s_conf = point_contacts(cloud.points, heading, p.radius)
+        limit = _allowed(_nearest(s_conf), p, self.delay)
         blocked = limit < p.creep_speed
+        quick: Cloud | None = None
         if fast is not None:
-            quick = as_scans(fast)
-            quick_pts = np.concatenate([echo_points(quick), bridge_points(quick, 2.0 * p.radius)],
-                                       axis=1)
-            limit = np.minimum(limit, _allowed(points_contact(quick_pts, heading, p.radius), p,
-                                               fast_delay))
+            fast_scans = as_scans(fast) if blind is None else np.where(blind, -np.inf,
+                                                                       as_scans(fast))
+            quick_clean = rep117_ordered(fast_scans)
+            quick = join(arcs_within(quick_clean, reach),
+                         bridges_within(quick_clean, 2.0 * p.radius, reach))
+            s_fast = point_contacts(quick.points, heading, p.radius)
+            limit = np.minimum(limit, _allowed(_nearest(s_fast), p, fast_delay))
         speed_c = np.where(reverse, -np.minimum(-v_req, limit), np.minimum(v_req, limit))
-        still = self._turning & ~release
-        enter = ~self._turning & blocked
+        still = was_turning & ~release
+        enter = ~was_turning & blocked
         if enter.any():
             idx = np.flatnonzero(enter)
             remembered = (self._since[idx] < p.side_memory_steps) & (self._side[idx] != 0)
-            side = free_side(points[idx], p, s_req[idx])
+            everything = np.concatenate(
+                [echo_points(clean[idx]), bridge_points(clean[idx], 2.0 * p.radius),
+                 self._memory.cloud(idx).points], axis=1)
+            side = free_side(everything, p, s_req[idx])
             self._side[idx] = np.where(remembered, self._side[idx], side)
-        turning = still | enter
         none = ~usable.any(axis=1)
-        turning &= ~none
+        turning = (still | enter) & ~none
         self._turning = turning
-        if p.memory_steps:
-            near = np.repeat(usable & (clean <= p.memory_range), ARC_SAMPLES, axis=1)
-            self._memory = np.concatenate(
-                [np.where(near, now, np.nan + 0j), self._memory[:, :-SONAR_POINTS]], axis=1)
+        self._memory.add(clean, usable)
         out_v = np.where(turning | none, 0.0, speed_c)
         out_s = np.where(turning, self._side * p.turn_step, np.where(none, 0.0, steer_c))
-        limited = (np.abs(out_v - v_req) > 1e-12) | (np.abs(out_s - s_req) > 1e-12)
-        return SafeCommand(speed=out_v, steer=out_s, limit=limit, turning=turning.copy(),
-                           limited=limited)
+        # The decision: which rule acted, and the sonars behind it.
+        slowed = (limit < np.abs(v_req)) & ~turning & ~none
+        bits = np.where(slowed, _cause(cloud, s_conf, np.abs(v_req), p, self.delay), 0)
+        if quick is not None:
+            bits |= np.where(slowed, _cause(quick, s_fast, np.abs(v_req), p, fast_delay), 0)
+        bits |= np.where(enter & turning, _cause(cloud, s_conf, np.full(self.n, p.creep_speed),
+                                                 p, self.delay), 0)
+        if rows_t.size:
+            stuck = cloud.take(rows_t).bits_where(
+                np.maximum(ahead_t, 0.0) - p.stop_distance < p.release_distance)
+            bits[rows_t] |= np.where(turning[rows_t], stuck, 0)
+        cannot_see = _bits_of(np.isnan(scans) | (blind if blind is not None else False))
+        rule = np.full(self.n, rule_code[Rule.PASS], dtype=np.int8)
+        rule[np.abs(s_req) > p.max_steer] = rule_code[Rule.TURN_CLIP]
+        rule[~(np.isfinite(asked_v) & np.isfinite(asked_s))] = rule_code[Rule.INVALID_COMMAND]
+        rule[back] = rule_code[Rule.NO_STEER_BACK]
+        rule[slowed] = rule_code[Rule.TIME_TO_CONTACT]
+        rule[turning] = rule_code[Rule.TURN_IN_PLACE]
+        rule[(slowed | turning) & ((bits & cannot_see) != 0)] = rule_code[Rule.BLIND_FRONT]
+        rule[none] = rule_code[Rule.NO_DATA]
+        decides = limit < np.maximum(np.abs(v_req), p.creep_speed)
+        return GuardDecision(
+            speed=out_v, steer=out_s, requested_speed=asked_v.copy(),
+            requested_steer=asked_s.copy(), rule=rule, limit=np.where(decides, limit, np.inf),
+            sonars=np.where(none[:, None], ~usable, sonar_mask(bits)), turning=turning.copy())
 
-    def _move(self, motion: FloatArray) -> None:
-        m = _nan_to_zero(np.broadcast_to(motion.reshape(-1, 3), (self.n, 3)))
-        shift = m[:, 0] + 1j * m[:, 1]
-        self._memory = (self._memory - shift[:, None]) * np.exp(-1j * m[:, 2])[:, None]
+
+def _cause(cloud: Cloud, s: FloatArray, below: FloatArray, p: SafetyParams, delay: float
+           ) -> NDArray[np.int32]:
+    """Sonar bits (N,) of the points whose time-to-contact limit is below ``below`` (N,)."""
+    return cloud.bits_where(_allowed(s, p, delay) < below[:, None])
+
+
+_BIT24 = (1 << np.arange(SONAR_COUNT)).astype(np.int32)
+
+
+def _bits_of(mask: NDArray[np.bool_]) -> NDArray[np.int32]:
+    """A sonar mask (N, 24) as sonar bits (N,)."""
+    return np.bitwise_or.reduce(np.where(mask, _BIT24, 0), axis=1).astype(np.int32)
 
 
 class Guard:
@@ -364,16 +413,19 @@ class Guard:
 
     Per decision step::
 
-        view = guard.sense(raw)                      # filtered scan for the controller
+        view = guard.sense(raw)                       # filtered scan for the controller
         speed, steer = controller / navigator (view)
-        speed, steer = guard.limit(speed, steer)     # safe command
+        decision = guard.limit(speed, steer)          # GuardDecision: the safe command
 
     ``sense`` keeps the filter's majority-median view of the same scan for ``limit`` (the
     view whose delay the time-to-contact rule counts) and returns the smoothed view for
-    the controller and the navigator (:mod:`fuzzy_avoid.core.sonar_filter`).  The robot's
-    motion since the previous scan, which the filter and the near-field memory
-    compensate, is taken to be the command ``limit`` returned last (eq. 19: turn by y2,
-    then move v dT), unless ``sense`` is given it (e.g. from odometry).
+    the controller and the navigator (:mod:`fuzzy_avoid.core.sonar_filter`); it also
+    counts the raw scan for rule 5.  The robot's motion since the previous scan, which
+    the filter and the near-field memory compensate, is taken to be the command ``limit``
+    returned last (eq. 19: turn by y2, then move v dT), unless ``sense`` is given it (e.g.
+    from odometry).  ``limit`` judges whatever command it is given -- a controller's, a
+    navigator's, a learner's exploratory one -- once per sensed scan; ``hold`` marks the
+    robots whose caller wants them stopped (``navigation_stop``: never a turn in place).
     ``filter_params=None`` reads raw scans, ``safety=None`` passes commands through
     unchanged: with both None the guard does nothing (the paper's method as published).
     """
@@ -389,10 +441,7 @@ class Guard:
         self._motion: FloatArray | None = None
         self._view: FloatArray | None = None
         self._fast: FloatArray | None = None
-        # rule 5: which sonars read blocked/unusable in each of the last blocked_scans scans
-        persist = safety.blocked_scans if safety is not None else 0
-        self._bad = np.zeros((persist, self.n, 24), dtype=bool)
-        self._bad_seen = np.zeros(self.n, dtype=np.int64)
+        self._blocks = PersistentBlocks(n, safety.blocked_scans if safety is not None else 0)
 
     @classmethod
     def default(cls, n: int = 1) -> Guard:
@@ -403,6 +452,13 @@ class Guard:
     def enabled(self) -> bool:
         """Whether the guard filters or limits anything."""
         return self.filter is not None or self.safety is not None
+
+    @property
+    def time_step(self) -> float:
+        """The scan period dT (s) the filter and the layer assume."""
+        if self.filter is not None:
+            return self.filter.params.time_step
+        return self.safety.params.time_step if self.safety is not None else TIME_STEP
 
     def sense(self, ranges: ArrayLike, motion: ArrayLike | None = None) -> FloatArray:
         """The scan the controller and the navigator should decide on (N, 24) or (24,):
@@ -415,11 +471,7 @@ class Guard:
             step = self.filter.params.time_step if self.filter is not None else TIME_STEP
             motion = motion_from_command(self._last_speed, self._last_steer, step)
         self._motion = np.asarray(motion, dtype=np.float64)
-        if len(self._bad):
-            raw = rep117_ordered(as_scans(ranges))
-            self._bad = np.roll(self._bad, 1, axis=0)
-            self._bad[0] = ~(raw >= L_MIN)  # -inf, below l_min, NaN
-            self._bad_seen += 1
+        self._blocks.update(ranges)
         if self.filter is None:
             self._view = np.asarray(ranges, dtype=np.float64)
             return self._view
@@ -427,41 +479,27 @@ class Guard:
         self._fast = self.filter.fast
         return self.filter.smoothed
 
-    @property
-    def safety_view(self) -> FloatArray | None:
-        """The majority-median view of the last sensed scan (what :meth:`limit` reads)."""
-        return self._view
-
-    def limit(self, speed: ArrayLike, steer: ArrayLike, ranges: ArrayLike | None = None
-              ) -> tuple[FloatArray, FloatArray]:
-        """The safe command (speed m/s, steer rad per step), each (N,).
-
-        ``ranges``: the scan to judge the command by; None (the normal use): the safety
-        view of the scan last given to :meth:`sense`.
-        """
+    def limit(self, speed: ArrayLike, steer: ArrayLike,
+              hold: ArrayLike | None = None) -> GuardDecision:
+        """The guard's decision on the commands (speed m/s, steer rad per step), each (N,),
+        for the scan last given to :meth:`sense`; ``hold`` (N,) bool: robots to stop."""
         if self.safety is None:
-            v = np.asarray(speed, dtype=np.float64).reshape(-1)
-            s = np.asarray(steer, dtype=np.float64).reshape(-1)
+            decision = GuardDecision.passed(speed, steer)
         else:
-            view = ranges if ranges is not None else self._view
-            if view is None:
-                raise ValueError("limit: no scan (call sense first, or give ranges)")
-            fast = self._fast if ranges is None else None
-            if ranges is None and len(self._bad):
-                lasting = self._bad.all(axis=0) & (self._bad_seen >= len(self._bad))[:, None]
-                view = np.where(lasting, -np.inf, as_scans(view))
-                if fast is not None:
-                    fast = np.where(lasting, -np.inf, fast)
-            delay = ((FAST_VOTES - 1) // 2) * (self.filter.params.time_step if self.filter
-                                               is not None else TIME_STEP)
-            cmd = self.safety.apply(view, speed, steer, self._motion, fast, delay)
+            if self._view is None:
+                raise InputError("limit: no scan (call sense first)")
+            delay = ((FAST_VOTES - 1) // 2) * self.time_step
+            decision = self.safety.apply(self._view, speed, steer, self._motion, self._fast,
+                                         delay, self._blocks.marked())
             self._motion = None
-            v, s = cmd.speed, cmd.steer
-        self._last_steer = np.broadcast_to(np.clip(_nan_to_zero(s), -Y2_MAX, Y2_MAX),
-                                           (self.n,)).copy()
-        self._last_speed = np.broadcast_to(np.clip(_nan_to_zero(v), -L_MAX, L_MAX),
-                                           (self.n,)).copy()
-        return v, s
+        if hold is not None:
+            decision = decision.stopped(
+                np.broadcast_to(np.asarray(hold, dtype=bool).reshape(-1), (len(decision),)))
+        self._last_steer = np.broadcast_to(
+            np.clip(_nan_to_zero(decision.steer), -Y2_MAX, Y2_MAX), (self.n,)).copy()
+        self._last_speed = np.broadcast_to(
+            np.clip(_nan_to_zero(decision.speed), -L_MAX, L_MAX), (self.n,)).copy()
+        return decision
 
     def reset(self, robots: ArrayLike | None = None) -> None:
         """Forget filter history and turn state (all robots, or ``robots``)."""
@@ -469,9 +507,8 @@ class Guard:
             self.filter.reset(robots)
         if self.safety is not None:
             self.safety.reset(robots)
+        self._blocks.reset(robots)
         idx = slice(None) if robots is None else robot_indices(robots, self.n)
-        self._bad[:, idx] = False
-        self._bad_seen[idx] = 0
         self._last_steer[idx] = 0.0
         self._last_speed[idx] = 0.0
 
@@ -482,10 +519,9 @@ class Guard:
             self.filter.keep(idx)
         if self.safety is not None:
             self.safety.keep(idx)
+        self._blocks.keep(idx)
         self._last_steer = self._last_steer[idx].copy()
         self._last_speed = self._last_speed[idx].copy()
-        self._bad = self._bad[:, idx].copy()
-        self._bad_seen = self._bad_seen[idx].copy()
         self.n = len(idx)
 
 
@@ -528,23 +564,23 @@ GUARD_ON = GuardConfig()
 
 def _nan_to_zero(x: ArrayLike) -> FloatArray:
     a = np.asarray(x, dtype=np.float64)
-    return np.where(np.isnan(a), 0.0, a).reshape(-1) if a.ndim < 2 else np.where(
-        np.isnan(a), 0.0, a)
+    return np.where(np.isnan(a), 0.0, a).reshape(-1)
 
 
 __all__ = [
     "ARC_SAMPLES",
     "GUARD_OFF",
     "GUARD_ON",
+    "INTERVENTIONS",
+    "RULES",
     "Guard",
     "GuardConfig",
-    "SafeCommand",
+    "GuardDecision",
+    "RobotDecision",
+    "Rule",
     "SafetyLayer",
     "SafetyParams",
-    "all_unusable",
     "contact_distance",
     "echo_arcs",
     "free_side",
-    "near_points",
-    "speed_limit",
 ]

@@ -319,10 +319,47 @@ class SonarFilter:
         self._pts = (self._pts - shift[None, :, None]) * turn[None, :, None]
 
 
+class PersistentBlocks:
+    """Rule 5's raw history for N robots: which sonars read blocked (-inf, finite below
+    l_min) or unusable (NaN) in each of the last ``scans`` raw scans."""
+
+    def __init__(self, n: int, scans: int) -> None:
+        self.n = int(n)
+        self._bad = np.zeros((int(scans), self.n, SONAR_COUNT), dtype=bool)
+        self._seen = np.zeros(self.n, dtype=np.int64)
+
+    def update(self, ranges: ArrayLike) -> None:
+        """Count one raw scan (N, 24)."""
+        if len(self._bad):
+            raw = rep117_ordered(np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT))
+            self._bad = np.roll(self._bad, 1, axis=0)
+            self._bad[0] = ~(raw >= L_MIN)  # -inf, below l_min, NaN
+            self._seen += 1
+
+    def marked(self) -> NDArray[np.bool_] | None:
+        """The sonars (N, 24) rule 5 reads as blocked; None when the rule is off."""
+        if not len(self._bad):
+            return None
+        return self._bad.all(axis=0) & (self._seen >= len(self._bad))[:, None]
+
+    def reset(self, robots: ArrayLike | None = None) -> None:
+        """Forget the history of ``robots`` (indices or a bool mask; all when None)."""
+        idx = slice(None) if robots is None else robot_indices(robots, self.n)
+        self._bad[:, idx] = False
+        self._seen[idx] = 0
+
+    def keep(self, robots: NDArray[np.intp]) -> None:
+        """Keep only ``robots`` (indices), in that order."""
+        self._bad = self._bad[:, robots].copy()
+        self._seen = self._seen[robots].copy()
+        self.n = len(robots)
+
+
 __all__ = [
     "FAST_VOTES",
     "SONAR_SPACING",
     "FilterParams",
+    "PersistentBlocks",
     "SonarFilter",
     "central_mean",
     "echo_points",

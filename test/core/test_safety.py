@@ -7,42 +7,37 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support.scans import FREE, scan
 
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, Y2_MAX
+from fuzzy_avoid.core.decision import DecisionStep, FuzzyController
 from fuzzy_avoid.core.safety import (
     GUARD_OFF,
     GUARD_ON,
     Guard,
     GuardConfig,
+    Rule,
     SafetyLayer,
     SafetyParams,
     contact_distance,
 )
-from fuzzy_avoid.core.sensing import SONAR_ANGLES, group_distances
+from fuzzy_avoid.core.sensing import SONAR_ANGLES
 from fuzzy_avoid.core.sonar_filter import FilterParams
-from fuzzy_avoid.experiments.evaluation import FuzzyController, run_navigation
+from fuzzy_avoid.errors import InputError
+from fuzzy_avoid.experiments.evaluation import run_navigation
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 
-FREE = np.full(24, np.inf)
 
-
-def scan(**sonars: float) -> np.ndarray:
-    """A scan with every sonar free (+inf) but the ones named s01..s24."""
-    out = FREE.copy()
-    for name, value in sonars.items():
-        out[int(name[1:]) - 1] = value
-    return out
+def node_step(rule_base: str = "default") -> DecisionStep:
+    """The avoidance node's decision step as shipped: guard on, a rule base, N = 1."""
+    return DecisionStep(FuzzyController(load_rulebase(rule_base), single=True), 1,
+                        guard=GUARD_ON)
 
 
 def node_command(ranges: np.ndarray, rule_base: str = "default") -> tuple[float, float]:
-    """What the avoidance node's path gives for one scan: guard + rule base, N = 1."""
-    rb = load_rulebase(rule_base)
-    guard = Guard.default(1)
-    filtered = guard.sense(ranges)
-    d, _ = group_distances(filtered, unusable="very_near")
-    y = rb.infer(d)
-    v, s = guard.limit([y[0]], [y[1]])
-    return float(v[0]), float(s[0])
+    """What the avoidance node's step gives for one fresh scan."""
+    d = node_step(rule_base).decide(ranges).decision[0]
+    return d.speed, d.steer
 
 
 @pytest.mark.parametrize("blocked", [-np.inf, np.nan, 0.0, -1.0])
@@ -58,16 +53,17 @@ def test_a_front_that_stays_blocked_never_lets_the_robot_forward(blocked: float)
     """Rule 5: the same scan again and again (a robot whose wheels slip, a driver that
     repeats itself) -- the filter carries echoes with the commanded turn and leaves NaN
     out, so without the rule the neighbours' free readings fill the front in."""
-    rb = load_rulebase("default")
-    guard = Guard.default(1)
+    step_ = node_step()
     raw = np.full(24, 2.3)
     raw[6:9] = blocked
     for step in range(12):
-        d, _ = group_distances(guard.sense(raw), unusable="very_near")
-        y = rb.infer(d)
-        v, s = guard.limit([y[0]], [y[1]])
-        assert v[0] <= 0.0, (step, float(v[0]))
-        assert abs(s[0]) > math.radians(5), step
+        d = step_.decide(raw).decision[0]
+        assert d.speed <= 0.0, (step, d.speed)
+        assert abs(d.steer) > math.radians(5), step
+        assert d.turning and d.rule in (Rule.TURN_IN_PLACE, Rule.BLIND_FRONT)
+        assert {7, 8, 9} & set(d.sonars), d.sonars
+        # rule 5 names the sensor from the third scan on: it cannot see, whatever the filter
+        assert (d.rule is Rule.BLIND_FRONT) == (step >= 2 or np.isnan(blocked)), (step, d.rule)
 
 
 def test_blocked_front_turns_toward_the_freer_side() -> None:
@@ -95,9 +91,10 @@ def test_wall_close_ahead_caps_the_speed() -> None:
 
 def test_free_surroundings_pass_the_command_through() -> None:
     layer = SafetyLayer(1)
-    cmd = layer.apply(FREE, [0.2], [0.1])
-    assert cmd.speed[0] == pytest.approx(0.2) and cmd.steer[0] == pytest.approx(0.1)
-    assert not cmd.limited[0] and not cmd.turning[0]
+    cmd = layer.apply(FREE, [0.2], [0.1])[0]
+    assert cmd.speed == 0.2 and cmd.steer == 0.1
+    assert cmd.rule is Rule.PASS and not cmd.intervened and not cmd.turning
+    assert cmd.limit == math.inf and cmd.sonars == ()
 
 
 def _dense_arcs(ranges: np.ndarray) -> np.ndarray:
@@ -143,10 +140,17 @@ def test_time_to_contact_on_random_scans() -> None:
                           np.where(kind < 0.85, np.inf, np.where(kind < 0.95, -np.inf, np.nan)))
         layer = SafetyLayer(1, params, delay)
         v_req, s_req = rng.uniform(0.0, 0.5), rng.uniform(-1.0, 1.0)
-        cmd = layer.apply(ranges, [v_req], [s_req])
-        v, s = float(cmd.speed[0]), float(cmd.steer[0])
+        cmd = layer.apply(ranges, [v_req], [s_req])[0]
+        v, s = cmd.speed, cmd.steer
         assert abs(s) <= Y2_MAX + 1e-12
         assert 0.0 <= v <= v_req + 1e-12
+        # the decision says what happened, without comparing floats
+        assert cmd.intervened == (cmd.rule is not Rule.PASS)
+        if cmd.rule is Rule.PASS:
+            assert (v, s) == (v_req, s_req)
+        if cmd.rule in (Rule.TIME_TO_CONTACT, Rule.BLIND_FRONT) and not cmd.turning:
+            assert v == pytest.approx(cmd.limit, abs=1e-15) and cmd.limit < v_req
+            assert cmd.sonars
         if v > 0:
             clear = _sweep_clearance(_dense_arcs(ranges), s, v * horizon)
             # the module samples 7 points per arc: allow the chord error of that sampling
@@ -171,6 +175,7 @@ def test_steering_stays_within_the_turn_limit(steer: float) -> None:
         cmd = layer.apply(scans, [0.3, 0.3, 0.3], [steer] * 3)
         assert np.all(np.abs(cmd.steer) <= Y2_MAX + 1e-12)
         assert np.all(np.isfinite(cmd.speed)) and np.all(np.isfinite(cmd.steer))
+        assert cmd.intervened.all()  # clipped, turned or made finite: never a silent pass
 
 
 def test_turn_side_is_committed_until_the_front_is_free() -> None:
@@ -181,12 +186,13 @@ def test_turn_side_is_committed_until_the_front_is_free() -> None:
                    s10=-np.inf, s11=0.15)
     sides = []
     for k in range(6):
-        cmd = layer.apply(blocked, [0.2], [0.3 if k % 2 else -0.3])
-        assert cmd.speed[0] == 0.0 and cmd.turning[0]
-        sides.append(np.sign(cmd.steer[0]))
+        cmd = layer.apply(blocked, [0.2], [0.3 if k % 2 else -0.3])[0]
+        assert cmd.speed == 0.0 and cmd.turning and cmd.rule is Rule.TURN_IN_PLACE
+        assert set(cmd.sonars) <= set(range(5, 12)) and 8 in cmd.sonars
+        sides.append(np.sign(cmd.steer))
     assert len(set(sides)) == 1
-    cmd = layer.apply(FREE, [0.2], [0.0])
-    assert not cmd.turning[0] and cmd.speed[0] == pytest.approx(0.2)
+    cmd = layer.apply(FREE, [0.2], [0.0])[0]
+    assert not cmd.turning and cmd.speed == pytest.approx(0.2)
     layer.reset()
     assert not layer.turning[0]
 
@@ -195,8 +201,9 @@ def test_guard_off_is_the_identity() -> None:
     g = GUARD_OFF.make(2)
     raw = np.stack([scan(s08=-np.inf), scan(s01=0.5)])
     assert np.array_equal(g.sense(raw), raw, equal_nan=True)
-    v, s = g.limit([0.3, 0.1], [1.0, -0.2])
-    assert v.tolist() == [0.3, 0.1] and s.tolist() == [1.0, -0.2]
+    d = g.limit([0.3, 0.1], [1.0, -0.2])
+    assert d.speed.tolist() == [0.3, 0.1] and d.steer.tolist() == [1.0, -0.2]
+    assert d.rules == (Rule.PASS, Rule.PASS)
     assert not GUARD_OFF.enabled and GUARD_ON.enabled
     assert GuardConfig(safety=None).describe().startswith("sonar filter")
 
@@ -206,13 +213,13 @@ def test_guard_keep_and_reset_follow_the_robots() -> None:
     blocked = scan(s07=-np.inf, s08=-np.inf, s09=-np.inf)
     scans = np.stack([FREE, blocked, FREE])
     g.sense(scans)
-    v, _ = g.limit([0.2, 0.2, 0.2], [0.0, 0.0, 0.0])
+    v = g.limit([0.2, 0.2, 0.2], [0.0, 0.0, 0.0]).speed
     assert v[1] == 0.0 and v[0] > 0 and v[2] > 0
     g.keep([1, 2])
     assert g.n == 2 and g.safety is not None and g.safety.turning.tolist() == [True, False]
     g.reset([0])
     assert g.safety.turning.tolist() == [False, False]
-    with pytest.raises(ValueError):
+    with pytest.raises(InputError):
         g.keep([5])
 
 
@@ -281,15 +288,16 @@ def test_unconfirmed_near_echo_slows_but_does_not_steer() -> None:
         g.sense(far)
         g.limit([0.2], [0.0])
     near = scan(s06=0.12, s07=0.12, s08=0.12, s09=0.12, s10=0.12)
-    speeds, turning = [], []
+    decisions = []
     for _ in range(6):
         g.sense(near, motion=np.zeros(3))
-        v, _ = g.limit([0.2], [0.0])
-        speeds.append(float(v[0]))
-        assert g.safety is not None
-        turning.append(bool(g.safety.turning[0]))
+        decisions.append(g.limit([0.2], [0.0])[0])
+    speeds = [d.speed for d in decisions]
     assert speeds[0] == pytest.approx(0.2)  # one scan: not even the fast view believes it
-    assert speeds[1] <= 0.06 and not turning[1]  # two of three: slowed, not steered
+    assert decisions[0].rule is Rule.PASS
+    assert speeds[1] <= 0.06 and not decisions[1].turning  # two of three: slowed, not steered
+    assert decisions[1].rule is Rule.TIME_TO_CONTACT and decisions[1].limit == speeds[1]
+    assert set(decisions[1].sonars) <= {5, 6, 7, 8, 9, 10, 11} and 8 in decisions[1].sonars
     assert all(s <= 0.06 for s in speeds[1:])
 
 
@@ -300,11 +308,83 @@ def test_release_does_not_hand_the_robot_back_toward_the_obstacle() -> None:
     layer = SafetyLayer(1, SafetyParams(memory_steps=0))  # the turn logic alone
     blocked = scan(s02=-np.inf, s03=0.15, s04=0.15, s05=0.15, s06=0.15, s07=-np.inf,
                    s08=-np.inf, s09=-np.inf)
-    cmd = layer.apply(blocked, [0.15], [0.5])
-    assert cmd.turning[0] and cmd.steer[0] < 0  # left is blocked: it turns right
+    cmd = layer.apply(blocked, [0.15], [0.5])[0]
+    assert cmd.turning and cmd.steer < 0  # left is blocked: it turns right
     # straight ahead is free now, but something touches the left side (s02, at 90 deg):
     # any move to the left would bring the rim onto it
     after = scan(s02=-np.inf, s08=1.5)
-    cmd = layer.apply(after, [0.15], [0.5])  # the controller wants to go back left
-    assert not cmd.turning[0]
-    assert cmd.steer[0] == 0.0 and cmd.speed[0] > 0.05
+    cmd = layer.apply(after, [0.15], [0.5])[0]  # the controller wants to go back left
+    assert not cmd.turning
+    assert cmd.steer == 0.0 and cmd.speed > 0.05
+    assert cmd.rule is Rule.NO_STEER_BACK and cmd.requested_steer == 0.5
+
+
+# -- the decision as a value ----------------------------------------------------------------
+
+
+def test_no_data_names_every_unusable_sonar_and_stops() -> None:
+    layer = SafetyLayer(2)
+    d = layer.apply(np.stack([np.full(24, np.nan), np.full(24, -np.inf)]), [0.2, 0.2],
+                    [0.3, -0.3])
+    assert d.rules == (Rule.NO_DATA, Rule.NO_DATA)
+    assert d.speed.tolist() == [0.0, 0.0] and d.steer.tolist() == [0.0, 0.0]
+    assert d.sonars.all() and d[0].sonars == tuple(range(1, 25))
+
+
+def test_turn_clip_and_invalid_commands_are_named() -> None:
+    layer = SafetyLayer(3)
+    d = layer.apply(np.stack([FREE, FREE, FREE]), [0.1, np.nan, 0.1], [1.0, 0.0, np.nan])
+    assert d.rules == (Rule.TURN_CLIP, Rule.INVALID_COMMAND, Rule.INVALID_COMMAND)
+    assert d.steer[0] == Y2_MAX and d.speed[1] == 0.0 and d.steer[2] == 0.0
+    assert np.isnan(d.requested_speed[1]) and d.requested_steer[0] == 1.0
+    assert d.intervened.all() and not d.sonars.any()
+
+
+def test_a_hold_stops_without_a_turn_and_is_no_intervention() -> None:
+    """The caller's stop (navigation: at the goal, no pose) wins over a turn in place."""
+    g = Guard.default(2)
+    blocked = scan(s07=-np.inf, s08=-np.inf, s09=-np.inf)
+    g.sense(np.stack([blocked, blocked]))
+    d = g.limit([0.0, 0.2], [0.0, 0.0], hold=[True, False])
+    assert d[0].rule is Rule.NAVIGATION_STOP and (d[0].speed, d[0].steer) == (0.0, 0.0)
+    assert not d[0].turning and not d[0].intervened and d[0].sonars == ()
+    assert d[1].rule is Rule.TURN_IN_PLACE and d[1].turning and d[1].intervened
+    # the guard takes the stop as the robot's motion, not the turn it would have made
+    assert g._last_speed[0] == 0.0 and g._last_steer[0] == 0.0
+
+
+def test_the_time_to_contact_limit_names_the_sonars_in_the_path() -> None:
+    """A wall 0.3 m ahead limits a 0.4 m/s request; the limit and its sonars are given,
+    and echoes beside the path (s02, s14) are not among them."""
+    layer = SafetyLayer(1)
+    ranges = scan(s07=0.3, s08=0.3, s09=0.3, s02=0.3, s14=0.3)
+    d = layer.apply(ranges, [0.4], [0.0])[0]
+    assert d.rule is Rule.TIME_TO_CONTACT
+    expected = (contact_distance(ranges[None], np.zeros(1), SafetyParams().radius)[0]
+                - 0.05) / 1.0
+    assert d.limit == pytest.approx(expected, abs=0.02) and d.speed == d.limit
+    assert 8 in d.sonars and not {2, 14} & set(d.sonars)
+    assert layer.apply(ranges, [0.01], [0.0])[0].rule is Rule.PASS  # slow enough: untouched
+
+
+def test_decisions_are_not_iterable_into_commands() -> None:
+    g = Guard.default(2)
+    g.sense(np.stack([FREE, FREE]))
+    with pytest.raises(TypeError):
+        _v, _s = g.limit([0.1, 0.1], [0.0, 0.0])  # type: ignore[misc]
+
+
+def test_limit_without_a_sensed_scan_is_an_input_error() -> None:
+    with pytest.raises(InputError, match="sense"):
+        Guard.default(1).limit([0.1], [0.0])
+
+
+@pytest.mark.parametrize(("field", "value"), [
+    ("time_to_contact", 0.0), ("stop_distance", -0.1), ("memory_steps", -1),
+    ("commit_steps", 1.5), ("max_steer", 1.0), ("creep_speed", math.nan), ("blocked_scans", True),
+])
+def test_bad_safety_parameters_are_the_packages_errors(field: str, value: object) -> None:
+    with pytest.raises(InputError, match=field):
+        SafetyParams(**{field: value})  # type: ignore[arg-type]
+    with pytest.raises(InputError, match="turn_step"):
+        SafetyParams(turn_step=0.5, max_steer=0.4)

@@ -16,15 +16,48 @@
     # Arrival radius (m) around a goal_pose goal. Range [0.01, 10].
     goal_tolerance: 0.2
     # Sonar filter + safety layer (fuzzy_avoid.core.safety): never drive toward an echo
-    # closer than time_to_contact; a blocked front turns the robot in place. false = the
-    # paper's method as published (raw readings, no limit).
+    # closer than safety.time_to_contact; a blocked front turns the robot in place. false
+    # = the paper's method as published (raw readings, no limit).
     safety: true
-    # safety: the least time to contact (s) a forward or reverse move may have with an
-    # echo in the cones across its path (the filter's delay is added). Range [0.2, 10].
-    time_to_contact: 1.0
-    # safety: scans per sonar in the median filter (1 = no filtering; the filter delays an
+    # The least time to contact (s) a forward or reverse move may have with an echo in the
+    # cones across its path (the filter's delay is added). Range [0.2, 10].
+    safety.time_to_contact: 1.0
+    # Contact distance (m) a move never uses up. Range [0, 0.5].
+    safety.stop_distance: 0.05
+    # Added to the robot radius for the swept path (m). Range [0, 0.3].
+    safety.lateral_margin: 0.02
+    # Below this allowed speed (m/s) the front counts as blocked: turn in place. Range [0,
+    # 0.2].
+    safety.creep_speed: 0.02
+    # Turn in place per step (rad) while the front is blocked; at most safety.max_steer.
+    # Range [0.01, 0.523599].
+    safety.turn_step: 0.5235987755982988
+    # Free path straight ahead (m, beyond stop_distance) that ends a turn in place. Range
+    # [0, 2].
+    safety.release_distance: 0.3
+    # Steps after a turn in place without steering back toward the escaped side. Range [0,
+    # 100].
+    safety.commit_steps: 4
+    # A new block within this many steps of a release turns the same way again. Range [0,
+    # 1000].
+    safety.side_memory_steps: 20
+    # Scans the near-field memory keeps echoes for (0: no memory). Range [0, 50].
+    safety.memory_steps: 6
+    # Echoes within this range (m) of their sonar are remembered. Range [0, 2.1].
+    safety.memory_range: 0.6
+    # Raw scans in a row after which a blocked or unusable sonar counts as blocked
+    # whatever the filter says (0: never). Range [0, 50].
+    safety.blocked_scans: 3
+    # Turn limit of the guarded command (rad per step). Range [0.01, 0.523599].
+    safety.max_steer: 0.5235987755982988
+    # Scans per sonar in the median filter (1 = no filtering; the filter delays an
     # approaching echo by (window - 1) / 2 scans, counted in the limit). Range [1, 25].
-    filter_window: 9
+    safety.filter_window: 9
+    # Carry the filter's past echoes with the robot's motion between scans.
+    safety.filter_compensate_motion: true
+    # Give the rule base and the navigator the filter's smoothed view (the mean of the
+    # middle votes) instead of the median.
+    safety.filter_smooth: true
     # Turn limit (rad/s): |angular.z| never exceeds it (30 deg per 0.3 s step). Range
     # [0.1, 10].
     max_angular: 1.7453292519943295

@@ -2,13 +2,15 @@
 
 This is the measuring instrument of §VI (Tables VI and VII): N independent runs of one
 navigation task (start -> goal in a world) at once on :class:`sim_node.sim.BatchSimulator`,
-each run driven by
+each run driven by the decision step of :mod:`fuzzy_avoid.core.decision` -- the very step the
+``avoidance`` node runs per scan, so the runs decide as the node does by construction:
 
-    scan -> controller (avoidance: speed, steering) -> navigator (fusion with goal seeking)
-         -> simulator step
+    scan -> [filter] -> controller (avoidance: speed, steering) -> navigator (fusion with
+         goal seeking) -> robot limits -> [safety layer] -> simulator step
 
-exactly as the ``avoidance`` node does over ROS (same :func:`fuzzy_avoid.core.navigator.navigate`,
-same REP 117 handling).  A run ends at the first of: arrival (within the goal tolerance),
+(the bracketed parts with the guard).  The node runs one robot, whose rule base it
+evaluates with the scalar kernel of ``RuleBase.infer``; a batch uses the batch kernel
+(they agree to 1e-15).  A run ends at the first of: arrival (within the goal tolerance),
 collision (the robot disc touches an obstacle: a failure), or ``max_steps`` (a timeout:
 also a failure).
 
@@ -26,19 +28,20 @@ Trajectories (poses, commands) are kept on request (Table VI, Fig. 11); Table VI
 needs the per-run sums.  Robots that have finished are dropped from the batch when fewer
 than half remain, so long tails cost little.
 
-Controllers implement :class:`Controller`: ``act(ranges (N, 24)) -> (speed (N,), steer (N,))``
-on raw REP 117 scans; :class:`FuzzyController` wraps a rule base.
+Controllers implement :class:`fuzzy_avoid.core.decision.Controller`:
+``act(ranges (N, 24)) -> (speed (N,), steer (N,))`` on REP 117 scans;
+:class:`fuzzy_avoid.core.decision.FuzzyController` wraps a rule base (both are importable from
+here as well).
 
 The guard (``guard``, :class:`fuzzy_avoid.core.safety.GuardConfig`; off unless given) puts the
-sonar filter and the safety layer around the controller exactly as the avoidance node
-does: the controller and the navigator decide on the filtered scan, the safety layer
-limits the fused command, and the filter compensates the turn the robot made:
-
-    scan -> filter -> controller -> navigator -> safety layer -> simulator step
+sonar filter and the safety layer around the controller: the controller and the navigator
+decide on the filtered scan, the safety layer limits the fused command, and the filter
+compensates the motion the robot made.
 
 Without a goal (``goal=None``) the robot just drives: the controller's command goes to the
-safety layer directly, a run ends at a collision or after ``max_steps`` (the no-goal runs
-of the held-out experiment; ``starts`` then gives every run a start pose of its own).
+robot limits and the safety layer directly, a run ends at a collision or after
+``max_steps`` (the no-goal runs of the held-out experiment; ``starts`` then gives every run
+a start pose of its own).
 
 Two readings of the paper's noise model (§VI-C: "a Gaussian distribution with mean d, the
 actual distance, and standard deviation n x d") are supported, because the text does not
@@ -59,52 +62,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from fuzzy_avoid.core.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX
-from fuzzy_avoid.core.navigator import NavigatorParams, navigate
-from fuzzy_avoid.core.rulebase import RuleBase, infer_raw
-from fuzzy_avoid.core.safety import GuardConfig
-from fuzzy_avoid.core.sensing import group_distances
+from fuzzy_avoid.core.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP
+from fuzzy_avoid.core.decision import Controller, DecisionStep, FuzzyController
+from fuzzy_avoid.core.navigator import NavigatorParams
+from fuzzy_avoid.core.safety import GUARD_OFF, GuardConfig
 from fuzzy_avoid.errors import InputError
 from sim_node.sim import BatchSimulator
 
 FloatArray = NDArray[np.float64]
-
-#: The simulator's speed limit (m/s); commands are clamped to it (sim_node.sim.MAX_SPEED).
-MAX_SPEED = 0.5
-
-
-class Controller(Protocol):
-    """An obstacle-avoidance module: raw scans in, (speed m/s, steering rad/step) out."""
-
-    name: str
-
-    def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Commands for N scans (N, 24) -> speed (N,), steer (N,)."""
-        ...
-
-
-class FuzzyController:
-    """A rule base as a :class:`Controller`: eq. (1) groups (unusable -> very near), eq. (3)."""
-
-    def __init__(self, rule_base: RuleBase, name: str = "fuzzy") -> None:
-        self.rule_base = rule_base
-        self.name = name
-        self._x = np.asarray(rule_base.breakpoints)
-        self._b = np.asarray(rule_base.centres)
-
-    def inputs(self, ranges: FloatArray) -> FloatArray:
-        """The five inputs d (N, 5) of eq. (1) for scans (N, 24)."""
-        d, _ = group_distances(ranges, unusable="very_near")
-        return np.ascontiguousarray(d.reshape(-1, 5))
-
-    def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
-        y = infer_raw(self._x, self._b, self.inputs(ranges))
-        return y[:, 0], y[:, 1]
 
 
 class InputNoise(FuzzyController):
@@ -226,12 +196,6 @@ class NavigationRuns:
         }
 
 
-def _clamp(speed: FloatArray, steer: FloatArray) -> tuple[FloatArray, FloatArray]:
-    v = np.clip(np.nan_to_num(speed, nan=0.0), -MAX_SPEED, MAX_SPEED)
-    s = np.clip(np.nan_to_num(steer, nan=0.0), -Y2_MAX, Y2_MAX)
-    return v, s
-
-
 def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
                    start: str | tuple[float, float, float] = "start",
                    goal: str | tuple[float, float] | None = "goal", noise: float = 0.0,
@@ -252,7 +216,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
     """
 
     params = params or NavigatorParams(time_step=time_step)
-    config = guard or GuardConfig(filter=None, safety=None)
+    config = guard or GUARD_OFF
     if starts is not None:
         start_poses = np.asarray(starts, dtype=float).reshape(-1, 3)
         runs = len(start_poses)
@@ -287,27 +251,23 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
     ids = np.arange(n)  # run index of each robot in the current batch
     active = np.ones(n, dtype=bool)  # per batch robot: still running
     sim = make(start_poses)
-    grd = config.make(n)
+    step = DecisionStep(controller, n, guard=config, navigator=params, perturb=perturb)
+    guarded = step.guard.safety is not None
     for _step in range(max_steps):
         if not active.any():
             break
         poses = sim.poses
         ai = ids[active]
         min_clear[ai] = np.minimum(min_clear[ai], sim.clearance()[active])
-        ranges = grd.sense(sim.scan())
-        va, sa = controller.act(ranges)
+        result = step.decide(sim.scan(), poses, g)
         if g is not None:
-            cmd = navigate(poses, np.broadcast_to(g, (len(ids), 2)), ranges, va, sa, params,
-                           perturb=perturb)
-            arrive = active & cmd.arrived
+            arrive = active & result.arrived
             arrived[ids[arrive]] = True
             active &= ~arrive
-            v, s = _clamp(cmd.speed, cmd.steer)
-        else:
-            v, s = _clamp(va, sa)
-        v, s = grd.limit(v, s)
-        if grd.safety is not None:
-            turning[ids[active]] += grd.safety.turning[active]
+        decision = result.decision
+        if guarded:
+            turning[ids[active]] += decision.turning[active]
+        v, s = decision.speed, decision.steer
         v = np.where(active, v, 0.0)
         s = np.where(active, s, 0.0)
         hit = sim.step(v, s)
@@ -334,7 +294,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
             ids = ids[active]
             if len(ids):
                 sim = make(new[active])
-                grd.keep(active)
+                step.keep(active)
             active = np.ones(len(ids), dtype=bool)
         if progress is not None:
             progress(int(n - active.sum()))
@@ -352,7 +312,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
         trajectories=[np.array(t) for t in traj] if record else [],
         commands=[np.array(c, dtype=float).reshape(-1, 2) for c in cmds] if record else [],
         starts=start_poses.copy() if starts is not None else None,
-        guard=config.describe(), turning_steps=turning if grd.safety is not None else None,
+        guard=config.describe(), turning_steps=turning if guarded else None,
     )
 
 

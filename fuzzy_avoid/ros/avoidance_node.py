@@ -3,32 +3,39 @@
 Sonars in, ``cmd_vel`` out, once per complete scan (:mod:`fuzzy_avoid.core.scan_assembler`:
 every sonar has a reading newer than the previous decision).  The readings come from 24
 Range topics, or with ``input:=scan`` from a LaserScan binned into the 24 sonar cones
-(:mod:`fuzzy_avoid.ros.readings`).  Per scan:
+(:mod:`fuzzy_avoid.ros.readings`).  Per scan the node runs the decision step of
+:mod:`fuzzy_avoid.core.decision` for one robot -- the same step the batch evaluation runs:
 
-1. REP 117 and eq. (1) via :func:`fuzzy_avoid.core.sensing.group_distances` with
-   ``unusable="very_near"``: +inf = free (l_max), -inf = blocked (l_min), NaN = unusable,
-   and a group with no usable reading counts as very near (d_min) -- the safe reading;
-2. the rule base gives (speed v, steering per step y2);
+1. the guard's sonar filter (``safety``, on by default; parameters ``safety.*``) gives the
+   view of the recent scans the rest decides on (``safety:=false``: the raw scan);
+2. REP 117 and eq. (1) (+inf = free, -inf = blocked, NaN = unusable; a group with no
+   usable reading counts as very near -- the safe reading) and the rule base give
+   (speed v, steering per step y2);
 3. with a goal (``goal_pose``) and odometry (``odom``), :mod:`fuzzy_avoid.core.goal_tracker`
-   fuses goal seeking with that avoidance command, stops within ``goal_tolerance`` of the
-   goal and reports arrival on ``goal_reached`` (and in the log);
-4. the guard (``safety``, on by default; :mod:`fuzzy_avoid.core.safety`): steps 1-3 read
-   the sonar filter's view of the recent scans instead of the raw one, and the command
-   they give is limited so that its time to contact with any echo in the cones across
-   the robot's path stays above ``time_to_contact`` (plus the filter's delay); a blocked
-   front (-inf or no usable reading ahead) turns the robot in place toward the freer
-   side, all 24 sonars unusable stop it.  ``safety:=false`` serves the paper's method
-   as published (raw readings, no limit);
+   says where the robot is and goes, the navigator fuses goal seeking in, the robot stops
+   within ``goal_tolerance`` of the goal and arrival is reported on ``goal_reached`` (and
+   in the log); a goal without a recent pose holds the robot;
+4. the robot's limits and the safety layer (:mod:`fuzzy_avoid.core.safety`): the command's
+   time to contact with any echo in the cones across the robot's path stays above
+   ``safety.time_to_contact`` (plus the filter's delay); a blocked front turns the robot
+   in place toward the freer side, all 24 sonars unusable stop it.  ``safety:=false``
+   serves the paper's method as published (raw readings, no limit).  The step's
+   decision names the rule that decided the command (``pass``, ``time_to_contact``,
+   ``turn_in_place``, ``blind_front``, ``no_data``, ...): the node publishes it on
+   ``~/guard`` (``diagnostic_msgs/DiagnosticStatus``, reliable and transient local, so a
+   late subscriber gets the current state) whenever the rule or its sonars change, and
+   counts the rules in ``/diagnostics``;
 5. ``cmd_vel`` = (linear.x = v, angular.z = y2 / time_step, within ``max_angular``), as a
    Twist or, with ``stamped``, a TwistStamped in ``frame_id``.
 
 Safety: a watchdog stops the robot (zero command, repeated while it lasts, a warning that
-names the sonars) as soon as any sonar's stamp has not advanced for ``sensor_timeout``
-(armed from the first reading on) -- a silent sonar and a frozen stamp alike -- and the
-node resumes when every sonar is fresh again.  Freshness is judged on the node's clock:
-sim time under ``use_sim_time`` while ``/clock`` runs, steady time otherwise
-(:mod:`fuzzy_avoid.ros.clock`).  No Range content can make it raise: values are cleaned by
-REP 117 rules, and any unexpected error in a decision publishes a zero command and logs.
+names the sonars, and ``~/guard`` says so too) as soon as any sonar's stamp has not
+advanced for ``sensor_timeout`` (armed from the first reading on) -- a silent sonar and a
+frozen stamp alike -- and the node resumes when every sonar is fresh again.  Freshness is
+judged on the node's clock: sim time under ``use_sim_time`` while ``/clock`` runs, steady
+time otherwise (:mod:`fuzzy_avoid.ros.clock`).  No Range content can make it raise: values
+are cleaned by REP 117 rules, and any unexpected error in a decision publishes a zero
+command and logs.
 Until the first reading it says, every few seconds, what it is waiting for.
 
 The rule base can be changed while the node runs: ``reload`` (std_srvs/Trigger) re-reads
@@ -36,8 +43,8 @@ the ``rule_base`` parameter's file, and setting the parameter loads the new file
 is refused, with the reason, when the file is bad; the running rule base is kept).  The
 watchdog runs on a thread of its own, so a file read that blocks the executor (a hung
 file system) holds up decisions but never the stop: the sonars go stale and the robot is
-stopped.  ``/diagnostics`` reports sonar freshness, the rule base served and the decision
-rate once a second.
+stopped.  ``/diagnostics`` reports sonar freshness, the rule base served, the decision
+rate and the guard's decisions by rule once a second.
 
 Lean on purpose (it sits in a robot's control loop): no matplotlib, no bag libraries; the hot
 path is 24 small callbacks and one scalar inference.
@@ -60,6 +67,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
+from fuzzy_avoid.core.decision import DecisionStep, FuzzyController
 from fuzzy_avoid.core.goal_tracker import GoalTracker
 from fuzzy_avoid.core.interfaces import (
     DIAGNOSTICS,
@@ -69,9 +77,16 @@ from fuzzy_avoid.core.interfaces import (
     RELOAD_SERVICE,
 )
 from fuzzy_avoid.core.navigator import NavigatorParams
-from fuzzy_avoid.core.safety import GUARD_OFF, GuardConfig, SafetyParams
+from fuzzy_avoid.core.safety import (
+    GUARD_OFF,
+    INTERVENTIONS,
+    RULES,
+    GuardConfig,
+    RobotDecision,
+    Rule,
+    SafetyParams,
+)
 from fuzzy_avoid.core.scan_assembler import ScanAssembler
-from fuzzy_avoid.core.sensing import group_distances
 from fuzzy_avoid.core.sonar_filter import FilterParams
 from fuzzy_avoid.errors import FuzzyAvoidError, InputError, ParameterError, StartupError, one_line
 from fuzzy_avoid.files.rulebase_json import load_rulebase
@@ -79,9 +94,9 @@ from fuzzy_avoid.ros.clock import NodeTime
 from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
 from fuzzy_avoid.ros.convert import yaw_of
 from fuzzy_avoid.ros.node_support import WARN_PERIOD, declare_parameters, run, waiting_for
-from fuzzy_avoid.ros.qos import POSE_QOS, SENSOR_SUB_QOS
+from fuzzy_avoid.ros.qos import LATCHED_QOS, POSE_QOS, SENSOR_SUB_QOS
 from fuzzy_avoid.ros.readings import ReadingInput
-from fuzzy_avoid.ros.specs import AVOIDANCE
+from fuzzy_avoid.ros.specs import AVOIDANCE, SAFETY_PARAMS
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -92,6 +107,14 @@ if TYPE_CHECKING:
 WATCHDOG_PERIOD = 0.02
 #: How often /diagnostics is published (s, steady clock).
 DIAGNOSTICS_PERIOD = 1.0
+#: The node's own topic for the guard's decisions (private: /NAMESPACE/avoidance/guard).
+GUARD_TOPIC = "~/guard"
+#: The rule ~/guard names while the watchdog holds the robot (stale sonars: the node's own
+#: stop, before any decision).
+WATCHDOG_RULE = "stale_data"
+#: Parameters that were renamed, and their new names: a start with the old one fails.
+RENAMED = {"time_to_contact": "safety.time_to_contact",
+           "filter_window": "safety.filter_window"}
 
 SPEC = AVOIDANCE
 
@@ -113,6 +136,7 @@ class AvoidanceNode:
         params = [Parameter(k, value=v) for k, v in (overrides or {}).items()]
         self.node = Node(SPEC.node_name, context=context, parameter_overrides=params)
         self.log = self.node.get_logger()
+        refuse_renamed(getattr(self.node, "_parameter_overrides", {}) or {})
         values = declare_parameters(self.node, SPEC)
         self.time_step: float = values["time_step"]
         self.sensor_timeout: float = values["sensor_timeout"]
@@ -130,10 +154,14 @@ class AvoidanceNode:
 
         self.max_angular: float = values["max_angular"]
         self.guard_config = guard_config(values)
-        self.guard = self.guard_config.make(1)
-        self.interventions = 0  # decisions the safety layer changed
+        self.step = DecisionStep(self._controller(self.rule_base), 1, guard=self.guard_config,
+                                 navigator=self.nav_params)
+        self.interventions = 0  # decisions the guard changed (Rule INTERVENTIONS)
         self.turns = 0  # decisions that turned in place (blocked front)
+        self.rule_counts = dict.fromkeys(RULES, 0)
         self._blocked = False
+        self._guard_state: tuple[str, tuple[int, ...]] | None = None
+        self._guard_lock = threading.Lock()
         self.clock = NodeTime(self.node)
         self.assembler = ScanAssembler()
         self.tracker = GoalTracker(self.nav_params, pose_timeout=self.sensor_timeout)
@@ -150,6 +178,8 @@ class AvoidanceNode:
                                        frame_id=values["frame_id"])
         self.reached_pub = self.node.create_publisher(PoseStamped, GOAL_REACHED, POSE_QOS)
         self.diag_pub = self.node.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
+        self.guard_pub = self.node.create_publisher(DiagnosticStatus, GUARD_TOPIC, LATCHED_QOS)
+        self._publish_guard("waiting", (), DiagnosticStatus.WARN, "no decision yet", {})
         # odom before the sonars: when a pose and the scan it belongs to are ready in the
         # same wait, the executor runs callbacks in creation order, so the decision uses the
         # pose of its own scan and not the one before (a one-step lag makes goal seeking
@@ -215,41 +245,54 @@ class AvoidanceNode:
         self.cmd_pub.publish(speed, angular)
 
     def _command(self, ranges: Sequence[float]) -> tuple[float, float]:
-        """(speed m/s, steering per step rad) for one raw scan, through the guard."""
-        view = self.guard.sense([ranges])[0] if self.guard.enabled else ranges
-        d, _ = group_distances(view, unusable="very_near")
-        y = self.rule_base.infer(d)
-        decision = self.tracker.decide(view, float(y[0]), float(y[1]), time.monotonic())
-        if decision.problem:
-            self.log.warning(f"{decision.problem}: stopping", throttle_duration_sec=WARN_PERIOD)
-        if decision.arrived:
+        """(speed m/s, steering per step rad) for one raw scan: the decision step."""
+        target = self.tracker.pursuit(time.monotonic())
+        if target.problem:
+            self.log.warning(f"{target.problem}: stopping", throttle_duration_sec=WARN_PERIOD)
+        poses = goals = None
+        if target.pose is not None and target.goal is not None:
+            poses, goals = [target.pose], [target.goal]
+        result = self.step.decide([ranges], poses, goals, hold=[True] if target.hold else None)
+        if goals is not None and bool(result.arrived[0]):
+            self.tracker.reached()
             self._report_arrival()
-        if not self.guard.enabled:
-            return decision.speed, decision.steer
-        if decision.problem or self.tracker.arrived:
-            return 0.0, 0.0  # a stop the tracker asks for is a stop, not a turn in place
-        v, s = self.guard.limit([decision.speed], [decision.steer])
-        speed, steer = float(v[0]), float(s[0])
-        self._note_safety(decision.speed, decision.steer, speed, steer)
-        return speed, steer
+        decision = result.decision[0]
+        self._note(decision)
+        return decision.speed, decision.steer
 
-    def _note_safety(self, speed_in: float, steer_in: float, speed: float, steer: float
-                     ) -> None:
-        """Count the safety layer's changes; say when a blocked front begins and ends."""
-        safety = self.guard.safety
-        turning = bool(safety is not None and safety.turning[0])
-        if abs(speed - speed_in) > 1e-9 or abs(steer - steer_in) > 1e-9:
+    def _note(self, d: RobotDecision) -> None:
+        """Count the decision; say when a blocked front begins and ends; publish a change."""
+        self.rule_counts[d.rule] += 1
+        if d.rule in INTERVENTIONS:
             self.interventions += 1
-        if turning:
+        if d.turning:
             self.turns += 1
-        if turning and not self._blocked:
-            side = "left" if steer > 0 else "right"
-            self.log.info(f"safety: path ahead blocked (asked for {speed_in:+.3f} m/s): "
-                          f"turning in place to the {side}",
+        if d.turning and not self._blocked:
+            side = "left" if d.steer > 0 else "right"
+            self.log.info(f"safety: path ahead blocked (asked for {d.requested_speed:+.3f} "
+                          f"m/s): turning in place to the {side}",
                           throttle_duration_sec=WARN_PERIOD)
-        elif self._blocked and not turning:
+        elif self._blocked and not d.turning:
             self.log.info("safety: path ahead free again", throttle_duration_sec=WARN_PERIOD)
-        self._blocked = turning
+        self._blocked = d.turning
+        if self._guard_state != (d.rule.value, d.sonars):
+            self._publish_guard(d.rule.value, d.sonars, _LEVELS.get(d.rule, DiagnosticStatus.OK),
+                                d.describe(), decision_values(d))
+
+    def _publish_guard(self, rule: str, sonars: tuple[int, ...], level: bytes, message: str,
+                       values: dict[str, str]) -> None:
+        """Publish the guard's state on ~/guard (from either thread)."""
+        status = DiagnosticStatus(
+            level=level, name=f"{self.node.get_name()}: guard",
+            hardware_id=self.node.get_name(),
+            message=message if self.step.guard.enabled or rule == "waiting"
+            else f"guard off (safety:=false): {message}",
+            values=[KeyValue(key="rule", value=rule),
+                    KeyValue(key="sonars", value=" ".join(f"s{k:02d}" for k in sonars)),
+                    *(KeyValue(key=k, value=v) for k, v in values.items())])
+        with self._guard_lock:
+            self._guard_state = (rule, sonars)
+            self.guard_pub.publish(status)
 
     # ------------------------------------------------------------------ watchdog
 
@@ -276,13 +319,16 @@ class AvoidanceNode:
     def _stop_stale(self, now: float, why: str = "") -> None:
         stale = self.assembler.stale(now, self.sensor_timeout)
         if not self._stale:
-            self.guard.reset()  # the filter's history is old now; the robot has stopped
+            self.step.reset()  # the filter's history is old now; the robot has stopped
         self._stale = True
         self.stops += 1
         self.cmd_pub.stop()
         names = (", ".join(f"s{k:02d}" for k in stale) or "all") if self.input.kind == "sonar" \
             else self.topics[0]
         reason = why or "no new stamp"
+        if self._guard_state is None or self._guard_state[0] != WATCHDOG_RULE:
+            self._publish_guard(WATCHDOG_RULE, tuple(stale), DiagnosticStatus.ERROR,
+                                f"stopped: sonar data older than sensor_timeout ({names})", {})
         self.log.warning(f"sonar data older than sensor_timeout {self.sensor_timeout} s "
                          f"(stale: {names}; {reason}): publishing zero cmd_vel",
                          throttle_duration_sec=WARN_PERIOD)
@@ -328,11 +374,13 @@ class AvoidanceNode:
         safety = DiagnosticStatus(
             name=f"{self.node.get_name()}: safety", hardware_id=self.node.get_name(),
             level=DiagnosticStatus.OK,
-            message=("off (safety:=false)" if not self.guard.enabled else
+            message=("off (safety:=false)" if not self.step.guard.enabled else
                      "turning in place: path ahead blocked" if self._blocked else "on"),
             values=[KeyValue(key="guard", value=self.guard_config.describe()),
                     KeyValue(key="safety interventions", value=str(self.interventions)),
-                    KeyValue(key="turns in place", value=str(self.turns))])
+                    KeyValue(key="turns in place", value=str(self.turns)),
+                    *(KeyValue(key=f"rule {r.value}", value=str(c))
+                      for r, c in self.rule_counts.items())])
         msg = DiagnosticArray(status=[sonars, rules, decisions, safety])
         msg.header.stamp = self.node.get_clock().now().to_msg()
         self.diag_pub.publish(msg)
@@ -393,7 +441,7 @@ class AvoidanceNode:
         source = self.node.get_parameter("rule_base").value
         rb, text = self._load(source)
         if rb is not None:
-            self.rule_base, self.source = rb, source
+            self._serve(rb, source)
             self.log.info(text)
         else:
             self.log.warning(text)
@@ -407,9 +455,18 @@ class AvoidanceNode:
                 if rb is None:
                     self.log.warning(text)
                     return SetParametersResult(successful=False, reason=text)
-                self.rule_base, self.source = rb, p.value
+                self._serve(rb, p.value)
                 self.log.info(text)
         return SetParametersResult(successful=True)
+
+    @staticmethod
+    def _controller(rb: RuleBase) -> FuzzyController:
+        return FuzzyController(rb, "rule base", single=True)
+
+    def _serve(self, rb: RuleBase, source: str) -> None:
+        """Serve ``rb`` from the next decision on (the guard's state is kept)."""
+        self.rule_base, self.source = rb, source
+        self.step.controller = self._controller(rb)
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -424,17 +481,44 @@ class AvoidanceNode:
 
 
 def guard_config(values: dict[str, Any]) -> GuardConfig:
-    """The guard the node's parameters ask for (``safety``, ``time_to_contact``, ...)."""
+    """The guard the node's parameters ask for (``safety`` and ``safety.*``)."""
     if not values["safety"]:
         return GUARD_OFF
     step = float(values["time_step"])
+    given = {p.name.removeprefix("safety."): values[p.name] for p in SAFETY_PARAMS}
     try:
         return GuardConfig(
-            filter=FilterParams(window=int(values["filter_window"]), time_step=step),
-            safety=SafetyParams(time_to_contact=float(values["time_to_contact"]),
-                                time_step=step))
-    except ValueError as exc:
-        raise ParameterError(f"safety parameters: {exc}") from exc
+            filter=FilterParams(window=given.pop("filter_window"),
+                                compensate_motion=given.pop("filter_compensate_motion"),
+                                smooth=given.pop("filter_smooth"), time_step=step),
+            safety=SafetyParams(**given, time_step=step))
+    except FuzzyAvoidError as exc:
+        raise ParameterError(f"parameters safety.*: {exc}") from exc
+
+
+def refuse_renamed(overrides: dict[str, Any]) -> None:
+    """A parameter given by its old name (:data:`RENAMED`) is an error, not ignored: a
+    safety setting that silently fell back to its default would be worse than none."""
+    old = sorted(name for name in overrides if name in RENAMED)
+    if old:
+        raise ParameterError("; ".join(f"parameter '{name}' is now '{RENAMED[name]}'"
+                                       for name in old))
+
+
+def decision_values(d: RobotDecision) -> dict[str, str]:
+    """The key/value pairs ~/guard carries for one decision besides its rule and sonars."""
+    return {"speed (m/s)": f"{d.speed:.4f}", "steer (rad/step)": f"{d.steer:.4f}",
+            "requested speed (m/s)": f"{d.requested_speed:.4f}",
+            "requested steer (rad/step)": f"{d.requested_steer:.4f}",
+            "limit (m/s)": "none" if math.isinf(d.limit) else f"{d.limit:.4f}",
+            "turning in place": str(d.turning).lower()}
+
+
+#: The ~/guard level of each rule: OK while the command goes through (or the navigation
+#: stops it), WARN while the guard changes it, ERROR with nothing to see.
+_LEVELS = {**{r: DiagnosticStatus.WARN for r in INTERVENTIONS},
+           Rule.SPEED_CLIP: DiagnosticStatus.OK, Rule.TURN_CLIP: DiagnosticStatus.OK,
+           Rule.NO_DATA: DiagnosticStatus.ERROR}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

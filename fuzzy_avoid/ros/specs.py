@@ -9,6 +9,8 @@ from __future__ import annotations
 from fuzzy_avoid.bag.writer import COMPRESSIONS
 from fuzzy_avoid.core.constants import TIME_STEP, Y2_MAX
 from fuzzy_avoid.core.interfaces import DEFAULT_RECORD_TOPICS
+from fuzzy_avoid.core.safety import SafetyParams
+from fuzzy_avoid.core.sonar_filter import FilterParams
 from fuzzy_avoid.ros.params import NodeSpec, Param
 from sim_node.sim import COLLISION_POLICIES
 from teleop.keys import MAX_SPEED, MAX_TURN
@@ -248,6 +250,55 @@ TRAINER = NodeSpec(
 )
 
 
+_SAFE = SafetyParams()
+_FILTER = FilterParams()
+
+#: The guard's parameters (fuzzy_avoid.core.safety.SafetyParams and FilterParams, all but
+#: the shared time_step), read when safety is on.
+SAFETY_PARAMS = (
+    Param("safety.time_to_contact", _SAFE.time_to_contact,
+          "The least time to contact (s) a forward or reverse move may have with an echo "
+          "in the cones across its path (the filter's delay is added).", low=0.2, high=10.0),
+    Param("safety.stop_distance", _SAFE.stop_distance,
+          "Contact distance (m) a move never uses up.", low=0.0, high=0.5),
+    Param("safety.lateral_margin", _SAFE.lateral_margin,
+          "Added to the robot radius for the swept path (m).", low=0.0, high=0.3),
+    Param("safety.creep_speed", _SAFE.creep_speed,
+          "Below this allowed speed (m/s) the front counts as blocked: turn in place.",
+          low=0.0, high=0.2),
+    Param("safety.turn_step", _SAFE.turn_step,
+          "Turn in place per step (rad) while the front is blocked; at most "
+          "safety.max_steer.", low=0.01, high=Y2_MAX),
+    Param("safety.release_distance", _SAFE.release_distance,
+          "Free path straight ahead (m, beyond stop_distance) that ends a turn in place.",
+          low=0.0, high=2.0),
+    Param("safety.commit_steps", _SAFE.commit_steps,
+          "Steps after a turn in place without steering back toward the escaped side.",
+          low=0, high=100),
+    Param("safety.side_memory_steps", _SAFE.side_memory_steps,
+          "A new block within this many steps of a release turns the same way again.",
+          low=0, high=1000),
+    Param("safety.memory_steps", _SAFE.memory_steps,
+          "Scans the near-field memory keeps echoes for (0: no memory).", low=0, high=50),
+    Param("safety.memory_range", _SAFE.memory_range,
+          "Echoes within this range (m) of their sonar are remembered.", low=0.0, high=2.1),
+    Param("safety.blocked_scans", _SAFE.blocked_scans,
+          "Raw scans in a row after which a blocked or unusable sonar counts as blocked "
+          "whatever the filter says (0: never).", low=0, high=50),
+    Param("safety.max_steer", _SAFE.max_steer,
+          "Turn limit of the guarded command (rad per step).", low=0.01, high=Y2_MAX),
+    Param("safety.filter_window", _FILTER.window,
+          "Scans per sonar in the median filter (1 = no filtering; the filter delays an "
+          "approaching echo by (window - 1) / 2 scans, counted in the limit).",
+          low=1, high=25),
+    Param("safety.filter_compensate_motion", _FILTER.compensate_motion,
+          "Carry the filter's past echoes with the robot's motion between scans."),
+    Param("safety.filter_smooth", _FILTER.smooth,
+          "Give the rule base and the navigator the filter's smoothed view (the mean of the "
+          "middle votes) instead of the median."),
+)
+
+
 def _rule_base_given(value: str) -> str | None:
     return None if value.strip() else "must name a rule-base file or 'default'/'paper-initial'"
 
@@ -261,9 +312,11 @@ AVOIDANCE = NodeSpec(
         cmd_vel per complete scan of the 24 sonars (REP 117; a group with no usable reading
         counts as very near). With a goal on goal_pose and odometry on odom it navigates:
         goal seeking fused with obstacle avoidance (fuzzy_avoid.core.navigator), stopping within
-        goal_tolerance and reporting arrival on goal_reached. The safety layer (safety) keeps
-        every command's time to contact with what the sonars see above time_to_contact and
-        turns in place when the front is blocked. A watchdog publishes a zero
+        goal_tolerance and reporting arrival on goal_reached. The guard (safety: a sonar filter
+        and a safety layer, parameters safety.*) keeps every command's time to contact with
+        what the sonars see above safety.time_to_contact and turns in place when the front
+        is blocked; each decision's rule (pass, time_to_contact, turn_in_place, ...) goes
+        out on ~/guard when it changes. A watchdog publishes a zero
         command while any sonar's stamp has not advanced for sensor_timeout (on the node
         clock: sim time under use_sim_time). Setting rule_base, or the reload service,
         loads the file; a bad file is refused and the running rule base kept.
@@ -282,16 +335,9 @@ AVOIDANCE = NodeSpec(
               "Arrival radius (m) around a goal_pose goal.", low=0.01, high=10.0),
         Param("safety", True,
               "Sonar filter + safety layer (fuzzy_avoid.core.safety): never drive toward an "
-              "echo closer than time_to_contact; a blocked front turns the robot in place. "
-              "false = the paper's method as published (raw readings, no limit)."),
-        Param("time_to_contact", 1.0,
-              "safety: the least time to contact (s) a forward or reverse move may have with "
-              "an echo in the cones across its path (the filter's delay is added).",
-              low=0.2, high=10.0),
-        Param("filter_window", 9,
-              "safety: scans per sonar in the median filter (1 = no filtering; the filter "
-              "delays an approaching echo by (window - 1) / 2 scans, counted in the limit).",
-              low=1, high=25),
+              "echo closer than safety.time_to_contact; a blocked front turns the robot in "
+              "place. false = the paper's method as published (raw readings, no limit)."),
+        *SAFETY_PARAMS,
         Param("max_angular", Y2_MAX / TIME_STEP,
               "Turn limit (rad/s): |angular.z| never exceeds it (30 deg per 0.3 s step).",
               low=0.1, high=10.0),
@@ -305,6 +351,8 @@ AVOIDANCE = NodeSpec(
         "sub  goal_pose               geometry_msgs/msg/PoseStamped (frame odom or map)",
         "pub  cmd_vel                 geometry_msgs/msg/Twist (or TwistStamped: stamped)",
         "pub  goal_reached            geometry_msgs/msg/PoseStamped (the goal, on arrival)",
+        "pub  ~/guard                 diagnostic_msgs/msg/DiagnosticStatus (each change of the "
+        "guard's rule; latched)",
         "pub  /diagnostics            diagnostic_msgs/msg/DiagnosticArray (1 Hz)",
         "srv  reload                  std_srvs/srv/Trigger (re-read rule_base)",
     ),
@@ -314,4 +362,4 @@ AVOIDANCE = NodeSpec(
 #: Every executable's spec, by executable name.
 SPECS = {spec.executable: spec for spec in (SIM_NODE, TELEOP, TRAINER, AVOIDANCE)}
 
-__all__ = ["AVOIDANCE", "SIM_NODE", "SPECS", "TELEOP", "TRAINER"]
+__all__ = ["AVOIDANCE", "SAFETY_PARAMS", "SIM_NODE", "SPECS", "TELEOP", "TRAINER"]

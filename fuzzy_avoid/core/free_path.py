@@ -149,7 +149,10 @@ def _touch(z: NDArray[np.complex128], radius: float) -> FloatArray:
     a = z.real
     c = z.imag
     hit = (np.abs(c) < radius) & (a > _AHEAD)
-    return np.where(hit, a - np.sqrt(np.maximum(radius * radius - c * c, 0.0)), np.inf)
+    out = np.full(z.shape, np.inf)
+    ah, ch = a[hit], c[hit]  # the few points in the swept path
+    out[hit] = ah - np.sqrt(np.maximum(radius * radius - ch * ch, 0.0))
+    return out
 
 
 def points_contact(points: ArrayLike, directions: ArrayLike,

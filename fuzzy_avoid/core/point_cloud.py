@@ -96,13 +96,14 @@ def pack(rows: NDArray[np.intp], n: int, points: ComplexArray, sonars: NDArray[n
     if len(rows) == 0:
         return Cloud.empty(n)
     counts = np.bincount(rows, minlength=n)
-    cols = np.arange(len(rows)) - (np.cumsum(counts) - counts)[rows]
     width = int(counts.max())
-    pts = np.full((n, width), _NO_POINT)
-    bits = np.zeros((n, width), dtype=np.int32)
-    pts[rows, cols] = points
-    bits[rows, cols] = sonars
-    return Cloud(pts, bits)
+    # position in the flat (n, width) array: the row's start plus the rank within the row
+    at = np.arange(len(rows)) + (rows * width - (np.cumsum(counts) - counts)[rows])
+    pts = np.full(n * width, _NO_POINT)
+    bits = np.zeros(n * width, dtype=np.int32)
+    pts[at] = points
+    bits[at] = sonars
+    return Cloud(pts.reshape(n, width), bits.reshape(n, width))
 
 
 def arcs(clean: FloatArray, select: NDArray[np.bool_]) -> Cloud:
@@ -148,15 +149,32 @@ class EchoMemory:
     robots, carried with the robots' motion: the safety layer's near-field memory.
 
     ``move(motion)`` carries every kept point into the new robot frame, ``add(clean,
-    usable)`` keeps the near arcs of a new scan and forgets the oldest, ``cloud()`` gives
-    them all.  Blocks are newest first, one per scan.
+    usable)`` keeps the near arcs of a new scan in place of the oldest scan's, ``cloud()``
+    gives them all.  The points live in one array of ``steps`` slots (a ring), each as
+    wide as the widest scan kept needs, so a step moves and reads them without copying.
     """
 
     def __init__(self, n: int, steps: int, near: float) -> None:
         self.n = int(n)
         self.steps = int(steps)
         self.near = float(near)
-        self._blocks: list[Cloud] = [Cloud.empty(self.n) for _ in range(self.steps)]
+        self._next = 0  # the slot the next scan goes into (the oldest)
+        self._widths = [0] * self.steps  # points per robot each slot needs
+        self._store(0, Cloud.empty(self.n))
+
+    def _store(self, width: int, old: Cloud) -> None:
+        """Lay the slots out ``width`` wide, keeping the points of ``old``."""
+        points = np.full((self.n, self.steps * width), _NO_POINT)
+        sonars = np.zeros((self.n, self.steps * width), dtype=np.int32)
+        was = old.points.shape[1] // self.steps if self.steps and old.points.size else 0
+        for slot in range(self.steps if was else 0):
+            keep = min(was, width)
+            points[:, slot * width:slot * width + keep] = \
+                old.points[:, slot * was:slot * was + keep]
+            sonars[:, slot * width:slot * width + keep] = \
+                old.sonars[:, slot * was:slot * was + keep]
+        self._width = width
+        self._all = Cloud(points, sonars)
 
     def move(self, motion: FloatArray) -> None:
         """Carry the points by ``motion`` (N, 3) [dx, dy, dtheta] (NaN counts as 0)."""
@@ -164,36 +182,40 @@ class EchoMemory:
         m = np.where(np.isnan(m), 0.0, m)
         shift = m[:, 0] + 1j * m[:, 1]
         turn = np.exp(-1j * m[:, 2])
-        self._blocks = [Cloud((b.points - shift[:, None]) * turn[:, None], b.sonars)
-                        for b in self._blocks]
+        self._all = Cloud((self._all.points - shift[:, None]) * turn[:, None],
+                          self._all.sonars)
 
     def add(self, clean: FloatArray, usable: NDArray[np.bool_]) -> None:
         """Keep the arcs of ``clean`` (N, 24) that are usable and within ``near``; the
         oldest scan's are forgotten."""
-        if self.steps:
-            new = arcs(clean, usable & (clean <= self.near))
-            self._blocks = [new, *self._blocks[:-1]]
+        if not self.steps:
+            return
+        new = arcs(clean, usable & (clean <= self.near))
+        wide = new.points.shape[1]
+        self._widths[self._next] = wide
+        need = max(self._widths)
+        if need > self._width or need < self._width // 2:
+            self._store(need, self._all)
+        slot = slice(self._next * self._width, (self._next + 1) * self._width)
+        self._all.points[:, slot] = _NO_POINT
+        self._all.sonars[:, slot] = 0
+        self._all.points[:, slot.start:slot.start + wide] = new.points
+        self._all.sonars[:, slot.start:slot.start + wide] = new.sonars
+        self._next = (self._next + 1) % self.steps
 
     def cloud(self, robots: NDArray[np.intp] | None = None) -> Cloud:
-        """Every kept point (of ``robots`` only, when given)."""
-        if not self._blocks:
-            return Cloud.empty(self.n if robots is None else len(robots))
-        out = join(*self._blocks)
-        return out if robots is None else out.take(robots)
+        """Every kept point (of ``robots`` only, when given); do not write to it."""
+        return self._all if robots is None else self._all.take(robots)
 
     def reset(self, robots: ArrayLike | None = None) -> None:
         """Forget the points of ``robots`` (indices or a bool mask; all when None)."""
-        if robots is None:
-            self._blocks = [Cloud.empty(self.n) for _ in range(self.steps)]
-            return
-        idx = robot_indices(robots, self.n)
-        for b in self._blocks:
-            b.points[idx] = _NO_POINT
-            b.sonars[idx] = 0
+        idx = slice(None) if robots is None else robot_indices(robots, self.n)
+        self._all.points[idx] = _NO_POINT
+        self._all.sonars[idx] = 0
 
     def keep(self, robots: NDArray[np.intp]) -> None:
         """Keep only ``robots`` (indices), in that order."""
-        self._blocks = [b.take(robots) for b in self._blocks]
+        self._all = self._all.take(robots)
         self.n = len(robots)
 
 

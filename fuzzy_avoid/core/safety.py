@@ -321,15 +321,17 @@ class SafetyLayer:
         clean = rep117_ordered(scans)
         usable = clean >= L_MIN  # False for -inf and NaN
         reach = self._reach(v_req, fast_delay)
-        cloud = join(arcs_within(clean, reach), bridges_within(clean, 2.0 * p.radius, reach),
-                     self._memory.cloud().within(reach))
+        # the arcs that can matter, and the memory (its points lie close by anyway:
+        # weighing them all costs less than sorting them out)
+        conf = (join(arcs_within(clean, reach), bridges_within(clean, 2.0 * p.radius, reach)),
+                self._memory.cloud())
         # Rule 2, release first: a turn ends once the path straight ahead is free.  Straight
         # ahead needs no rotation: the points are in base_link already.
         was_turning = self._turning
         rows_t = np.flatnonzero(was_turning)
-        ahead_t = point_contacts_ahead(cloud.points[rows_t], p.radius)
+        ahead = _Contacts.ahead([c.take(rows_t) for c in conf], p.radius)
         release = np.zeros(self.n, dtype=bool)
-        release[rows_t] = _nearest(ahead_t) - p.stop_distance >= p.release_distance
+        release[rows_t] = ahead.nearest() - p.stop_distance >= p.release_distance
         self._since = np.where(release, 0, self._since + 1)
         # Commitment from the release on: no steering back toward the escaped side.
         steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
@@ -338,18 +340,18 @@ class SafetyLayer:
         steer_c = np.where(back, 0.0, steer_c)
         reverse = v_req < 0
         heading = np.where(reverse, steer_c + math.pi, steer_c)
-        s_conf = point_contacts(cloud.points, heading, p.radius)
-        limit = _allowed(_nearest(s_conf), p, self.delay)
+        along = _Contacts.along(conf, heading, p.radius)
+        limit = _allowed(along.nearest(), p, self.delay)
         blocked = limit < p.creep_speed
-        quick: Cloud | None = None
+        quick: _Contacts | None = None
         if fast is not None:
             fast_scans = as_scans(fast) if blind is None else np.where(blind, -np.inf,
                                                                        as_scans(fast))
             quick_clean = rep117_ordered(fast_scans)
-            quick = join(arcs_within(quick_clean, reach),
-                         bridges_within(quick_clean, 2.0 * p.radius, reach))
-            s_fast = point_contacts(quick.points, heading, p.radius)
-            limit = np.minimum(limit, _allowed(_nearest(s_fast), p, fast_delay))
+            quick = _Contacts.along(
+                (arcs_within(quick_clean, reach),
+                 bridges_within(quick_clean, 2.0 * p.radius, reach)), heading, p.radius)
+            limit = np.minimum(limit, _allowed(quick.nearest(), p, fast_delay))
         speed_c = np.where(reverse, -np.minimum(-v_req, limit), np.minimum(v_req, limit))
         still = was_turning & ~release
         enter = ~was_turning & blocked
@@ -369,15 +371,15 @@ class SafetyLayer:
         out_s = np.where(turning, self._side * p.turn_step, np.where(none, 0.0, steer_c))
         # The decision: which rule acted, and the sonars behind it.
         slowed = (limit < np.abs(v_req)) & ~turning & ~none
-        bits = np.where(slowed, _cause(cloud, s_conf, np.abs(v_req), p, self.delay), 0)
+        bits = np.zeros(self.n, dtype=np.int32)
+        rows = np.flatnonzero(slowed)
+        bits[rows] = along.bits(rows, np.abs(v_req[rows]), p, self.delay)
         if quick is not None:
-            bits |= np.where(slowed, _cause(quick, s_fast, np.abs(v_req), p, fast_delay), 0)
-        bits |= np.where(enter & turning, _cause(cloud, s_conf, np.full(self.n, p.creep_speed),
-                                                 p, self.delay), 0)
-        if rows_t.size:
-            stuck = cloud.take(rows_t).bits_where(
-                np.maximum(ahead_t, 0.0) - p.stop_distance < p.release_distance)
-            bits[rows_t] |= np.where(turning[rows_t], stuck, 0)
+            bits[rows] |= quick.bits(rows, np.abs(v_req[rows]), p, fast_delay)
+        rows = np.flatnonzero(enter & turning)
+        bits[rows] |= along.bits(rows, np.full(len(rows), p.creep_speed), p, self.delay)
+        stuck = ahead.bits_ahead(p)
+        bits[rows_t] |= np.where(turning[rows_t], stuck, 0)
         cannot_see = _bits_of(np.isnan(scans) | (blind if blind is not None else False))
         rule = np.full(self.n, rule_code[Rule.PASS], dtype=np.int8)
         rule[np.abs(s_req) > p.max_steer] = rule_code[Rule.TURN_CLIP]
@@ -394,10 +396,41 @@ class SafetyLayer:
             sonars=np.where(none[:, None], ~usable, sonar_mask(bits)), turning=turning.copy())
 
 
-def _cause(cloud: Cloud, s: FloatArray, below: FloatArray, p: SafetyParams, delay: float
-           ) -> NDArray[np.int32]:
-    """Sonar bits (N,) of the points whose time-to-contact limit is below ``below`` (N,)."""
-    return cloud.bits_where(_allowed(s, p, delay) < below[:, None])
+@dataclass(frozen=True)
+class _Contacts:
+    """Per-point contacts (:func:`fuzzy_avoid.core.free_path.point_contacts`) of a few clouds
+    of the same robots, along one direction per robot."""
+
+    parts: tuple[Cloud, ...]
+    s: tuple[FloatArray, ...]
+
+    @classmethod
+    def along(cls, parts: tuple[Cloud, ...], heading: FloatArray, radius: float) -> _Contacts:
+        return cls(parts, tuple(point_contacts(c.points, heading, radius) for c in parts))
+
+    @classmethod
+    def ahead(cls, parts: list[Cloud], radius: float) -> _Contacts:
+        return cls(tuple(parts), tuple(point_contacts_ahead(c.points, radius) for c in parts))
+
+    def nearest(self) -> FloatArray:
+        """Per robot, the smallest contact (m), at least 0 (+inf: nothing in the way)."""
+        return np.minimum.reduce([_nearest(s) for s in self.s])
+
+    def bits(self, rows: NDArray[np.intp], below: FloatArray, p: SafetyParams,
+             delay: float) -> NDArray[np.int32]:
+        """Sonar bits (len(rows),) of the points of ``rows`` whose time-to-contact limit is
+        below ``below`` (len(rows),)."""
+        out = np.zeros(len(rows), dtype=np.int32)
+        for c, s in zip(self.parts, self.s, strict=True):
+            out |= c.take(rows).bits_where(_allowed(s[rows], p, delay) < below[:, None])
+        return out
+
+    def bits_ahead(self, p: SafetyParams) -> NDArray[np.int32]:
+        """Sonar bits of the points that keep the path ahead from being free (release)."""
+        out = np.zeros(self.parts[0].n if self.parts else 0, dtype=np.int32)
+        for c, s in zip(self.parts, self.s, strict=True):
+            out |= c.bits_where(np.maximum(s, 0.0) - p.stop_distance < p.release_distance)
+        return out
 
 
 _BIT24 = (1 << np.arange(SONAR_COUNT)).astype(np.int32)

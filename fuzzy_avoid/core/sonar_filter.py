@@ -65,6 +65,7 @@ from numpy.typing import ArrayLike, NDArray
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP
 from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.core.sensing import SONAR_ANGLES
+from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
@@ -93,9 +94,9 @@ class FilterParams:
 
     def __post_init__(self) -> None:
         if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 1:
-            raise ValueError(f"window must be an integer >= 1, got {self.window!r}")
+            raise InputError(f"window must be an integer >= 1, got {self.window!r}")
         if not (math.isfinite(self.time_step) and self.time_step > 0):
-            raise ValueError(f"time_step must be > 0 s, got {self.time_step}")
+            raise InputError(f"time_step must be > 0 s, got {self.time_step}")
 
     @property
     def delay_scans(self) -> int:
@@ -126,6 +127,8 @@ def _median_of_sorted(ordered: FloatArray, k: NDArray[np.intp]) -> FloatArray:
 
 def _central_of_sorted(ordered: FloatArray, k: NDArray[np.intp], med: FloatArray
                        ) -> FloatArray:
+    # (numpy sums along a strided axis through a buffer, pairwise: ``ordered`` keeps the
+    # votes vote-major in memory, so the sums are the same to the last bit as before)
     cut = k // 4
     pos = np.arange(ordered.shape[-1])
     middle = (pos >= cut[..., None]) & (pos < (k - cut)[..., None])
@@ -133,6 +136,54 @@ def _central_of_sorted(ordered: FloatArray, k: NDArray[np.intp], med: FloatArray
     finite = np.isfinite(mid_vals)
     mean = np.where(finite, mid_vals, 0.0).sum(axis=-1) / np.maximum(k - 2 * cut, 1)
     return np.where((k >= 5) & finite.all(axis=-1), mean, med)
+
+
+def _median_of_three(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
+    """:func:`majority_median` of three votes (NaN: no vote), without sorting: the middle
+    of three, the larger of two, the one of one."""
+    middle = np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))
+    every = ~(np.isnan(a) | np.isnan(b) | np.isnan(c))
+    return np.where(every, middle, np.fmax(np.fmax(a, b), c))
+
+
+def _sorting_network(n: int) -> tuple[tuple[int, int], ...]:
+    """Batcher's odd-even merge sort for ``n`` inputs: compare-exchange pairs (i < j)."""
+    size = 1
+    while size < n:
+        size *= 2
+    pairs = []
+    p = 1
+    while p < size:
+        k = p
+        while k >= 1:
+            for j in range(k % p, size - k, 2 * k):
+                for i in range(min(k, size - j - k)):
+                    a, b = i + j, i + j + k
+                    if (a // (2 * p)) == (b // (2 * p)) and b < n:
+                        pairs.append((a, b))
+            k //= 2
+        p *= 2
+    return tuple(pairs)
+
+
+_NETWORKS: dict[int, tuple[tuple[int, int], ...]] = {}
+
+
+def _sort_votes(votes: FloatArray) -> FloatArray:
+    """``votes`` (w, ...) sorted along the first axis in place, NaN read as +inf.
+
+    The median and the central mean only read the first k (usable) of the sorted votes,
+    and +inf sorts where NaN does, so they are what they are on NaN-last sorted votes;
+    a sorting network of whole-array minima and maxima is several times quicker than
+    sorting each sonar's few votes on its own.
+    """
+    np.copyto(votes, np.inf, where=np.isnan(votes))
+    pairs = _NETWORKS.setdefault(len(votes), _sorting_network(len(votes)))
+    for a, b in pairs:
+        lo = np.minimum(votes[a], votes[b])
+        np.maximum(votes[a], votes[b], out=votes[b])
+        votes[a] = lo
+    return votes
 
 
 def _sorted_votes(history: ArrayLike, axis: int) -> tuple[FloatArray, NDArray[np.intp]]:
@@ -217,9 +268,16 @@ def reading_at(points: ArrayLike, sonar: ArrayLike) -> FloatArray:
     """
     q = np.asarray(points)
     k = np.asarray(sonar)
-    r = np.abs(q - _SENSORS[k])
-    inside = np.abs(q) <= ROBOT_RADIUS
-    out = np.where(inside | (r < L_MIN), -np.inf, np.where(r > L_MAX, np.inf, r))
+    # A point farther than l_max + R_v from the centre along x or y is beyond l_max from
+    # every sensor: +inf without a distance (most kept points are the far ones of "no
+    # echo").  NaN points fall through to the exact test.
+    out = np.full(q.shape, np.inf)
+    far = np.maximum(np.abs(q.real), np.abs(q.imag)) > L_MAX + ROBOT_RADIUS + 1e-9
+    near = ~far
+    qn = q[near]
+    r = np.abs(qn - _SENSORS[k[near]])
+    out[near] = np.where((np.abs(qn) <= ROBOT_RADIUS) | (r < L_MIN), -np.inf,
+                         np.where(r > L_MAX, np.inf, r))
     return np.where(np.isnan(q.real), np.nan, out)
 
 
@@ -234,7 +292,7 @@ class SonarFilter:
 
     def __init__(self, n: int = 1, params: FilterParams | None = None) -> None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise ValueError(f"n must be a positive integer, got {n!r}")
+            raise InputError(f"n must be a positive integer, got {n!r}")
         self.params = params or FilterParams()
         self.n = int(n)
         # Echo points of the previous window - 1 scans, in the current robot frame,
@@ -244,6 +302,7 @@ class SonarFilter:
         self.smoothed: FloatArray = np.full((self.n, SONAR_COUNT), np.nan)
         #: The fast view: the majority median of the newest FAST_VOTES votes only.
         self.fast: FloatArray = np.full((self.n, SONAR_COUNT), np.nan)
+        self._slot_cache: NDArray[np.intp] | None = None
 
     @property
     def delay(self) -> float:
@@ -261,7 +320,7 @@ class SonarFilter:
         """Keep only ``robots`` (indices or a bool mask), in that order."""
         idx = robot_indices(robots, self.n)
         if len(idx) == 0:
-            raise ValueError("keep: at least one robot must remain")
+            raise InputError("keep: at least one robot must remain")
         self._pts = self._pts[:, idx].copy()
         self.n = len(idx)
 
@@ -277,7 +336,7 @@ class SonarFilter:
         raw = np.asarray(ranges, dtype=np.float64)
         single = raw.ndim == 1
         if raw.shape[-1:] != (SONAR_COUNT,) or raw.reshape(-1, SONAR_COUNT).shape[0] != self.n:
-            raise ValueError(f"expected ({self.n}, {SONAR_COUNT}) readings, got {raw.shape}")
+            raise InputError(f"expected ({self.n}, {SONAR_COUNT}) readings, got {raw.shape}")
         scan = rep117_ordered(raw.reshape(-1, SONAR_COUNT))
         w = self.params.window
         if w == 1:
@@ -285,31 +344,44 @@ class SonarFilter:
             return self.smoothed
         if motion is not None and self.params.compensate_motion:
             self._move(np.asarray(motion, dtype=np.float64))
+        # votes[j, robot, sonar]: the reading of scan j ago (0: this one), NaN for no vote
         votes = np.full((w, self.n, SONAR_COUNT), np.nan)
         votes[0] = scan
         pts = self._pts
         ok = ~np.isnan(pts.real)
         if ok.any():
-            j, r, _ = np.nonzero(ok)
-            q = pts[ok]
+            # where each kept point votes: its scan and robot, and the sector it is in now
+            if ok.all():  # the usual case: no NaN reading in the window
+                q = pts.reshape(-1)
+                slot = self._slots()
+            else:
+                j, r, _ = np.nonzero(ok)
+                q = pts[ok]
+                slot = ((j + 1) * self.n + r) * SONAR_COUNT
             k = sector_of(q)
-            vals = reading_at(q, k)
-            flat = ((j + 1) * self.n + r) * SONAR_COUNT + k
-            acc = np.full(votes.size, np.inf)
-            np.minimum.at(acc, flat, vals)
-            hit = np.zeros(votes.size, dtype=bool)
-            hit[flat] = True
-            votes.reshape(-1)[hit] = acc[hit]
-        ordered, k = _sorted_votes(votes, 0)
-        out = _median_of_sorted(ordered, k)
-        smooth = _central_of_sorted(ordered, k, out) if self.params.smooth else out
+            # the nearest of the points in a sector is its vote (fmin: NaN is "none yet")
+            np.fmin.at(votes.reshape(-1), slot + k, reading_at(q, k))
+        fast = _median_of_three(votes[0], votes[1], votes[2]) if w >= FAST_VOTES else None
+        count = (~np.isnan(votes)).sum(axis=0)
+        ordered = np.moveaxis(_sort_votes(votes), 0, -1)
+        out = _median_of_sorted(ordered, count)
+        smooth = _central_of_sorted(ordered, count, out) if self.params.smooth else out
         self.smoothed = smooth[0] if single else smooth
-        fast_o, fast_k = _sorted_votes(votes[:FAST_VOTES], 0)
-        fast = _median_of_sorted(fast_o, fast_k)
-        self.fast = fast[0] if single else fast
+        self.fast = (out if fast is None else fast)[0] if single else \
+            (out if fast is None else fast)
         # Age the kept points by one scan; the new scan's points go in front.
         self._pts = np.concatenate([echo_points(scan)[None], pts[:-1]], axis=0)
         return out[0] if single else out
+
+    def _slots(self) -> NDArray[np.intp]:
+        """The vote index (flat, in (window, N, 24), sector 0) of every kept point's scan
+        and robot, in the order of the kept points (window - 1, N, 24)."""
+        w = self.params.window
+        shape = (w - 1, self.n, SONAR_COUNT)
+        if self._slot_cache is None or self._slot_cache.size != np.prod(shape):
+            j, r, _ = np.indices(shape)
+            self._slot_cache = (((j + 1) * self.n + r) * SONAR_COUNT).reshape(-1)
+        return self._slot_cache
 
     def _move(self, motion: FloatArray) -> None:
         m = np.broadcast_to(motion.reshape(-1, 3), (self.n, 3))

@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import SONAR_COUNT, SPEED_BOUNDS, Y2_MAX
-from fuzzy_avoid.core.guard_decision import GuardDecision, Rule, rule_code
+from fuzzy_avoid.core.guard_decision import GuardDecision, Rule, per_robot, rule_code
 from fuzzy_avoid.core.inference import infer_raw
 from fuzzy_avoid.core.navigator import NavCommand, NavigatorParams, navigate
 from fuzzy_avoid.core.rulebase import RuleBase
@@ -167,22 +167,29 @@ class DecisionStep:
               hold: ArrayLike | None = None) -> GuardDecision:
         """Stages 4 and 5: the decision on commands (speed m/s, steer rad per step) (N,) --
         anyone's -- for the scan last sensed; ``hold`` (N,) bool: robots to stop."""
-        v_in = np.broadcast_to(np.asarray(speed, dtype=np.float64).reshape(-1), (self.n,))
-        s_in = np.broadcast_to(np.asarray(steer, dtype=np.float64).reshape(-1), (self.n,))
-        v = np.clip(np.nan_to_num(v_in, nan=0.0), -self.max_speed, self.max_speed)
-        s = np.clip(np.nan_to_num(s_in, nan=0.0), -self.max_steer, self.max_steer)
+        v_in = per_robot(speed, self.n)
+        s_in = per_robot(steer, self.n)
+        # (NaN -> 0, and +-inf to the limit, as the robot's driver would clip it)
+        v = np.clip(np.where(np.isnan(v_in), 0.0, v_in), -self.max_speed, self.max_speed)
+        s = np.clip(np.where(np.isnan(s_in), 0.0, s_in), -self.max_steer, self.max_steer)
         stop = None
         if hold is not None:
-            stop = np.broadcast_to(np.asarray(hold, dtype=bool).reshape(-1), (self.n,))
+            stop = per_robot(hold, self.n, bool)
             v = np.where(stop, 0.0, v)
             s = np.where(stop, 0.0, s)
         decision = self.guard.limit(v, s, stop)
-        limits = np.full(self.n, rule_code[Rule.PASS], dtype=np.int8)
-        limits[np.abs(s_in) > self.max_steer] = rule_code[Rule.TURN_CLIP]
-        limits[np.abs(v_in) > self.max_speed] = rule_code[Rule.SPEED_CLIP]
-        limits[~(np.isfinite(v_in) & np.isfinite(s_in))] = rule_code[Rule.INVALID_COMMAND]
+        rule = decision.rule
+        over_v = np.abs(v_in) > self.max_speed
+        over_s = np.abs(s_in) > self.max_steer
+        bad = ~(np.isfinite(v_in) & np.isfinite(s_in))
+        if over_v.any() or over_s.any() or bad.any():
+            limits = np.full(self.n, rule_code[Rule.PASS], dtype=np.int8)
+            limits[over_s] = rule_code[Rule.TURN_CLIP]
+            limits[over_v] = rule_code[Rule.SPEED_CLIP]
+            limits[bad] = rule_code[Rule.INVALID_COMMAND]
+            rule = np.minimum(rule, limits)
         return replace(decision, requested_speed=v_in.copy(), requested_steer=s_in.copy(),
-                       rule=np.minimum(decision.rule, limits))
+                       rule=rule)
 
     def decide(self, ranges: ArrayLike, poses: ArrayLike | None = None,
                goals: ArrayLike | None = None, *, hold: ArrayLike | None = None,

@@ -14,11 +14,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.constants import SONAR_COUNT
+from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
@@ -71,6 +73,16 @@ rule_code: dict[Rule, int] = {r: i for i, r in enumerate(RULES)}
 #: Rules by which the guard changed the command (the navigation's own stop is not one).
 INTERVENTIONS = frozenset(RULES) - {Rule.PASS, Rule.NAVIGATION_STOP}
 _INTERVENES = np.array([r in INTERVENTIONS for r in RULES])
+
+
+def per_robot(values: ArrayLike, n: int, dtype: type = np.float64) -> NDArray[Any]:
+    """``values`` (a scalar, (1,) or (n,)) as an array (n,) of ``dtype``."""
+    a: NDArray[Any] = np.asarray(values, dtype=dtype).reshape(-1)
+    if a.shape[0] == n:
+        return a
+    if a.shape[0] == 1:
+        return np.full(n, a[0], dtype=dtype)
+    raise InputError(f"expected {n} values (one per robot), got {a.shape[0]}")
 
 
 @dataclass(frozen=True)
@@ -187,4 +199,5 @@ class GuardDecision:
             turning=self.turning & ~hold)
 
 
-__all__ = ["INTERVENTIONS", "RULES", "GuardDecision", "RobotDecision", "Rule", "rule_code"]
+__all__ = ["INTERVENTIONS", "RULES", "GuardDecision", "RobotDecision", "Rule", "per_robot",
+           "rule_code"]

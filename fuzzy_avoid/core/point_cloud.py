@@ -39,7 +39,9 @@ from fuzzy_avoid.core.free_path import (
     arc_distances,
     arc_samples,
     bridge_ends,
+    bridge_points,
     bridge_samples,
+    echo_points,
 )
 from fuzzy_avoid.core.robots import robot_indices
 
@@ -50,6 +52,11 @@ ComplexArray = NDArray[np.complex128]
 _BIT = (1 << np.arange(SONAR_COUNT)).astype(np.int32)
 _BRIDGE_BITS = _BIT | np.roll(_BIT, -1)
 _NO_POINT = np.nan + 0j
+#: Up to this many robots the clouds are the full rings (no sorting out): for a few
+#: robots numpy's per-call cost, not the points, is what a step pays.
+DENSE_ROBOTS = 4
+_ARC_ROW = np.repeat(_BIT, ARC_SAMPLES)
+_BRIDGE_ROW = np.repeat(_BRIDGE_BITS, BRIDGE_SAMPLES)
 
 
 @dataclass(frozen=True)
@@ -119,9 +126,22 @@ def arcs(clean: FloatArray, select: NDArray[np.bool_]) -> Cloud:
 
 def arcs_within(clean: FloatArray, reach: FloatArray) -> Cloud:
     """The echo arcs that may come closer than ``reach`` (N,) m to the centre (see the
-    module docstring: arc radius below the reach)."""
+    module docstring: arc radius below the reach); for a few robots, all of them."""
+    if len(clean) <= DENSE_ROBOTS:
+        return _ring(echo_points(clean), _ARC_ROW)
     dist, _ = arc_distances(clean)
     return arcs(clean, dist < reach[:, None])
+
+
+def _ring(points: ComplexArray, bits: NDArray[np.int32]) -> Cloud:
+    """A full ring of points (N, 24 * samples), NaN where no point, as a cloud."""
+    key = (len(bits), points.shape[0])
+    if key not in _RING_BITS:
+        _RING_BITS[key] = np.broadcast_to(bits, points.shape)
+    return Cloud(points, _RING_BITS[key])
+
+
+_RING_BITS: dict[tuple[int, int], NDArray[np.int32]] = {}
 
 
 def bridges_within(clean: FloatArray, max_gap: float, reach: FloatArray | None = None
@@ -129,6 +149,8 @@ def bridges_within(clean: FloatArray, max_gap: float, reach: FloatArray | None =
     """The bridges of :func:`fuzzy_avoid.core.free_path.bridge_points` (``max_gap`` < 2 r
     for the bound of the module docstring), only those that may come closer than
     ``reach`` (N,) m to the centre (all with None)."""
+    if len(clean) <= DENSE_ROBOTS:
+        return _ring(bridge_points(clean, max_gap), _BRIDGE_ROW)
     low_end, high_end, both, dist = bridge_ends(clean, max_gap)
     if reach is not None:
         both &= np.minimum(dist, np.roll(dist, -1, axis=1)) < (reach + max_gap)[:, None]
@@ -190,7 +212,13 @@ class EchoMemory:
         oldest scan's are forgotten."""
         if not self.steps:
             return
-        new = arcs(clean, usable & (clean <= self.near))
+        near = usable & (clean <= self.near)
+        if self.n <= DENSE_ROBOTS:
+            ring = _ring(echo_points(clean), _ARC_ROW)
+            new = Cloud(np.where(np.repeat(near, ARC_SAMPLES, axis=1), ring.points, _NO_POINT),
+                        ring.sonars)
+        else:
+            new = arcs(clean, near)
         wide = new.points.shape[1]
         self._widths[self._next] = wide
         need = max(self._widths)
@@ -204,7 +232,9 @@ class EchoMemory:
         self._next = (self._next + 1) % self.steps
 
     def cloud(self, robots: NDArray[np.intp] | None = None) -> Cloud:
-        """Every kept point (of ``robots`` only, when given); do not write to it."""
+        """Every kept point (of ``robots`` only, when given): without ``robots`` the ring
+        itself, which the next ``move`` replaces and the next ``add`` overwrites in part
+        -- read it before either, and do not write to it."""
         return self._all if robots is None else self._all.take(robots)
 
     def reset(self, robots: ArrayLike | None = None) -> None:
@@ -219,5 +249,5 @@ class EchoMemory:
         self.n = len(robots)
 
 
-__all__ = ["Cloud", "EchoMemory", "arcs", "arcs_within", "bridges_within", "join", "pack",
-           "sonar_mask"]
+__all__ = ["DENSE_ROBOTS", "Cloud", "EchoMemory", "arcs", "arcs_within", "bridges_within", "join",
+           "pack", "sonar_mask"]

@@ -106,9 +106,11 @@ from fuzzy_avoid.core.guard_decision import (
     GuardDecision,
     RobotDecision,
     Rule,
+    per_robot,
     rule_code,
 )
 from fuzzy_avoid.core.point_cloud import (
+    DENSE_ROBOTS,
     Cloud,
     EchoMemory,
     arcs_within,
@@ -310,8 +312,8 @@ class SafetyLayer:
         scans = as_scans(ranges)
         if scans.shape[0] != self.n:
             raise InputError(f"expected {self.n} scans, got {scans.shape[0]}")
-        asked_v = np.broadcast_to(np.asarray(speed, dtype=np.float64).reshape(-1), (self.n,))
-        asked_s = np.broadcast_to(np.asarray(steer, dtype=np.float64).reshape(-1), (self.n,))
+        asked_v = per_robot(speed, self.n)
+        asked_s = per_robot(steer, self.n)
         v_req = np.where(np.isnan(asked_v), 0.0, asked_v)
         s_req = np.where(np.isnan(asked_s), 0.0, asked_s)
         if blind is not None:
@@ -329,9 +331,10 @@ class SafetyLayer:
         # ahead needs no rotation: the points are in base_link already.
         was_turning = self._turning
         rows_t = np.flatnonzero(was_turning)
-        ahead = _Contacts.ahead([c.take(rows_t) for c in conf], p.radius)
         release = np.zeros(self.n, dtype=bool)
-        release[rows_t] = ahead.nearest() - p.stop_distance >= p.release_distance
+        if rows_t.size:
+            ahead = _Contacts.ahead([c.take(rows_t) for c in conf], p.radius)
+            release[rows_t] = ahead.nearest() - p.stop_distance >= p.release_distance
         self._since = np.where(release, 0, self._since + 1)
         # Commitment from the release on: no steering back toward the escaped side.
         steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
@@ -340,17 +343,20 @@ class SafetyLayer:
         steer_c = np.where(back, 0.0, steer_c)
         reverse = v_req < 0
         heading = np.where(reverse, steer_c + math.pi, steer_c)
-        along = _Contacts.along(conf, heading, p.radius)
+        fast_scans = None if fast is None else (
+            as_scans(fast) if blind is None else np.where(blind, -np.inf, as_scans(fast)))
+        # A fast view equal to the confirmed one can lower neither the limit nor add a
+        # sonar while its delay is the shorter: its points are the confirmed ones.
+        quick_parts: tuple[Cloud, ...] = ()
+        if fast_scans is not None and not (fast_delay <= self.delay and np.array_equal(
+                fast_scans, scans, equal_nan=True)):
+            quick_clean = rep117_ordered(fast_scans)
+            quick_parts = (arcs_within(quick_clean, reach),
+                           bridges_within(quick_clean, 2.0 * p.radius, reach))
+        along, quick = _Contacts.along(conf, heading, p.radius, quick_parts)
         limit = _allowed(along.nearest(), p, self.delay)
         blocked = limit < p.creep_speed
-        quick: _Contacts | None = None
-        if fast is not None:
-            fast_scans = as_scans(fast) if blind is None else np.where(blind, -np.inf,
-                                                                       as_scans(fast))
-            quick_clean = rep117_ordered(fast_scans)
-            quick = _Contacts.along(
-                (arcs_within(quick_clean, reach),
-                 bridges_within(quick_clean, 2.0 * p.radius, reach)), heading, p.radius)
+        if quick is not None:
             limit = np.minimum(limit, _allowed(quick.nearest(), p, fast_delay))
         speed_c = np.where(reverse, -np.minimum(-v_req, limit), np.minimum(v_req, limit))
         still = was_turning & ~release
@@ -366,20 +372,23 @@ class SafetyLayer:
         none = ~usable.any(axis=1)
         turning = (still | enter) & ~none
         self._turning = turning
-        self._memory.add(clean, usable)
         out_v = np.where(turning | none, 0.0, speed_c)
         out_s = np.where(turning, self._side * p.turn_step, np.where(none, 0.0, steer_c))
         # The decision: which rule acted, and the sonars behind it.
         slowed = (limit < np.abs(v_req)) & ~turning & ~none
         bits = np.zeros(self.n, dtype=np.int32)
         rows = np.flatnonzero(slowed)
-        bits[rows] = along.bits(rows, np.abs(v_req[rows]), p, self.delay)
-        if quick is not None:
-            bits[rows] |= quick.bits(rows, np.abs(v_req[rows]), p, fast_delay)
+        if rows.size:
+            bits[rows] = along.bits(rows, np.abs(v_req[rows]), p, self.delay)
+            if quick is not None:
+                bits[rows] |= quick.bits(rows, np.abs(v_req[rows]), p, fast_delay)
         rows = np.flatnonzero(enter & turning)
-        bits[rows] |= along.bits(rows, np.full(len(rows), p.creep_speed), p, self.delay)
-        stuck = ahead.bits_ahead(p)
-        bits[rows_t] |= np.where(turning[rows_t], stuck, 0)
+        if rows.size:
+            bits[rows] |= along.bits(rows, np.full(len(rows), p.creep_speed), p, self.delay)
+        if rows_t.size:
+            bits[rows_t] |= np.where(turning[rows_t], ahead.bits_ahead(p), 0)
+        # only now, with the contacts read: the memory is updated in place
+        self._memory.add(clean, usable)
         cannot_see = _bits_of(np.isnan(scans) | (blind if blind is not None else False))
         rule = np.full(self.n, rule_code[Rule.PASS], dtype=np.int8)
         rule[np.abs(s_req) > p.max_steer] = rule_code[Rule.TURN_CLIP]
@@ -405,8 +414,20 @@ class _Contacts:
     s: tuple[FloatArray, ...]
 
     @classmethod
-    def along(cls, parts: tuple[Cloud, ...], heading: FloatArray, radius: float) -> _Contacts:
-        return cls(parts, tuple(point_contacts(c.points, heading, radius) for c in parts))
+    def along(cls, parts: tuple[Cloud, ...], heading: FloatArray, radius: float,
+              more: tuple[Cloud, ...] = ()) -> tuple[_Contacts, _Contacts | None]:
+        """The contacts of ``parts`` and of ``more`` (None without) along ``heading``; for a
+        few robots in one call (the points side by side: the same numbers, fewer calls)."""
+        every = parts + more
+        if every and every[0].n <= DENSE_ROBOTS:
+            whole = point_contacts(np.concatenate([c.points for c in every], axis=1),
+                                   heading, radius)
+            cut = np.cumsum([c.points.shape[1] for c in every])[:-1]
+            s = tuple(np.split(whole, cut, axis=1))
+        else:
+            s = tuple(point_contacts(c.points, heading, radius) for c in every)
+        mine = cls(parts, s[:len(parts)])
+        return mine, (cls(more, s[len(parts):]) if more else None)
 
     @classmethod
     def ahead(cls, parts: list[Cloud], radius: float) -> _Contacts:
@@ -500,6 +521,9 @@ class Guard:
         ``motion`` (N, 3) [dx, dy, dtheta]: how the robots moved since the previous scan
         (e.g. from odometry); None: as the last command from :meth:`limit` moves them.
         """
+        if not self.enabled:  # the paper's method: nothing to filter, nothing to move
+            self._view = np.asarray(ranges, dtype=np.float64)
+            return self._view
         if motion is None:
             step = self.filter.params.time_step if self.filter is not None else TIME_STEP
             motion = motion_from_command(self._last_speed, self._last_steer, step)
@@ -518,6 +542,9 @@ class Guard:
         for the scan last given to :meth:`sense`; ``hold`` (N,) bool: robots to stop."""
         if self.safety is None:
             decision = GuardDecision.passed(speed, steer)
+            if not self.enabled:
+                return decision if hold is None else decision.stopped(
+                    per_robot(hold, len(decision), bool))
         else:
             if self._view is None:
                 raise InputError("limit: no scan (call sense first)")
@@ -526,12 +553,11 @@ class Guard:
                                          delay, self._blocks.marked())
             self._motion = None
         if hold is not None:
-            decision = decision.stopped(
-                np.broadcast_to(np.asarray(hold, dtype=bool).reshape(-1), (len(decision),)))
-        self._last_steer = np.broadcast_to(
-            np.clip(_nan_to_zero(decision.steer), -Y2_MAX, Y2_MAX), (self.n,)).copy()
-        self._last_speed = np.broadcast_to(
-            np.clip(_nan_to_zero(decision.speed), -L_MAX, L_MAX), (self.n,)).copy()
+            decision = decision.stopped(per_robot(hold, len(decision), bool))
+        self._last_steer = np.clip(_nan_to_zero(per_robot(decision.steer, self.n)),
+                                   -Y2_MAX, Y2_MAX)
+        self._last_speed = np.clip(_nan_to_zero(per_robot(decision.speed, self.n)),
+                                   -L_MAX, L_MAX)
         return decision
 
     def reset(self, robots: ArrayLike | None = None) -> None:

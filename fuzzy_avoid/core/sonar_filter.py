@@ -167,6 +167,8 @@ def _sorting_network(n: int) -> tuple[tuple[int, int], ...]:
 
 
 _NETWORKS: dict[int, tuple[tuple[int, int], ...]] = {}
+#: Votes per vote rank (robots x 24) from which the network sorts (below: numpy's sort).
+_NETWORK_FROM = 2048
 
 
 def _sort_votes(votes: FloatArray) -> FloatArray:
@@ -178,8 +180,12 @@ def _sort_votes(votes: FloatArray) -> FloatArray:
     sorting each sonar's few votes on its own.
     """
     np.copyto(votes, np.inf, where=np.isnan(votes))
-    pairs = _NETWORKS.setdefault(len(votes), _sorting_network(len(votes)))
-    for a, b in pairs:
+    if votes[0].size < _NETWORK_FROM:  # a few robots: one sort call beats the network's many
+        votes.sort(axis=0)
+        return votes
+    if len(votes) not in _NETWORKS:
+        _NETWORKS[len(votes)] = _sorting_network(len(votes))
+    for a, b in _NETWORKS[len(votes)]:
         lo = np.minimum(votes[a], votes[b])
         np.maximum(votes[a], votes[b], out=votes[b])
         votes[a] = lo
@@ -397,22 +403,24 @@ class PersistentBlocks:
 
     def __init__(self, n: int, scans: int) -> None:
         self.n = int(n)
-        self._bad = np.zeros((int(scans), self.n, SONAR_COUNT), dtype=bool)
+        self.scans = int(scans)
+        self._bad = np.zeros((self.scans, self.n, SONAR_COUNT), dtype=bool)  # a ring
+        self._next = 0
         self._seen = np.zeros(self.n, dtype=np.int64)
 
     def update(self, ranges: ArrayLike) -> None:
         """Count one raw scan (N, 24)."""
-        if len(self._bad):
-            raw = rep117_ordered(np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT))
-            self._bad = np.roll(self._bad, 1, axis=0)
-            self._bad[0] = ~(raw >= L_MIN)  # -inf, below l_min, NaN
+        if self.scans:
+            raw = np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT)
+            self._bad[self._next] = ~(raw >= L_MIN)  # -inf, below l_min, NaN
+            self._next = (self._next + 1) % self.scans
             self._seen += 1
 
     def marked(self) -> NDArray[np.bool_] | None:
         """The sonars (N, 24) rule 5 reads as blocked; None when the rule is off."""
-        if not len(self._bad):
+        if not self.scans:
             return None
-        return self._bad.all(axis=0) & (self._seen >= len(self._bad))[:, None]
+        return self._bad.all(axis=0) & (self._seen >= self.scans)[:, None]
 
     def reset(self, robots: ArrayLike | None = None) -> None:
         """Forget the history of ``robots`` (indices or a bool mask; all when None)."""
@@ -425,7 +433,6 @@ class PersistentBlocks:
         self._bad = self._bad[:, robots].copy()
         self._seen = self._seen[robots].copy()
         self.n = len(robots)
-
 
 __all__ = [
     "FAST_VOTES",

@@ -52,6 +52,7 @@ path is 24 small callbacks and one scalar inference.
 
 from __future__ import annotations
 
+import gc
 import math
 import threading
 import time
@@ -426,7 +427,8 @@ class AvoidanceNode:
     # ------------------------------------------------------------------ rule base changes
 
     def _load(self, source: Any) -> tuple[RuleBase | None, str]:
-        """Load ``source`` (on an I/O thread); (rule base, message) or (None, why not)."""
+        """Load ``source`` (in the executor: a file read that blocks holds up decisions, never
+        the watchdog); (rule base, message) or (None, why not)."""
         if not isinstance(source, str) or not source.strip():
             return None, (f"refused: parameter 'rule_base' must be a file or a built-in name, "
                           f"got {source!r}; keeping {_describe(self.rule_base, self.source)}")
@@ -521,8 +523,18 @@ _LEVELS = {**{r: DiagnosticStatus.WARN for r in INTERVENTIONS},
            Rule.NO_DATA: DiagnosticStatus.ERROR}
 
 
+def _started(context: Context) -> AvoidanceNode:
+    """The node, with everything start-up made moved out of the garbage collector's way:
+    the thousands of objects rclpy, numpy and the rule base leave behind would otherwise be
+    walked by every full collection, a pause of tens of milliseconds in the control loop."""
+    node = AvoidanceNode(context)
+    gc.collect()
+    gc.freeze()
+    return node
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    return run(SPEC, AvoidanceNode, argv)
+    return run(SPEC, _started, argv)
 
 
 if __name__ == "__main__":

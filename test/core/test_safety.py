@@ -388,3 +388,24 @@ def test_bad_safety_parameters_are_the_packages_errors(field: str, value: object
         SafetyParams(**{field: value})  # type: ignore[arg-type]
     with pytest.raises(InputError, match="turn_step"):
         SafetyParams(turn_step=0.5, max_steer=0.4)
+
+
+def test_one_robot_and_a_batch_decide_alike_to_the_last_bit() -> None:
+    """A few robots weigh full rings, a batch only the arcs within reach: the same
+    decisions, bit for bit, over a random walk of scans (filter, memory, turns)."""
+    rng = np.random.default_rng(21)
+    n = 12
+    batch = Guard.default(n)
+    ones = [Guard.default(1) for _ in range(n)]
+    for _ in range(40):
+        kind = rng.random((n, 24))
+        raw = np.where(kind < 0.6, rng.uniform(0.05, 1.2, (n, 24)),
+                       np.where(kind < 0.85, np.inf, np.where(kind < 0.95, -np.inf, np.nan)))
+        v, s = rng.uniform(-0.1, 0.5, n), rng.uniform(-0.6, 0.6, n)
+        batch.sense(raw)
+        b = batch.limit(v, s)
+        for i, g in enumerate(ones):
+            g.sense(raw[i:i + 1])
+            o = g.limit(v[i:i + 1], s[i:i + 1])
+            for name in ("speed", "steer", "rule", "limit", "sonars", "turning"):
+                assert np.array_equal(getattr(b, name)[i], getattr(o, name)[0]), (name, i)

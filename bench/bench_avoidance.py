@@ -2,8 +2,15 @@
 how soon its watchdog stops the robot after the sonars fall silent.
 
 Both are compared with a minimal rclpy node measured by the same probe in the same run: a
-node that only collects the 24 readings of a scan and answers with a Twist.  Targets
-(issue 8): p99 latency within 1.5x of the minimal node's, resident memory <= 1.5x.
+node that only collects the 24 readings of a scan and answers with a Twist.  Targets:
+p99 latency of the guarded node within 1.3x of the minimal node's (issue 22; issue 8 had
+1.5x), resident memory <= 1.5x.
+
+Where the time goes (``--explain``): the avoidance node runs with timers around its
+callbacks (the 24 reading callbacks of a scan, the decision step, the cmd_vel publish,
+the /diagnostics timer, the watchdog thread) and the garbage collector's pauses, and
+the bench sets them beside each scan's latency: how much of a scan's latency the node
+spent in its own code, in which part, and what overlapped the slowest scans.
 
 How: this script is the probe (its own process).  It starts each node as a subprocess on a
 ROS_DOMAIN_ID of its own (domain_coordinator) with LOCALHOST discovery, publishes a scan of
@@ -16,7 +23,7 @@ The watchdog (issue 13.2): the probe publishes scans at 10 Hz with stamps on the
 clock, then stops; the figure is the time from its last publish to the first zero Twist,
 against the ideal of exactly ``sensor_timeout`` (the baseline; target: within 50 ms of it).
 
-    python bench/bench_avoidance.py [--scans 500] [--rounds 2] [--stops 8]
+    python bench/bench_avoidance.py [--scans 500] [--rounds 2] [--stops 8] [--explain]
 
 Exits 1 when a target is missed, like the other benchmarks.
 """
@@ -25,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import math
 import os
 import signal
@@ -72,6 +80,40 @@ try:
     rclpy.spin(node)
 except (KeyboardInterrupt, ExternalShutdownException):
     pass
+"""
+
+
+#: The avoidance node with timers: run as ``python -c EXPLAIN_NODE OUT.json --ros-args ...``.
+EXPLAIN_NODE = r"""
+import atexit, collections, gc, json, sys, time
+import fuzzy_avoid.ros.avoidance_node as an
+from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
+out_path = sys.argv.pop(1)
+events = collections.defaultdict(list)
+def timed(cls, name, key):
+    f = getattr(cls, name)
+    def w(self, *a, **k):
+        t = time.perf_counter()
+        try:
+            return f(self, *a, **k)
+        finally:
+            events[key].append((t, time.perf_counter() - t))
+    setattr(cls, name, w)
+timed(an.AvoidanceNode, "_on_reading", "reading")
+timed(an.AvoidanceNode, "_decide", "decide")
+timed(an.AvoidanceNode, "_command", "step")
+timed(an.AvoidanceNode, "_on_diagnostics", "diagnostics")
+timed(an.AvoidanceNode, "_on_watchdog", "watchdog")
+timed(CmdVelPublisher, "publish", "publish")
+gc_start = [0.0]
+def on_gc(phase, info):
+    if phase == "start":
+        gc_start[0] = time.perf_counter()
+    else:
+        events[f"gc{info['generation']}"].append((gc_start[0], time.perf_counter() - gc_start[0]))
+gc.callbacks.append(on_gc)
+atexit.register(lambda: json.dump(events, open(out_path, "w")))
+sys.exit(an.main(sys.argv[1:]))
 """
 
 
@@ -125,6 +167,7 @@ class ProbeNode:
         self.Odometry, self.PoseStamped = Odometry, PoseStamped
         self.stamp = 1
         self.t_zero = 0.0
+        self.timeline: list[tuple[float, float, float]] = []  # per scan: publish, 24th, answer
 
     def _on_cmd(self, msg: Any) -> None:
         self.t_recv = time.perf_counter()
@@ -148,12 +191,14 @@ class ProbeNode:
         """Publish one scan; seconds from the 24th publish to the cmd_vel (None: no answer)."""
         self.stamp += 1
         before = self.received
+        first = time.perf_counter()
         for m, p in zip(self.msgs, self.pubs, strict=True):
             m.header.stamp.sec = self.stamp
             p.publish(m)
         t0 = time.perf_counter()
         if not self.spin_until(lambda: self.received > before, timeout):
             return None
+        self.timeline.append((first, t0, self.t_recv))
         return self.t_recv - t0
 
     def scans_then_silence(self, seconds: float = 1.5, rate: float = 10.0) -> float:
@@ -239,6 +284,47 @@ def measure(probe: ProbeNode, argv: list[str], env: dict[str, str], scans: int,
     return samples, rss
 
 
+def explain(probe: ProbeNode, name: str, argv: list[str], env: dict[str, str], scans: int,
+            warmup: int, tmp: Path) -> None:
+    """Run the avoidance node with timers (EXPLAIN_NODE) and print where each scan's time
+    went: in the node's own callbacks (which), outside them (executor, DDS, scheduling),
+    and what overlapped the slowest 1 % of the scans."""
+    out = tmp / f"explain-{name}.json"
+    run = [sys.executable, "-c", EXPLAIN_NODE, str(out), *argv[argv.index("--ros-args"):]]
+    probe.timeline = []
+    lat, _ = measure(probe, run, env, scans, warmup, tmp / f"explain-{name}.log")
+    events = json.loads(out.read_text())
+    timeline = probe.timeline[-scans:]
+
+    def inside(key: str, a: float, b: float) -> list[float]:
+        return [d for t, d in events.get(key, []) if a <= t <= b]
+
+    rows = []
+    for first, _t0, recv in timeline:
+        readings = inside("reading", first, recv)
+        step, publish, decide = (sum(inside(k, first, recv)) for k in ("step", "publish",
+                                                                          "decide"))
+        busy = sum(readings)
+        rows.append({"window": recv - first, "busy": busy, "readings": busy - decide,
+                     "step": step, "publish": publish, "decide (rest)": decide - step - publish,
+                     "outside the callbacks": recv - first - busy})
+    print(f"\n{name}: where a scan's time goes, {len(rows)} scans (first publish -> cmd_vel; "
+          f"latency as above from the 24th publish: p50 {1e3 * _percentile(lat, 0.5):.2f}, "
+          f"p99 {1e3 * _percentile(lat, 0.99):.2f} ms)")
+    for key in ("window", "busy", "readings", "step", "publish", "decide (rest)",
+                "outside the callbacks"):
+        v = [r[key] for r in rows]
+        print(f"  {key:22s} p50 {1e3 * _percentile(v, 0.5):6.3f}  p99 "
+              f"{1e3 * _percentile(v, 0.99):6.3f} ms")
+    slow = sorted(range(len(lat)), key=lat.__getitem__)[-max(1, len(lat) // 100):]
+    for key in ("diagnostics", "watchdog", "gc0", "gc1", "gc2"):
+        hits = sum(1 for i in slow if inside(key, timeline[i][0] - 0.001, timeline[i][2]))
+        pauses = [d for _, d in events.get(key, [])]
+        longest = f", longest {1e3 * max(pauses):.2f} ms" if pauses else ""
+        print(f"  {key:22s} overlaps {hits} of the {len(slow)} slowest scans "
+              f"({len(pauses)} in the run{longest})")
+
+
 def watchdog(probe: ProbeNode, argv: list[str], env: dict[str, str], stops: int,
              log: Path) -> list[float]:
     """Stop delays (s) of the avoidance node's watchdog over ``stops`` silences."""
@@ -258,6 +344,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--stops", type=int, default=8, help="watchdog silences to time")
     ap.add_argument("--sensor-timeout", type=float, default=0.9,
                     help="the avoidance node's sensor_timeout for the watchdog figure")
+    ap.add_argument("--explain", action="store_true",
+                    help="also run the node with timers and say where a scan's time goes")
     args = ap.parse_args(argv)
 
     from domain_coordinator import domain_id
@@ -293,6 +381,10 @@ def main(argv: list[str] | None = None) -> int:
             stop_argv = [*targets["avoidance"][:-2], "-p",
                          f"sensor_timeout:={args.sensor_timeout}"]
             delays = watchdog(probe, stop_argv, env, args.stops, Path(tmp) / "watchdog.log")
+            if args.explain:
+                for name, extra in (("guarded", []), ("unguarded", ["-p", "safety:=false"])):
+                    explain(probe, name, [*targets["avoidance"], *extra], env, args.scans,
+                            args.warmup, Path(tmp))
         finally:
             probe.close()
 
@@ -308,8 +400,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name:20s} p50 {1e3 * p50:6.2f} ms  p99 {1e3 * p99:6.2f} ms "
               f"(x{p99 / base_p99:.2f} of minimal)  RSS {m:6.1f} MB (x{m / base_rss:.2f})")
         if name != "minimal":
-            ok &= p99 <= 1.5 * base_p99 and m <= 1.5 * base_rss
-    print(f"targets (p99 <= 1.5x, RSS <= 1.5x of the minimal node): {'met' if ok else 'MISSED'}")
+            ok &= p99 <= 1.3 * base_p99 and m <= 1.5 * base_rss
+    print(f"targets (p99 <= 1.3x, RSS <= 1.5x of the minimal node): {'met' if ok else 'MISSED'}")
     worst = max(delays) if delays and not any(math.isnan(d) for d in delays) else math.nan
     stop_ok = worst <= args.sensor_timeout + 0.05
     print(f"\nwatchdog: sonars silent -> first zero Twist in {1e3 * min(delays):.0f}.."

@@ -75,6 +75,24 @@ INTERVENTIONS = frozenset(RULES) - {Rule.PASS, Rule.NAVIGATION_STOP}
 _INTERVENES = np.array([r in INTERVENTIONS for r in RULES])
 
 
+def rule_codes(*, no_data: NDArray[np.bool_], turning: NDArray[np.bool_],
+               slowed: NDArray[np.bool_], steered_back: NDArray[np.bool_],
+               invalid: NDArray[np.bool_], clipped: NDArray[np.bool_],
+               blind: NDArray[np.bool_]) -> NDArray[np.int8]:
+    """The deciding rule (index into :data:`RULES`) of each robot from what the safety
+    layer did (masks (N,)), by the precedence of :class:`Rule`; ``blind``: among the
+    sonars behind the limit or the turn is one that cannot see."""
+    code = np.full(len(no_data), rule_code[Rule.PASS], dtype=np.int8)
+    code[clipped] = rule_code[Rule.TURN_CLIP]
+    code[invalid] = rule_code[Rule.INVALID_COMMAND]
+    code[steered_back] = rule_code[Rule.NO_STEER_BACK]
+    code[slowed] = rule_code[Rule.TIME_TO_CONTACT]
+    code[turning] = rule_code[Rule.TURN_IN_PLACE]
+    code[(slowed | turning) & blind] = rule_code[Rule.BLIND_FRONT]
+    code[no_data] = rule_code[Rule.NO_DATA]
+    return code
+
+
 def per_robot(values: ArrayLike, n: int, dtype: type = np.float64) -> NDArray[Any]:
     """``values`` (a scalar, (1,) or (n,)) as an array (n,) of ``dtype``."""
     a: NDArray[Any] = np.asarray(values, dtype=dtype).reshape(-1)
@@ -200,4 +218,4 @@ class GuardDecision:
 
 
 __all__ = ["INTERVENTIONS", "RULES", "GuardDecision", "RobotDecision", "Rule", "per_robot",
-           "rule_code"]
+           "rule_code", "rule_codes"]

@@ -27,12 +27,13 @@ differently -- so the layer decides bit for bit what it decided on full rings.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.core.constants import SONAR_COUNT
+from fuzzy_avoid.core.constants import L_MAX, SONAR_COUNT
 from fuzzy_avoid.core.free_path import (
     ARC_SAMPLES,
     BRIDGE_SAMPLES,
@@ -42,6 +43,9 @@ from fuzzy_avoid.core.free_path import (
     bridge_points,
     bridge_samples,
     echo_points,
+    point_contacts,
+    point_contacts_ahead,
+    points_contact,
 )
 from fuzzy_avoid.core.robots import robot_indices
 
@@ -166,6 +170,57 @@ def sonar_mask(bits: ArrayLike) -> NDArray[np.bool_]:
     return ((b[:, None] >> np.arange(SONAR_COUNT)) & 1).astype(bool)
 
 
+def bits_of(mask: NDArray[np.bool_]) -> NDArray[np.int32]:
+    """A sonar mask (N, 24) as sonar bits (N,)."""
+    return np.bitwise_or.reduce(np.where(mask, _BIT, 0), axis=1).astype(np.int32)
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """Per-point contacts (:func:`fuzzy_avoid.core.free_path.point_contacts`) of a few clouds
+    of the same robots, along one direction per robot: ``s[i]`` belongs to ``parts[i]``."""
+
+    parts: tuple[Cloud, ...]
+    s: tuple[FloatArray, ...]
+
+    @classmethod
+    def along(cls, parts: tuple[Cloud, ...], heading: FloatArray, radius: float,
+              more: tuple[Cloud, ...] = ()) -> tuple[Contacts, Contacts | None]:
+        """The contacts of ``parts``, and of ``more`` (None without), along ``heading``;
+        for a few robots in one call (the points side by side: the same numbers)."""
+        every = parts + more
+        if every and every[0].n <= DENSE_ROBOTS:
+            whole = point_contacts(np.concatenate([c.points for c in every], axis=1),
+                                   heading, radius)
+            cut = np.cumsum([c.points.shape[1] for c in every])[:-1]
+            s = tuple(np.split(whole, cut, axis=1))
+        else:
+            s = tuple(point_contacts(c.points, heading, radius) for c in every)
+        mine = cls(parts, s[:len(parts)])
+        return mine, (cls(more, s[len(parts):]) if more else None)
+
+    @classmethod
+    def ahead(cls, parts: list[Cloud], radius: float) -> Contacts:
+        """The contacts straight ahead (direction 0, no rotation needed)."""
+        return cls(tuple(parts), tuple(point_contacts_ahead(c.points, radius) for c in parts))
+
+    def nearest(self) -> FloatArray:
+        """Per robot, the smallest contact (m), at least 0 (+inf: nothing in the way)."""
+        return np.minimum.reduce([np.maximum(s.min(axis=1, initial=np.inf), 0.0)
+                                  for s in self.s])
+
+    def bits(self, rows: NDArray[np.intp] | None,
+             test: Callable[[FloatArray], NDArray[np.bool_]]) -> NDArray[np.int32]:
+        """Sonar bits of the points (of ``rows`` only, when given) whose contacts pass
+        ``test`` (a mask of the same shape)."""
+        out: NDArray[np.int32] | None = None
+        for c, s in zip(self.parts, self.s, strict=True):
+            sub, mine = (c, s) if rows is None else (c.take(rows), s[rows])
+            found = sub.bits_where(test(mine))
+            out = found if out is None else out | found
+        return out if out is not None else np.zeros(0, dtype=np.int32)
+
+
 class EchoMemory:
     """The echo arcs within ``near`` m of their sensor seen in the last ``steps`` scans, for N
     robots, carried with the robots' motion: the safety layer's near-field memory.
@@ -249,5 +304,40 @@ class EchoMemory:
         self.n = len(robots)
 
 
-__all__ = ["DENSE_ROBOTS", "Cloud", "EchoMemory", "arcs", "arcs_within", "bridges_within", "join",
-           "pack", "sonar_mask"]
+#: Candidate headings (rad, base_link) for choosing the freer side: 15deg .. 180deg.
+_SIDE_STEPS = np.deg2rad(np.arange(15.0, 181.0, 15.0))
+
+
+def free_side(points: ArrayLike, radius: float, need: float,
+              prefer: ArrayLike | None = None) -> NDArray[np.int8]:
+    """The freer side (N,) to turn to: +1 left (CCW), -1 right, for obstacle ``points``
+    (N, P) complex in base_link (:func:`fuzzy_avoid.core.free_path.echo_points` of a scan)
+    and a disc of ``radius``.
+
+    Per side, the smallest turn (15deg steps up to 180deg) to a direction whose contact
+    distance is at least ``need`` (the safety layer's stop + release distance); the side
+    with the smaller such turn wins; if neither side has one, the side with the longer free
+    distance.  Ties go to the sign of ``prefer`` (the requested steering), then to the left.
+    """
+    pts = np.asarray(points)
+    n = pts.shape[0]
+    k = len(_SIDE_STEPS)
+    dirs = np.concatenate([_SIDE_STEPS, -_SIDE_STEPS])[None, :].repeat(n, axis=0)
+    s = np.minimum(points_contact(pts, dirs, radius), 10.0 * L_MAX)
+    left, right = s[:, :k], s[:, k:]
+    big = k + 1
+
+    def first_free(side: FloatArray) -> NDArray[np.intp]:
+        ok = side >= need
+        return np.where(ok.any(axis=1), ok.argmax(axis=1), big)
+
+    fl, fr = first_free(left), first_free(right)
+    score = np.where(fl != fr, np.sign(fr - fl), np.sign(left.max(axis=1) - right.max(axis=1)))
+    pref = np.zeros(n) if prefer is None else np.sign(
+        np.nan_to_num(np.asarray(prefer, dtype=np.float64).reshape(-1)))
+    score = np.where(score == 0, pref, score)
+    return np.where(score < 0, -1, 1).astype(np.int8)
+
+
+__all__ = ["DENSE_ROBOTS", "Cloud", "Contacts", "EchoMemory", "arcs", "arcs_within", "bits_of",
+           "bridges_within", "free_side", "join", "pack", "sonar_mask"]

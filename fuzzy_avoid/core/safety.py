@@ -85,7 +85,6 @@ from fuzzy_avoid.core.constants import (
     L_MAX,
     L_MIN,
     ROBOT_RADIUS,
-    SONAR_COUNT,
     TIME_STEP,
     Y2_MAX,
 )
@@ -96,9 +95,6 @@ from fuzzy_avoid.core.free_path import (
     contact_distance,
     echo_arcs,
     echo_points,
-    point_contacts,
-    point_contacts_ahead,
-    points_contact,
 )
 from fuzzy_avoid.core.guard_decision import (
     INTERVENTIONS,
@@ -107,14 +103,16 @@ from fuzzy_avoid.core.guard_decision import (
     RobotDecision,
     Rule,
     per_robot,
-    rule_code,
+    rule_codes,
 )
 from fuzzy_avoid.core.point_cloud import (
-    DENSE_ROBOTS,
     Cloud,
+    Contacts,
     EchoMemory,
     arcs_within,
+    bits_of,
     bridges_within,
+    free_side,
     join,
     sonar_mask,
 )
@@ -131,8 +129,6 @@ from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
-#: Candidate headings (rad, base_link) for choosing the freer side: 15deg .. 180deg.
-_SIDE_STEPS = np.deg2rad(np.arange(15.0, 181.0, 15.0))
 #: Relative and absolute slack (m) on how far the layer looks: rounding never hides a point.
 _REACH_SLACK = 1e-9
 
@@ -200,43 +196,6 @@ class SafetyParams:
 
 def _allowed(contact: FloatArray, p: SafetyParams, delay: float) -> FloatArray:
     return np.maximum(contact - p.stop_distance, 0.0) / (p.time_to_contact + delay)
-
-
-def _nearest(s: FloatArray) -> FloatArray:
-    """Per robot, the smallest of its point contacts (N, W), at least 0."""
-    return np.maximum(s.min(axis=1, initial=np.inf), 0.0)
-
-
-def free_side(points: ArrayLike, params: SafetyParams | None = None,
-              prefer: ArrayLike | None = None) -> NDArray[np.int8]:
-    """The freer side (N,) to turn to: +1 left (CCW), -1 right, for obstacle ``points``
-    (N, P) complex in base_link (:func:`fuzzy_avoid.core.free_path.echo_points` of a scan).
-
-    Per side, the smallest turn (15deg steps up to 180deg) to a direction whose contact
-    distance exceeds stop + release distance; the side with the smaller such turn wins; if
-    neither side has one, the side with the longer free distance.  Ties go to the sign of
-    ``prefer`` (the requested steering), then to the left.
-    """
-    p = params or SafetyParams()
-    pts = np.asarray(points)
-    n = pts.shape[0]
-    k = len(_SIDE_STEPS)
-    dirs = np.concatenate([_SIDE_STEPS, -_SIDE_STEPS])[None, :].repeat(n, axis=0)
-    s = np.minimum(points_contact(pts, dirs, p.radius), 10.0 * L_MAX)
-    left, right = s[:, :k], s[:, k:]
-    need = p.stop_distance + p.release_distance
-    big = k + 1
-
-    def first_free(side: FloatArray) -> NDArray[np.intp]:
-        ok = side >= need
-        return np.where(ok.any(axis=1), ok.argmax(axis=1), big)
-
-    fl, fr = first_free(left), first_free(right)
-    score = np.where(fl != fr, np.sign(fr - fl), np.sign(left.max(axis=1) - right.max(axis=1)))
-    pref = np.zeros(n) if prefer is None else np.sign(
-        np.nan_to_num(np.asarray(prefer, dtype=np.float64).reshape(-1)))
-    score = np.where(score == 0, pref, score)
-    return np.where(score < 0, -1, 1).astype(np.int8)
 
 
 class SafetyLayer:
@@ -312,8 +271,7 @@ class SafetyLayer:
         scans = as_scans(ranges)
         if scans.shape[0] != self.n:
             raise InputError(f"expected {self.n} scans, got {scans.shape[0]}")
-        asked_v = per_robot(speed, self.n)
-        asked_s = per_robot(steer, self.n)
+        asked_v, asked_s = per_robot(speed, self.n), per_robot(steer, self.n)
         v_req = np.where(np.isnan(asked_v), 0.0, asked_v)
         s_req = np.where(np.isnan(asked_s), 0.0, asked_s)
         if blind is not None:
@@ -327,139 +285,119 @@ class SafetyLayer:
         # weighing them all costs less than sorting them out)
         conf = (join(arcs_within(clean, reach), bridges_within(clean, 2.0 * p.radius, reach)),
                 self._memory.cloud())
-        # Rule 2, release first: a turn ends once the path straight ahead is free.  Straight
-        # ahead needs no rotation: the points are in base_link already.
         was_turning = self._turning
-        rows_t = np.flatnonzero(was_turning)
-        release = np.zeros(self.n, dtype=bool)
-        if rows_t.size:
-            ahead = _Contacts.ahead([c.take(rows_t) for c in conf], p.radius)
-            release[rows_t] = ahead.nearest() - p.stop_distance >= p.release_distance
-        self._since = np.where(release, 0, self._since + 1)
-        # Commitment from the release on: no steering back toward the escaped side.
-        steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
-        hold = ((release | ~was_turning) & (self._since < p.commit_steps) & (self._side != 0))
-        back = hold & (steer_c * self._side < 0)
-        steer_c = np.where(back, 0.0, steer_c)
+        release, ahead, rows_t = self._release(conf)
+        steer_c, back = self._commitment(s_req, release, was_turning)
         reverse = v_req < 0
         heading = np.where(reverse, steer_c + math.pi, steer_c)
-        fast_scans = None if fast is None else (
-            as_scans(fast) if blind is None else np.where(blind, -np.inf, as_scans(fast)))
-        # A fast view equal to the confirmed one can lower neither the limit nor add a
-        # sonar while its delay is the shorter: its points are the confirmed ones.
-        quick_parts: tuple[Cloud, ...] = ()
-        if fast_scans is not None and not (fast_delay <= self.delay and np.array_equal(
-                fast_scans, scans, equal_nan=True)):
-            quick_clean = rep117_ordered(fast_scans)
-            quick_parts = (arcs_within(quick_clean, reach),
-                           bridges_within(quick_clean, 2.0 * p.radius, reach))
-        along, quick = _Contacts.along(conf, heading, p.radius, quick_parts)
+        quick_parts = self._fast_view(fast, blind, scans, fast_delay, reach)
+        along, quick = Contacts.along(conf, heading, p.radius, quick_parts)
         limit = _allowed(along.nearest(), p, self.delay)
         blocked = limit < p.creep_speed
         if quick is not None:
             limit = np.minimum(limit, _allowed(quick.nearest(), p, fast_delay))
         speed_c = np.where(reverse, -np.minimum(-v_req, limit), np.minimum(v_req, limit))
-        still = was_turning & ~release
         enter = ~was_turning & blocked
         if enter.any():
-            idx = np.flatnonzero(enter)
-            remembered = (self._since[idx] < p.side_memory_steps) & (self._side[idx] != 0)
-            everything = np.concatenate(
-                [echo_points(clean[idx]), bridge_points(clean[idx], 2.0 * p.radius),
-                 self._memory.cloud(idx).points], axis=1)
-            side = free_side(everything, p, s_req[idx])
-            self._side[idx] = np.where(remembered, self._side[idx], side)
+            self._choose_sides(np.flatnonzero(enter), clean, s_req)
         none = ~usable.any(axis=1)
-        turning = (still | enter) & ~none
+        turning = ((was_turning & ~release) | enter) & ~none
         self._turning = turning
         out_v = np.where(turning | none, 0.0, speed_c)
         out_s = np.where(turning, self._side * p.turn_step, np.where(none, 0.0, steer_c))
         # The decision: which rule acted, and the sonars behind it.
         slowed = (limit < np.abs(v_req)) & ~turning & ~none
-        bits = np.zeros(self.n, dtype=np.int32)
-        rows = np.flatnonzero(slowed)
-        if rows.size:
-            bits[rows] = along.bits(rows, np.abs(v_req[rows]), p, self.delay)
-            if quick is not None:
-                bits[rows] |= quick.bits(rows, np.abs(v_req[rows]), p, fast_delay)
-        rows = np.flatnonzero(enter & turning)
-        if rows.size:
-            bits[rows] |= along.bits(rows, np.full(len(rows), p.creep_speed), p, self.delay)
-        if rows_t.size:
-            bits[rows_t] |= np.where(turning[rows_t], ahead.bits_ahead(p), 0)
+        bits = self._behind(slowed, enter & turning, turning, np.abs(v_req), along, quick,
+                            ahead, rows_t, fast_delay)
         # only now, with the contacts read: the memory is updated in place
         self._memory.add(clean, usable)
-        cannot_see = _bits_of(np.isnan(scans) | (blind if blind is not None else False))
-        rule = np.full(self.n, rule_code[Rule.PASS], dtype=np.int8)
-        rule[np.abs(s_req) > p.max_steer] = rule_code[Rule.TURN_CLIP]
-        rule[~(np.isfinite(asked_v) & np.isfinite(asked_s))] = rule_code[Rule.INVALID_COMMAND]
-        rule[back] = rule_code[Rule.NO_STEER_BACK]
-        rule[slowed] = rule_code[Rule.TIME_TO_CONTACT]
-        rule[turning] = rule_code[Rule.TURN_IN_PLACE]
-        rule[(slowed | turning) & ((bits & cannot_see) != 0)] = rule_code[Rule.BLIND_FRONT]
-        rule[none] = rule_code[Rule.NO_DATA]
+        rule = rule_codes(
+            no_data=none, turning=turning, slowed=slowed, steered_back=back,
+            invalid=~(np.isfinite(asked_v) & np.isfinite(asked_s)),
+            clipped=np.abs(s_req) > p.max_steer,
+            blind=(bits & bits_of(np.isnan(scans) | (blind if blind is not None else False)))
+            != 0)
         decides = limit < np.maximum(np.abs(v_req), p.creep_speed)
         return GuardDecision(
             speed=out_v, steer=out_s, requested_speed=asked_v.copy(),
             requested_steer=asked_s.copy(), rule=rule, limit=np.where(decides, limit, np.inf),
             sonars=np.where(none[:, None], ~usable, sonar_mask(bits)), turning=turning.copy())
 
+    def _release(self, conf: tuple[Cloud, ...]
+                 ) -> tuple[NDArray[np.bool_], Contacts | None, NDArray[np.intp]]:
+        """Rule 2, release first: which turning robots find the path straight ahead free
+        (and those robots' contacts ahead, and which they are; no rotation needed)."""
+        p = self.params
+        rows_t = np.flatnonzero(self._turning)
+        release = np.zeros(self.n, dtype=bool)
+        ahead = None
+        if rows_t.size:
+            ahead = Contacts.ahead([c.take(rows_t) for c in conf], p.radius)
+            release[rows_t] = ahead.nearest() - p.stop_distance >= p.release_distance
+        self._since = np.where(release, 0, self._since + 1)
+        return release, ahead, rows_t
 
-@dataclass(frozen=True)
-class _Contacts:
-    """Per-point contacts (:func:`fuzzy_avoid.core.free_path.point_contacts`) of a few clouds
-    of the same robots, along one direction per robot."""
+    def _commitment(self, s_req: FloatArray, release: NDArray[np.bool_],
+                    was_turning: NDArray[np.bool_]) -> tuple[FloatArray, NDArray[np.bool_]]:
+        """Rules 4 and 2's commitment: the steering clipped, and from a release on not back
+        toward the escaped side (and where that held it)."""
+        p = self.params
+        steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
+        hold = ((release | ~was_turning) & (self._since < p.commit_steps) & (self._side != 0))
+        back = hold & (steer_c * self._side < 0)
+        return np.where(back, 0.0, steer_c), back
 
-    parts: tuple[Cloud, ...]
-    s: tuple[FloatArray, ...]
+    def _fast_view(self, fast: ArrayLike | None, blind: NDArray[np.bool_] | None,
+                   scans: FloatArray, fast_delay: float, reach: FloatArray
+                   ) -> tuple[Cloud, ...]:
+        """The fast view's arcs and bridges within reach; none when there is no fast view,
+        or when it equals the confirmed one while its delay is the shorter (its points are
+        then the confirmed ones: neither the limit nor the sonars can change)."""
+        if fast is None:
+            return ()
+        quick = as_scans(fast) if blind is None else np.where(blind, -np.inf, as_scans(fast))
+        if fast_delay <= self.delay and np.array_equal(quick, scans, equal_nan=True):
+            return ()
+        quick_clean = rep117_ordered(quick)
+        return (arcs_within(quick_clean, reach),
+                bridges_within(quick_clean, 2.0 * self.params.radius, reach))
 
-    @classmethod
-    def along(cls, parts: tuple[Cloud, ...], heading: FloatArray, radius: float,
-              more: tuple[Cloud, ...] = ()) -> tuple[_Contacts, _Contacts | None]:
-        """The contacts of ``parts`` and of ``more`` (None without) along ``heading``; for a
-        few robots in one call (the points side by side: the same numbers, fewer calls)."""
-        every = parts + more
-        if every and every[0].n <= DENSE_ROBOTS:
-            whole = point_contacts(np.concatenate([c.points for c in every], axis=1),
-                                   heading, radius)
-            cut = np.cumsum([c.points.shape[1] for c in every])[:-1]
-            s = tuple(np.split(whole, cut, axis=1))
-        else:
-            s = tuple(point_contacts(c.points, heading, radius) for c in every)
-        mine = cls(parts, s[:len(parts)])
-        return mine, (cls(more, s[len(parts):]) if more else None)
+    def _choose_sides(self, idx: NDArray[np.intp], clean: FloatArray, s_req: FloatArray
+                      ) -> None:
+        """Rule 2 on entry: the side to turn to for the robots ``idx`` entering a turn, from
+        every point they have (full rings and memory), or the side they turned before."""
+        p = self.params
+        remembered = (self._since[idx] < p.side_memory_steps) & (self._side[idx] != 0)
+        everything = np.concatenate(
+            [echo_points(clean[idx]), bridge_points(clean[idx], 2.0 * p.radius),
+             self._memory.cloud(idx).points], axis=1)
+        side = free_side(everything, p.radius, p.stop_distance + p.release_distance,
+                         s_req[idx])
+        self._side[idx] = np.where(remembered, self._side[idx], side)
 
-    @classmethod
-    def ahead(cls, parts: list[Cloud], radius: float) -> _Contacts:
-        return cls(tuple(parts), tuple(point_contacts_ahead(c.points, radius) for c in parts))
-
-    def nearest(self) -> FloatArray:
-        """Per robot, the smallest contact (m), at least 0 (+inf: nothing in the way)."""
-        return np.minimum.reduce([_nearest(s) for s in self.s])
-
-    def bits(self, rows: NDArray[np.intp], below: FloatArray, p: SafetyParams,
-             delay: float) -> NDArray[np.int32]:
-        """Sonar bits (len(rows),) of the points of ``rows`` whose time-to-contact limit is
-        below ``below`` (len(rows),)."""
-        out = np.zeros(len(rows), dtype=np.int32)
-        for c, s in zip(self.parts, self.s, strict=True):
-            out |= c.take(rows).bits_where(_allowed(s[rows], p, delay) < below[:, None])
-        return out
-
-    def bits_ahead(self, p: SafetyParams) -> NDArray[np.int32]:
-        """Sonar bits of the points that keep the path ahead from being free (release)."""
-        out = np.zeros(self.parts[0].n if self.parts else 0, dtype=np.int32)
-        for c, s in zip(self.parts, self.s, strict=True):
-            out |= c.bits_where(np.maximum(s, 0.0) - p.stop_distance < p.release_distance)
-        return out
-
-
-_BIT24 = (1 << np.arange(SONAR_COUNT)).astype(np.int32)
-
-
-def _bits_of(mask: NDArray[np.bool_]) -> NDArray[np.int32]:
-    """A sonar mask (N, 24) as sonar bits (N,)."""
-    return np.bitwise_or.reduce(np.where(mask, _BIT24, 0), axis=1).astype(np.int32)
+    def _behind(self, slowed: NDArray[np.bool_], entered: NDArray[np.bool_],
+                turning: NDArray[np.bool_], speed: FloatArray, along: Contacts,
+                quick: Contacts | None, ahead: Contacts | None,
+                ahead_rows: NDArray[np.intp], fast_delay: float) -> NDArray[np.int32]:
+        """The sonar bits (N,) behind each robot's decision: the points that cut the speed
+        below the request, made the front count as blocked, or keep the path ahead shut."""
+        p = self.params
+        bits = np.zeros(self.n, dtype=np.int32)
+        rows = np.flatnonzero(slowed)
+        if rows.size:
+            below = speed[rows][:, None]
+            bits[rows] = along.bits(rows, lambda s: _allowed(s, p, self.delay) < below)
+            if quick is not None:
+                bits[rows] |= quick.bits(rows, lambda s: _allowed(s, p, fast_delay) < below)
+        rows = np.flatnonzero(entered)
+        if rows.size:
+            bits[rows] |= along.bits(rows, lambda s: _allowed(s, p, self.delay)
+                                     < p.creep_speed)
+        if ahead is not None:  # the robots that were turning, in that order
+            stuck = ahead.bits(None, lambda s: np.maximum(s, 0.0) - p.stop_distance
+                               < p.release_distance)
+            bits[ahead_rows] |= np.where(turning[ahead_rows], stuck, 0)
+        return bits
 
 
 class Guard:

@@ -47,7 +47,8 @@ stopped.  ``/diagnostics`` reports sonar freshness, the rule base served, the de
 rate and the guard's decisions by rule once a second.
 
 Lean on purpose (it sits in a robot's control loop): no matplotlib, no bag libraries; the hot
-path is 24 small callbacks and one scalar inference.
+path is 24 small callbacks and one decision step for one robot (the rule base's scalar
+kernel); the objects start-up leaves are frozen out of the garbage collector's walks.
 """
 
 from __future__ import annotations

@@ -33,7 +33,8 @@ the wheels obeys this contract (per robot, per decision step):
    blocked or unusable while the robot turns (or while its wheels do not) would otherwise
    be filled in from the readings of its neighbours; these values belong to the sensor,
    not to a point in the world.  Noise (a spurious -inf now and then) rarely lasts that
-   many scans on one sonar.
+   many scans on one sonar.  (The raw history is kept by :class:`Guard`; the layer is
+   given the sonars it marks.)
 
 Contact distance (:func:`fuzzy_avoid.core.free_path.contact_distance`): how far the robot's
 centre can move along a direction before a disc of R_v + ``lateral_margin`` touches a point
@@ -42,7 +43,8 @@ nearest obstacle point is.  Only the sonars whose cones cross the swept path cou
 +inf (no echo) counts nothing; -inf (closer than l_min), a finite reading below l_min and
 NaN (unusable) are taken at the worst case, an echo on the rim at the sensor -- so a
 blocked or unusable sonar ahead of the robot's centre line stops all forward motion that
-would bring the rim toward it.
+would bring the rim toward it.  Echoes farther than any of these rules can look for the
+command at hand are not weighed (:mod:`fuzzy_avoid.core.point_cloud`).
 
 Near-field memory.  The 24 cones do not cover the ring completely: between two adjacent
 cones lies a strip about 5 cm wide that no sonar sees, and the strips beside the heading
@@ -52,15 +54,21 @@ the echo arcs of every reading it was given that lay within ``memory_range`` (fi
 at least l_min), carried along with the robot's motion, and counts them like the current
 ones.  What was seen near the robot a moment ago still blocks the path it was on.
 
-Usable by the avoidance node (N = 1, per scan) and by the batch evaluation (N = 1000s)
-through :class:`Guard`, which holds the sonar filter (:mod:`fuzzy_avoid.core.sonar_filter`) and
-the per-robot state of this layer (turn side, commitment, near-field memory) with
-``reset()``::
+The decision.  Every step's outcome is a :class:`GuardDecision`: per robot the command to
+send, the command asked for, the :class:`Rule` that decided it, the speed limit the
+time-to-contact rule applied and the sonars behind it -- a value, so callers never compare
+floats to learn whether the layer acted.
 
-    guard = GUARD_ON.make(1)          # GUARD_OFF.make(1): the paper's method, untouched
-    view = guard.sense(raw_scan)      # (24,) REP 117 readings in, filtered scan out
+Usable by the avoidance node (N = 1, per scan), the batch evaluation (N = 1000s) and a
+learner that wants its own exploratory commands judged, through :class:`Guard` (which holds
+the sonar filter of :mod:`fuzzy_avoid.core.sonar_filter`, rule 5's raw history and this
+layer's per-robot state), or through the whole decision step of
+:mod:`fuzzy_avoid.core.decision`::
+
+    guard = GUARD_ON.make(1)              # GUARD_OFF.make(1): the paper's method, untouched
+    view = guard.sense(raw_scan)          # (24,) REP 117 readings in, filtered scan out
     speed, steer = rule base / navigator on ``view``
-    speed, steer = guard.limit([speed], [steer])   # (1,) arrays: the command to send
+    decision = guard.limit([speed], [steer])    # GuardDecision; decision[0].speed ...
 
 Numpy only.
 """
@@ -68,12 +76,18 @@ Numpy only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fuzzy_avoid.core.constants import L_MAX, L_MIN, ROBOT_RADIUS, TIME_STEP, Y2_MAX
+from fuzzy_avoid.core.constants import (
+    L_MAX,
+    L_MIN,
+    ROBOT_RADIUS,
+    TIME_STEP,
+    Y2_MAX,
+)
 from fuzzy_avoid.core.free_path import (
     ARC_SAMPLES,
     as_scans,
@@ -81,23 +95,42 @@ from fuzzy_avoid.core.free_path import (
     contact_distance,
     echo_arcs,
     echo_points,
-    points_contact,
+)
+from fuzzy_avoid.core.guard_decision import (
+    INTERVENTIONS,
+    RULES,
+    GuardDecision,
+    RobotDecision,
+    Rule,
+    per_robot,
+    rule_codes,
+)
+from fuzzy_avoid.core.point_cloud import (
+    Cloud,
+    Contacts,
+    EchoMemory,
+    arcs_within,
+    bits_of,
+    bridges_within,
+    free_side,
+    join,
+    sonar_mask,
 )
 from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.core.sonar_filter import (
     FAST_VOTES,
     FilterParams,
+    PersistentBlocks,
     SonarFilter,
     motion_from_command,
     rep117_ordered,
 )
+from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
-#: Echo arc points per scan (24 sonars x ARC_SAMPLES).
-SONAR_POINTS = 24 * ARC_SAMPLES
-#: Candidate headings (rad, base_link) for choosing the freer side: 15deg .. 180deg.
-_SIDE_STEPS = np.deg2rad(np.arange(15.0, 181.0, 15.0))
+#: Relative and absolute slack (m) on how far the layer looks: rounding never hides a point.
+_REACH_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -116,6 +149,8 @@ class SafetyParams:
     memory); ``blocked_scans``: raw scans in a row after which a blocked or unusable
     sonar counts as blocked whatever the filter says (rule 5; 0: never);
     ``max_steer`` (rad per step): the turn limit; ``time_step`` (s): dT.
+
+    Raises :class:`fuzzy_avoid.errors.InputError` naming the field at fault.
     """
 
     time_to_contact: float = 1.0
@@ -133,23 +168,25 @@ class SafetyParams:
     time_step: float = TIME_STEP
 
     def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.type == "int":
+                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+                    raise InputError(f"{f.name} must be an integer >= 0, got {v!r}")
+            elif isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InputError(f"{f.name} must be a finite number, got {v!r}")
         for name in ("time_to_contact", "time_step", "max_steer", "turn_step"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+            if not getattr(self, name) > 0:
+                raise InputError(f"{name} must be > 0, got {getattr(self, name)!r}")
         for name in ("stop_distance", "lateral_margin", "creep_speed", "release_distance",
                      "memory_range"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-        if self.turn_step > self.max_steer + 1e-12:
-            raise ValueError(f"turn_step {self.turn_step} exceeds max_steer {self.max_steer}")
+            if not getattr(self, name) >= 0:
+                raise InputError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if self.max_steer > Y2_MAX + 1e-12:
-            raise ValueError(f"max_steer must be <= {Y2_MAX:.4f} rad (30deg per step)")
-        for name in ("commit_steps", "side_memory_steps", "memory_steps", "blocked_scans"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+            raise InputError(f"max_steer must be <= {Y2_MAX:.4f} rad (30deg per step), got "
+                             f"{self.max_steer!r}")
+        if self.turn_step > self.max_steer + 1e-12:
+            raise InputError(f"turn_step {self.turn_step} exceeds max_steer {self.max_steer}")
 
     @property
     def radius(self) -> float:
@@ -157,91 +194,14 @@ class SafetyParams:
         return ROBOT_RADIUS + self.lateral_margin
 
 
-def all_unusable(ranges: ArrayLike) -> NDArray[np.bool_]:
-    """True (N,) where no sonar has a usable reading at or beyond l_min (all -inf/NaN)."""
-    raw = rep117_ordered(as_scans(ranges))
-    return ~(raw >= L_MIN).any(axis=1)
-
-
-def speed_limit(ranges: ArrayLike, steer: ArrayLike, params: SafetyParams | None = None,
-                delay: float = 0.0, reverse: ArrayLike | bool = False) -> FloatArray:
-    """The largest speed (N,) the time-to-contact rule allows for a move after turning
-    by ``steer`` (forward, or backward where ``reverse``): max(0, s - stop) / (T + delay).
-
-    Stateless (no near-field memory): what one scan alone allows.
-    """
-    p = params or SafetyParams()
-    st = np.asarray(steer, dtype=np.float64).reshape(-1)
-    back = np.broadcast_to(np.asarray(reverse, dtype=bool), st.shape)
-    s = contact_distance(ranges, np.where(back, st + math.pi, st), p.radius)
-    return _allowed(s, p, delay)
-
-
 def _allowed(contact: FloatArray, p: SafetyParams, delay: float) -> FloatArray:
     return np.maximum(contact - p.stop_distance, 0.0) / (p.time_to_contact + delay)
-
-
-def free_side(points: ArrayLike, params: SafetyParams | None = None,
-              prefer: ArrayLike | None = None) -> NDArray[np.int8]:
-    """The freer side (N,) to turn to: +1 left (CCW), -1 right, for obstacle ``points``
-    (N, P) complex in base_link (:func:`fuzzy_avoid.core.free_path.echo_points` of a scan).
-
-    Per side, the smallest turn (15deg steps up to 180deg) to a direction whose contact
-    distance exceeds stop + release distance; the side with the smaller such turn wins; if
-    neither side has one, the side with the longer free distance.  Ties go to the sign of
-    ``prefer`` (the requested steering), then to the left.
-    """
-    p = params or SafetyParams()
-    pts = np.asarray(points)
-    n = pts.shape[0]
-    k = len(_SIDE_STEPS)
-    dirs = np.concatenate([_SIDE_STEPS, -_SIDE_STEPS])[None, :].repeat(n, axis=0)
-    s = np.minimum(points_contact(pts, dirs, p.radius), 10.0 * L_MAX)
-    left, right = s[:, :k], s[:, k:]
-    need = p.stop_distance + p.release_distance
-    big = k + 1
-
-    def first_free(side: FloatArray) -> NDArray[np.intp]:
-        ok = side >= need
-        return np.where(ok.any(axis=1), ok.argmax(axis=1), big)
-
-    fl, fr = first_free(left), first_free(right)
-    score = np.where(fl != fr, np.sign(fr - fl), np.sign(left.max(axis=1) - right.max(axis=1)))
-    pref = np.zeros(n) if prefer is None else np.sign(
-        np.nan_to_num(np.asarray(prefer, dtype=np.float64).reshape(-1)))
-    score = np.where(score == 0, pref, score)
-    return np.where(score < 0, -1, 1).astype(np.int8)
-
-
-def near_points(ranges: ArrayLike, near: float) -> NDArray[np.complex128]:
-    """The echo arc points (N, 24 * ARC_SAMPLES) of finite readings in [l_min, near]; NaN
-    elsewhere (what the near-field memory keeps)."""
-    scans = rep117_ordered(as_scans(ranges))
-    keep = (scans >= L_MIN) & (scans <= near)
-    pts = echo_points(scans)
-    return np.where(np.repeat(keep, ARC_SAMPLES, axis=1), pts, np.nan + 0j)
-
-
-@dataclass(frozen=True)
-class SafeCommand:
-    """The safety layer's output for N robots (arrays of shape (N,)).
-
-    ``speed`` (m/s) and ``steer`` (rad per step) go to the robot; ``limit`` is the speed
-    the time-to-contact rule allowed for the requested steering; ``turning`` where the
-    layer turns in place (blocked); ``limited`` where it changed the requested command.
-    """
-
-    speed: FloatArray
-    steer: FloatArray
-    limit: FloatArray
-    turning: NDArray[np.bool_]
-    limited: NDArray[np.bool_]
 
 
 class SafetyLayer:
     """The safety layer's per-robot state for N robots (turn side, commitment, memory).
 
-    ``apply(ranges, speed, steer, motion)`` returns the :class:`SafeCommand` for one
+    ``apply(ranges, speed, steer, motion)`` returns the :class:`GuardDecision` for one
     decision step: ``ranges`` the scans the command was computed from (filtered or raw),
     ``motion`` (N, 3) [dx, dy, dtheta] how the robots moved since the previous call (for
     the near-field memory; None: not at all); ``delay`` is the age of the view in seconds,
@@ -251,17 +211,16 @@ class SafetyLayer:
     def __init__(self, n: int = 1, params: SafetyParams | None = None,
                  delay: float = 0.0) -> None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise ValueError(f"n must be a positive integer, got {n!r}")
+            raise InputError(f"n must be a positive integer, got {n!r}")
         if not (math.isfinite(delay) and delay >= 0):
-            raise ValueError(f"delay must be a finite number >= 0 s, got {delay!r}")
+            raise InputError(f"delay must be a finite number >= 0 s, got {delay!r}")
         self.params = params or SafetyParams()
         self.delay = float(delay)
         self.n = int(n)
         self._side = np.zeros(self.n, dtype=np.int8)  # side of the current/last turn
         self._turning = np.zeros(self.n, dtype=bool)
         self._since = np.full(self.n, 10**9, dtype=np.int64)  # steps since the last release
-        points = SONAR_POINTS * self.params.memory_steps
-        self._memory = np.full((self.n, points), np.nan + 0j)  # newest scan first
+        self._memory = EchoMemory(self.n, self.params.memory_steps, self.params.memory_range)
 
     @property
     def turning(self) -> NDArray[np.bool_]:
@@ -274,89 +233,171 @@ class SafetyLayer:
         self._side[idx] = 0
         self._turning[idx] = False
         self._since[idx] = 10**9
-        self._memory[idx] = np.nan
+        self._memory.reset(robots)
 
     def keep(self, robots: ArrayLike) -> None:
         """Keep only ``robots`` (indices or a bool mask), in that order."""
         idx = robot_indices(robots, self.n)
         if len(idx) == 0:
-            raise ValueError("keep: at least one robot must remain")
+            raise InputError("keep: at least one robot must remain")
         self._side = self._side[idx].copy()
         self._turning = self._turning[idx].copy()
         self._since = self._since[idx].copy()
-        self._memory = self._memory[idx].copy()
+        self._memory.keep(idx)
         self.n = len(idx)
+
+    def _reach(self, v_req: FloatArray, fast_delay: float) -> FloatArray:
+        """How far from the centre (N,) an echo can decide anything this step (m): what the
+        speed limit for the request, the creep test and the release test can look at."""
+        p = self.params
+        horizon = np.maximum(np.abs(v_req), p.creep_speed) * (
+            p.time_to_contact + max(self.delay, fast_delay))
+        look = np.maximum(p.stop_distance + horizon, p.stop_distance + p.release_distance)
+        return p.radius + look * (1.0 + _REACH_SLACK) + _REACH_SLACK
 
     def apply(self, ranges: ArrayLike, speed: ArrayLike, steer: ArrayLike,
               motion: ArrayLike | None = None, fast: ArrayLike | None = None,
-              fast_delay: float = 0.0) -> SafeCommand:
+              fast_delay: float = 0.0, blind: NDArray[np.bool_] | None = None
+              ) -> GuardDecision:
         """Make one step's requested commands (N,) safe (module docstring, rules 1-4).
 
         ``fast`` (optional, (N, 24)): a quicker but less confirmed view of the same scans
         (the filter's fast view, delay ``fast_delay`` s): it limits the speed by the same
         time-to-contact rule, but only the confirmed ``ranges`` make the robot turn in
         place -- a reading not yet confirmed may stop the robot, never steer it.
+        ``blind`` (optional, (N, 24)): the sonars rule 5 marks, read as blocked in both.
         """
         p = self.params
         scans = as_scans(ranges)
         if scans.shape[0] != self.n:
-            raise ValueError(f"expected {self.n} scans, got {scans.shape[0]}")
-        v_req = np.broadcast_to(_nan_to_zero(speed), (self.n,))
-        s_req = np.broadcast_to(_nan_to_zero(steer), (self.n,))
+            raise InputError(f"expected {self.n} scans, got {scans.shape[0]}")
+        asked_v, asked_s = per_robot(speed, self.n), per_robot(steer, self.n)
+        v_req = np.where(np.isnan(asked_v), 0.0, asked_v)
+        s_req = np.where(np.isnan(asked_s), 0.0, asked_s)
+        if blind is not None:
+            scans = np.where(blind, -np.inf, scans)
         if motion is not None and p.memory_steps:
-            self._move(np.asarray(motion, dtype=np.float64))
+            self._memory.move(np.asarray(motion, dtype=np.float64))
         clean = rep117_ordered(scans)
         usable = clean >= L_MIN  # False for -inf and NaN
-        now = echo_points(clean)
-        parts = [now, bridge_points(clean, 2.0 * p.radius)]
-        if p.memory_steps:
-            parts.append(self._memory)
-        points = np.concatenate(parts, axis=1)
-        # Rule 2, release first: a turn ends once the path straight ahead is free.
-        ahead = points_contact(points, np.zeros(self.n), p.radius) - p.stop_distance
-        release = self._turning & (ahead >= p.release_distance)
-        self._since = np.where(release, 0, self._since + 1)
-        # Commitment from the release on: no steering back toward the escaped side.
-        steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
-        hold = ((release | ~self._turning) & (self._since < p.commit_steps)
-                & (self._side != 0))
-        steer_c = np.where(hold & (steer_c * self._side < 0), 0.0, steer_c)
+        reach = self._reach(v_req, fast_delay)
+        # the arcs that can matter, and the memory (its points lie close by anyway:
+        # weighing them all costs less than sorting them out)
+        conf = (join(arcs_within(clean, reach), bridges_within(clean, 2.0 * p.radius, reach)),
+                self._memory.cloud())
+        was_turning = self._turning
+        release, ahead, rows_t = self._release(conf)
+        steer_c, back = self._commitment(s_req, release, was_turning)
         reverse = v_req < 0
         heading = np.where(reverse, steer_c + math.pi, steer_c)
-        limit = _allowed(points_contact(points, heading, p.radius), p, self.delay)
+        quick_parts = self._fast_view(fast, blind, scans, fast_delay, reach)
+        along, quick = Contacts.along(conf, heading, p.radius, quick_parts)
+        limit = _allowed(along.nearest(), p, self.delay)
         blocked = limit < p.creep_speed
-        if fast is not None:
-            quick = as_scans(fast)
-            quick_pts = np.concatenate([echo_points(quick), bridge_points(quick, 2.0 * p.radius)],
-                                       axis=1)
-            limit = np.minimum(limit, _allowed(points_contact(quick_pts, heading, p.radius), p,
-                                               fast_delay))
+        if quick is not None:
+            limit = np.minimum(limit, _allowed(quick.nearest(), p, fast_delay))
         speed_c = np.where(reverse, -np.minimum(-v_req, limit), np.minimum(v_req, limit))
-        still = self._turning & ~release
-        enter = ~self._turning & blocked
+        enter = ~was_turning & blocked
         if enter.any():
-            idx = np.flatnonzero(enter)
-            remembered = (self._since[idx] < p.side_memory_steps) & (self._side[idx] != 0)
-            side = free_side(points[idx], p, s_req[idx])
-            self._side[idx] = np.where(remembered, self._side[idx], side)
-        turning = still | enter
+            self._choose_sides(np.flatnonzero(enter), clean, s_req)
         none = ~usable.any(axis=1)
-        turning &= ~none
+        turning = ((was_turning & ~release) | enter) & ~none
         self._turning = turning
-        if p.memory_steps:
-            near = np.repeat(usable & (clean <= p.memory_range), ARC_SAMPLES, axis=1)
-            self._memory = np.concatenate(
-                [np.where(near, now, np.nan + 0j), self._memory[:, :-SONAR_POINTS]], axis=1)
         out_v = np.where(turning | none, 0.0, speed_c)
         out_s = np.where(turning, self._side * p.turn_step, np.where(none, 0.0, steer_c))
-        limited = (np.abs(out_v - v_req) > 1e-12) | (np.abs(out_s - s_req) > 1e-12)
-        return SafeCommand(speed=out_v, steer=out_s, limit=limit, turning=turning.copy(),
-                           limited=limited)
+        # The decision: which rule acted, and the sonars behind it.
+        slowed = (limit < np.abs(v_req)) & ~turning & ~none
+        bits = self._behind(slowed, enter & turning, turning, np.abs(v_req), along, quick,
+                            ahead, rows_t, fast_delay)
+        # only now, with the contacts read: the memory is updated in place
+        self._memory.add(clean, usable)
+        rule = rule_codes(
+            no_data=none, turning=turning, slowed=slowed, steered_back=back,
+            invalid=~(np.isfinite(asked_v) & np.isfinite(asked_s)),
+            clipped=np.abs(s_req) > p.max_steer,
+            blind=(bits & bits_of(np.isnan(scans) | (blind if blind is not None else False)))
+            != 0)
+        decides = limit < np.maximum(np.abs(v_req), p.creep_speed)
+        return GuardDecision(
+            speed=out_v, steer=out_s, requested_speed=asked_v.copy(),
+            requested_steer=asked_s.copy(), rule=rule, limit=np.where(decides, limit, np.inf),
+            sonars=np.where(none[:, None], ~usable, sonar_mask(bits)), turning=turning.copy())
 
-    def _move(self, motion: FloatArray) -> None:
-        m = _nan_to_zero(np.broadcast_to(motion.reshape(-1, 3), (self.n, 3)))
-        shift = m[:, 0] + 1j * m[:, 1]
-        self._memory = (self._memory - shift[:, None]) * np.exp(-1j * m[:, 2])[:, None]
+    def _release(self, conf: tuple[Cloud, ...]
+                 ) -> tuple[NDArray[np.bool_], Contacts | None, NDArray[np.intp]]:
+        """Rule 2, release first: which turning robots find the path straight ahead free
+        (and those robots' contacts ahead, and which they are; no rotation needed)."""
+        p = self.params
+        rows_t = np.flatnonzero(self._turning)
+        release = np.zeros(self.n, dtype=bool)
+        ahead = None
+        if rows_t.size:
+            ahead = Contacts.ahead([c.take(rows_t) for c in conf], p.radius)
+            release[rows_t] = ahead.nearest() - p.stop_distance >= p.release_distance
+        self._since = np.where(release, 0, self._since + 1)
+        return release, ahead, rows_t
+
+    def _commitment(self, s_req: FloatArray, release: NDArray[np.bool_],
+                    was_turning: NDArray[np.bool_]) -> tuple[FloatArray, NDArray[np.bool_]]:
+        """Rules 4 and 2's commitment: the steering clipped, and from a release on not back
+        toward the escaped side (and where that held it)."""
+        p = self.params
+        steer_c = np.clip(s_req, -p.max_steer, p.max_steer)
+        hold = ((release | ~was_turning) & (self._since < p.commit_steps) & (self._side != 0))
+        back = hold & (steer_c * self._side < 0)
+        return np.where(back, 0.0, steer_c), back
+
+    def _fast_view(self, fast: ArrayLike | None, blind: NDArray[np.bool_] | None,
+                   scans: FloatArray, fast_delay: float, reach: FloatArray
+                   ) -> tuple[Cloud, ...]:
+        """The fast view's arcs and bridges within reach; none when there is no fast view,
+        or when it equals the confirmed one while its delay is the shorter (its points are
+        then the confirmed ones: neither the limit nor the sonars can change)."""
+        if fast is None:
+            return ()
+        quick = as_scans(fast) if blind is None else np.where(blind, -np.inf, as_scans(fast))
+        if fast_delay <= self.delay and np.array_equal(quick, scans, equal_nan=True):
+            return ()
+        quick_clean = rep117_ordered(quick)
+        return (arcs_within(quick_clean, reach),
+                bridges_within(quick_clean, 2.0 * self.params.radius, reach))
+
+    def _choose_sides(self, idx: NDArray[np.intp], clean: FloatArray, s_req: FloatArray
+                      ) -> None:
+        """Rule 2 on entry: the side to turn to for the robots ``idx`` entering a turn, from
+        every point they have (full rings and memory), or the side they turned before."""
+        p = self.params
+        remembered = (self._since[idx] < p.side_memory_steps) & (self._side[idx] != 0)
+        everything = np.concatenate(
+            [echo_points(clean[idx]), bridge_points(clean[idx], 2.0 * p.radius),
+             self._memory.cloud(idx).points], axis=1)
+        side = free_side(everything, p.radius, p.stop_distance + p.release_distance,
+                         s_req[idx])
+        self._side[idx] = np.where(remembered, self._side[idx], side)
+
+    def _behind(self, slowed: NDArray[np.bool_], entered: NDArray[np.bool_],
+                turning: NDArray[np.bool_], speed: FloatArray, along: Contacts,
+                quick: Contacts | None, ahead: Contacts | None,
+                ahead_rows: NDArray[np.intp], fast_delay: float) -> NDArray[np.int32]:
+        """The sonar bits (N,) behind each robot's decision: the points that cut the speed
+        below the request, made the front count as blocked, or keep the path ahead shut."""
+        p = self.params
+        bits = np.zeros(self.n, dtype=np.int32)
+        rows = np.flatnonzero(slowed)
+        if rows.size:
+            below = speed[rows][:, None]
+            bits[rows] = along.bits(rows, lambda s: _allowed(s, p, self.delay) < below)
+            if quick is not None:
+                bits[rows] |= quick.bits(rows, lambda s: _allowed(s, p, fast_delay) < below)
+        rows = np.flatnonzero(entered)
+        if rows.size:
+            bits[rows] |= along.bits(rows, lambda s: _allowed(s, p, self.delay)
+                                     < p.creep_speed)
+        if ahead is not None:  # the robots that were turning, in that order
+            stuck = ahead.bits(None, lambda s: np.maximum(s, 0.0) - p.stop_distance
+                               < p.release_distance)
+            bits[ahead_rows] |= np.where(turning[ahead_rows], stuck, 0)
+        return bits
 
 
 class Guard:
@@ -364,16 +405,19 @@ class Guard:
 
     Per decision step::
 
-        view = guard.sense(raw)                      # filtered scan for the controller
+        view = guard.sense(raw)                       # filtered scan for the controller
         speed, steer = controller / navigator (view)
-        speed, steer = guard.limit(speed, steer)     # safe command
+        decision = guard.limit(speed, steer)          # GuardDecision: the safe command
 
     ``sense`` keeps the filter's majority-median view of the same scan for ``limit`` (the
     view whose delay the time-to-contact rule counts) and returns the smoothed view for
-    the controller and the navigator (:mod:`fuzzy_avoid.core.sonar_filter`).  The robot's
-    motion since the previous scan, which the filter and the near-field memory
-    compensate, is taken to be the command ``limit`` returned last (eq. 19: turn by y2,
-    then move v dT), unless ``sense`` is given it (e.g. from odometry).
+    the controller and the navigator (:mod:`fuzzy_avoid.core.sonar_filter`); it also
+    counts the raw scan for rule 5.  The robot's motion since the previous scan, which
+    the filter and the near-field memory compensate, is taken to be the command ``limit``
+    returned last (eq. 19: turn by y2, then move v dT), unless ``sense`` is given it (e.g.
+    from odometry).  ``limit`` judges whatever command it is given -- a controller's, a
+    navigator's, a learner's exploratory one -- once per sensed scan; ``hold`` marks the
+    robots whose caller wants them stopped (``navigation_stop``: never a turn in place).
     ``filter_params=None`` reads raw scans, ``safety=None`` passes commands through
     unchanged: with both None the guard does nothing (the paper's method as published).
     """
@@ -389,10 +433,7 @@ class Guard:
         self._motion: FloatArray | None = None
         self._view: FloatArray | None = None
         self._fast: FloatArray | None = None
-        # rule 5: which sonars read blocked/unusable in each of the last blocked_scans scans
-        persist = safety.blocked_scans if safety is not None else 0
-        self._bad = np.zeros((persist, self.n, 24), dtype=bool)
-        self._bad_seen = np.zeros(self.n, dtype=np.int64)
+        self._blocks = PersistentBlocks(n, safety.blocked_scans if safety is not None else 0)
 
     @classmethod
     def default(cls, n: int = 1) -> Guard:
@@ -404,6 +445,13 @@ class Guard:
         """Whether the guard filters or limits anything."""
         return self.filter is not None or self.safety is not None
 
+    @property
+    def time_step(self) -> float:
+        """The scan period dT (s) the filter and the layer assume."""
+        if self.filter is not None:
+            return self.filter.params.time_step
+        return self.safety.params.time_step if self.safety is not None else TIME_STEP
+
     def sense(self, ranges: ArrayLike, motion: ArrayLike | None = None) -> FloatArray:
         """The scan the controller and the navigator should decide on (N, 24) or (24,):
         the filter's smoothed view (or the raw scan without a filter).
@@ -411,15 +459,14 @@ class Guard:
         ``motion`` (N, 3) [dx, dy, dtheta]: how the robots moved since the previous scan
         (e.g. from odometry); None: as the last command from :meth:`limit` moves them.
         """
+        if not self.enabled:  # the paper's method: nothing to filter, nothing to move
+            self._view = np.asarray(ranges, dtype=np.float64)
+            return self._view
         if motion is None:
             step = self.filter.params.time_step if self.filter is not None else TIME_STEP
             motion = motion_from_command(self._last_speed, self._last_steer, step)
         self._motion = np.asarray(motion, dtype=np.float64)
-        if len(self._bad):
-            raw = rep117_ordered(as_scans(ranges))
-            self._bad = np.roll(self._bad, 1, axis=0)
-            self._bad[0] = ~(raw >= L_MIN)  # -inf, below l_min, NaN
-            self._bad_seen += 1
+        self._blocks.update(ranges)
         if self.filter is None:
             self._view = np.asarray(ranges, dtype=np.float64)
             return self._view
@@ -427,41 +474,29 @@ class Guard:
         self._fast = self.filter.fast
         return self.filter.smoothed
 
-    @property
-    def safety_view(self) -> FloatArray | None:
-        """The majority-median view of the last sensed scan (what :meth:`limit` reads)."""
-        return self._view
-
-    def limit(self, speed: ArrayLike, steer: ArrayLike, ranges: ArrayLike | None = None
-              ) -> tuple[FloatArray, FloatArray]:
-        """The safe command (speed m/s, steer rad per step), each (N,).
-
-        ``ranges``: the scan to judge the command by; None (the normal use): the safety
-        view of the scan last given to :meth:`sense`.
-        """
+    def limit(self, speed: ArrayLike, steer: ArrayLike,
+              hold: ArrayLike | None = None) -> GuardDecision:
+        """The guard's decision on the commands (speed m/s, steer rad per step), each (N,),
+        for the scan last given to :meth:`sense`; ``hold`` (N,) bool: robots to stop."""
         if self.safety is None:
-            v = np.asarray(speed, dtype=np.float64).reshape(-1)
-            s = np.asarray(steer, dtype=np.float64).reshape(-1)
+            decision = GuardDecision.passed(speed, steer)
+            if not self.enabled:
+                return decision if hold is None else decision.stopped(
+                    per_robot(hold, len(decision), bool))
         else:
-            view = ranges if ranges is not None else self._view
-            if view is None:
-                raise ValueError("limit: no scan (call sense first, or give ranges)")
-            fast = self._fast if ranges is None else None
-            if ranges is None and len(self._bad):
-                lasting = self._bad.all(axis=0) & (self._bad_seen >= len(self._bad))[:, None]
-                view = np.where(lasting, -np.inf, as_scans(view))
-                if fast is not None:
-                    fast = np.where(lasting, -np.inf, fast)
-            delay = ((FAST_VOTES - 1) // 2) * (self.filter.params.time_step if self.filter
-                                               is not None else TIME_STEP)
-            cmd = self.safety.apply(view, speed, steer, self._motion, fast, delay)
+            if self._view is None:
+                raise InputError("limit: no scan (call sense first)")
+            delay = ((FAST_VOTES - 1) // 2) * self.time_step
+            decision = self.safety.apply(self._view, speed, steer, self._motion, self._fast,
+                                         delay, self._blocks.marked())
             self._motion = None
-            v, s = cmd.speed, cmd.steer
-        self._last_steer = np.broadcast_to(np.clip(_nan_to_zero(s), -Y2_MAX, Y2_MAX),
-                                           (self.n,)).copy()
-        self._last_speed = np.broadcast_to(np.clip(_nan_to_zero(v), -L_MAX, L_MAX),
-                                           (self.n,)).copy()
-        return v, s
+        if hold is not None:
+            decision = decision.stopped(per_robot(hold, len(decision), bool))
+        self._last_steer = np.clip(_nan_to_zero(per_robot(decision.steer, self.n)),
+                                   -Y2_MAX, Y2_MAX)
+        self._last_speed = np.clip(_nan_to_zero(per_robot(decision.speed, self.n)),
+                                   -L_MAX, L_MAX)
+        return decision
 
     def reset(self, robots: ArrayLike | None = None) -> None:
         """Forget filter history and turn state (all robots, or ``robots``)."""
@@ -469,9 +504,8 @@ class Guard:
             self.filter.reset(robots)
         if self.safety is not None:
             self.safety.reset(robots)
+        self._blocks.reset(robots)
         idx = slice(None) if robots is None else robot_indices(robots, self.n)
-        self._bad[:, idx] = False
-        self._bad_seen[idx] = 0
         self._last_steer[idx] = 0.0
         self._last_speed[idx] = 0.0
 
@@ -482,10 +516,9 @@ class Guard:
             self.filter.keep(idx)
         if self.safety is not None:
             self.safety.keep(idx)
+        self._blocks.keep(idx)
         self._last_steer = self._last_steer[idx].copy()
         self._last_speed = self._last_speed[idx].copy()
-        self._bad = self._bad[:, idx].copy()
-        self._bad_seen = self._bad_seen[idx].copy()
         self.n = len(idx)
 
 
@@ -528,23 +561,23 @@ GUARD_ON = GuardConfig()
 
 def _nan_to_zero(x: ArrayLike) -> FloatArray:
     a = np.asarray(x, dtype=np.float64)
-    return np.where(np.isnan(a), 0.0, a).reshape(-1) if a.ndim < 2 else np.where(
-        np.isnan(a), 0.0, a)
+    return np.where(np.isnan(a), 0.0, a).reshape(-1)
 
 
 __all__ = [
     "ARC_SAMPLES",
     "GUARD_OFF",
     "GUARD_ON",
+    "INTERVENTIONS",
+    "RULES",
     "Guard",
     "GuardConfig",
-    "SafeCommand",
+    "GuardDecision",
+    "RobotDecision",
+    "Rule",
     "SafetyLayer",
     "SafetyParams",
-    "all_unusable",
     "contact_distance",
     "echo_arcs",
     "free_side",
-    "near_points",
-    "speed_limit",
 ]

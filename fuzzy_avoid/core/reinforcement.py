@@ -32,8 +32,8 @@ measured: docs/design.md, "Readings of the paper" and "Making RL learn".  The de
 * **eq. (16)**: the applied action y'_m(t); mu_mj is mu_j, one strength per rule;
 * **eq. (17)**: b_m is the initial rule base's centres rule by rule; b_mj = b_m while all
   omega_mj are 0 (0/0); centres are clipped to the universe a rule-base file accepts
-  (:data:`CENTRE_LOW`, :data:`CENTRE_HIGH`), and with ``centres="additive"`` the speed
-  centres also to [0, V_max];
+  (:data:`CENTRE_LOW`, :data:`CENTRE_HIGH`); with ``centres="additive"`` to what the robot
+  can be given instead (speed [0, V_max], steering [y2_min, y2_max]);
 * **eq. (9)**: the same r(t) for both ACEs, also -1 at the step that ends a trial; V_max =
   b_1 + f_1/(k + 1) with Table IV's b_1.  An *eq. (9) failure* is a step at which r = -1
   begins (entering the zone); :attr:`_State.failures` counts them;
@@ -176,10 +176,11 @@ class ReinforcementLearner:
         self._a = np.array([p.a1, p.a2])
         self._lo = np.array([0.0, Y2_MIN])
         self._hi = np.array([p.v_max, Y2_MAX])
-        # the universe of the centres: the file's, and for additive centres speed <= V_max
-        self._c_lo = CENTRE_LOW
-        self._c_hi = (np.array([min(CENTRE_HIGH[0], p.v_max), CENTRE_HIGH[1]])
-                      if p.centres == "additive" else CENTRE_HIGH)
+        # the universe of the centres: the file's; for additive centres what the robot can
+        # be given (the applied action's range: speed [0, V_max], steering [y2_min, y2_max])
+        additive = p.centres == "additive"
+        self._c_lo = self._lo.copy() if additive else CENTRE_LOW
+        self._c_hi = self._hi.copy() if additive else CENTRE_HIGH
         self.rng = np.random.default_rng(seed)
         shape = (self.n, 2, RULE_COUNT)
         weights = (1 if p.shared else self.n, 2, RULE_COUNT)

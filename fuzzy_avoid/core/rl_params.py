@@ -57,8 +57,9 @@ class RLParams:
       zone where the robot goes on from where it is and only the entry is a failure
       (``entry``: what a robot without a simulator can do);
     * ``centres`` (eq. 17): the normalised map of eq. (17) (``eq17``), or b_mj = b_m +
-      omega_mj within the universe of discourse (``additive``: alpha is then a learning
-      rate in the units of the output);
+      omega_mj within what the robot can be given, speed [0, V_max] and steering
+      [y2_min, y2_max] (``additive``: alpha is then a learning rate in the units of the
+      output, and no centre asks for more than the robot does);
     * ``reward`` (eq. 9): 0.05 whenever no failure (``eq9``), or 0.05 scaled by the applied
       speed up to Table IV's b_1 (``progress``: standing still earns nothing);
     * ``firing``: the rule strengths mu_j of eq. (4) as they are (``raw``) or divided by

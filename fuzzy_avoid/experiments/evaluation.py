@@ -141,6 +141,8 @@ class NavigationRuns:
     guard: str = "off (raw readings, no safety layer)"
     #: per run, steps in which the safety layer turned the robot in place
     turning_steps: NDArray[np.int64] | None = None
+    #: per run, steps in which the guard changed the command (guard_decision.INTERVENTIONS)
+    intervention_steps: NDArray[np.int64] | None = None
 
     @property
     def runs(self) -> int:
@@ -245,6 +247,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
     last_v = np.full(n, np.nan)
     min_clear = np.full(n, np.inf)
     turning = np.zeros(n, dtype=np.int64)
+    intervened = np.zeros(n, dtype=np.int64)
     traj: list[list[FloatArray]] = [[p.copy()] for p in start_poses] if record else []
     cmds: list[list[tuple[float, float]]] = [[] for _ in range(n)] if record else []
 
@@ -267,6 +270,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
         decision = result.decision
         if guarded:
             turning[ids[active]] += decision.turning[active]
+            intervened[ids[active]] += decision.intervened[active]
         v, s = decision.speed, decision.steer
         v = np.where(active, v, 0.0)
         s = np.where(active, s, 0.0)
@@ -313,6 +317,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
         commands=[np.array(c, dtype=float).reshape(-1, 2) for c in cmds] if record else [],
         starts=start_poses.copy() if starts is not None else None,
         guard=config.describe(), turning_steps=turning if guarded else None,
+        intervention_steps=intervened if guarded else None,
     )
 
 

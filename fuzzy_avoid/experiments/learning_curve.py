@@ -12,8 +12,8 @@ learning steps:
   (:func:`fuzzy_avoid.experiments.validation.score_alone`): the collision-free rate and
   the mean speed;
 * **guarded** (``--guarded``) -- the same runs inside the sonar filter and safety layer the
-  avoidance node ships: collision-free rate and the share of decisions in which the safety
-  layer turned the robot in place.
+  avoidance node ships: collision-free rate and the share of decisions in which the guard
+  changed the rule base's command (its interventions).
 
 A learning step is one robot's step (a shared run of N robots makes N per batch step, so
 its measured steps are the first multiple of N at or past each requested one).  Outputs:
@@ -274,7 +274,7 @@ def markdown(results: Sequence[Mapping[str, Any]], params: Mapping[str, Any]) ->
         headers = ["variant", "step", "collision-free", "mean speed (m/s)",
                    "training contacts", "training eq. 9 failures"]
         if guarded:
-            headers += ["guarded: collision-free", "guarded: turning in place"]
+            headers += ["guarded: collision-free", "guarded: interventions"]
         body = []
         for res in results:
             if res["start"] != start:
@@ -285,7 +285,7 @@ def markdown(results: Sequence[Mapping[str, Any]], params: Mapping[str, Any]) ->
                        f"{r['alone']['mean_speed']:.3f}", r["contacts"], r["eq9_failures"]]
                 if guarded:
                     g = r["guarded"]
-                    row += [f"{g['collision_free']:.3f}", f"{g.get('turning_share', 0.0):.3f}"]
+                    row += [f"{g['collision_free']:.3f}", f"{g['interventions']:.4f}"]
                 body.append(row)
         out.append(markdown_table(headers, body))
     checks = target_checks(results)

@@ -30,9 +30,11 @@ def score_alone(rb: RuleBase, seeds: Sequence[int], *, starts: int, steps: int,
                 noise: Sequence[float] = (0.0,), seed: int = 0,
                 guard: Any = GUARD_OFF) -> dict[str, float]:
     """Collision-free rate and mean speed of ``rb`` alone over ``seeds`` x ``starts`` x
-    ``noise`` runs of ``steps`` steps, no goal (see the module docstring)."""
+    ``noise`` runs of ``steps`` steps, no goal (see the module docstring).  With a
+    ``guard`` also ``interventions``: the share of decisions in which the guard changed
+    the rule base's command."""
     ctrl = FuzzyController(rb, "validated")
-    collided, speed = [], []
+    collided, speed, taken, interventions = [], [], [], []
     for wi, ws in enumerate(seeds):
         world = generate_world(ws)
         poses = world.sample_free_poses(starts, np.random.default_rng([seed, ws]),
@@ -42,9 +44,16 @@ def score_alone(rb: RuleBase, seeds: Sequence[int], *, starts: int, steps: int,
                                  seed=seed * 7919 + wi * 31 + ni, max_steps=steps, guard=guard)
             collided.append(res.collided)
             speed.append(res.mean_speed())
+            taken.append(res.steps)
+            if res.intervention_steps is not None:
+                interventions.append(res.intervention_steps)
     c = np.concatenate(collided)
-    return {"collision_free": float(np.mean(~c)),
-            "mean_speed": float(np.concatenate(speed).mean()), "runs": float(len(c))}
+    out = {"collision_free": float(np.mean(~c)),
+           "mean_speed": float(np.concatenate(speed).mean()), "runs": float(len(c))}
+    if interventions:  # guarded: the share of decisions in which the guard acted
+        out["interventions"] = float(np.concatenate(interventions).sum()
+                                     / max(int(np.concatenate(taken).sum()), 1))
+    return out
 
 
 class _Recording(FuzzyController):

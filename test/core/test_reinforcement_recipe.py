@@ -52,7 +52,9 @@ def test_a_shared_learner_of_one_run_is_the_independent_learner() -> None:
 def test_shared_weights_take_the_sum_of_the_actor_steps_and_the_scaled_mean_critic_step(
 ) -> None:
     n = 3
-    lr = ReinforcementLearner(paper_initial(), n, recipe_params("shared"), seed=2)
+    inner = paper_initial()  # steering within the bounds, so no clip acts on omega here
+    lr = ReinforcementLearner(inner.replace(steer=0.5 * np.asarray(inner.steer)), n,
+                              recipe_params("shared"), seed=2)
     assert lr.state.w.shape == (1, 2, 243) and lr.state.v.shape == (1, 2, 243)
     assert lr.state.e.shape == (n, 2, 243)
     rng = np.random.default_rng(1)
@@ -99,9 +101,13 @@ def test_the_noise_eligibility_is_the_spg_draw_even_where_the_action_is_clipped(
 def test_additive_centres_move_by_the_weight_and_do_not_wind_up_at_a_bound() -> None:
     lr = ReinforcementLearner(paper_initial(), 1, recipe_params("shared"), seed=0)
     base = lr.base.copy()
-    lr.state.w[0, 1, J_FAR] = 0.1
-    np.testing.assert_allclose(lr.centres()[0, 1, J_FAR], base[1, J_FAR] + 0.1)
-    # speed centres stay within [0, V_max] (the speed the robot may be given)
+    middle = 121  # NR everywhere: Table II's steering there is 0
+    lr.state.w[0, 1, middle] = 0.1
+    np.testing.assert_allclose(lr.centres()[0, 1, middle], base[1, middle] + 0.1)
+    # steering centres stay within what the robot can turn in a step, +-30 deg
+    lr.state.w[0, 1, middle] = 1.0
+    assert lr.centres()[0, 1, middle] == pytest.approx(np.radians(30))
+    # speed centres within [0, V_max] (the speed the robot may be given)
     lr.state.w[0, 0, J_FAR] = 10.0
     assert lr.centres()[0, 0, J_FAR] == pytest.approx(lr.params.v_max)
     lr.step(ALL_FAR)  # the step clips omega back to where its centre is

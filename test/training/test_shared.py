@@ -48,7 +48,10 @@ def test_a_world_batch_restores_exactly() -> None:
     metas, arrays = batch.state()
     twin = WorldBatch.restore(batch.describe(), metas, arrays)
     for _ in range(5):
-        np.testing.assert_array_equal(batch.scan(), twin.scan())
+        # equal but for the simulator's last bit, which depends on where numpy's arrays sit
+        # in memory (docs/design.md, "The simulator"); the poses are exact
+        np.testing.assert_allclose(batch.scan(), twin.scan(), rtol=1e-12, atol=0)
+        np.testing.assert_array_equal(batch.poses, twin.poses)
         np.testing.assert_array_equal(batch.step(np.full(9, 0.2), np.full(9, -0.2)),
                                       twin.step(np.full(9, 0.2), np.full(9, -0.2)))
     with pytest.raises(CheckpointError, match="simulator states"):

@@ -158,8 +158,10 @@ class RLParams:
 
 
 #: The shared-experience recipe (docs/design.md, "Making RL learn"): what ``train-rl`` and
-#: the ``trainer`` use unless told ``--recipe paper``.  Table IV's numbers are kept.
+#: the ``trainer`` use unless told ``--recipe paper``.  Table IV's other numbers are kept.
 SHARED_RECIPE: dict[str, Any] = {
+    "a1": 0.06,  # twice Table IV's SPG scales: more exploration per step
+    "a2": math.pi / 25,
     "eligibility": "noise",
     "failure": "entry",
     "centres": "additive",

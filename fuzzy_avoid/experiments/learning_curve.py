@@ -24,6 +24,7 @@ independent, so ``--jobs 2`` runs two at once with the same results.
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -76,10 +77,12 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("shared-perturbation", "the shared recipe with eq. (16)'s y' - y after the clip",
             params={"eligibility": "perturbation"}),
     Variant("shared-arena", "the shared recipe in rl_arena only (as many robots)",
-            setup={"train_worlds": 0, "named_worlds": ("rl_arena",), "robots": 128}),
+            setup={"train_worlds": 0, "named_worlds": ("rl_arena",), "robots": 512}),
+    Variant("shared-table-iv-spg", "the shared recipe with Table IV's SPG scales a_1, a_2",
+            params={"a1": 0.03, "a2": math.pi / 50}),
 )}
 DEFAULT_VARIANTS = ("paper", "shared", "shared-eq17", "shared-eq9", "shared-contact",
-                    "shared-perturbation", "shared-arena")
+                    "shared-perturbation", "shared-arena", "shared-table-iv-spg")
 STARTS = ("supervised", "paper-initial")
 DEFAULT_STEPS = (0, 1_000, 3_000, 10_000, 30_000, 100_000, 300_000, 1_000_000)
 #: Budgets of `fuzzy-avoid report --budget tiny|small`.

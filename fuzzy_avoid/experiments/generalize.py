@@ -23,7 +23,9 @@ what the avoidance node ships) and ``paper`` (raw readings, no safety layer:
 Per controller, guard and noise level: the collision-free rate (share of runs without a
 collision), the mean speed (distance covered over the run's time, averaged over runs), the
 mean distance covered (m), the share of runs that covered less than :data:`STUCK_DISTANCE`
-(stopped or spinning), and the share of steps the safety layer turned the robot in place.
+(stopped or spinning), the share of steps the safety layer turned the robot in place, and
+the share of decisions in which the guard changed the controller's command (its
+interventions, :data:`fuzzy_avoid.core.guard_decision.INTERVENTIONS`).
 Outputs: ``generalize.md``, ``generalize.json`` and ``generalize_worst.png`` (the worst
 runs of the first controller with the first guard: collisions first, then the shortest
 distances covered).
@@ -162,6 +164,9 @@ def _summary(noise: float, batches: list[Any]) -> dict[str, Any]:
     turning = [b.turning_steps for b in batches]
     turn_share = (float(np.concatenate(turning).sum() / max(steps.sum(), 1))
                   if all(t is not None for t in turning) else None)
+    acted = [b.intervention_steps for b in batches]
+    intervention_share = (float(np.concatenate(acted).sum() / max(steps.sum(), 1))
+                          if all(a is not None for a in acted) else None)
     per_world = [float(np.mean(~b.collided)) for b in batches]
     return {
         "noise": float(noise), "runs": len(collided),
@@ -169,7 +174,8 @@ def _summary(noise: float, batches: list[Any]) -> dict[str, Any]:
         "mean_speed_m_per_s": float(speed.mean()), "mean_distance_m": float(dist.mean()),
         "min_distance_m": float(dist.min()),
         "stuck_share": float(np.mean(dist < STUCK_DISTANCE)),
-        "turning_share": turn_share, "mean_abs_steer_rad": float(steer.mean()),
+        "turning_share": turn_share, "intervention_share": intervention_share,
+        "mean_abs_steer_rad": float(steer.mean()),
         "worlds_with_collision": int(sum(r < 1.0 for r in per_world)),
     }
 
@@ -189,19 +195,21 @@ def markdown(results: dict[str, Any], missing: dict[str, str], params: dict[str,
     )
     headers = ["controller", "n", "runs", "collision-free", "collisions",
                "worlds with a collision", "mean speed (m/s)", "mean distance (m)",
-               "stuck (< 1 m)", "turning in place", "mean |y2| (rad)"]
+               "stuck (< 1 m)", "turning in place", "guard interventions",
+               "mean |y2| (rad)"]
     for g in results:
         out += ["", f"## Guard `{g}`", ""]
         body = []
         for name, rows in results[g].items():
             for r in rows:
                 ts = r["turning_share"]
+                gi = r["intervention_share"]
                 body.append([
                     f"`{name}`", f"{r['noise']:.1f}", r["runs"], f"{r['collision_free']:.3f}",
                     r["collisions"], r["worlds_with_collision"],
                     f"{r['mean_speed_m_per_s']:.3f}", f"{r['mean_distance_m']:.2f}",
                     f"{r['stuck_share']:.3f}", "—" if ts is None else f"{ts:.3f}",
-                    f"{r['mean_abs_steer_rad']:.3f}"])
+                    "—" if gi is None else f"{gi:.4f}", f"{r['mean_abs_steer_rad']:.3f}"])
         out.append(markdown_table(headers, body))
     first = next(iter(next(iter(results.values()))), None)
     if first is not None:

@@ -28,6 +28,14 @@ VERSION = re.search(
 
 NODE_EXECUTABLES = ["sim_node", "teleop", "trainer", "avoidance"]
 
+#: The test suite's requirements (colcon: test_install builds the package with it).
+TEST_REQUIRES = [
+    "pytest>=8,<10",
+    "colcon-core>=0.17,<1",
+    "colcon-ros>=0.5,<1",
+    "colcon-python-setup-py>=0.2.8,<1",
+]
+
 
 def _bag_data_files() -> list[tuple[str, list[str]]]:
     """Shipped demonstration bags, installed under share/fuzzy_avoid/bags/NAME/."""
@@ -109,15 +117,16 @@ setup(
         "ros-jazzy-domain-coordinator>=0.12,<1",
     ],
     extras_require={
+        # What the suite needs: `pip install '.[test]'` runs it on the numpy a user gets.
+        "test": TEST_REQUIRES,
+        # Lint, types and the FLL cross-check.  pyfuzzylite (8.x) requires numpy < 2, so a
+        # dev venv runs the suite on the oldest numpy supported; .ci/run covers both ends.
         "dev": [
-            "pytest>=8,<10",
+            *TEST_REQUIRES,
             "ruff>=0.6,<1",
             "mypy>=1.10,<3",
             "types-PyYAML>=6.0,<7",
             "pyfuzzylite>=8,<9",  # checks that FLL exports compute what infer() does
-            "colcon-core>=0.17,<1",
-            "colcon-ros>=0.5,<1",
-            "colcon-python-setup-py>=0.2.8,<1",
         ],
     },
     entry_points={"console_scripts": ["fuzzy-avoid = fuzzy_avoid.cli:main"]},

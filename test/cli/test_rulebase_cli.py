@@ -145,8 +145,10 @@ def test_eval_csv_rows_to_stdout(trained_like: Path, tmp_path: Path) -> None:
     rng = np.random.default_rng(1)
     d = rng.uniform(0.3, 2.3, (50, 5))
     csv_in = tmp_path / "in.csv"
+    # plain floats: repr of a numpy 2 scalar is 'np.float64(...)', which no CSV holds
     csv_in.write_text("d1,d2,d3,d4,d5\n" + "\n".join(",".join(repr(v) for v in row)
-                                                   for row in d) + "\n\n# trailing comment\n")
+                                                   for row in d.tolist())
+                      + "\n\n# trailing comment\n")
     res = run("eval", str(trained_like), "--csv", str(csv_in))
     assert res.returncode == 0, res.stderr
     lines = res.stdout.splitlines()

@@ -23,6 +23,8 @@ import pytest
 from conftest import REPO
 
 EXECUTABLES = ["sim_node", "teleop", "trainer", "avoidance"]
+#: What an install of this package puts into site-packages (packages, dist-info).
+OWN_DISTRIBUTION = {"fuzzy_avoid", "sim_node", "teleop"}
 pytestmark = pytest.mark.slow
 
 
@@ -38,10 +40,17 @@ def _copy_source(dest: Path) -> Path:
 
 def _fresh_venv(path: Path) -> Path:
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(path)], check=True)
-    # Borrow the dev venv's packages (ROS 2, numpy, setuptools) without installing them again.
+    # Borrow the dev venv's packages (ROS 2, numpy, setuptools) without installing them again
+    # -- all but this package's own: where the running venv holds a (non-editable) install of
+    # it, the fresh venv would import that copy instead of the one installed into it.
     site = Path(sysconfig.get_paths(vars={"base": str(path), "platbase": str(path)})["purelib"])
     site.mkdir(parents=True, exist_ok=True)
-    (site / "_dev_site.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    borrowed = path / "borrowed-site-packages"
+    borrowed.mkdir()
+    for entry in Path(sysconfig.get_paths()["purelib"]).iterdir():
+        if entry.name.split("-")[0] not in OWN_DISTRIBUTION:
+            (borrowed / entry.name).symlink_to(entry)
+    (site / "_dev_site.pth").write_text(f"{borrowed}\n")
     return path
 
 

@@ -63,12 +63,16 @@ def test_wall_segment_end_inside_the_cone() -> None:
     assert sonar_ranges(w2, (5.0, 5.0, 0.0))[S8] == math.inf
 
 
+# (Centres go into the YAML as plain floats: the repr of a numpy 2 scalar is
+# 'np.float64(...)', which YAML reads as a string.)
+
+
 def test_circle_centred_on_a_cone_edge() -> None:
     # circle centre exactly on s8's left edge ray: the centre is in the (closed) cone, so
     # the reading is |c - p| - r
     dist, radius = 1.2, 0.3
     p = np.array([5.2, 5.0])
-    c = p + dist * np.array([math.cos(H), math.sin(H)])
+    c = (p + dist * np.array([math.cos(H), math.sin(H)])).tolist()
     w = world(f"circles:\n  - [{c[0]!r}, {c[1]!r}, {radius}]")
     r = sonar_ranges(w, (5.0, 5.0, 0.0))
     assert r[S8] == pytest.approx(dist - radius, abs=1e-9)
@@ -79,13 +83,13 @@ def test_circle_just_outside_a_cone_is_seen_by_its_edge_ray() -> None:
     # ray first meets the circle, s = D cos(delta) - sqrt(r^2 - D^2 sin^2(delta))
     dist, radius, delta = 1.0, 0.2, math.radians(4.0)
     p = np.array([5.2, 5.0])
-    c = p + dist * np.array([math.cos(H + delta), math.sin(H + delta)])
+    c = (p + dist * np.array([math.cos(H + delta), math.sin(H + delta)])).tolist()
     w = world(f"circles:\n  - [{c[0]!r}, {c[1]!r}, {radius}]")
     expected = dist * math.cos(delta) - math.sqrt(radius**2 - (dist * math.sin(delta)) ** 2)
     assert sonar_ranges(w, (5.0, 5.0, 0.0))[S8] == pytest.approx(expected, abs=1e-12)
     # a circle whose tangent from the sensor misses the cone edge gives no reading in s8
     far = math.asin(radius / dist) + 1e-4
-    c2 = p + dist * np.array([math.cos(H + far), math.sin(H + far)])
+    c2 = (p + dist * np.array([math.cos(H + far), math.sin(H + far)])).tolist()
     w2 = world(f"circles:\n  - [{c2[0]!r}, {c2[1]!r}, {radius}]")
     r2 = sonar_ranges(w2, (5.0, 5.0, 0.0))
     assert r2[S8] == math.inf and math.isfinite(r2[S7])

@@ -46,3 +46,8 @@
     # base_link -> sonar_NN (the sonars on the rim). Needs tf2_msgs, which every ROS 2
     # install has.
     publish_tf: true
+    # Put before every frame id published (TF, odom, sonars, bumper, scan) but the shared
+    # 'map', as robot_state_publisher's frame_prefix: e.g. 'robot1/' gives map ->
+    # robot1/odom -> robot1/base_link, so robots on one /tf do not collide. The launch
+    # files default it to NAMESPACE/.
+    frame_prefix: ''

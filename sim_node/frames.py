@@ -13,6 +13,10 @@ cones and the robot; the node shell only copies the numbers into messages.
 * ``odom -> base_link``: the robot's pose.
 
 The sensors lie in the robot's plane (z = 0), like the simulation.
+
+With several robots on one /tf each sim_node takes a ``frame_prefix`` (as
+robot_state_publisher does): ``robot1/odom -> robot1/base_link -> robot1/sonar_NN``.  ``map``
+is the world every robot lives in, so it is never prefixed: ``map -> robot1/odom``.
 """
 
 from __future__ import annotations
@@ -46,24 +50,27 @@ def planar(parent: str, child: str, x: float, y: float, yaw: float) -> Transform
     return Transform(parent, child, float(x), float(y), 0.0, 0.0, 0.0, float(qz), float(qw))
 
 
-def sonar_transforms(base_frame: str = BASE_FRAME) -> list[Transform]:
-    """base_link -> sonar_01 .. sonar_24: each sonar's pose on the rim (static)."""
+def sonar_transforms(base_frame: str = BASE_FRAME, prefix: str = "") -> list[Transform]:
+    """base_link -> sonar_01 .. sonar_24: each sonar's pose on the rim (static); the sonar
+    frames are named PREFIXsonar_NN."""
     poses = sensor_poses(Pose(0.0, 0.0, 0.0))
-    return [planar(base_frame, frame, x, y, yaw)
+    return [planar(base_frame, prefix + frame, x, y, yaw)
             for frame, (x, y, yaw) in zip(SONAR_FRAMES, poses.tolist(), strict=True)]
 
 
 def static_transforms(base_frame: str = BASE_FRAME, odom_frame: str = ODOM_FRAME,
-                      map_frame: str = MAP_FRAME) -> list[Transform]:
-    """Everything published once: map -> odom (identity) and base_link -> sonar_NN."""
-    return [planar(map_frame, odom_frame, 0.0, 0.0, 0.0), *sonar_transforms(base_frame)]
+                      map_frame: str = MAP_FRAME, *, prefix: str = "") -> list[Transform]:
+    """Everything published once: map -> odom (identity) and base_link -> sonar_NN, with
+    ``prefix`` (a frame_prefix) before every frame but map."""
+    return [planar(map_frame, prefix + odom_frame, 0.0, 0.0, 0.0),
+            *sonar_transforms(prefix + base_frame, prefix)]
 
 
 def odom_transform(pose: Pose | Sequence[float], odom_frame: str = ODOM_FRAME,
-                   base_frame: str = BASE_FRAME) -> Transform:
-    """odom -> base_link for the robot at ``pose`` (x, y, theta)."""
+                   base_frame: str = BASE_FRAME, *, prefix: str = "") -> Transform:
+    """odom -> base_link for the robot at ``pose`` (x, y, theta), both under ``prefix``."""
     x, y, theta = (float(v) for v in pose)
-    return planar(odom_frame, base_frame, x, y, theta)
+    return planar(prefix + odom_frame, prefix + base_frame, x, y, theta)
 
 
 __all__ = ["Transform", "odom_transform", "planar", "sonar_transforms", "static_transforms"]

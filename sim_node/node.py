@@ -16,7 +16,9 @@ Topics, frames and conventions are those of :mod:`fuzzy_avoid.core.interfaces`:
 * TF where ``tf2_msgs`` is importable (every ROS 2 install; not the PyPI wheels): static
   map -> odom (identity) and base_link -> sonar_NN at start-up, odom -> base_link with
   every scan
-  (:mod:`sim_node.frames`); otherwise one line says that no TF goes out.
+  (:mod:`sim_node.frames`); otherwise one line says that no TF goes out.  ``frame_prefix``
+  (e.g. ``robot1/``) goes before every frame id the node publishes but the shared ``map``,
+  so robots in several namespaces keep apart on one /tf.
 
 Modes:
 
@@ -166,6 +168,10 @@ class SimNode:
         self.cmd_timeout: float = v["cmd_timeout"]
         self.lockstep_timeout: float = v["lockstep_timeout"]
         self.stamped: bool = v["stamped"]
+        #: Before every frame id published but map (frame_prefix, as robot_state_publisher).
+        self.frame_prefix: str = v["frame_prefix"]
+        self.odom_frame = self.frame_prefix + ODOM_FRAME
+        self.base_frame = self.frame_prefix + BASE_FRAME
         #: Stamps are sim time and /clock goes out: lockstep, or the node on use_sim_time.
         self.sim_clock = self.lockstep or bool(self.node.get_parameter("use_sim_time").value)
         try:
@@ -202,21 +208,21 @@ class SimNode:
         self._ranges = []
         for frame in SONAR_FRAMES:
             msg = Range()
-            msg.header.frame_id = frame
+            msg.header.frame_id = self.frame_prefix + frame
             msg.radiation_type = Range.ULTRASOUND
             msg.field_of_view = float(SONAR_FOV)
             msg.min_range = float(L_MIN)
             msg.max_range = float(L_MAX)
             self._ranges.append(msg)
         self._bumper = Range()
-        self._bumper.header.frame_id = BASE_FRAME
+        self._bumper.header.frame_id = self.base_frame
         self._bumper.radiation_type = Range.INFRARED
         self._bumper.field_of_view = 2.0 * math.pi
         self._bumper.min_range = 0.0
         self._bumper.max_range = 0.0
         self._odom = Odometry()
-        self._odom.header.frame_id = ODOM_FRAME
-        self._odom.child_frame_id = BASE_FRAME
+        self._odom.header.frame_id = self.odom_frame
+        self._odom.child_frame_id = self.base_frame
         self._clock_msg = Clock()
         self._scan: LaserScan | None = None
         if v["scan"]:
@@ -225,7 +231,7 @@ class SimNode:
             # its own generator, so that turning the scan on leaves the sonar noise as it was
             self._scan_rng = np.random.default_rng(None if seed is None else [seed, 1])
             self._scan = LaserScan()
-            self._scan.header.frame_id = BASE_FRAME
+            self._scan.header.frame_id = self.base_frame
             angle_min, increment = beam_angles(self._scan_beams)
             self._scan.angle_min = angle_min
             self._scan.angle_increment = increment
@@ -286,7 +292,8 @@ class SimNode:
             f"{'sim time on /clock' if self.sim_clock else 'wall-clock stamps'}, "
             f"noise {self.sim.noise}, collision policy {self.sim.collision_policy}, "
             f"cmd_vel {'TwistStamped' if self.stamped else 'Twist'}"
-            + (f", scan {self._scan_beams} beams" if self._scan is not None else ""))
+            + (f", scan {self._scan_beams} beams" if self._scan is not None else "")
+            + (f", frame_prefix '{self.frame_prefix}'" if self.frame_prefix else ""))
         self._publish_scan()
 
     def _start_tf(self, quiet: PublisherEventCallbacks) -> None:
@@ -301,7 +308,7 @@ class SimNode:
         self._tf_pub = self.node.create_publisher(TFMessage, "/tf", TF_QOS,
                                                   event_callbacks=quiet)
         self._tf_static_pub = self.node.create_publisher(TFMessage, "/tf_static", LATCHED_QOS)
-        self._tf_static = static_transforms()
+        self._tf_static = static_transforms(prefix=self.frame_prefix)
 
     # ------------------------------------------------------------------ stepping
 
@@ -391,7 +398,8 @@ class SimNode:
             self._tf_static_pub.publish(static)
             self._tf_static = []
         msg = self._tf_msg_class()
-        msg.transforms = [self._transform_msg(odom_transform(self.sim.pose), stamp)]
+        msg.transforms = [self._transform_msg(
+            odom_transform(self.sim.pose, prefix=self.frame_prefix), stamp)]
         self._tf_pub.publish(msg)
 
     def _republish(self) -> None:
@@ -495,9 +503,9 @@ class SimNode:
         except Exception as exc:  # noqa: BLE001
             self.log.warning(f"{INITIAL_POSE}: ignored a message: {exc}")
             return
-        if frame not in ("", MAP_FRAME, ODOM_FRAME):
+        if frame not in ("", MAP_FRAME, self.odom_frame):
             self.log.warning(f"{INITIAL_POSE}: ignored a pose in frame '{frame}' (give it in "
-                             f"'{MAP_FRAME}' or '{ODOM_FRAME}', which coincide here)")
+                             f"'{MAP_FRAME}' or '{self.odom_frame}', which coincide here)")
             return
         if not all(math.isfinite(val) for val in (x, y, yaw)):
             self.log.warning(f"{INITIAL_POSE}: ignored a pose with NaN/inf")

@@ -77,7 +77,9 @@ class ReadingInput:
             self.log.warning(f"{self.topics[index]}: ignored a reading: {exc}",
                              throttle_duration_sec=_WARN_PERIOD)
             return
-        if msg.header.frame_id != SONAR_FRAMES[index] and index not in self._warned_frames:
+        # (a frame_prefix such as 'robot1/' before the frame is a namespaced robot's)
+        if msg.header.frame_id.rsplit("/", 1)[-1] != SONAR_FRAMES[index] and \
+                index not in self._warned_frames:
             self._warned_frames.add(index)
             self.log.warning(f"{self.topics[index]}: frame_id '{msg.header.frame_id}' "
                              f"(expected '{SONAR_FRAMES[index]}'); using the reading by its "
@@ -95,7 +97,7 @@ class ReadingInput:
                              throttle_duration_sec=_WARN_PERIOD)
             return
         frame = msg.header.frame_id
-        if frame not in ("", BASE_FRAME) and not any(self.origin) and \
+        if frame.rsplit("/", 1)[-1] not in ("", BASE_FRAME) and not any(self.origin) and \
                 not self._warned_scan_frame:
             self._warned_scan_frame = True
             self.log.warning(f"{self.topics[0]}: frame_id '{frame}' is read as if the lidar "

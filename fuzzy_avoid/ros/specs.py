@@ -18,6 +18,14 @@ def _world_given(value: str) -> str | None:
     return None if value.strip() else "must name a shipped world or a .yaml file"
 
 
+def _frame_prefix_ok(value: str) -> str | None:
+    if value.startswith("/"):
+        return "must not start with '/' (tf2 frame ids have no leading slash): e.g. 'robot1/'"
+    if any(c.isspace() for c in value):
+        return "must not hold white space"
+    return None
+
+
 SIM_NODE = NodeSpec(
     executable="sim_node",
     node_name="sim_node",
@@ -76,6 +84,11 @@ SIM_NODE = NodeSpec(
               "Publish TF: odom -> base_link every step; static map -> odom (identity) and "
               "base_link -> sonar_NN (the sonars on the rim). Needs tf2_msgs, which every "
               "ROS 2 install has."),
+        Param("frame_prefix", "",
+              "Put before every frame id published (TF, odom, sonars, bumper, scan) but the "
+              "shared 'map', as robot_state_publisher's frame_prefix: e.g. 'robot1/' gives "
+              "map -> robot1/odom -> robot1/base_link, so robots on one /tf do not collide. "
+              "The launch files default it to NAMESPACE/.", check=_frame_prefix_ok),
     ),
     interfaces=(
         "pub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range (reliable, depth 24)",

@@ -40,6 +40,11 @@
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <!-- Programs the launch files run: a terminal for teleop's keyboard (prefix:=auto in
+       sim_teleop_record.launch.py) and `ros2 topic`, which sends and watches a goal:=X,Y
+       (sim_avoidance.launch.py, demo_navigate.launch.py). -->
+  <exec_depend>xterm</exec_depend>
+  <exec_depend>ros2topic</exec_depend>
 
   <!-- Python libraries -->
   <exec_depend>python3-numpy</exec_depend>  <!-- pip: numpy -->

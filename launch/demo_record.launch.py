@@ -1,9 +1,11 @@
 """The demo's stage 1 (`fuzzy-avoid demo`): the scripted demonstrator records a bag.
 
-    ros2 launch fuzzy_avoid demo_record.launch.py bag:=demo_out/bags/demonstration
+    ros2 launch fuzzy_avoid demo_record.launch.py record:=demo_out/bags/demonstration
 
-sim_node in lockstep in 'rooms', teleop's demonstrator driving 3000 commands and recording
-them; teleop exits when done (stop the launch then).  Stage 2 is demo_train.launch.py.
+sim_node in lockstep in 'rooms', teleop's demonstrator driving 3000 commands (`max_steps`)
+and recording them; when teleop is done the launch ends.  This is sim_teleop_record.launch.py
+with the demo's defaults: every argument of that file can be given here too.  Stage 2 is
+demo_train.launch.py.
 """
 
 from launch import LaunchDescription
@@ -14,21 +16,21 @@ from launch_ros.substitutions import FindPackageShare
 
 
 def generate_launch_description():
+    # The demo's values are defaults, not fixed: a value given on the command line wins.
     return LaunchDescription([
-        DeclareLaunchArgument("bag", default_value="demo_out/bags/demonstration",
+        DeclareLaunchArgument("record", default_value="demo_out/bags/demonstration",
                               description="bag directory to record to (new)"),
-        DeclareLaunchArgument("steps", default_value="3000",
+        DeclareLaunchArgument("max_steps", default_value="3000",
                               description="demonstration commands"),
+        DeclareLaunchArgument("source", default_value="demonstrator",
+                              description="keyboard or demonstrator"),
+        DeclareLaunchArgument("world", default_value="rooms",
+                              description="world of the simulator and the demonstrator"),
+        DeclareLaunchArgument("lockstep", default_value="true",
+                              description="true: the simulator steps once per cmd_vel"),
         IncludeLaunchDescription(
             PythonLaunchDescriptionSource(PathJoinSubstitution(
                 [FindPackageShare("fuzzy_avoid"), "launch", "sim_teleop_record.launch.py"])),
-            launch_arguments={
-                "record": LaunchConfiguration("bag"),
-                "world": "rooms",
-                "source": "demonstrator",
-                "max_steps": LaunchConfiguration("steps"),
-                "prefix": "",
-                "lockstep": "true",
-            }.items(),
-        ),
+            # (an include must be given the arguments the included file requires)
+            launch_arguments={"record": LaunchConfiguration("record")}.items()),
     ])

@@ -1,10 +1,12 @@
 """The demo's stage 2 (`fuzzy-avoid demo`): supervised learning on the bag, then RL.
 
-    ros2 launch fuzzy_avoid demo_train.launch.py bag:=demo_out/bags/demonstration
+    ros2 launch fuzzy_avoid demo_train.launch.py bags:="[demo_out/bags/demonstration]"
 
 sim_node in lockstep in 'rl_arena' with the backtrack policy; the trainer learns from the
-bag of stage 1 (demo_record.launch.py), then takes 10000 reinforcement steps, saving
-`output`, and exits.  Stage 3 is demo_navigate.launch.py.
+bag of stage 1 (demo_record.launch.py), then takes 10000 reinforcement steps from a fresh
+start (`resume:=false`), saving `output`; when it is done the launch ends.  This is
+sim_trainer.launch.py with the demo's defaults: every argument of that file can be given
+here too.  Stage 3 is demo_navigate.launch.py.
 """
 
 from launch import LaunchDescription
@@ -15,26 +17,19 @@ from launch_ros.substitutions import FindPackageShare
 
 
 def generate_launch_description():
+    # The demo's values are defaults, not fixed: a value given on the command line wins.
     return LaunchDescription([
-        DeclareLaunchArgument("bag", default_value="demo_out/bags/demonstration",
-                              description="the demonstration bag of stage 1"),
+        DeclareLaunchArgument("bags", default_value="[demo_out/bags/demonstration]",
+                              description="YAML list of demonstration bags (stage 1's)"),
         DeclareLaunchArgument("output", default_value="demo_out/trained_rulebase.json",
                               description="where to save the learned rule base"),
-        DeclareLaunchArgument("rl_steps", default_value="10000",
-                              description="reinforcement-learning steps"),
+        DeclareLaunchArgument("checkpoint_every", default_value="2000",
+                              description="save checkpoint and rule base every N steps"),
+        DeclareLaunchArgument("resume", default_value="false",
+                              description="continue from the checkpoint if it exists"),
         IncludeLaunchDescription(
             PythonLaunchDescriptionSource(PathJoinSubstitution(
                 [FindPackageShare("fuzzy_avoid"), "launch", "sim_trainer.launch.py"])),
-            launch_arguments={
-                "bags": ["[", LaunchConfiguration("bag"), "]"],
-                "output": LaunchConfiguration("output"),
-                "rl_steps": LaunchConfiguration("rl_steps"),
-                "init": "paper-initial",
-                "checkpoint_every": "2000",
-                "resume": "false",
-                "world": "rl_arena",
-                "collision_policy": "backtrack",
-                "lockstep": "true",
-            }.items(),
-        ),
+            # (an include must be given the arguments the included file requires)
+            launch_arguments={"output": LaunchConfiguration("output")}.items()),
     ])

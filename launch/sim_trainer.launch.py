@@ -4,12 +4,14 @@
         bags:="[bags/rooms_demo_a, bags/rooms_demo_b]" rl_steps:=10000
 
 The simulator runs in lockstep with the paper's training policy (backtrack four steps
-and reverse on a collision) in rl_arena; the trainer saves `output` and its checkpoint
-as it goes and exits when rl_steps are done (a restart resumes from the checkpoint).
+and reverse on a collision) in rl_arena, every node on sim time; the trainer saves `output`
+and its checkpoint as it goes, and when it is done (rl_steps) the launch ends (exit code 1
+if a node failed).  A relaunch resumes from the checkpoint (`resume`).  `namespace`,
+`frame_prefix`, `lockstep` and `use_sim_time` are as in sim_avoidance.launch.py.
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetLaunchConfiguration, Shutdown
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
@@ -25,6 +27,45 @@ def config(executable):
 def value(argument, kind=None):
     """A launch argument as a parameter value of type ``kind`` (None: read as YAML)."""
     return ParameterValue(LaunchConfiguration(argument), value_type=kind)
+
+
+def frame(name):
+    """The frame ``name`` under the robot's frame prefix."""
+    return ParameterValue([LaunchConfiguration("frame_prefix"), name], value_type=str)
+
+
+def flag(context, argument):
+    """A true/false launch argument as a bool; anything else is an error that names it."""
+    text = LaunchConfiguration(argument).perform(context).strip().lower()
+    if text not in ("true", "false"):
+        raise ValueError(f"launch argument '{argument}' must be true or false, got {text!r}")
+    return text == "true"
+
+
+def resolve(context):
+    """frame_prefix 'auto' -> NAMESPACE/ ('' without a namespace), 'none' -> ''; and refuse
+    lockstep on the wall clock (a lockstep simulator's stamps are sim time)."""
+    if flag(context, "lockstep") and not flag(context, "use_sim_time"):
+        raise ValueError("lockstep:=true needs use_sim_time:=true (the default): in lockstep "
+                         "the stamps are sim time, so every node must be on sim time")
+    prefix = LaunchConfiguration("frame_prefix").perform(context).strip()
+    if prefix == "auto":
+        namespace = LaunchConfiguration("namespace").perform(context).strip("/")
+        prefix = f"{namespace}/" if namespace else ""
+    elif prefix == "none":
+        prefix = ""
+    return [SetLaunchConfiguration("frame_prefix", prefix)]
+
+
+def end_launch(event, context):
+    """on_exit of a node the launch has no purpose without: end the launch; a failure
+    (a non-zero exit while the launch was running) also makes `ros2 launch` exit 1."""
+    if context.is_shutdown:
+        return None
+    if event.returncode != 0:
+        raise RuntimeError(f"{event.process_name} exited with code {event.returncode} "
+                           "(see its log above): ending the launch")
+    return [Shutdown(reason=f"{event.process_name} finished")]
 
 
 def generate_launch_description():
@@ -46,23 +87,29 @@ def generate_launch_description():
                               description="stop, backtrack or reset"),
         DeclareLaunchArgument("lockstep", default_value="true",
                               description="true: the simulator steps once per cmd_vel"),
-        DeclareLaunchArgument("use_sim_time", default_value="false",
-                              description="true: every node on sim_node's /clock"),
+        DeclareLaunchArgument("use_sim_time", default_value=LaunchConfiguration("lockstep"),
+                              description="true: every node on sim_node's /clock (default: "
+                                          "as lockstep, which needs it)"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="namespace of both nodes (e.g. robot1)"),
+        DeclareLaunchArgument("frame_prefix", default_value="auto",
+                              description="before every frame id but map (auto: NAMESPACE/, "
+                                          "nothing without a namespace; none: no prefix)"),
+        OpaqueFunction(function=resolve),
         Node(
             package="fuzzy_avoid", executable="sim_node", name="sim_node",
-            namespace=LaunchConfiguration("namespace"), output="screen",
+            namespace=LaunchConfiguration("namespace"), output="screen", on_exit=end_launch,
             parameters=[config("sim_node"), {
                 "world": value("world", str),
                 "collision_policy": value("collision_policy", str),
                 "lockstep": value("lockstep", bool),
                 "use_sim_time": value("use_sim_time", bool),
+                "frame_prefix": value("frame_prefix", str),
             }],
         ),
         Node(
             package="fuzzy_avoid", executable="trainer", name="trainer",
-            namespace=LaunchConfiguration("namespace"), output="screen",
+            namespace=LaunchConfiguration("namespace"), output="screen", on_exit=end_launch,
             parameters=[config("trainer"), {
                 "output": value("output", str),
                 "bags": value("bags"),
@@ -71,6 +118,7 @@ def generate_launch_description():
                 "checkpoint_every": value("checkpoint_every", int),
                 "resume": value("resume", bool),
                 "use_sim_time": value("use_sim_time", bool),
+                "frame_id": frame("base_link"),
             }],
         ),
     ])

@@ -1,189 +1,75 @@
-"""The shipped launch files (launch/*.launch.py), checked statically against the specs, and
-run where launch_ros is importable.
+"""The shipped launch files (launch/*.launch.py), checked statically against the specs.
 
-launch and launch_ros are not on PyPI, so here the files are read as Python source: each
-parses, defines generate_launch_description, names only this package's executables with
-their spec's node name and their own config file, only parameters the spec has (given as
-the spec's type, and with launch-argument defaults the node accepts), only remappings of
-topics the spec lists, uses every launch argument it declares and declares every one it
-uses, and includes only launch files that exist with arguments they declare.  On a real
-ROS install the same test module also launches every file (see the last test).
+launch and launch_ros are not on PyPI, so here the files are read as Python source
+(support/launch_files.py): each parses, defines generate_launch_description, imports only
+the launch API it needs, names only this package's executables with their spec's node name
+and their own config file, only parameters the spec has (given as the spec's type, with
+launch-argument defaults the node accepts), only remappings of topics the spec lists, uses
+every launch argument it declares and declares every one it uses.  Beyond that, what
+`ros2 launch` showed going wrong: every process started ends the launch when it exits; the
+programs a launch runs (teleop's terminal, `ros2 topic`) are declared in package.xml; an
+include passes no arguments of its own (a value given there would silently replace the
+user's, though `--show-args` lists it); `use_sim_time` follows `lockstep`.  The recipes of
+the docs are checked in test_launch_recipes.py; test/launch_runs/ runs the files through
+the real `ros2 launch` where a ROS install has it.
 """
 
 from __future__ import annotations
 
 import ast
-import importlib.util
-import os
-import shutil
-import signal
-import subprocess
 import sys
-from dataclasses import dataclass, field
-from functools import cache
+import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any
 
 import pytest
-import yaml
+from support import launch_files as lf
+from support.launch_files import (
+    Default,
+    Parsed,
+    call_name,
+    check_value,
+    closure,
+    const,
+    default_text,
+    kw,
+    node_parameters,
+    parsed,
+    spec_names,
+)
 
-from conftest import REPO, RosHarness
-from fuzzy_avoid.core.interfaces import SONAR_TOPICS
-from fuzzy_avoid.errors import ParameterError
-from fuzzy_avoid.ros.params import NodeSpec, Param, coerce
+from conftest import REPO
 from fuzzy_avoid.ros.specs import SPECS
 
-LAUNCH = REPO / "launch"
-LAUNCH_FILES = sorted(p.name for p in LAUNCH.glob("*.launch.py"))
-#: Parameters every node has besides its spec's.
-BUILT_IN = {"use_sim_time": Param("use_sim_time", False, "")}
-#: What a launch file may import (public launch / launch_ros API).
+LAUNCH_FILES = lf.launch_files()
+#: What a launch file may import (public launch / launch_ros API, two standard modules).
 ALLOWED_IMPORTS = {
     "launch": {"LaunchDescription"},
-    "launch.actions": {"DeclareLaunchArgument", "IncludeLaunchDescription"},
+    "launch.actions": {"DeclareLaunchArgument", "IncludeLaunchDescription", "OpaqueFunction",
+                       "SetLaunchConfiguration", "Shutdown", "ExecuteProcess"},
     "launch.substitutions": {"LaunchConfiguration", "PathJoinSubstitution"},
     "launch.launch_description_sources": {"PythonLaunchDescriptionSource"},
     "launch_ros.actions": {"Node"},
     "launch_ros.parameter_descriptions": {"ParameterValue"},
     "launch_ros.substitutions": {"FindPackageShare"},
 }
-KINDS = {"str": str, "bool": bool, "int": int, "float": float}
+ALLOWED_PLAIN_IMPORTS = {"shlex", "shutil"}
+EXEC_DEPENDS = {e.text for e in ET.parse(REPO / "package.xml").getroot().findall("exec_depend")}
 
 
-def spec_names(spec: NodeSpec) -> set[str]:
-    """The topic and service names of a spec's interfaces ("pub  odom  nav_msgs/...")."""
-    names: set[str] = set()
-    for line in spec.interfaces:
-        tokens = line.split()[1:]
-        for tok in tokens:
-            if "/msg/" in tok or "/srv/" in tok:
-                break
-            if tok == ".." or tok.startswith("<"):
-                continue
-            names.add(tok)
-        if "sonar/s01" in names and "sonar/s24" in names:
-            names.update(SONAR_TOPICS)
-    return names
-
-
-@dataclass
-class Parsed:
-    """What one launch file declares, uses and starts."""
-
-    name: str
-    tree: ast.Module
-    declared: dict[str, str | None] = field(default_factory=dict)  # argument -> default
-    used: set[str] = field(default_factory=set)
-    nodes: list[ast.Call] = field(default_factory=list)
-    includes: list[ast.Call] = field(default_factory=list)
-
-
-def _call_name(node: ast.AST) -> str | None:
-    if isinstance(node, ast.Call):
-        f = node.func
-        return f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
-    return None
-
-
-def _kw(call: ast.Call, name: str) -> ast.expr | None:
-    return next((k.value for k in call.keywords if k.arg == name), None)
-
-
-def _const(node: ast.AST | None) -> Any:
-    return node.value if isinstance(node, ast.Constant) else None
-
-
-@cache
-def parsed(name: str) -> Parsed:
-    tree = ast.parse((LAUNCH / name).read_text(encoding="utf-8"), filename=name)
-    out = Parsed(name, tree)
-    for node in ast.walk(tree):
-        call = _call_name(node)
-        assert isinstance(node, ast.AST)
-        if call == "DeclareLaunchArgument":
-            assert isinstance(node, ast.Call)
-            arg = _const(node.args[0])
-            assert isinstance(arg, str), f"{name}: a launch argument's name must be literal"
-            default = _kw(node, "default_value")
-            assert default is None or isinstance(_const(default), str), (name, arg)
-            out.declared[arg] = _const(default)
-            assert isinstance(_const(_kw(node, "description")), str), (name, arg)
-        elif call == "LaunchConfiguration":
-            assert isinstance(node, ast.Call)
-            if isinstance(_const(node.args[0]), str):  # (the helper value() passes a name)
-                out.used.add(_const(node.args[0]))
-        elif call == "Node":
-            assert isinstance(node, ast.Call)
-            out.nodes.append(node)
-        elif call == "IncludeLaunchDescription":
-            assert isinstance(node, ast.Call)
-            out.includes.append(node)
-    # the helper `value(argument, kind)` wraps LaunchConfiguration(argument)
-    for node in ast.walk(tree):
-        if _call_name(node) == "value":
-            assert isinstance(node, ast.Call)
-            assert isinstance(_const(node.args[0]), str), f"{name}: value() of a literal"
-            out.used.add(_const(node.args[0]))
+def programs(p: Parsed) -> dict[str, str]:
+    """What each program a launch file runs besides the nodes is, by rosdep key: teleop's
+    terminal (the TERMINAL constant) and every ExecuteProcess command (`ros2 topic`: the
+    package ros2topic)."""
+    out = {}
+    if "TERMINAL" in p.constants:
+        out[p.constants["TERMINAL"].split()[0]] = "TERMINAL"
+    for call in p.processes:
+        cmd = kw(call, "cmd")
+        assert isinstance(cmd, ast.List), f"{p.name}:{call.lineno}: cmd must be a list"
+        words = [const(e) for e in cmd.elts[:2]]
+        key = f"ros2{words[1]}" if words[0] == "ros2" else words[0]
+        out[str(key)] = " ".join(str(w) for w in words)
     return out
-
-
-def _as_parameter(text: str, kind: type | None) -> Any:
-    """A launch argument's text as launch_ros turns it into a parameter value."""
-    return text if kind is str else yaml.safe_load(text)
-
-
-def _check_value(where: str, param: Param, text: str, kind: type | None) -> None:
-    value = _as_parameter(text, kind)
-    try:
-        coerce(param, value)
-    except ParameterError as exc:
-        if param.name == "output" or param.name == "record":
-            return  # required: the launch argument has no usable default on purpose
-        raise AssertionError(f"{where}: {exc}") from None
-
-
-def node_parameters(p: Parsed) -> list[tuple[NodeSpec, Param, str, type | None]]:
-    """(spec, parameter, launch argument, kind) for every parameter a Node takes from an
-    argument via ``value(argument, kind)``; checks the rest of each Node on the way."""
-    found = []
-    for call in p.nodes:
-        where = f"{p.name}:{call.lineno}"
-        assert _const(_kw(call, "package")) == "fuzzy_avoid", where
-        executable = _const(_kw(call, "executable"))
-        assert executable in SPECS, f"{where}: unknown executable {executable!r}"
-        spec = SPECS[executable]
-        # the config file's key is the node name: a renamed node would ignore its file
-        assert _const(_kw(call, "name")) == spec.node_name, \
-            f"{where}: the node name must be {spec.node_name!r}"
-        params = _kw(call, "parameters")
-        assert isinstance(params, ast.List), where
-        configs = [_const(e.args[0]) for e in params.elts if _call_name(e) == "config"]
-        assert configs == [executable], f"{where}: must load config/{executable}.yaml"
-        assert (REPO / "config" / f"{executable}.yaml").is_file()
-        known = {q.name: q for q in spec.params} | BUILT_IN
-        for element in params.elts:
-            if not isinstance(element, ast.Dict):
-                continue
-            for key, val in zip(element.keys, element.values, strict=True):
-                name = _const(key)
-                assert name in known, f"{where}: {executable} has no parameter {name!r}"
-                assert _call_name(val) == "value", f"{where}: {name}: use value(arg, kind)"
-                assert isinstance(val, ast.Call)
-                arg = _const(val.args[0])
-                kind_node = val.args[1] if len(val.args) > 1 else None
-                kind = KINDS[kind_node.id] if isinstance(kind_node, ast.Name) else None
-                default = known[name].default
-                expected = None if isinstance(default, list) else type(default)
-                assert kind is expected, f"{where}: {name} is {type(default).__name__}"
-                found.append((spec, known[name], arg, kind))
-        remaps = _kw(call, "remappings")
-        if remaps is not None:
-            assert isinstance(remaps, ast.List), where
-            for pair in remaps.elts:
-                assert isinstance(pair, ast.Tuple), where
-                source = _const(pair.elts[0])
-                assert source in spec_names(spec), f"{where}: {executable} has no {source!r}"
-    return found
 
 
 def test_there_are_launch_files_for_every_stage() -> None:
@@ -208,147 +94,153 @@ def test_a_launch_file_names_only_what_exists(name: str) -> None:
         if isinstance(node, ast.ImportFrom):
             assert node.module in ALLOWED_IMPORTS, f"{name}: imports {node.module}"
             assert {a.name for a in node.names} <= ALLOWED_IMPORTS[node.module], name
-        assert not isinstance(node, ast.Import), f"{name}: plain import"
-    assert p.used == set(p.declared), f"{name}: declared {sorted(p.declared)}, used " \
-        f"{sorted(p.used)}"
+        if isinstance(node, ast.Import):
+            assert {a.name for a in node.names} <= ALLOWED_PLAIN_IMPORTS, f"{name}: imports"
+    # (what an including file declares, the included one uses: see the include test)
+    unused = set() if p.includes else set(p.declared) - p.used
+    assert p.used <= set(p.declared) and not unused, f"{name}: declared " \
+        f"{sorted(p.declared)}, used {sorted(p.used)}"
     assert p.nodes or p.includes
+    arguments = closure(name)
     for _spec, param, arg, kind in node_parameters(p):
-        default = p.declared[arg]
-        if default is not None:
-            _check_value(f"{name}: argument {arg}", param, default, kind)
-    for inc in p.includes:
-        target = [_const(e) for e in ast.walk(inc) if isinstance(_const(e), str)
-                  and str(_const(e)).endswith(".launch.py")]
-        assert len(target) == 1 and target[0] in LAUNCH_FILES, f"{name}: includes {target}"
-        included = parsed(target[0])
-        args = _kw(inc, "launch_arguments")
-        assert isinstance(args, ast.Call) and isinstance(args.func, ast.Attribute)
-        passed = args.func.value
-        assert isinstance(passed, ast.Dict)
-        given = {_const(k): v for k, v in zip(passed.keys, passed.values, strict=True)}
-        assert set(given) <= set(included.declared), f"{name}: {target[0]} does not " \
-            f"declare {sorted(set(given) - set(included.declared))}"
-        required = {a for a, d in included.declared.items() if d is None}
-        assert required <= set(given), f"{name}: {target[0]} needs {sorted(required)}"
-        # a literal value must suit every parameter it reaches
-        for _spec, param, arg, kind in node_parameters(included):
-            literal = _const(given.get(arg))
-            if isinstance(literal, str):
-                _check_value(f"{name} -> {target[0]}: {arg}", param, literal, kind)
+        text = default_text(arguments, arg)
+        if text is not None:
+            check_value(f"{name}: argument {arg}", param, text, kind)
 
 
-def test_the_checker_catches_what_it_is_for(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-                                             ) -> None:
-    good = (LAUNCH / "sim_avoidance.launch.py").read_text(encoding="utf-8")
-    bad_cases = {  # what: (text, the complaint)
-        "parameter": (good.replace('"rule_base": value', '"rulebase": value'),
-                      "has no parameter 'rulebase'"),
-        "type": (good.replace('value("lockstep", bool)', 'value("lockstep", str)'),
-                 "lockstep is bool"),
-        "default": (good.replace('"world", default_value="rooms"',
-                                 '"world", default_value=""'), "argument world"),
-        "argument": (good.replace('value("rule_base", str)', 'value("rule_bass", str)'),
-                     "used"),
-        "executable": (good.replace('executable="avoidance"', 'executable="avoid"'),
-                       "unknown executable"),
-        "name": (good.replace('name="avoidance"', 'name="avoider"'), "node name must be"),
-        "remap": (good.replace('output="screen",\n            parameters=[config("avoidance")',
-                               'output="screen", remappings=[("cmdvel", "x")],\n'
-                               '            parameters=[config("avoidance")'),
-                  "has no 'cmdvel'"),
-    }
-    monkeypatch.setattr(sys.modules[__name__], "LAUNCH", tmp_path)
-    for what, (text, complaint) in bad_cases.items():
-        assert text != good, what
-        (tmp_path / f"{what}.launch.py").write_text(text, encoding="utf-8")
-        parsed.cache_clear()
-        with pytest.raises(AssertionError, match=complaint):
-            test_a_launch_file_names_only_what_exists(f"{what}.launch.py")
-    (tmp_path / "good.launch.py").write_text(good, encoding="utf-8")
-    parsed.cache_clear()
-    test_a_launch_file_names_only_what_exists("good.launch.py")
-    parsed.cache_clear()
-
-
-# ---------------------------------------------------------------- run them (a ROS install)
-
-HAVE_LAUNCH_ROS = importlib.util.find_spec("launch_ros") is not None
-#: What each top-level file is launched with in the test, and the nodes it must bring up.
-RUNS = {
-    "sim_avoidance.launch.py": ([], ["sim_node", "avoidance"]),
-    "sim_teleop_record.launch.py": (["record:={tmp}/bag", "source:=demonstrator",
-                                     "prefix:=", "lockstep:=true"], ["sim_node", "teleop"]),
-    "sim_trainer.launch.py": (["output:={tmp}/rb.json", "rl_steps:=1000000"],
-                              ["sim_node", "trainer"]),
-    "demo_record.launch.py": (["bag:={tmp}/bag"], ["sim_node", "teleop"]),
-    "demo_train.launch.py": (["bag:=" + str(REPO / "bags" / "rooms_demo_a"),
-                              "output:={tmp}/rb.json", "rl_steps:=1000000"],
-                             ["sim_node", "trainer"]),
-    "demo_navigate.launch.py": (["rule_base:=default"], ["sim_node", "avoidance"]),
-}
-_RUNNER = """
-import sys
-import launch
-from launch.actions import IncludeLaunchDescription
-from launch.launch_description_sources import PythonLaunchDescriptionSource
-args = [tuple(a.split(":=", 1)) for a in sys.argv[2:]]
-service = launch.LaunchService(argv=sys.argv[2:])
-service.include_launch_description(IncludeLaunchDescription(
-    PythonLaunchDescriptionSource(sys.argv[1]), launch_arguments=args))
-sys.exit(service.run())
-"""
-
-
-def _prefix(tmp: Path) -> Path:
-    """An install prefix holding this source tree's launch and config files (not the
-    possibly older copies an editable install made) and the executables, which run the
-    python3 on PATH (the test's, see below)."""
-    prefix = tmp / "prefix"
-    (prefix / "share" / "ament_index" / "resource_index" / "packages").mkdir(parents=True)
-    (prefix / "share" / "ament_index" / "resource_index" / "packages" / "fuzzy_avoid").touch()
-    share = prefix / "share" / "fuzzy_avoid"
-    shutil.copytree(REPO / "launch", share / "launch")
-    shutil.copytree(REPO / "config", share / "config")
-    shutil.copy(REPO / "package.xml", share)
-    shutil.copytree(REPO / "scripts", prefix / "lib" / "fuzzy_avoid")
-    return prefix
-
-
-def test_the_run_is_planned_for_every_file() -> None:
-    assert sorted(RUNS) == LAUNCH_FILES
-
-
-@pytest.mark.ros
-@pytest.mark.slow
-@pytest.mark.skipif(not HAVE_LAUNCH_ROS, reason="launch_ros is not importable (it is not on "
-                    "PyPI; every ROS 2 install has it): the static checks above stand in")
 @pytest.mark.parametrize("name", LAUNCH_FILES)
-def test_a_launch_file_brings_its_nodes_up(name: str, ros: RosHarness,
-                                           tmp_path: Path) -> None:  # pragma: no cover
-    args, nodes = RUNS[name]
-    prefix = _prefix(tmp_path)
-    env = dict(os.environ, AMENT_PREFIX_PATH=f"{prefix}{os.pathsep}"
-               f"{os.environ.get('AMENT_PREFIX_PATH', '')}", ROS_HOME=str(tmp_path / "ros"),
-               PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
-    log = (tmp_path / "launch.log").open("wb")
-    proc = subprocess.Popen(
-        [sys.executable, "-c", _RUNNER, str(prefix / "share" / "fuzzy_avoid" / "launch" / name),
-         *(a.format(tmp=tmp_path) for a in args)],
-        stdout=log, stderr=subprocess.STDOUT, env=env, cwd=tmp_path, start_new_session=True)
+def test_an_include_passes_nothing_that_hides_an_argument(name: str) -> None:
+    """launch_arguments of an include replace what the user gives for the same name
+    (`lockstep:=false` was listed by --show-args and silently ignored): an including file
+    declares its own defaults instead, each one an argument the included file has, and a
+    value given on the command line wins.  It passes on only what it declares, under the
+    same name (launch insists that an include be given the arguments the included file
+    requires)."""
+    p = parsed(name)
+    for inc in p.includes:
+        given = kw(inc, "launch_arguments")
+        if given is None:
+            continue
+        assert isinstance(given, ast.Call) and isinstance(given.func, ast.Attribute) and \
+            isinstance(given.func.value, ast.Dict), f"{name}: launch_arguments={{...}}.items()"
+        for key, val in zip(given.func.value.keys, given.func.value.values, strict=True):
+            arg = const(key)
+            assert call_name(val) == "LaunchConfiguration" and isinstance(val, ast.Call) and \
+                const(val.args[0]) == arg and arg in p.declared, \
+                f"{name}: an include passes {arg} a value of its own (declare a default instead)"
+    if p.includes:
+        below: set[str] = set()
+        for inc in p.included():
+            assert inc in LAUNCH_FILES, f"{name}: includes {inc}"
+            below |= set(closure(inc))
+        assert set(p.declared) <= below, f"{name}: declares {sorted(set(p.declared) - below)}" \
+            " that no included file has"
+        # the including file's defaults must suit the nodes they reach
+        arguments = closure(name)
+        for inc in p.included():
+            for _spec, param, arg, kind in node_parameters(parsed(inc)):
+                text = default_text(arguments, arg)
+                if text is not None:
+                    check_value(f"{name} -> {inc}: {arg}", param, text, kind)
+
+
+@pytest.mark.parametrize("name", LAUNCH_FILES)
+def test_every_process_ends_the_launch_when_it_exits(name: str) -> None:
+    """A node or program the launch has no purpose without ends it (on_exit): a dead
+    sim_node left teleop waiting, a finished trainer left sim_node running."""
+    p = parsed(name)
+    for call in [*p.nodes, *p.processes]:
+        assert kw(call, "on_exit") is not None, f"{name}:{call.lineno}: no on_exit"
+    if p.nodes or p.processes:
+        ends = [n for n in p.tree.body if isinstance(n, ast.FunctionDef)
+                and n.name == "end_launch"]
+        assert ends, f"{name}: no end_launch"
+        calls = {call_name(c) for c in ast.walk(ends[0])}
+        assert {"Shutdown", "RuntimeError"} <= calls, \
+            f"{name}: end_launch must shut down, and fail the launch on a failure"
+
+
+@pytest.mark.parametrize("name", LAUNCH_FILES)
+def test_use_sim_time_follows_lockstep(name: str) -> None:
+    """In lockstep the stamps are sim time: a node on the wall clock judges freshness and
+    durations on the wrong clock, so use_sim_time defaults to lockstep's value (and the
+    launch refuses lockstep:=true use_sim_time:=false: test/launch_runs/)."""
+    declared = parsed(name).declared
+    if "use_sim_time" in declared:
+        assert "lockstep" in declared, f"{name}: use_sim_time without lockstep"
+        assert declared["use_sim_time"] == Default(argument="lockstep"), \
+            f"{name}: the default of use_sim_time must be LaunchConfiguration('lockstep')"
+    arguments = closure(name)
+    if "use_sim_time" in arguments:
+        assert default_text(arguments, "use_sim_time") == default_text(arguments, "lockstep")
+
+
+def test_the_programs_the_launch_files_run_are_declared() -> None:
+    """xterm (teleop's terminal for the keyboard) was run by default but declared nowhere:
+    without it the launch died with a traceback.  Every program is an exec_depend."""
+    found: dict[str, str] = {}
+    for name in LAUNCH_FILES:
+        found |= programs(parsed(name))
+    assert set(found) <= EXEC_DEPENDS, f"not an exec_depend: {sorted(set(found) - EXEC_DEPENDS)}"
+    assert {"xterm", "ros2topic"} <= set(found)
+
+
+def test_the_checker_catches_what_it_is_for(tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    here = sys.modules[__name__]
+    good = (lf.LAUNCH_DIR[0] / "sim_avoidance.launch.py").read_text(encoding="utf-8")
+    teleop = (lf.LAUNCH_DIR[0] / "sim_teleop_record.launch.py").read_text(encoding="utf-8")
+    demo = (lf.LAUNCH_DIR[0] / "demo_navigate.launch.py").read_text(encoding="utf-8")
+    cases = {  # what: (file text, the test that must refuse it, the complaint)
+        "parameter": (good.replace('"rule_base": value', '"rulebase": value'),
+                      "names_only", "has no parameter 'rulebase'"),
+        "type": (good.replace('value("lockstep", bool)', 'value("lockstep", str)'),
+                 "names_only", "lockstep is bool"),
+        "default": (good.replace('"world", default_value="rooms"', '"world", default_value=""'),
+                    "names_only", "argument world"),
+        "argument": (good.replace('value("rule_base", str)', 'value("rule_bass", str)'),
+                     "names_only", "used"),
+        "executable": (good.replace('executable="avoidance"', 'executable="avoid"'),
+                       "names_only", "unknown executable"),
+        "name": (good.replace('name="avoidance"', 'name="avoider"'), "names_only",
+                 "node name must be"),
+        "remap": (good.replace('output="screen", on_exit=end_launch,\n        parameters=['
+                               'config("avoidance")',
+                               'output="screen", on_exit=end_launch, remappings=[("cmdvel", '
+                               '"x")],\n        parameters=[config("avoidance")'),
+                  "names_only", "has no 'cmdvel'"),
+        "on_exit": (good.replace('name="avoidance",\n        namespace=LaunchConfiguration('
+                                 '"namespace"), output="screen", on_exit=end_launch,',
+                                 'name="avoidance",\n        namespace=LaunchConfiguration('
+                                 '"namespace"), output="screen",'),
+                    "ends", "no on_exit"),
+        "wall clock": (good.replace('"use_sim_time", default_value=LaunchConfiguration('
+                                    '"lockstep")', '"use_sim_time", default_value="false"'),
+                       "sim_time", "use_sim_time"),
+        "include": (demo.replace('"sim_avoidance.launch.py"]))', '"sim_avoidance.launch.py"'
+                                 '])), launch_arguments={"lockstep": "true"}.items()'),
+                    "include", "passes lockstep a value of its own"),
+    }
+    tests = {"names_only": here.test_a_launch_file_names_only_what_exists,
+             "ends": here.test_every_process_ends_the_launch_when_it_exits,
+             "sim_time": here.test_use_sim_time_follows_lockstep,
+             "include": here.test_an_include_passes_nothing_that_hides_an_argument}
+    for original in LAUNCH_FILES:  # the includes resolve in the scratch folder too
+        (tmp_path / original).write_text((lf.LAUNCH_DIR[0] / original).read_text())
+    monkeypatch.setattr(lf, "LAUNCH_DIR", [tmp_path])
     try:
-        probe = ros.node("launch_probe")
-        ros.spin_until(lambda: set(nodes) <= set(probe.get_node_names()) or
-                       proc.poll() is not None, timeout=90, what=f"{nodes} from {name}")
-        assert proc.poll() is None, (tmp_path / "launch.log").read_text()
-        assert set(nodes) <= set(probe.get_node_names())
+        for what, (text, test, complaint) in cases.items():
+            assert text not in (good, demo), what
+            name = f"bad_{what.replace(' ', '_')}.launch.py"
+            (tmp_path / name).write_text(text, encoding="utf-8")
+            parsed.cache_clear()
+            with pytest.raises(AssertionError, match=complaint):
+                tests[test](name)
+        # a terminal no package.xml declares
+        (tmp_path / "sim_teleop_record.launch.py").write_text(
+            teleop.replace('TERMINAL = "xterm -e"', 'TERMINAL = "konsole -e"'))
+        parsed.cache_clear()
+        with pytest.raises(AssertionError, match=r"not an exec_depend: \['konsole'"):
+            here.test_the_programs_the_launch_files_run_are_declared()
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=10)
-        log.close()
-    text = (tmp_path / "launch.log").read_text(errors="replace")
-    assert "Traceback" not in text and "unknown parameter" not in text, text
+        parsed.cache_clear()

@@ -12,6 +12,11 @@ Fixtures:
   and helpers to spin until a condition holds;
 * ``procs`` -- start executables as subprocesses (own process group, the test's domain);
   every one is terminated and reaped at teardown, however the test ended.
+
+Deadlines scale with the machine: ``RosHarness.spin_until`` and ``Proc.wait``/``Proc.stop``
+take the seconds a wait needs on an idle machine and stretch them by
+``support.deadlines.slowdown()``, measured while the suite runs (the header of the run shows
+it); ``scaled(seconds)`` does the same for a test's own deadlines.
 """
 
 from __future__ import annotations
@@ -27,9 +32,15 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from support.deadlines import scaled, slowdown
 
 REPO = Path(__file__).resolve().parent.parent
 VENV_BIN = Path(sys.executable).parent
+
+
+def pytest_report_header() -> str:
+    return (f"machine slowdown {slowdown():.2f} (waits on DDS and processes are stretched by "
+            "it; support/deadlines.py)")
 
 
 def _require_localhost() -> None:
@@ -90,17 +101,27 @@ class RosHarness:
         return node
 
     def spin_for(self, seconds: float) -> None:
+        """Spin for about ``seconds`` (up to one spin of 0.05 s more).
+
+        Every spin_once has the same timeout: rclpy's executor starts a fresh pass over the
+        ready entities whenever the arguments change, so a shrinking timeout served the
+        first subscriptions again and again and starved the later ones (odom after the 24
+        sonars) once messages came faster than the test took them.
+        """
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+            self.executor.spin_once(timeout_sec=0.05)
 
     def spin_until(self, condition: Callable[[], bool], timeout: float = 30.0,
                    what: str = "condition") -> None:
-        """Spin until ``condition()`` is true; fail the test after ``timeout`` seconds."""
-        end = time.monotonic() + timeout
+        """Spin until ``condition()`` is true; fail the test after ``timeout`` seconds on an
+        idle machine (stretched by the machine's slowdown)."""
+        factor = slowdown()
+        end = time.monotonic() + timeout * factor
         while not condition():
             if time.monotonic() > end:
-                pytest.fail(f"timed out after {timeout:.1f} s waiting for {what}")
+                pytest.fail(f"timed out after {timeout * factor:.1f} s ({timeout:g} s x "
+                            f"slowdown {factor:.2f}) waiting for {what}")
             self.executor.spin_once(timeout_sec=0.05)
 
     def close(self) -> None:
@@ -165,7 +186,8 @@ class Proc:
         )
 
     def wait(self, timeout: float) -> int:
-        return self.popen.wait(timeout=timeout)
+        """The exit code; ``timeout`` is for an idle machine (stretched by the slowdown)."""
+        return self.popen.wait(timeout=scaled(timeout))
 
     def signal(self, sig: int) -> None:
         if self.popen.poll() is None:
@@ -173,7 +195,7 @@ class Proc:
 
     def stop(self, timeout: float = 10.0) -> int:
         """SIGINT, then SIGTERM, then SIGKILL to the process group; always reaps."""
-        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0)):
+        for sig, wait in ((signal.SIGINT, scaled(timeout)), (signal.SIGTERM, scaled(3.0))):
             if self.popen.poll() is not None:
                 break
             try:

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from support.deadlines import scaled
 
 from conftest import ProcessLauncher, RosHarness, exe
 from fuzzy_avoid.core.constants import TIME_STEP
@@ -411,11 +412,17 @@ def test_learning_over_ros_matches_in_process(ros: RosHarness, procs: ProcessLau
 
     sim = LockstepSim(ros, world_path)
     out = tmp_path / "ros.json"
+    # This simulator runs in the test process, which a loaded machine can hold up for
+    # seconds: the trainer must take it for slow, not lost.  A command re-sent after
+    # resend_after of repeats of an answered scan would step it twice (the decisions would
+    # no longer be the in-process ones), and sim_timeout of silence would end the run.
+    # Loopback DDS is reliable, so nothing here is lost and both can wait long.
     proc = _trainer(procs, f"output:={out}", "rl_steps:=120", "seed:=11",
-                    "init:=paper-initial")
+                    "init:=paper-initial", "resend_after:=60.0",
+                    f"sim_timeout:={min(600.0, scaled(30.0)):.1f}")
     ros.spin_until(lambda: out.exists(), timeout=60, what="the initial save")
     sim.publish_scan()
-    assert _wait_exit(ros, proc, 90) == 0
+    assert _wait_exit(ros, proc, scaled(90)) == 0
     ref = OnlineTrainer.start(paper_initial(), output=tmp_path / "ref.json",
                               checkpoint=tmp_path / "ref.ckpt.json", seed=11)
     local = Simulator(sim.world, start=tuple(sim.world.default_start),

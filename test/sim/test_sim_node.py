@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from support.deadlines import scaled
 
 from conftest import ProcessLauncher, RosHarness, exe
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, SONAR_FOV
@@ -267,22 +268,26 @@ def test_real_time_steps_on_the_wall_clock_and_stops_without_commands(
     assert not probe.clock  # no clock in real time
     still = probe.complete()
     assert probe.pose(still[-1]) == pytest.approx(probe.pose(still[0]))  # no command yet
-    # drive: the robot moves up the corridor
+    # drive: the robot moves up the corridor.  Judged on odom alone, the newest message: a
+    # loaded machine drops sonar messages on the way to this probe (best effort), so
+    # complete scans become rare while the robot drives on.
     y0 = probe.pose(still[-1])[1]
-    deadline = time.monotonic() + 30
-    while probe.pose(probe.complete()[-1])[1] < y0 + 0.1:
+
+    def newest() -> float:
+        return max(probe.odom)
+
+    deadline = time.monotonic() + scaled(30)
+    while probe.pose(newest())[1] < y0 + 0.1:
         assert time.monotonic() < deadline, "robot did not move"
         probe.send(0.3, 0.0)
         ros.spin_for(0.05)
-    stamps = probe.complete()
-    wall = time.time()
-    assert abs(stamps[-1] - wall) < 30.0  # stamped with the (wall) clock, not sim time
+    assert abs(newest() - time.time()) < scaled(30)  # stamped with the wall clock, not sim time
     # stop sending: after cmd_timeout the robot stops
-    ros.spin_until(lambda: probe.odom[probe.complete()[-1]].twist.twist.linear.x == 0.0,
+    ros.spin_until(lambda: probe.odom[newest()].twist.twist.linear.x == 0.0,
                    timeout=20, what="stop after cmd_timeout")
-    ros.spin_for(0.3)
-    a, b = probe.complete()[-2:]
-    assert probe.pose(a) == pytest.approx(probe.pose(b))
+    stopped = newest()
+    ros.spin_until(lambda: newest() > stopped, what="the next odom")
+    assert probe.pose(newest()) == pytest.approx(probe.pose(stopped))
 
 
 @pytest.mark.parametrize(

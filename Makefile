@@ -9,11 +9,15 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 PYTEST_ARGS ?=
+# What a user gets: `pip install '.[test]'` (not editable, no dev extra), so the numpy of a
+# plain install (the dev extra's pyfuzzylite holds the dev venv below numpy 2).
+USERS_VENV := build/venv-users
+USERS_STAMP := $(USERS_VENV)/.installed-stamp
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 unexport ROS_LOCALHOST_ONLY ROS_STATIC_PEERS
 
-.PHONY: venv demo test lint bench defaults clean
+.PHONY: venv users-venv demo test test-users lint bench defaults clean
 
 venv: $(STAMP)
 
@@ -24,11 +28,24 @@ $(STAMP): setup.py setup.cfg package.xml $(wildcard launch/*.launch.py config/*.
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	@touch $(STAMP)
 
+users-venv: $(USERS_STAMP)
+
+$(USERS_STAMP): setup.py setup.cfg package.xml $(wildcard launch/*.launch.py config/*.yaml) \
+		scripts/sim_node scripts/teleop scripts/trainer scripts/avoidance
+	@test -x $(USERS_VENV)/bin/python || $(PYTHON) -m venv $(USERS_VENV)
+	$(USERS_VENV)/bin/python -m pip install --upgrade --quiet pip
+	$(USERS_VENV)/bin/python -m pip install --quiet '.[test]'
+	@touch $(USERS_STAMP)
+
 demo: venv
 	$(BIN)/fuzzy-avoid demo
 
 test: venv
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+# The suite against a user's install (the package code is this tree's, as in `make test`).
+test-users: users-venv
+	$(USERS_VENV)/bin/python -m pytest $(PYTEST_ARGS)
 
 lint: venv
 	$(BIN)/ruff check .

@@ -105,7 +105,7 @@ setup(
     install_requires=[
         "ros-jazzy-rclpy[fastrtps]>=7.1,<8",
         "ros-jazzy-common-interfaces>=5.3,<6",
-        "numpy>=1.26,<3",
+        "numpy>=1.26,<3",  # .ci/run tests both ends: 1.26 (dev venv) and a plain install's 2.x
         "mcap>=1.2,<2",
         "rosbags>=0.10,<0.12",
         "PyYAML>=6.0,<7",

@@ -12,6 +12,7 @@ import math
 from typing import Any
 
 import pytest
+from support.tf_capture import capture_tf
 
 from conftest import ProcessLauncher, RosHarness, exe
 from fuzzy_avoid.core.interfaces import SONAR_FRAMES, SONAR_TOPICS
@@ -58,20 +59,10 @@ def test_every_published_frame_id_carries_the_prefix(ros: RosHarness) -> None:
     assert node._bumper.header.frame_id == "robot1/base_link"
     assert node._scan is not None and node._scan.header.frame_id == "robot1/base_link"
 
-    # TF (tf2_msgs is not importable here: the publishers are captured, as in
-    # test_sim_node_fit)
-    class Capture(list):  # type: ignore[type-arg]
-        def publish(self, msg: Any) -> None:
-            self.append(msg)
-
-    class FakeTFMessage:
-        def __init__(self) -> None:
-            self.transforms: list[Any] = []
-
-    node._tf_msg_class = FakeTFMessage
-    node._tf_pub, node._tf_static_pub = Capture(), Capture()
+    # TF: tf2_msgs is not importable here, so the publishers are captured
+    _static, dynamic = capture_tf(node)
     node._step(0.3, 0.1)
-    (odom,) = node._tf_pub[-1].transforms
+    (odom,) = dynamic[-1].transforms
     assert (odom.header.frame_id, odom.child_frame_id) == ("robot1/odom", "robot1/base_link")
 
 

@@ -11,7 +11,13 @@ if a node failed).  A relaunch resumes from the checkpoint (`resume`).  `namespa
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction, SetLaunchConfiguration, Shutdown
+from launch.actions import (
+    DeclareLaunchArgument,
+    OpaqueFunction,
+    SetLaunchConfiguration,
+    Shutdown,
+    TimerAction,
+)
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
@@ -58,14 +64,22 @@ def resolve(context):
 
 
 def end_launch(event, context):
-    """on_exit of a node the launch has no purpose without: end the launch; a failure
-    (a non-zero exit while the launch was running) also makes `ros2 launch` exit 1."""
+    """on_exit of a node the launch has no purpose without: end the launch; a failure (a
+    non-zero exit) also makes `ros2 launch` exit 1 -- unless the launch is being stopped:
+    Ctrl-C reaches every process of the group at once, and a node (xterm exits 2) may be
+    seen to end before the launch has taken the signal, so the verdict waits a moment."""
     if context.is_shutdown:
         return None
-    if event.returncode != 0:
-        raise RuntimeError(f"{event.process_name} exited with code {event.returncode} "
-                           "(see its log above): ending the launch")
-    return [Shutdown(reason=f"{event.process_name} finished")]
+    name, code = event.process_name, event.returncode
+    if code == 0:
+        return [Shutdown(reason=f"{name} finished")]
+
+    def fail(context):
+        if not context.is_shutdown:
+            raise RuntimeError(f"{name} exited with code {code} (see its log above): ending "
+                               "the launch")
+
+    return [TimerAction(period=0.5, actions=[OpaqueFunction(function=fail)])]
 
 
 def generate_launch_description():

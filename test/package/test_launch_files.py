@@ -45,7 +45,7 @@ LAUNCH_FILES = lf.launch_files()
 ALLOWED_IMPORTS = {
     "launch": {"LaunchDescription"},
     "launch.actions": {"DeclareLaunchArgument", "IncludeLaunchDescription", "OpaqueFunction",
-                       "SetLaunchConfiguration", "Shutdown", "ExecuteProcess"},
+                       "SetLaunchConfiguration", "Shutdown", "ExecuteProcess", "TimerAction"},
     "launch.substitutions": {"LaunchConfiguration", "PathJoinSubstitution"},
     "launch.launch_description_sources": {"PythonLaunchDescriptionSource"},
     "launch_ros.actions": {"Node"},

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -41,7 +42,7 @@ STEPS_PER_BAG = 4500
 SUPERVISED = "fuzzy_avoid/data/baselines/supervised.json"
 DEFAULT = "fuzzy_avoid/data/default_rulebase.json"
 REINFORCEMENT = "fuzzy_avoid/data/baselines/reinforcement.json"
-RL_STEPS = 3_000_000
+RL_STEPS = 2_000_000
 VALIDATE_EVERY = 250_000
 #: Why the rule bases are trained this way (kept in their provenance).
 WHY_DEFAULT = (
@@ -60,6 +61,13 @@ def run(argv: list[str]) -> None:
     """Run one pipeline command from the repository root, echoing it."""
     print("$ " + " ".join(argv), flush=True)
     subprocess.run(argv, cwd=ROOT, check=True)
+
+
+def spawn(argv: list[str], log: Path) -> subprocess.Popen[bytes]:
+    """Start one pipeline command from the repository root, its output to ``log``."""
+    print("$ " + shlex.join(argv) + f"  > {log.relative_to(ROOT)}", flush=True)
+    with log.open("wb") as out:
+        return subprocess.Popen(argv, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT)
 
 
 def record(bag: str, start: str, seed: int) -> None:
@@ -95,6 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--allow-dirty", action="store_true",
                         help="run on a tree with uncommitted changes (the files then name "
                         "a '-dirty' commit; for trying the tool, not for shipping)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the RL runs from their checkpoints in build/defaults/ "
+                             "(after an interrupted run of the same commit)")
     parser.add_argument("--skip-bags", action="store_true",
                         help="keep the bags, re-make only the rule bases")
     args = parser.parse_args(argv)
@@ -122,15 +133,29 @@ def main(argv: list[str] | None = None) -> int:
             for bag, start, seed in BAGS:
                 record(bag, start, seed)
     bags = [bag for bag, _, _ in BAGS]
-    for old in (WORK / "default_rl.ckpt.json", WORK / "reinforcement_rl.ckpt.json"):
-        (ROOT / old).unlink(missing_ok=True)  # a fresh run, never a resumed one
-    run([fa, "train-sl", *bags, "-o", SUPERVISED, "--png", "none", "--json", "--quiet"])
+    ckpts = {name: WORK / f"{name}_rl.ckpt.json" for name in ("default", "reinforcement")}
+    if not args.resume:
+        for old in ckpts.values():
+            (ROOT / old).unlink(missing_ok=True)  # a fresh run, never a resumed one
+        run([fa, "train-sl", *bags, "-o", SUPERVISED, "--png", "none", "--json", "--quiet"])
+    # The two RL runs are independent: one core each.
+    runs = []
     for init, out, name in ((SUPERVISED, DEFAULT, "default"),
                             ("paper-initial", REINFORCEMENT, "reinforcement")):
-        run([fa, "train-rl", "--init", init, "--steps", str(RL_STEPS), "--seed", "0",
-             "--validate-every", str(VALIDATE_EVERY), "--why", WHY_DEFAULT, "-o", out,
-             "--checkpoint", str(WORK / f"{name}_rl.ckpt.json"), "--png", "none", "--json",
-             "--quiet"])
+        ckpt = str(ckpts[name])
+        common = ["--steps", str(RL_STEPS), "--checkpoint-every", str(VALIDATE_EVERY),
+                  "--png", "none", "--json", "--quiet"]
+        if args.resume and (ROOT / ckpt).exists():
+            argv = [fa, "train-rl", "--resume", ckpt, *common]
+        else:
+            argv = [fa, "train-rl", "--init", init, "--seed", "0", "--validate-every",
+                    str(VALIDATE_EVERY), "--why", WHY_DEFAULT, "-o", out,
+                    "--checkpoint", ckpt, *common]
+        runs.append(spawn(argv, ROOT / WORK / f"{name}_rl.log"))
+    failed = [proc.args for proc in runs if proc.wait() != 0]
+    if failed:
+        print(f"make_defaults: failed: {failed} (logs in {WORK})", file=sys.stderr)
+        return 1
     print(f"make_defaults: done in {time.monotonic() - t0:.0f} s; review `git diff --stat` "
           "and commit", flush=True)
     return 0

@@ -1,40 +1,35 @@
 """Describe rosbag2 MCAP bags without changing them: what ``fuzzy-avoid bag info`` shows.
 
 :func:`scan_bag` describes a bag directory (or one ``.mcap`` file): topics, types, counts,
-time span, and whether it was closed.  A closed MCAP file is described from its summary;
-one that was never closed (the recorder was killed) is read with
-:func:`fuzzy_avoid.bag.mcap_stream.stream_records` up to its last complete record, which is
-exactly what ``bag recover`` (:mod:`fuzzy_avoid.bag.recovery`) keeps.  A bag directory is
-closed when every file has its summary and its ``metadata.yaml`` is readable, holds the
-fields rosbag2 needs to open the bag (:data:`REQUIRED_METADATA`) and lists only files that
-exist; a single ``.mcap`` file is closed when it has its summary.  What is wrong with a
-``metadata.yaml`` is kept in :attr:`BagScan.metadata_problem`, so ``bag info`` can say it.
+time span, whether it was closed, and what is damaged.  Every MCAP file is surveyed with
+:func:`fuzzy_avoid.bag.mcap_stream.survey`: the counts are those of the messages that are
+readable -- exactly what ``bag recover`` (:mod:`fuzzy_avoid.bag.recovery`) keeps -- and a
+damaged chunk is named with the messages it held (:attr:`FileScan.losses`).  A bag
+directory is closed when every file has its summary and its ``metadata.yaml`` is readable,
+holds the fields rosbag2 needs to open the bag (:data:`REQUIRED_METADATA`) and lists only
+files that exist; a single ``.mcap`` file is closed when it has its summary.  A closed bag
+may still be damaged (:attr:`BagScan.damaged`).  What is wrong with a ``metadata.yaml`` is
+kept in :attr:`BagScan.metadata_problem`, so ``bag info`` can say it.
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mcap.reader import SeekingReader
-
-from fuzzy_avoid.bag.mcap_stream import MCAP_MAGIC, StreamState, stream_records
+from fuzzy_avoid.bag.mcap_stream import MCAP_MAGIC, survey
 from fuzzy_avoid.bag.metadata import (
     CUSTOM_DATA_RECORD,
+    RECOVERY_RECORD,
+    incomplete_metadata,
     listed_files,
     parse_offered_qos,
     read_metadata,
 )
 from fuzzy_avoid.errors import BagError, InputError
 from fuzzy_avoid.files.atomic import not_regular
-
-#: Fields of ``rosbag2_bagfile_information`` without which rosbag2 cannot open a bag (the
-#: later versions' additions are optional); a metadata.yaml cut short lacks some of them.
-REQUIRED_METADATA = ("version", "storage_identifier", "relative_file_paths", "duration",
-                     "starting_time", "message_count", "topics_with_message_count")
 
 SQLITE_NOTE = ("a sqlite3 bag: `bag info` and `bag recover` handle MCAP storage only "
                "(train-sl and the trainer read sqlite3 bags as they are)")
@@ -66,6 +61,10 @@ class FileScan:
     start_ns: int | None = None
     end_ns: int | None = None
     problem: str | None = None  # why a stream read stopped early (a truncated tail)
+    losses: list[str] = field(default_factory=list)  # damaged chunks skipped inside it
+    lost: int | None = 0  # messages lost in them (None: some count unknown)
+    summary_problem: str | None = None  # it has a footer, but its summary is not usable
+    dropped_by_recovery: str = ""  # what an earlier `bag recover` said it dropped
 
 
 @dataclass
@@ -89,6 +88,11 @@ class BagScan:
             return files_closed
         return (files_closed and self.metadata_yaml is not None
                 and self.metadata_problem is None and not self.missing_files)
+
+    @property
+    def damaged(self) -> bool:
+        """Some file has chunks (or records) that could not be read."""
+        return any(f.losses for f in self.files)
 
     @property
     def message_count(self) -> int:
@@ -142,7 +146,7 @@ def bag_files(path: str | os.PathLike[str]) -> BagFiles:
     except BagError as exc:
         meta, problem = None, str(exc)
     if meta is not None:
-        problem = _incomplete(p / "metadata.yaml", meta)
+        problem = incomplete_metadata(p / "metadata.yaml", meta)
     files = listed_files(p, meta)
     listed = meta.get("relative_file_paths") if meta else None
     missing = tuple(str(n) for n in listed if not (p / Path(str(n)).name).is_file()) \
@@ -153,17 +157,6 @@ def bag_files(path: str | os.PathLike[str]) -> BagFiles:
             raise BagError(f"{p}: {SQLITE_NOTE}")
         raise BagError(f"{p}: no .mcap file in this directory (not an MCAP bag)")
     return BagFiles(p, files, meta, problem, missing)
-
-
-def _incomplete(meta_path: Path, meta: dict[str, Any]) -> str | None:
-    """What a parsed ``metadata.yaml`` lacks for rosbag2 to open the bag; None if nothing."""
-    lacking = [key for key in REQUIRED_METADATA if key not in meta]
-    if lacking:
-        return (f"{meta_path}: incomplete metadata (no {', '.join(lacking)} in "
-                "rosbag2_bagfile_information)")
-    if not isinstance(meta["relative_file_paths"], list):
-        return f"{meta_path}: relative_file_paths is not a list of file names"
-    return None
 
 
 def scan_bag(path: str | os.PathLike[str]) -> BagScan:
@@ -183,51 +176,26 @@ def _scan_file(path: Path, topics: dict[str, TopicScan], custom: dict[str, str])
     size = path.stat().st_size
     with path.open("rb") as fh:
         head = fh.read(len(MCAP_MAGIC))
-        if size < len(MCAP_MAGIC):
-            raise BagError(f"{path}: not an MCAP file ({size} bytes: "
-                           f"{'empty' if size == 0 else 'shorter than the MCAP magic'})")
-        if head != MCAP_MAGIC:
-            if head.startswith(b"SQLite f"):
-                raise BagError(f"{path}: {SQLITE_NOTE}")
-            raise BagError(f"{path}: not an MCAP file (bad magic bytes)")
-        fh.seek(0)
-        summary = None
-        header = None
-        with contextlib.suppress(Exception):  # an unclosed file has no footer
-            reader = SeekingReader(fh)
-            header = reader.get_header()
-            summary = reader.get_summary()
-        if header is not None and summary is not None and summary.statistics is not None:
-            stats = summary.statistics
-            scan = FileScan(path, size, True, header.profile, header.library)
-            for cid, channel in summary.channels.items():
-                topic = _topic_of(topics, channel, summary.schemas.get(channel.schema_id))
-                topic.count += stats.channel_message_counts.get(cid, 0)
-            scan.message_count = stats.message_count
-            if stats.message_count:
-                scan.start_ns, scan.end_ns = stats.message_start_time, stats.message_end_time
-            scan.compression = ",".join(sorted({c.compression or "none"
-                                                for c in summary.chunk_indexes})) or "none"
-            with contextlib.suppress(Exception):
-                for record in reader.iter_metadata():
-                    if record.name == CUSTOM_DATA_RECORD:
-                        custom.update(record.metadata)
-            return scan
-    state = StreamState(path)
-    scan = FileScan(path, size, False)
-    for kind, payload in stream_records(path, state):
-        if kind == "message":
-            schema, channel, message = payload
-            topic = _topic_of(topics, channel, schema)
-            topic.count += 1
-            scan.message_count += 1
-            t = message.log_time
-            scan.start_ns = t if scan.start_ns is None else min(scan.start_ns, t)
-            scan.end_ns = t if scan.end_ns is None else max(scan.end_ns, t)
-        elif kind == "metadata" and payload.name == CUSTOM_DATA_RECORD:
-            custom.update(payload.metadata)
-    scan.profile, scan.library, scan.problem = state.profile, state.library, state.problem
-    # Closed means "has a summary": a footer the seeking reader could not use is not one.
+    if size < len(MCAP_MAGIC):
+        raise BagError(f"{path}: not an MCAP file ({size} bytes: "
+                       f"{'empty' if size == 0 else 'shorter than the MCAP magic'})")
+    if head != MCAP_MAGIC:
+        if head.startswith(b"SQLite f"):
+            raise BagError(f"{path}: {SQLITE_NOTE}")
+        raise BagError(f"{path}: not an MCAP file (bad magic bytes)")
+    state = survey(path)
+    scan = FileScan(path, size, state.closed, state.profile, state.library,
+                    message_count=state.message_count, start_ns=state.start_ns,
+                    end_ns=state.end_ns, problem=state.problem, losses=state.losses(),
+                    lost=state.lost, summary_problem=state.summary_problem)
+    for cid, channel in state.channels.items():
+        topic = _topic_of(topics, channel, state.schemas.get(channel.schema_id))
+        topic.count += state.counts.get(cid, 0)
+    for record in state.metadata:
+        if record.name == CUSTOM_DATA_RECORD:
+            custom.update(record.metadata)
+        elif record.name == RECOVERY_RECORD:
+            scan.dropped_by_recovery = record.metadata.get("dropped", "")
     scan.compression = ",".join(sorted(state.compressions)) or "none"
     return scan
 
@@ -255,5 +223,5 @@ def _topic_of(topics: dict[str, TopicScan], channel: Any, schema: Any) -> TopicS
     return topic
 
 
-__all__ = ["REQUIRED_METADATA", "BagFiles", "BagScan", "FileScan", "TopicScan", "bag_files",
+__all__ = ["BagFiles", "BagScan", "FileScan", "TopicScan", "bag_files",
            "scan_bag", "topic_qos"]

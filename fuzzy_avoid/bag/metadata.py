@@ -15,8 +15,9 @@ from typing import Any
 
 import yaml
 
+from fuzzy_avoid.bag.text import shown_text
 from fuzzy_avoid.errors import BagError, InputError
-from fuzzy_avoid.files.yaml_safe import YamlError, load_yaml
+from fuzzy_avoid.files.yaml_safe import YamlError, load_yaml, read_yaml_file
 
 #: Version of metadata.yaml written (rosbag2 Jazzy).
 METADATA_VERSION = 9
@@ -24,6 +25,14 @@ METADATA_VERSION = 9
 ROS_DISTRO = "jazzy"
 #: Name of the MCAP metadata record holding custom_data from the start of a recording.
 CUSTOM_DATA_RECORD = "fuzzy_avoid"
+#: Name of the MCAP metadata record in which ``bag recover`` says what it dropped.
+RECOVERY_RECORD = "fuzzy_avoid.recovery"
+#: Fields of ``rosbag2_bagfile_information`` without which rosbag2 cannot open a bag (the
+#: later versions' additions are optional); a metadata.yaml cut short lacks some of them.
+REQUIRED_METADATA = ("version", "storage_identifier", "relative_file_paths", "duration",
+                     "starting_time", "message_count", "topics_with_message_count")
+#: Longest ``offered_qos_profiles`` text parsed (a few profiles take a kilobyte or two).
+MAX_QOS_TEXT = 64 * 1024
 #: rmw's "infinite" duration, as rosbag2 writes it: 2**63 - 1 ns.
 INFINITE_DURATION = {"sec": 9223372036, "nsec": 854775807}
 
@@ -141,6 +150,9 @@ def parse_offered_qos(text: str) -> tuple[dict[str, Any], ...]:
     """The ``offered_qos_profiles`` channel metadata (YAML text) back to v9 dicts."""
     if not text.strip():
         return ()
+    if len(text) > MAX_QOS_TEXT:
+        raise InputError(f"offered_qos_profiles of {len(text)} characters, over the limit of "
+                         f"{MAX_QOS_TEXT} (MAX_QOS_TEXT)")
     loaded = load_yaml(text)
     if not isinstance(loaded, list):
         raise InputError("offered_qos_profiles is not a YAML list")
@@ -157,14 +169,25 @@ def read_metadata(bag_dir: Path) -> dict[str, Any] | None:
     if not meta_path.is_file():
         return None
     try:
-        loaded = load_yaml(meta_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, YamlError) as exc:
-        detail = " ".join(str(exc).split())[:200]
+        loaded = read_yaml_file(meta_path)
+    except (OSError, YamlError) as exc:
+        detail = shown_text(" ".join(str(exc).split())[:200])
         raise BagError(f"{meta_path}: unreadable metadata ({detail})") from None
     info = loaded.get("rosbag2_bagfile_information") if isinstance(loaded, dict) else None
     if not isinstance(info, dict):
         raise BagError(f"{meta_path}: no 'rosbag2_bagfile_information' mapping")
     return info
+
+
+def incomplete_metadata(meta_path: Path, meta: dict[str, Any]) -> str | None:
+    """What a parsed ``metadata.yaml`` lacks for rosbag2 to open the bag; None if nothing."""
+    lacking = [key for key in REQUIRED_METADATA if key not in meta]
+    if lacking:
+        return (f"{meta_path}: incomplete metadata (no {', '.join(lacking)} in "
+                "rosbag2_bagfile_information)")
+    if not isinstance(meta["relative_file_paths"], list):
+        return f"{meta_path}: relative_file_paths is not a list of file names"
+    return None
 
 
 def listed_files(bag_dir: Path, info: Mapping[str, Any] | None,

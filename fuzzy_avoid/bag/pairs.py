@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from fuzzy_avoid.bag.reader import BagInfo, BagMessage, Decoder, iter_bag_messages
+from fuzzy_avoid.bag.reader import BagInfo, BagMessage, Decoder, open_bag
+from fuzzy_avoid.bag.text import shown_text
 from fuzzy_avoid.core.constants import GROUP_COUNT, TIME_STEP
 from fuzzy_avoid.core.interfaces import (
     CMD_VEL,
@@ -125,13 +126,15 @@ def _find_namespaces(info: BagInfo) -> list[_Namespace]:
         s = _sonar_prefix(name)
         if s is not None:
             if t.msgtype != RANGE_TYPE:
-                raise BagError(f"{path}: topic {name} has type {t.msgtype}, expected {RANGE_TYPE}")
+                raise BagError(f"{path}: topic {shown_text(name)} has type "
+                               f"{shown_text(t.msgtype)}, expected {RANGE_TYPE}")
             sonar_topics[s[0]][s[1]] = name
             continue
         prefix = _is_cmd_vel(name)
         if prefix is not None:
             if t.msgtype not in CMD_TYPES:
-                raise BagError(f"{path}: topic {name} has type {t.msgtype}, expected "
+                raise BagError(f"{path}: topic {shown_text(name)} has type "
+                               f"{shown_text(t.msgtype)}, expected "
                                f"{_CMD_TYPES_TEXT}")
             cmd_topics[prefix] = name
     if not sonar_topics:
@@ -150,14 +153,15 @@ def _find_namespaces(info: BagInfo) -> list[_Namespace]:
         missing = [f"s{k:02d}" for k in FRONT_SONARS if k not in sonars]
         if missing:
             raise BagError(
-                f"{path}: sonar topics {prefix}sonar/{{{','.join(missing)}}} are missing "
-                f"(the five groups need s01..s15)"
+                f"{path}: sonar topics {shown_text(prefix)}sonar/{{{','.join(missing)}}} are "
+                f"missing (the five groups need s01..s15)"
             )
         spaces.append(_Namespace(cmd_topics[prefix], sonars))
     if not spaces:
         raise BagError(
             f"{path}: no namespace has both sonar and cmd_vel topics "
-            f"(sonars under {sorted(sonar_topics)}, cmd_vel under {sorted(cmd_topics)}); "
+            f"(sonars under {shown_text(sorted(sonar_topics))}, cmd_vel under "
+            f"{shown_text(sorted(cmd_topics))}); "
             f"topics in the bag: {info.topics_text()}"
         )
     return spaces
@@ -185,10 +189,11 @@ def read_pairs(
     warnings: list[str] = []
     clipped = 0
     for index, p in enumerate(seq):
-        info, msgs = iter_bag_messages(p)
+        info, messages = open_bag(p)
         warnings.extend(info.warnings)
         spaces = _namespaces(info)
-        d, y, t, counts = _pairs_of_bag(info, msgs, spaces, decoder, time_step)
+        wanted = [sp.cmd_topic for sp in spaces] + [t for sp in spaces for t in sp.sonars.values()]
+        d, y, t, counts = _pairs_of_bag(info, messages(wanted), spaces, decoder, time_step)
         key = str(info.path)
         if key in per_bag:
             key = f"{key} #{index}"

@@ -1,19 +1,26 @@
 """Raw messages out of rosbag2 bags: :func:`iter_bag_messages` and :func:`bag_info`.
 
 One bag is a rosbag2 directory (``metadata.yaml`` + MCAP or sqlite3 storage), a bare
-``.mcap`` file or a bare ``.db3`` file.  Intact bags are read with ``rosbags``; a bag that
-was truncated or never closed (an MCAP file without its summary/footer, or a recorder
-directory without ``metadata.yaml``) is read record by record with
-:func:`fuzzy_avoid.bag.mcap_stream.stream_records` as far as it is readable --
-``BagInfo.complete`` is then False and ``BagInfo.warnings`` says how many messages were
-recovered.  An unreadable ``metadata.yaml`` beside intact MCAP files is read around, with a
-warning.  Every problem with a bag raises :class:`~fuzzy_avoid.errors.BagError` with one
-line naming the path.  Training pairs are :mod:`fuzzy_avoid.bag.pairs`' job.
+``.mcap`` file or a bare ``.db3`` file.  sqlite3 bags are read with ``rosbags``.  MCAP files
+are read chunk by chunk with :func:`fuzzy_avoid.bag.mcap_stream.stream_records` (``mcap``'s
+record classes), which keeps every good chunk: a file is first surveyed (counts, damage)
+and then streamed, its messages in log-time order as rosbags gives them.  A bag that was
+truncated or never closed (an MCAP file without its summary/footer, or a recorder
+directory without ``metadata.yaml``) is read as far as it is readable, and one with
+damaged chunks around them -- ``BagInfo.complete`` is then False and ``BagInfo.warnings``
+says how many messages were recovered and what was lost.  An unreadable ``metadata.yaml``
+beside intact MCAP files is read around, with a warning.  Strings from the bag in messages
+are escaped (:mod:`fuzzy_avoid.bag.text`).  Every problem with a bag raises
+:class:`~fuzzy_avoid.errors.BagError` with one line naming the path.  Training pairs are
+:mod:`fuzzy_avoid.bag.pairs`' job.
 """
 
 from __future__ import annotations
 
+import bisect
 import contextlib
+import itertools
+import math
 import os
 from collections import defaultdict
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -26,8 +33,15 @@ from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from fuzzy_avoid.bag.mcap_stream import MCAP_MAGIC, StreamState, stream_records
-from fuzzy_avoid.bag.metadata import listed_files, read_metadata
+from fuzzy_avoid.bag.mcap_stream import MCAP_MAGIC, StreamState, stream_records, survey
+from fuzzy_avoid.bag.metadata import (
+    MAX_QOS_TEXT,
+    RECOVERY_RECORD,
+    incomplete_metadata,
+    listed_files,
+    read_metadata,
+)
+from fuzzy_avoid.bag.text import shell_quote, shown_text
 from fuzzy_avoid.errors import BagError
 from fuzzy_avoid.files.atomic import not_regular
 
@@ -71,11 +85,15 @@ class BagInfo:
             return 0.0
         return (self.end_ns - self.start_ns) / 1e9
 
-    def topics_text(self) -> str:
-        """The topics as ``name (type)``, comma separated, for error messages."""
+    def topics_text(self, limit: int = 40) -> str:
+        """The topics as ``name (type)``, comma separated and escaped, for error messages
+        (at most ``limit`` of them)."""
         if not self.topics:
             return "(none)"
-        return ", ".join(f"{t.name} ({t.msgtype})" for t in self.topics.values())
+        shown = [f"{shown_text(t.name)} ({shown_text(t.msgtype)})"
+                 for t in list(self.topics.values())[:limit]]
+        more = len(self.topics) - limit
+        return ", ".join(shown) + (f", ... ({more} more)" if more > 0 else "")
 
 
 @dataclass(frozen=True)
@@ -104,15 +122,26 @@ def iter_bag_messages(
 ) -> tuple[BagInfo, Iterator[BagMessage]]:
     """Open a bag; return its info and an iterator over its messages.
 
-    ``topics`` restricts the messages to those topic names.  Complete bags yield in
-    log-time order (rosbags merges the chunks); recovered MCAP files yield in file order,
-    which is the order the recorder wrote (log-time order within each chunk).
+    ``topics`` restricts the messages to those topic names.  Messages come in log-time
+    order (as rosbags gives them; messages with the same log time in file order).
     Raises :class:`BagError` for a missing path, something that is not a bag, or an
     unreadable one.
     """
     source = _open(Path(path))
     wanted = None if topics is None else frozenset(topics)
     return source.info, source.messages(wanted)
+
+
+def open_bag(path: str | os.PathLike[str]
+             ) -> tuple[BagInfo, Callable[[Iterable[str] | None], Iterator[BagMessage]]]:
+    """Open a bag: its info, and a function that iterates its messages of some topics
+    (or all, given None) -- for readers that choose the topics from the info."""
+    source = _open(Path(path))
+
+    def messages(topics: Iterable[str] | None) -> Iterator[BagMessage]:
+        return source.messages(None if topics is None else frozenset(topics))
+
+    return source.info, messages
 
 
 def bag_info(path: str | os.PathLike[str]) -> BagInfo:
@@ -154,24 +183,23 @@ def _open_directory(path: Path) -> _Source:
     if meta is None:
         if mcaps:
             note = (f"{unreadable}; reading the MCAP files directly (`fuzzy-avoid bag recover "
-                    f"{path}` rewrites metadata.yaml)" if unreadable
+                    f"{shell_quote(path)}` rewrites metadata.yaml)" if unreadable
                     else "no metadata.yaml: the recorder was not closed?")
-            return _stream_files(path, mcaps, note=note, always_warn=True)
+            return _read_mcap_files(path, mcaps, note=note, always_warn=True)
         if unreadable:
             raise BagError(unreadable)
         if len(db3s) == 1:
             return _open_with_rosbags(db3s[0], storage="sqlite3", report_path=path)
         raise BagError(f"{path}: not a bag (no metadata.yaml and no .mcap or .db3 file in it)")
     storage = str(meta.get("storage_identifier", ""))
-    try:
+    if storage == "sqlite3" or not mcaps:
         return _open_with_rosbags(path, storage=storage or "mcap")
-    except BagError as exc:
-        if storage == "sqlite3" or not mcaps:
-            raise
-        expected = meta.get("message_count")
-        return _stream_files(path, mcaps, note=f"rosbags cannot read it ({exc})",
-                             expected=expected if isinstance(expected, int) else None,
-                             always_warn=True)
+    expected = meta.get("message_count")
+    lacking = incomplete_metadata(path / "metadata.yaml", meta)
+    advice = (f"{lacking}: rosbag2 cannot open it (`fuzzy-avoid bag recover "
+              f"{shell_quote(path)}` rewrites metadata.yaml)" if lacking else None)
+    return _read_mcap_files(path, mcaps, note=advice, always_warn=bool(lacking),
+                            expected=expected if isinstance(expected, int) else None)
 
 
 def _open_mcap_file(path: Path) -> _Source:
@@ -179,17 +207,11 @@ def _open_mcap_file(path: Path) -> _Source:
         head = fh.read(len(MCAP_MAGIC))
     if head != MCAP_MAGIC:
         raise BagError(f"{path}: not a bag (not an MCAP file: bad magic bytes)")
-    try:
-        return _open_with_rosbags(path, storage="mcap")
-    except BagError as exc:
-        recovered = _stream_files(path, [path], note=None)
-        if recovered.info.complete:  # rosbags refused an intact file: report its reason
-            raise exc
-        return recovered
+    return _read_mcap_files(path, [path], note=None)
 
 
 def _open_with_rosbags(path: Path, *, storage: str, report_path: Path | None = None) -> _Source:
-    """Open with ``rosbags``' reader (needs an intact bag); BagError if it cannot."""
+    """Open a sqlite3 bag with ``rosbags``' reader; BagError if it cannot."""
 
     shown = report_path or path
     try:
@@ -201,7 +223,8 @@ def _open_with_rosbags(path: Path, *, storage: str, report_path: Path | None = N
                 msgdef = t.msgdef
                 types = {c.msgtype for c in t.connections}
                 if len(types) > 1:
-                    raise BagError(f"{shown}: topic {name} has several types: {sorted(types)}")
+                    raise BagError(f"{shown}: topic {shown_text(name)} has several types: "
+                                   f"{shown_text(sorted(types))}")
                 topics[name] = TopicInfo(
                     name=name,
                     msgtype=t.msgtype or (types.pop() if types else ""),
@@ -217,7 +240,8 @@ def _open_with_rosbags(path: Path, *, storage: str, report_path: Path | None = N
                      else (path,))
     except BagError:
         raise
-    except (ReaderError, OSError, KeyError, ValueError, TypeError, AssertionError) as exc:
+    except (ReaderError, OSError, KeyError, ValueError, TypeError, AssertionError,
+            RecursionError) as exc:
         raise BagError(f"{shown}: {_exc_text(exc)}") from exc
     info = BagInfo(
         path=shown, storage=storage, files=files, topics=topics, message_count=count,
@@ -245,15 +269,15 @@ def _format_name(fmt: Any) -> str:
 
 def _exc_text(exc: BaseException) -> str:
     text = str(exc) or type(exc).__name__
-    return " ".join(text.split())
+    return shown_text(" ".join(text.split())[:300])
 
 
-# ----------------------------------------------------------------- MCAP stream recovery
+# ------------------------------------------------------------------------ MCAP storage
 
 
 def _channel_qos(metadata: dict[str, str]) -> tuple[Any, ...]:
     text = metadata.get("offered_qos_profiles") if metadata else None
-    if not text:
+    if not text or len(text) > MAX_QOS_TEXT:
         return ()
     try:
         return tuple(parse_qos(text))
@@ -261,69 +285,126 @@ def _channel_qos(metadata: dict[str, str]) -> tuple[Any, ...]:
         return ()
 
 
-def _stream_files(shown: Path, files: Sequence[Path], *, note: str | None,
-                  expected: int | None = None, always_warn: bool = False) -> _Source:
-    """Open MCAP files that rosbags cannot read (no summary/footer) by streaming them."""
+def _topics(shown: Path, states: Sequence[StreamState]) -> dict[str, TopicInfo]:
+    """The topics of the files' readable channels, with their readable message counts."""
     topics: dict[str, TopicInfo] = {}
     counts: dict[str, int] = defaultdict(int)
-    states: list[StreamState] = []
-    starts: list[int] = []
-    ends: list[int] = []
-    for f in files:
-        state = StreamState(f)
-        schemas: dict[int, Any] = {}
-        for kind, rec in stream_records(f, state):
-            if kind == "header" and rec.profile != "ros2":
-                raise BagError(f"{f}: not a ROS 2 bag (MCAP profile {rec.profile!r})")
-            if kind == "schema":
-                schemas[rec.id] = rec
-            elif kind == "channel":
-                if rec.message_encoding and rec.message_encoding != "cdr":
-                    raise BagError(f"{shown}: topic {rec.topic} uses encoding "
-                                   f"{rec.message_encoding!r}, not cdr")
-                schema = schemas.get(rec.schema_id)
-                msgtype = schema.name if schema is not None else ""
-                prev = topics.get(rec.topic)
-                if prev is not None and prev.msgtype != msgtype:
-                    raise BagError(f"{shown}: topic {rec.topic} has several types: "
-                                   f"{prev.msgtype}, {msgtype}")
-                topics[rec.topic] = TopicInfo(
-                    name=rec.topic, msgtype=msgtype, count=0,
-                    offered_qos=_channel_qos(rec.metadata),
+    for state in states:
+        for cid, channel in state.channels.items():
+            if channel.message_encoding and channel.message_encoding != "cdr":
+                raise BagError(f"{shown}: topic {shown_text(channel.topic)} uses encoding "
+                               f"{shown_text(channel.message_encoding)}, not cdr")
+            schema = state.schemas.get(channel.schema_id)
+            msgtype = schema.name if schema is not None else ""
+            prev = topics.get(channel.topic)
+            if prev is not None and prev.msgtype != msgtype:
+                raise BagError(f"{shown}: topic {shown_text(channel.topic)} has several "
+                               f"types: {shown_text(prev.msgtype)}, {shown_text(msgtype)}")
+            counts[channel.topic] += state.counts.get(cid, 0)
+            if prev is None:
+                topics[channel.topic] = TopicInfo(
+                    name=channel.topic, msgtype=msgtype, count=0,
+                    offered_qos=_channel_qos(channel.metadata),
                     msgdef=schema.data.decode("utf-8", "replace") if schema is not None else "",
                     msgdef_format=schema.encoding if schema is not None else "")
-            elif kind == "message":
-                message = rec[2]
-                counts[rec[1].topic] += 1
-                starts.append(message.log_time)
-                ends.append(message.log_time)
+    return {name: replace(t, count=counts[name]) for name, t in sorted(topics.items())}
+
+
+def loss_lines(shown: Path, states: Sequence[StreamState], limit: int = 3) -> list[str]:
+    """What the files lost inside them (damaged chunks), at most ``limit`` lines + a total."""
+    losses = [line for state in states for line in state.losses()]
+    if not losses:
+        return []
+    lines = losses[:limit]
+    if len(losses) > limit:
+        lines.append(f"... and {len(losses) - limit} more")
+    lost = [s.lost for s in states if s.losses()]
+    total = "an unknown number of" if any(n is None for n in lost) else str(
+        sum(n or 0 for n in lost))
+    return [f"{shown}: damaged: {line}" for line in lines] + [
+        f"{shown}: damaged bag: {total} messages lost, {sum(s.message_count for s in states)} "
+        f"read (`fuzzy-avoid bag recover {shell_quote(_bag_dir(shown))}` rewrites it "
+        "without the damaged parts)"]
+
+
+def _bag_dir(shown: Path) -> Path:
+    return shown if shown.is_dir() else shown.parent
+
+
+def _read_mcap_files(shown: Path, files: Sequence[Path], *, note: str | None,
+                     expected: int | None = None, always_warn: bool = False) -> _Source:
+    """Open MCAP files: survey them (counts, damage), then stream their good chunks."""
+    states: list[StreamState] = []
+    for f in files:
+        state = survey(f)
+        if state.header is not None and state.profile != "ros2":
+            raise BagError(f"{f}: not a ROS 2 bag (MCAP profile {shown_text(state.profile)})")
         states.append(state)
-    topics = {name: replace(t, count=counts[name]) for name, t in sorted(topics.items())}
-    total = sum(counts.values())
+    topics = _topics(shown, states)
+    total = sum(s.message_count for s in states)
     complete = all(s.closed for s in states)
     details = [note] if note else []
     details += [s.ending() for s in states if not s.closed]
     of = f" of {expected} listed in metadata.yaml" if expected else ""
-    warnings: tuple[str, ...] = ()
-    if not complete or always_warn:
-        warnings = (f"{shown}: incomplete bag ({'; '.join(details) or 'read to the end'}): "
-                    f"recovered {total} messages{of}",)
+    warnings: list[str] = []
+    if not all(s.closed for s in states) or always_warn:
+        warnings.append(f"{shown}: incomplete bag ({'; '.join(details) or 'read to the end'}"
+                        f"): recovered {total} messages{of}")
+    warnings += loss_lines(shown, states)
+    warnings += recovery_notes(shown, states)
+    starts = [s.start_ns for s in states if s.start_ns is not None]
+    ends = [s.end_ns for s in states if s.end_ns is not None]
+    intact = complete and not any(s.losses() for s in states)
     info = BagInfo(
         path=shown, storage="mcap", files=tuple(files), topics=topics, message_count=total,
         start_ns=min(starts) if starts else None, end_ns=max(ends) if ends else None,
-        complete=complete, recovered=total, warnings=warnings,
+        complete=intact, recovered=None if intact and not always_warn else total,
+        warnings=tuple(warnings),
     )
 
     def messages(wanted: frozenset[str] | None) -> Iterator[BagMessage]:
         for f in files:
-            for kind, rec in stream_records(f):
-                if kind == "message":
-                    schema, channel, message = rec
-                    if wanted is None or channel.topic in wanted:
-                        yield BagMessage(channel.topic, schema.name if schema else "",
-                                         int(message.log_time), bytes(message.data))
+            yield from _in_time_order(f, wanted)
 
     return _Source(info, messages)
+
+
+def recovery_notes(shown: Path, states: Sequence[StreamState]) -> list[str]:
+    """What an earlier ``bag recover`` of these files said it dropped (nothing if none)."""
+    notes = []
+    for state in states:
+        for meta in state.metadata:
+            if meta.name == RECOVERY_RECORD and meta.metadata.get("dropped"):
+                notes.append(f"{shown}: {state.path.name} was rebuilt by `fuzzy-avoid bag "
+                             f"recover`, which dropped: {shown_text(meta.metadata['dropped'])}")
+    return notes
+
+
+def _in_time_order(path: Path, wanted: frozenset[str] | None) -> Iterator[BagMessage]:
+    """The good messages of one file in log-time order (ties in file order), holding only
+    the messages of chunks whose time ranges overlap."""
+    pending: list[tuple[int, int, BagMessage]] = []  # sorted, not yet yielded
+    current: list[tuple[int, int, BagMessage]] = []  # the chunk being read
+    order = itertools.count()
+    for kind, rec in stream_records(path, raw=True, topics=wanted):
+        if kind == "chunk":
+            if current:  # the previous chunk is whole: merge it in (two sorted runs)
+                current.sort()
+                pending += current
+                pending.sort()
+                current = []
+            cut = bisect.bisect_right(pending, (rec, math.inf))
+            for item in pending[:cut]:
+                yield item[2]
+            del pending[:cut]
+        elif kind == "raw":
+            topic, msgtype, log_time, data = rec
+            current.append((log_time, next(order), BagMessage(topic, msgtype, log_time, data)))
+    current.sort()
+    pending += current
+    pending.sort()
+    for item in pending:
+        yield item[2]
 
 
 # ----------------------------------------------------------------------------- decoding
@@ -352,4 +433,5 @@ class Decoder:
         return store
 
 
-__all__ = ["BagInfo", "BagMessage", "Decoder", "TopicInfo", "bag_info", "iter_bag_messages"]
+__all__ = ["BagInfo", "BagMessage", "Decoder", "TopicInfo", "bag_info", "iter_bag_messages",
+           "open_bag"]

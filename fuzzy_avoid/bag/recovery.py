@@ -1,28 +1,32 @@
-"""Repair an unclosed rosbag2 MCAP bag: what ``fuzzy-avoid bag recover`` does.
+"""Repair an unclosed or damaged rosbag2 MCAP bag: what ``fuzzy-avoid bag recover`` does.
 
 :func:`recover_bag` rebuilds what a clean close would have written -- chunk and message
 indexes, statistics, the summary and footer, the ``rosbag2`` metadata record and
-``metadata.yaml`` -- from an unclosed bag, and rewrites an unreadable ``metadata.yaml``.  It
-never destroys data: the recovered file is written beside the original, checked by reading
-it back, and only then put in its place; the original is kept as ``*.mcap.unrecovered``
-unless the caller asks otherwise.  A recovery that fails (a full disk) removes its partial
-copy and leaves the bag as it was.
+``metadata.yaml`` -- from an unclosed bag, and rewrites an unreadable ``metadata.yaml``.  A
+file with damaged chunks (closed or not) is rewritten with every good chunk's messages and
+without the damaged ones.  What a recovery could not keep (a cut-off last record, damaged
+chunks and the messages they held) is in :attr:`RecoverReport.dropped` and in a metadata
+record of the rewritten file (:data:`~fuzzy_avoid.bag.metadata.RECOVERY_RECORD`), so
+``bag info`` and the readers still say it later.  It never destroys data: the recovered
+file is written beside the original, checked by reading it back, and only then put in its
+place; the original is kept as ``*.mcap.unrecovered`` unless the caller asks otherwise.  A
+recovery that fails (a full disk) removes its partial copy and leaves the bag as it was.
+Files it writes get the permissions the umask gives.
 """
 
 from __future__ import annotations
 
 import os
-import shlex
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mcap.reader import SeekingReader
 from mcap.writer import CompressionType, Writer
 
 from fuzzy_avoid.bag.inspect import FileScan, bag_files, scan_bag, topic_qos
-from fuzzy_avoid.bag.mcap_stream import stream_records
-from fuzzy_avoid.bag.metadata import TopicSpec, build_metadata, dump_yaml
+from fuzzy_avoid.bag.mcap_stream import StreamState, stream_records, survey
+from fuzzy_avoid.bag.metadata import RECOVERY_RECORD, TopicSpec, build_metadata, dump_yaml
+from fuzzy_avoid.bag.text import shell_quote
 from fuzzy_avoid.bag.writer import library_identifier, os_reason
 from fuzzy_avoid.errors import BagError
 from fuzzy_avoid.files.atomic import atomic_write_text
@@ -37,76 +41,78 @@ class RecoverReport:
     message_count: int
     files: list[Path]
     backups: list[Path]
-    dropped_tail: list[str]
+    dropped: list[str]  # what could not be kept, one line each (file name first)
     note: str = ""
+    lost: int | None = 0  # messages lost with the dropped parts (None: not all counted)
+
+    @property
+    def dropped_tail(self) -> list[str]:
+        """The same as :attr:`dropped` (its earlier name)."""
+        return self.dropped
 
 
 def recover_bag(path: str | os.PathLike[str], *, keep_original: bool = True) -> RecoverReport:
-    """Rebuild the index, summary and metadata.yaml of an unclosed bag directory."""
+    """Rebuild the index, summary and metadata.yaml of an unclosed or damaged bag directory."""
     bag_dir = Path(path)
     if bag_dir.is_file():
         # The directory, not the file: recovery rewrites the directory's metadata.yaml too
         # (and `bag info FILE.mcap` advises the directory for the same reason).
         raise BagError(f"{bag_dir}: give the bag directory, not the .mcap file "
-                       f"(`fuzzy-avoid bag recover {shlex.quote(str(bag_dir.parent))}`)")
+                       f"(`fuzzy-avoid bag recover {shell_quote(bag_dir.parent)}`)")
     files = bag_files(bag_dir).files
     scan = scan_bag(bag_dir)
-    if scan.closed:
+    if scan.closed and not scan.damaged:
         return RecoverReport(bag_dir, False, scan.message_count, files, [], [],
                              "bag is complete (summary and metadata.yaml present)")
     topics: dict[str, tuple[TopicSpec, int]] = {}
-    start: int | None = None
-    end: int | None = None
+    states: list[StreamState] = []
     backups: list[Path] = []
     dropped: list[str] = []
-    total = 0
+    lost: int | None = 0
     custom: dict[str, str] = dict(scan.custom_data)
     for fscan in scan.files:
-        if fscan.closed:
-            count, t0, t1 = _topics_from_closed(fscan.path, topics)
+        if fscan.closed and not fscan.losses:
+            state = survey(fscan.path)
         else:
-            count, t0, t1 = _rewrite(fscan, topics, custom, keep_original, backups)
-            if fscan.problem:
-                dropped.append(f"{fscan.path.name}: {fscan.problem}")
-        total += count
-        if t0 is not None:
-            start = t0 if start is None else min(start, t0)
-        if t1 is not None:
-            end = t1 if end is None else max(end, t1)
+            state, source = _rewrite(fscan, custom, keep_original, backups)
+            dropped += _dropped(source)
+            if source.damage or source.orphans:
+                lost = None if lost is None or source.lost is None else lost + source.lost
+        _add_topics(topics, state)
+        states.append(state)
+    starts = [s.start_ns for s in states if s.start_ns is not None]
+    ends = [s.end_ns for s in states if s.end_ns is not None]
     metadata = build_metadata(
         file_name=files[0].name,
         topics=topics.values(),
-        start_ns=start or 0,
-        end_ns=end or 0,
+        start_ns=min(starts) if starts else 0,
+        end_ns=max(ends) if ends else 0,
         custom_data=custom or None,
     )
     info = metadata["rosbag2_bagfile_information"]
     info["relative_file_paths"] = [f.name for f in files]
     if len(files) > 1:
-        info["files"] = [_file_entry(f) for f in files]
+        info["files"] = [_file_entry(s) for s in states]
 
-    try:
-        written = atomic_write_text(bag_dir / "metadata.yaml", dump_yaml(metadata))
-        os.chmod(written, 0o644)
+    try:  # permissions: what the umask gives, as for every file written
+        atomic_write_text(bag_dir / "metadata.yaml", dump_yaml(metadata))
     except OSError as exc:
         raise BagError(f"{bag_dir / 'metadata.yaml'}: cannot write it: {os_reason(exc)}") \
             from None
-    note = "rebuilt summary and metadata.yaml" if any(not f.closed for f in scan.files) \
-        else "rebuilt metadata.yaml"
-    return RecoverReport(bag_dir, True, total, files, backups, dropped, note)
+    rewritten = any(not f.closed or f.losses for f in scan.files)
+    note = ("rebuilt summary and metadata.yaml" if rewritten else "rebuilt metadata.yaml")
+    total = sum(s.message_count for s in states)
+    return RecoverReport(bag_dir, True, total, files, backups, dropped, note, lost)
 
 
-def _file_entry(path: Path) -> dict[str, Any]:
-    with path.open("rb") as fh:
-        summary = SeekingReader(fh).get_summary()
-    stats = summary.statistics if summary is not None else None
-    start = stats.message_start_time if stats else 0
-    end = stats.message_end_time if stats else 0
+def _file_entry(state: StreamState) -> dict[str, Any]:
+    start = state.start_ns or 0
+    end = state.end_ns or 0
     return {
-        "path": path.name,
+        "path": state.path.name,
         "starting_time": {"nanoseconds_since_epoch": start},
         "duration": {"nanoseconds": max(0, end - start)},
-        "message_count": stats.message_count if stats else 0,
+        "message_count": state.message_count,
     }
 
 
@@ -125,31 +131,29 @@ def _add_count(topics: dict[str, tuple[TopicSpec, int]], spec: TopicSpec, n: int
     topics[spec.name] = (old[0] if old else spec, (old[1] if old else 0) + n)
 
 
-def _topics_from_closed(path: Path, topics: dict[str, tuple[TopicSpec, int]]
-                        ) -> tuple[int, int | None, int | None]:
-
-    with path.open("rb") as fh:
-        summary = SeekingReader(fh).get_summary()
-    assert summary is not None and summary.statistics is not None
-    stats = summary.statistics
-    for cid, channel in summary.channels.items():
-        spec = _spec_of(channel, summary.schemas.get(channel.schema_id))
-        _add_count(topics, spec, stats.channel_message_counts.get(cid, 0))
-    if not stats.message_count:
-        return 0, None, None
-    return stats.message_count, stats.message_start_time, stats.message_end_time
+def _add_topics(topics: dict[str, tuple[TopicSpec, int]], state: StreamState) -> None:
+    """Every channel of a (good, closed) file with its message count."""
+    for cid, channel in state.channels.items():
+        spec = _spec_of(channel, state.schemas.get(channel.schema_id))
+        _add_count(topics, spec, state.counts.get(cid, 0))
 
 
-def _rewrite(fscan: FileScan, topics: dict[str, tuple[TopicSpec, int]],
-             custom: dict[str, str], keep_original: bool,
-             backups: list[Path]) -> tuple[int, int | None, int | None]:
-    """Copy the readable records of an unclosed file into a complete MCAP file."""
+def _dropped(source: StreamState) -> list[str]:
+    """What a copy of ``source`` could not keep, one line each."""
+    tail = [f"{source.path.name}: {source.problem}"] if source.problem else []
+    return tail + source.losses()
+
+
+def _rewrite(fscan: FileScan, custom: dict[str, str], keep_original: bool,
+             backups: list[Path]) -> tuple[StreamState, StreamState]:
+    """Copy the readable records of an unclosed or damaged file into a complete MCAP file;
+    returns the surveys of the new file and of the source as it was read."""
 
     src = fscan.path
     tmp = src.with_name(src.name + ".recovering")
     tmp.unlink(missing_ok=True)
     try:
-        n, start, end = _copy_records(fscan, tmp, topics, custom)
+        source = _copy_records(fscan, tmp, custom)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
         raise BagError(f"{src}: recovery failed, bag left as it was: writing {tmp.name}: "
@@ -165,13 +169,12 @@ def _rewrite(fscan: FileScan, topics: dict[str, tuple[TopicSpec, int]],
         os.replace(src, backup)
         backups.append(backup)
     os.replace(tmp, src)
-    return n, start, end
+    return survey(src), source
 
 
-def _copy_records(fscan: FileScan, tmp: Path, topics: dict[str, tuple[TopicSpec, int]],
-                  custom: dict[str, str]) -> tuple[int, int | None, int | None]:
+def _copy_records(fscan: FileScan, tmp: Path, custom: dict[str, str]) -> StreamState:
     """Write the readable records of ``fscan``'s file into ``tmp``, a complete MCAP file,
-    and check it reads back."""
+    and check it reads back.  Returns the source's state as it was read."""
     src = fscan.path
     compression = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4}.get(
         fscan.compression.split(",")[0], CompressionType.ZSTD)
@@ -183,13 +186,17 @@ def _copy_records(fscan: FileScan, tmp: Path, topics: dict[str, tuple[TopicSpec,
     schema_map: dict[int, int] = {}
     source_schemas: dict[int, Any] = {}
     channel_map: dict[int, int] = {}
+    earlier = ""
+    state = StreamState(src)
     with tmp.open("xb") as out:
         writer = Writer(out, compression=compression)
         profile = fscan.profile or "ros2"
         started = False
-        for kind, payload in stream_records(src):
+        for kind, payload in stream_records(src, state):
             if kind == "header":
                 profile = payload.profile or profile
+                continue
+            if kind == "chunk":
                 continue
             if not started:
                 writer.start(profile=profile, library=library_identifier() + " (recovered)")
@@ -208,6 +215,9 @@ def _copy_records(fscan: FileScan, tmp: Path, topics: dict[str, tuple[TopicSpec,
             elif kind == "metadata":
                 if payload.name == "rosbag2":
                     continue  # rebuilt below from what is actually in the file
+                if payload.name == RECOVERY_RECORD:
+                    earlier = payload.metadata.get("dropped", "")
+                    continue  # merged into this recovery's record below
                 writer.add_metadata(payload.name, dict(payload.metadata))
             elif kind == "message":
                 _, channel, message = payload
@@ -219,8 +229,12 @@ def _copy_records(fscan: FileScan, tmp: Path, topics: dict[str, tuple[TopicSpec,
                 end = message.log_time if end is None else max(end, message.log_time)
         if not started:
             writer.start(profile=profile, library=library_identifier() + " (recovered)")
-        for spec in specs.values():
-            _add_count(topics, spec, counts.get(spec.name, 0))
+        dropped = _dropped(state)
+        if dropped or earlier:
+            lost = state.lost
+            writer.add_metadata(RECOVERY_RECORD, {
+                "dropped": "; ".join(([earlier] if earlier else []) + dropped),
+                "lost_messages": "unknown" if lost is None else str(lost)})
         file_meta = build_metadata(
             file_name=src.name, topics=[(s, counts.get(s.name, 0)) for s in specs.values()],
             start_ns=start or 0, end_ns=end or 0, custom_data=custom or None,
@@ -230,13 +244,11 @@ def _copy_records(fscan: FileScan, tmp: Path, topics: dict[str, tuple[TopicSpec,
         writer.finish()
         out.flush()
         os.fsync(out.fileno())
-    with tmp.open("rb") as fh:  # read it back before replacing anything
-        summary = SeekingReader(fh).get_summary()
-        if summary is None or summary.statistics is None or summary.statistics.message_count != n:
-            tmp.unlink(missing_ok=True)
-            raise BagError(f"{src}: recovered copy did not read back; original left as is")
-    return n, start, end
-
+    back = survey(tmp)  # read it back before replacing anything
+    if not back.closed or back.losses() or back.message_count != n:
+        tmp.unlink(missing_ok=True)
+        raise BagError(f"{src}: recovered copy did not read back; original left as is")
+    return state
 
 
 __all__ = ["RecoverReport", "recover_bag"]

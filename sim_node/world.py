@@ -14,6 +14,13 @@ Everything is in metres and radians (``theta_deg`` is the one exception, and say
 The full format is in ``docs/worlds.md``.  :func:`load_world` validates a file and raises
 :class:`WorldError` naming the file and the field (``rooms.yaml: circles[3].r: must be > 0``).
 
+A world costs the simulator work per obstacle edge at every step, so its size is bounded
+before anything in it is checked: at most :data:`MAX_OBSTACLES` obstacles and
+:data:`MAX_POINTS` polygon and polyline vertices (:data:`MAX_POLYGON_VERTICES` in one
+polygon), at most :data:`MAX_NAMED` starts and goals (and the YAML file at most
+:data:`~fuzzy_avoid.files.yaml_safe.MAX_YAML_BYTES`); every coordinate lies within
+:data:`MAX_COORDINATE` metres of the origin, and the bounds hold the robot.
+
 This module is numpy only (no rclpy): the simulator, the learners and the evaluation all
 load worlds through it.
 """
@@ -33,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from fuzzy_avoid.core.constants import ROBOT_RADIUS
 from fuzzy_avoid.errors import InputError, WorldError
 from fuzzy_avoid.files.atomic import not_regular
-from fuzzy_avoid.files.yaml_safe import YamlError, load_yaml, quote
+from fuzzy_avoid.files.yaml_safe import YamlError, load_yaml, quote, read_yaml_file
 
 #: Where the shipped world files live.
 WORLDS_DIR = Path(__file__).resolve().parent / "worlds"
@@ -41,6 +48,18 @@ WORLDS_DIR = Path(__file__).resolve().parent / "worlds"
 _TOP_KEYS = ("name", "description", "bounds", "walls", "circles", "polygons", "boxes",
              "starts", "goals")
 _EPS = 1e-9
+#: Most obstacles a world may hold: walls, circles, polygons and boxes together.
+MAX_OBSTACLES = 1000
+#: Most vertices of polygons and polyline walls a world may hold, all together.
+MAX_POINTS = 4096
+#: Most vertices of one polygon (its simplicity check compares every pair of edges).
+MAX_POLYGON_VERTICES = 512
+#: Largest distance of any coordinate from the origin, metres (and largest radius).
+MAX_COORDINATE = 1e4
+#: Most start poses and goals a world may name (each is checked against every obstacle).
+MAX_NAMED = 1000
+#: Largest |heading| of a start, in turns (theta_deg / 360, theta / 2 pi).
+MAX_TURNS = 10
 
 
 class Pose(NamedTuple):
@@ -185,15 +204,26 @@ def _points_in_polygon(pts: NDArray[np.float64], poly: NDArray[np.float64]
     return np.asarray(((crosses & (x < xi)).sum(axis=1) % 2) == 1)
 
 
-def _segments_cross(p1: NDArray[np.float64], p2: NDArray[np.float64],
-                    q1: NDArray[np.float64], q2: NDArray[np.float64]) -> bool:
-    """True if closed segments p1-p2 and q1-q2 share a point (2-D, scalars)."""
-    def orient(a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64]) -> float:
-        return float((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+def _first_crossing(poly: NDArray[np.float64]) -> tuple[int, int] | None:
+    """The first pair (a, c), a < c, of non-neighbouring edges of the closed polygon
+    ``poly`` (K, 2) that cross properly, or None; all pairs at once."""
+    k = len(poly)
+    p1, p2 = poly, np.roll(poly, -1, axis=0)
+    a, c = np.triu_indices(k, 1)
+    keep = (c != a + 1) & ~((a == 0) & (c == k - 1))  # neighbours share a vertex
+    a, c = a[keep], c[keep]
 
-    d1, d2 = orient(q1, q2, p1), orient(q1, q2, p2)
-    d3, d4 = orient(p1, p2, q1), orient(p1, p2, q2)
-    return (d1 * d2 < 0) and (d3 * d4 < 0)
+    def orient(p: NDArray[np.float64], q: NDArray[np.float64],
+               r: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray((q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1])
+                          - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0]))
+
+    d1, d2 = orient(p1[c], p2[c], p1[a]), orient(p1[c], p2[c], p2[a])
+    d3, d4 = orient(p1[a], p2[a], p1[c]), orient(p1[a], p2[a], p2[c])
+    hit = np.flatnonzero((d1 * d2 < 0) & (d3 * d4 < 0))
+    if not len(hit):
+        return None
+    return int(a[hit[0]]), int(c[hit[0]])
 
 
 # ----------------------------------------------------------------------------- loading
@@ -238,12 +268,14 @@ def load_world(name_or_path: str | Path) -> World:
     if problem:
         raise WorldError(f"{label}: {problem}")
     try:
-        text = path.read_text(encoding="utf-8")
+        data = read_yaml_file(path)
     except FileNotFoundError:
         raise WorldError(f"{label}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
         raise WorldError(f"{label}: cannot read: {exc}") from None
-    world = parse_world(text, label, default_name=path.stem)
+    except YamlError as exc:
+        raise WorldError(f"{label}: {exc}") from None
+    world = _Builder(label).build(data, path.stem)
     return replace(world, ref=path.stem if path.parent == WORLDS_DIR else str(path.resolve()))
 
 
@@ -268,11 +300,14 @@ class _Builder:
 
     # -- scalars and points --
 
-    def number(self, value: Any, fieldname: str) -> float:
+    def number(self, value: Any, fieldname: str, limit: float = MAX_COORDINATE) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(fieldname, f"must be a number, got {quote(value)}")
         if not math.isfinite(value):
             raise self.fail(fieldname, f"must be finite, got {quote(value)}")
+        if abs(value) > limit:
+            raise self.fail(fieldname, f"{value:g} is beyond the limit of {limit:g} "
+                            f"({'MAX_COORDINATE, metres' if limit == MAX_COORDINATE else 'turns'})")
         return float(value)
 
     def seq(self, value: Any, fieldname: str, length: int | None = None,
@@ -334,7 +369,12 @@ class _Builder:
             raise self.fail("bounds", f"xmax ({xmax:g}) must be > xmin ({xmin:g})")
         if not ymax > ymin:
             raise self.fail("bounds", f"ymax ({ymax:g}) must be > ymin ({ymin:g})")
+        room = 2 * ROBOT_RADIUS
+        if not (xmax - xmin > room and ymax - ymin > room):
+            raise self.fail("bounds", f"a floor of {xmax - xmin:g} x {ymax - ymin:g} m cannot "
+                            f"hold the robot (diameter {room:g} m)")
         self.bounds = (xmin, ymin, xmax, ymax)
+        self.check_size(data)
         segments: list[list[float]] = [
             [xmin, ymin, xmax, ymin], [xmax, ymin, xmax, ymax],
             [xmax, ymax, xmin, ymax], [xmin, ymax, xmin, ymin],
@@ -360,6 +400,36 @@ class _Builder:
         world.starts.update(self.starts(data.get("starts"), world))
         world.goals.update(self.goals(data.get("goals"), world))
         return world
+
+    def check_size(self, data: Mapping[str, Any]) -> None:
+        """Refuse a world beyond :data:`MAX_OBSTACLES` / :data:`MAX_POINTS` before any of
+        its obstacles is checked (one look at each list)."""
+        counts = {key: len(data[key]) for key in ("walls", "circles", "polygons", "boxes")
+                  if isinstance(data.get(key), list)}
+        total = sum(counts.values())
+        if total > MAX_OBSTACLES:
+            which = ", ".join(f"{k} {n}" for k, n in counts.items() if n)
+            raise self.fail(max(counts, key=lambda k: counts[k]),
+                            f"{total} obstacles ({which}), over the limit of {MAX_OBSTACLES} "
+                            "(MAX_OBSTACLES)")
+        points = 0
+        for key in ("walls", "polygons"):
+            items = data.get(key)
+            for i, item in enumerate(items if isinstance(items, list) else ()):
+                if isinstance(item, list) and item and isinstance(item[0], (list, dict)):
+                    points += len(item)
+                    if key == "polygons" and len(item) > MAX_POLYGON_VERTICES:
+                        raise self.fail(f"polygons[{i}]", f"{len(item)} vertices, over the "
+                                        f"limit of {MAX_POLYGON_VERTICES} "
+                                        "(MAX_POLYGON_VERTICES)")
+        if points > MAX_POINTS:
+            raise self.fail("polygons", f"{points} polygon and polyline vertices, over the "
+                            f"limit of {MAX_POINTS} (MAX_POINTS)")
+        for key in ("starts", "goals"):
+            named = data.get(key)
+            if isinstance(named, dict) and len(named) > MAX_NAMED:
+                raise self.fail(key, f"{len(named)} entries, over the limit of {MAX_NAMED} "
+                                "(MAX_NAMED)")
 
     def walls(self, value: Any) -> list[list[float]]:
         if value is None:
@@ -434,12 +504,10 @@ class _Builder:
         for j in range(k):
             if math.dist(pts[j], pts[(j + 1) % k]) < 1e-6:
                 raise self.fail(f"{f}[{(j + 1) % k}]", "repeats the previous vertex")
-        for a in range(k):
-            for c in range(a + 1, k):
-                if c == a + 1 or (a == 0 and c == k - 1):
-                    continue  # neighbouring edges share a vertex
-                if _segments_cross(arr[a], arr[(a + 1) % k], arr[c], arr[(c + 1) % k]):
-                    raise self.fail(f, f"edges {a} and {c} cross (the polygon must be simple)")
+        crossing = _first_crossing(arr)
+        if crossing is not None:
+            raise self.fail(f, f"edges {crossing[0]} and {crossing[1]} cross (the polygon must "
+                            "be simple)")
         area = 0.5 * float(np.sum(arr[:, 0] * np.roll(arr[:, 1], -1)
                                   - np.roll(arr[:, 0], -1) * arr[:, 1]))
         if abs(area) < 1e-9:
@@ -477,9 +545,10 @@ class _Builder:
             x = self.number(item["x"], f"{f}.x")
             y = self.number(item["y"], f"{f}.y")
             if "theta" in item:
-                theta = self.number(item["theta"], f"{f}.theta")
+                theta = self.number(item["theta"], f"{f}.theta", 2 * math.pi * MAX_TURNS)
             else:
-                theta = math.radians(self.number(item["theta_deg"], f"{f}.theta_deg"))
+                theta = math.radians(self.number(item["theta_deg"], f"{f}.theta_deg",
+                                                 360.0 * MAX_TURNS))
             theta = math.atan2(math.sin(theta), math.cos(theta))
             self.clear_of_obstacles((x, y), f, world, "the robot disc")
             out[str(key)] = Pose(x, y, theta)
@@ -502,7 +571,7 @@ class _Builder:
                            what: str) -> None:
         self.inside(pt, f)
         clearance = float(world.distance_to_obstacles(np.asarray([pt]))[0])
-        if clearance <= ROBOT_RADIUS:
+        if not clearance > ROBOT_RADIUS:  # NaN is no clearance
             raise self.fail(
                 f, f"{what} (radius {ROBOT_RADIUS:g} m) at ({pt[0]:g}, {pt[1]:g}) touches an "
                 f"obstacle (clearance {clearance:.3f} m)",

@@ -12,11 +12,18 @@ PyYAML's ``safe_load`` is safe from code execution but not from surprises:
 * an integer of thousands of digits ends in Python's digit-limit ``ValueError`` (or later in
   an ``OverflowError`` wherever it is used as a float); here an integer beyond the range of
   a float is a :class:`YamlError` naming its field and line, since no field of these files
-  can hold it.
+  can hold it;
+* its composer recurses once per level of nesting, so ``[[[[...`` a few thousand deep ends
+  in a ``RecursionError``; here a document may nest at most :data:`MAX_DEPTH` levels;
+* it parses in pure Python, a few hundred kilobytes a second; here a text (or a file, read
+  with :func:`read_yaml_file`, which checks the size before reading) may hold at most
+  :data:`MAX_YAML_BYTES`, so every refusal comes at once and every accepted file parses in
+  bounded time.
 """
 
 from __future__ import annotations
 
+import os
 import re
 import sys
 from collections.abc import Callable
@@ -31,6 +38,12 @@ from fuzzy_avoid.errors import InputError
 MAX_ALIASES = 16
 #: Characters of a value an error message quotes.
 QUOTE_CHARS = 80
+#: Deepest nesting of sequences and mappings a document may have (a world needs 4, a
+#: bag's metadata.yaml 8).
+MAX_DEPTH = 32
+#: Largest YAML text or file read, bytes (a bag's metadata.yaml with a few hundred topics,
+#: a world of the largest size :mod:`sim_node.world` accepts, fit well within it).
+MAX_YAML_BYTES = 256 * 1024
 
 _FLOAT_12 = re.compile(r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$")
 
@@ -57,6 +70,7 @@ class _StrictLoader(yaml.SafeLoader):
     def __init__(self, stream: Any) -> None:
         super().__init__(stream)
         self._aliases = 0
+        self._depth = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         if self.check_event(yaml.AliasEvent):
@@ -65,7 +79,16 @@ class _StrictLoader(yaml.SafeLoader):
                 mark = self.peek_event().start_mark
                 raise YamlError(f"more than {MAX_ALIASES} YAML aliases (at line "
                                 f"{mark.line + 1}): refused (an alias bomb?)")
-        return super().compose_node(parent, index)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise YamlError(f"nested more than {MAX_DEPTH} levels deep (at line "
+                                f"{mark.line + 1}, column {mark.column + 1}): refused "
+                                f"(the limit is MAX_DEPTH = {MAX_DEPTH})")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
         seen: dict[Any, int] = {}
@@ -176,6 +199,9 @@ _StrictLoader.add_constructor("tag:yaml.org,2002:int", _int)
 
 def load_yaml(text: str) -> Any:
     """Parse ``text`` (see the module docstring); :class:`YamlError` on a bad document."""
+    if len(text) > MAX_YAML_BYTES:
+        raise YamlError(f"{len(text)} characters of YAML, over the limit of {MAX_YAML_BYTES} "
+                        "(MAX_YAML_BYTES): refused")
     try:
         return yaml.load(text, Loader=_StrictLoader)  # a SafeLoader: no arbitrary objects
     except YamlError:
@@ -185,6 +211,28 @@ def load_yaml(text: str) -> Any:
         where = f" at line {mark.line + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise YamlError(f"invalid YAML{where}: {problem}") from None
+
+
+def read_yaml_file(path: str | os.PathLike[str]) -> Any:
+    """Read and parse a YAML file of at most :data:`MAX_YAML_BYTES` (checked before reading).
+
+    Raises :class:`YamlError` for a file too large, not UTF-8 or not valid YAML (the
+    message names the problem, not the file: callers add the name they show), and
+    ``OSError`` when the file cannot be read.
+    """
+    with open(path, "rb") as fh:
+        size = os.fstat(fh.fileno()).st_size
+        if size > MAX_YAML_BYTES:
+            raise YamlError(f"a file of {size} bytes, over the limit of {MAX_YAML_BYTES} "
+                            "bytes for YAML (MAX_YAML_BYTES): refused")
+        data = fh.read(MAX_YAML_BYTES + 1)
+    if len(data) > MAX_YAML_BYTES:  # it grew since fstat
+        raise YamlError(f"more than {MAX_YAML_BYTES} bytes of YAML (MAX_YAML_BYTES): refused")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise YamlError(f"not UTF-8 text (byte {exc.start})") from None
+    return load_yaml(text)
 
 
 _QUOTER = Repr()
@@ -199,4 +247,5 @@ def quote(value: Any) -> str:
     return text if len(text) <= QUOTE_CHARS + 10 else text[:QUOTE_CHARS] + "..."
 
 
-__all__ = ["MAX_ALIASES", "YamlError", "load_yaml", "quote"]
+__all__ = ["MAX_ALIASES", "MAX_DEPTH", "MAX_YAML_BYTES", "YamlError", "load_yaml", "quote",
+           "read_yaml_file"]

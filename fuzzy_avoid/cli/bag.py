@@ -12,14 +12,16 @@
 so when ``bag info`` is given a ``.mcap`` file that needs recovering, the command it
 advises names the file's bag directory.  When a bag is not closed, ``bag info`` says why:
 what is wrong with its ``metadata.yaml`` (unreadable, incomplete, listing missing files),
-and the warnings of reading its training pairs.
+and the warnings of reading its training pairs.  A bag with damaged chunks is DAMAGED,
+closed or not, with every damaged chunk and the messages it held; a bag that ``bag recover``
+rebuilt without some of its data says what was dropped rather than "closed cleanly".
+Every string that comes from the bag (topic names, types, metadata) is printed escaped.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import shlex
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -27,6 +29,7 @@ from typing import Any
 from fuzzy_avoid.bag.inspect import BagScan, bag_files, scan_bag
 from fuzzy_avoid.bag.pairs import read_pairs
 from fuzzy_avoid.bag.recovery import recover_bag
+from fuzzy_avoid.bag.text import shell_quote, shown_text
 from fuzzy_avoid.core.constants import TIME_STEP
 from fuzzy_avoid.errors import BagError, CliError
 
@@ -51,8 +54,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     rec = bag_sub.add_parser(
         "recover", help="rebuild summary, index and metadata.yaml of an unclosed bag",
         description="Rebuild what a clean close would have written (MCAP summary and "
-        "indexes, metadata.yaml) from a bag whose recorder was killed. Everything up to "
-        "the last complete record is kept; an incomplete last record is dropped.")
+        "indexes, metadata.yaml) from a bag whose recorder was killed, or rewrite a bag "
+        "with damaged chunks without them. Every good chunk is kept; an incomplete last "
+        "record and damaged chunks are dropped, and the command says what they held.")
     rec.add_argument("bag", type=Path, help="rosbag2 directory")
     rec.add_argument("--no-backup", action="store_true",
                      help="do not keep the original file as *.mcap.unrecovered")
@@ -83,6 +87,10 @@ def _pairs(path: Path, time_step: float | None) -> dict[str, Any]:
     }
 
 
+#: Damaged parts listed one by one by ``bag info`` (the rest are counted).
+_LOSS_LINES = 20
+
+
 def _not_closed_because(scan: BagScan) -> str:
     """Why a bag is not closed cleanly, in a few words."""
     if not all(f.closed for f in scan.files):
@@ -98,14 +106,14 @@ def _recover_advice(scan: BagScan) -> str:
     """A ``bag recover`` command that accepts this bag: the bag directory, also when ``bag
     info`` was given one of its ``.mcap`` files (recover refuses a file)."""
     if not scan.single_file:
-        return f"run `fuzzy-avoid bag recover {shlex.quote(str(scan.path))}`"
+        return f"run `fuzzy-avoid bag recover {shell_quote(scan.path)}`"
     parent = scan.path.parent
     try:
         in_bag = any(f.name == scan.path.name for f in bag_files(parent).files)
     except BagError:
         in_bag = False
     if in_bag:
-        return (f"run `fuzzy-avoid bag recover {shlex.quote(str(parent))}` (the bag "
+        return (f"run `fuzzy-avoid bag recover {shell_quote(parent)}` (the bag "
                 f"directory of {scan.path.name})")
     return (f"{scan.path.name} is not one of the files of the bag in {parent}: move it into "
             "a directory of its own and run `fuzzy-avoid bag recover` on that directory")
@@ -124,6 +132,42 @@ def _metadata_lines(scan: BagScan) -> list[str]:
     return lines
 
 
+def _lost_text(scan: BagScan) -> str:
+    lost = [f.lost for f in scan.files if f.losses]
+    if any(n is None for n in lost):
+        return "an unknown number of messages"
+    total = sum(n or 0 for n in lost)
+    return f"{total} message{'s' if total != 1 else ''}"
+
+
+def _state(scan: BagScan) -> str:
+    """The bag's state in a few words, with the command that repairs it."""
+    dropped = [f for f in scan.files if f.dropped_by_recovery]
+    if scan.damaged:
+        parts = sum(len(f.losses) for f in scan.files)
+        closed = "closed" if scan.closed else f"NOT CLOSED ({_not_closed_because(scan)})"
+        return (f"DAMAGED: {_lost_text(scan)} lost in {parts} damaged part(s) (listed below), "
+                f"{closed}: showing what is readable; {_recover_advice(scan)} to rewrite it "
+                "without them")
+    if not scan.closed:
+        return (f"NOT CLOSED ({_not_closed_because(scan)}): showing what is readable; "
+                + _recover_advice(scan))
+    if dropped:
+        return ("closed, rebuilt by `fuzzy-avoid bag recover`, which dropped data (listed "
+                "below)")
+    return "closed cleanly"
+
+
+def _loss_lines(scan: BagScan) -> list[str]:
+    losses = [line for f in scan.files for line in f.losses]
+    lines = [f"damaged:    {line}" for line in losses[:_LOSS_LINES]]
+    if len(losses) > _LOSS_LINES:
+        lines.append(f"damaged:    ... and {len(losses) - _LOSS_LINES} more")
+    lines += [f"recovered:  `bag recover` dropped: {f.dropped_by_recovery}"
+              for f in scan.files if f.dropped_by_recovery]
+    return lines
+
+
 def _info(args: argparse.Namespace) -> int:
 
     if args.time_step is not None and not args.time_step > 0:
@@ -134,6 +178,7 @@ def _info(args: argparse.Namespace) -> int:
     report: dict[str, Any] = {
         "bag": str(scan.path),
         "closed": scan.closed,
+        "damaged": scan.damaged,
         "storage": "mcap",
         "metadata_yaml": scan.metadata_yaml is not None,
         "metadata_problem": scan.metadata_problem,
@@ -142,7 +187,11 @@ def _info(args: argparse.Namespace) -> int:
             {"path": f.path.name, "bytes": f.size, "closed": f.closed,
              "compression": f.compression, "messages": f.message_count,
              "profile": f.profile, "library": f.library,
-             **({"problem": f.problem} if f.problem else {})}
+             **({"problem": f.problem} if f.problem else {}),
+             **({"damaged": f.losses, "lost_messages": f.lost} if f.losses else {}),
+             **({"summary_problem": f.summary_problem} if f.summary_problem else {}),
+             **({"dropped_by_recovery": f.dropped_by_recovery}
+                if f.dropped_by_recovery else {})}
             for f in scan.files
         ],
         "start_ns": start,
@@ -162,9 +211,7 @@ def _info(args: argparse.Namespace) -> int:
         print(json.dumps(report, indent=2))
         return 0
     size = sum(f.size for f in scan.files)
-    state = "closed cleanly" if scan.closed else (
-        f"NOT CLOSED ({_not_closed_because(scan)}): showing what is readable; "
-        + _recover_advice(scan))
+    state = _state(scan)
     no_metadata = (not scan.single_file and scan.metadata_yaml is None
                    and scan.metadata_problem is None)
     lines = [
@@ -176,6 +223,9 @@ def _info(args: argparse.Namespace) -> int:
     ]
     lines += _metadata_lines(scan)
     lines += [f"problem:    {f.path.name}: {f.problem}" for f in scan.files if f.problem]
+    lines += [f"summary:    {f.path.name}: {f.summary_problem}" for f in scan.files
+              if f.summary_problem and not f.closed]
+    lines += _loss_lines(scan)
     lines += [
         f"start:      {report['start'] or '-'}",
         f"duration:   {scan.duration_s:.3f} s",
@@ -194,18 +244,24 @@ def _info(args: argparse.Namespace) -> int:
         lines.append(f"training pairs: {pairs['pairs']} (read_pairs, time step "
                      f"{pairs['time_step']:g} s): {pairs['summary']}")
         lines += [f"  warning: {w}" for w in pairs["warnings"]]
-    print("\n".join(lines))
+    print("\n".join(shown_text(line) for line in lines))  # every line may hold bag strings
     return 0
 
 
 def _recover(args: argparse.Namespace) -> int:
     report = recover_bag(args.bag, keep_original=not args.no_backup)
+    lines: list[str] = []
     if not report.recovered:
-        print(f"{report.bag}: nothing to do, {report.note} ({report.message_count} messages)")
-        return 0
-    print(f"{report.bag}: {report.note}; {report.message_count} messages indexed")
-    for dropped in report.dropped_tail:
-        print(f"  dropped: {dropped}")
+        lines.append(f"{report.bag}: nothing to do, {report.note} ({report.message_count} "
+                     "messages)")
+    elif report.dropped:
+        lost = ("an unknown number of" if report.lost is None else str(report.lost))
+        lines.append(f"{report.bag}: {report.note}; {report.message_count} messages indexed; "
+                     f"NOT everything was kept: {lost} messages lost")
+    else:
+        lines.append(f"{report.bag}: {report.note}; {report.message_count} messages indexed")
+    lines += [f"  dropped: {dropped}" for dropped in report.dropped]
     if report.backups:
-        print("  original kept as " + ", ".join(b.name for b in report.backups))
+        lines.append("  original kept as " + ", ".join(b.name for b in report.backups))
+    print("\n".join(shown_text(line) for line in lines))
     return 0

@@ -1,6 +1,11 @@
 """Atomic file writes: a reader sees the old file or the new one, never half of either.
 
 Used for everything a crash must not corrupt: rule bases, checkpoints, experiment results.
+The temporary file of a write is ``.NAME.PID.XXXXXXXX.tmp`` beside ``NAME``; a process
+killed between creating it and renaming it (``kill -9``, a power cut) leaves it behind,
+and the next write of ``NAME`` removes it once its writer no longer runs
+(:func:`remove_stale_temporaries`).  New files get the permissions the umask allows
+(``0o666 & ~umask``), like any file a program creates.
 """
 
 from __future__ import annotations
@@ -8,8 +13,10 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import re
 import stat
 import tempfile
+import time
 from pathlib import Path
 
 
@@ -21,6 +28,50 @@ def _current_umask() -> int:
 
 #: Read once at import (os.umask can only be read by setting it, which is process-wide).
 _UMASK = _current_umask()
+#: A temporary file without its writer's pid (written before they carried one) counts as
+#: stale once it is this old, seconds.
+STALE_AFTER_S = 3600.0
+_TEMP_TAIL = r"\.(?:(?P<pid>[0-9]+)\.)?[a-z0-9_]{8}\.tmp"
+
+
+def _running(pid: int) -> bool:
+    """Whether a process ``pid`` exists (one of another user's counts)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
+
+
+def remove_stale_temporaries(directory: str | os.PathLike[str], name_pattern: str
+                             ) -> list[Path]:
+    """Remove the temporary files our atomic writes of names matching ``name_pattern`` (a
+    regular expression for the whole target name) left in ``directory``, and return them.
+
+    A temporary file is stale when the process that made it no longer runs (its pid is in
+    its name), or, for one without a pid, when it is older than :data:`STALE_AFTER_S`.
+    Another process's write in progress is never touched.  Errors are ignored: this is
+    tidying, not part of the write.
+    """
+    pattern = re.compile(rf"\.(?:{name_pattern}){_TEMP_TAIL}")
+    removed: list[Path] = []
+    with contextlib.suppress(OSError), os.scandir(directory) as entries:
+        for entry in entries:
+            match = pattern.fullmatch(entry.name)
+            if match is None or not entry.is_file(follow_symlinks=False):
+                continue
+            pid = match.group("pid")
+            if pid is not None:
+                if int(pid) == os.getpid() or _running(int(pid)):
+                    continue
+            elif time.time() - entry.stat(follow_symlinks=False).st_mtime < STALE_AFTER_S:
+                continue
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
+                removed.append(Path(entry.path))
+    return removed
 
 
 def not_regular(path: str | os.PathLike[str]) -> str | None:
@@ -111,7 +162,8 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     Every failure is one ``OSError`` whose ``filename`` is ``path`` (a full disk says which
     file it could not write, not the temporary one) and whose reason says what is wrong,
     e.g. which ancestor is a regular file rather than a directory.  A directory at
-    ``path`` or a non-directory above it is refused before anything is written.
+    ``path`` or a non-directory above it is refused before anything is written.  Stale
+    temporary files of earlier writes of ``path`` are removed first.
     """
     target = Path(path)
     if target.is_dir():
@@ -125,8 +177,9 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     except OSError as exc:
         failed = exc.filename if exc.filename is not None else target.parent
         raise _naming_target(exc, target, f"cannot create the directory {failed}") from None
+    remove_stale_temporaries(target.parent, re.escape(target.name))
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp",
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=".tmp",
                                    dir=target.parent)
     except OSError as exc:
         raise _naming_target(exc, target, f"cannot create a file in {target.parent}") from None

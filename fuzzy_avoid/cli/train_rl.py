@@ -1,9 +1,19 @@
-"""`fuzzy-avoid train-rl`: reinforcement learning in-process on the library simulator."""
+"""`fuzzy-avoid train-rl`: reinforcement learning in-process on the library simulator.
+
+``--resume CKPT`` continues the run saved in ``CKPT``.  Its settings come from the
+checkpoint: every option given beside ``--resume`` that it does not use (``--world``,
+``--seed``, ``--tau``, ...) is named on stderr.  It writes where the run wrote (the rule
+base, the picture or none, the checkpoint) only when ``CKPT`` is that run's own checkpoint
+(the file its metadata names); a checkpoint copied elsewhere is a run of its own, which
+writes beside the copy (``X.ckpt.json`` -> ``X.json``), so resuming a copy never touches
+the original run's files.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 from pathlib import Path
@@ -12,8 +22,15 @@ from types import FrameType
 import numpy as np
 
 from fuzzy_avoid.core.reinforcement import RLParams
-from fuzzy_avoid.errors import CliError, RuleBaseFileError
+from fuzzy_avoid.errors import (
+    CheckpointError,
+    CliError,
+    FuzzyAvoidError,
+    RuleBaseFileError,
+    one_line,
+)
 from fuzzy_avoid.experiments.common import provenance
+from fuzzy_avoid.files.checkpoint import checkpoint_paths
 from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
 from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.training.in_process import Relocation, RLTraining
@@ -33,7 +50,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--init", default=None, metavar="FILE",
                    help="initial rule base: a file, 'default' or 'paper-initial' (required, "
                    "except with --resume)")
-    p.add_argument("--world", default="rl_arena", help="world name or file (default rl_arena)")
+    p.add_argument("--world", default=None, help="world name or file (default rl_arena)")
     p.add_argument("--start", default=None, metavar="NAME",
                    help="named start pose of the world (default: its first)")
     p.add_argument("--steps", type=int, required=True, metavar="N",
@@ -55,12 +72,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "r = -1 zone (the robot is then backtracked as after a contact)")
     p.add_argument("--no-spg", action="store_true",
                    help="no stochastic perturbation (the original Sutton-Barto model)")
-    p.add_argument("--noise", type=float, default=0.0,
+    p.add_argument("--noise", type=float, default=None,
                    help="sonar noise n (sigma = n d) in the simulator (default 0)")
     p.add_argument("--relocate-trapped", action="store_true",
                    help="move a robot trapped in a small loop (or colliding back and forth) "
                    "to a random free pose, as the paper did by hand (§V-B)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     p.add_argument("--why", default=None, metavar="TEXT",
                    help="why this run was made this way, kept in the rule base's provenance "
                    "(e.g. the measurements that chose its settings)")
@@ -70,7 +87,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--checkpoint", type=Path, default=None, metavar="CKPT",
                    help="checkpoint path (default: OUT with .ckpt.json)")
     p.add_argument("--resume", type=Path, default=None, metavar="CKPT",
-                   help="continue the run saved in this checkpoint")
+                   help="continue the run saved in this checkpoint (its settings come from "
+                   "it; a copied checkpoint writes beside itself)")
     p.add_argument("--png", type=Path, default=None,
                    help="trajectory picture (default: OUT with .png; 'none' to skip)")
     p.add_argument("--json", action="store_true",
@@ -91,16 +109,10 @@ def _run(args: argparse.Namespace) -> int:
         raise CliError("give --init and -o (or --resume CKPT to continue a run)", 2)
     prov = provenance()
     if args.resume:
-        training, _ = RLTraining.resume(args.resume)
+        training = _resume(args.resume)
         training.meta.setdefault("commands", []).append(prov["command"])
-        if args.init is not None and args.init != training.meta.get("init"):
-            print(f"train-rl: resuming {args.resume}: it started from "
-                  f"{training.meta.get('init')}; ignoring --init {args.init}", file=sys.stderr)
-        given = [name for name in ("tau", "psi", "eligibility", "critic", "failure")
-                 if getattr(args, name) is not None]
-        if given or args.no_spg:
-            print(f"train-rl: resuming {args.resume}: the run's parameters come from the "
-                  f"checkpoint; ignoring --{', --'.join(given or ['no-spg'])}", file=sys.stderr)
+        _name_ignored(args, training.meta)
+        out, ckpt, png = _resumed_paths(args, training.meta)
     else:
         changes: dict[str, object] = {}
         for name, field in (("tau", "tau"), ("psi", "psi"), ("eligibility", "eligibility"),
@@ -113,22 +125,24 @@ def _run(args: argparse.Namespace) -> int:
             params = RLParams(**changes)  # type: ignore[arg-type]
         except ValueError as exc:
             raise CliError(str(exc), 2) from None
-        if args.noise < 0:
+        noise = 0.0 if args.noise is None else args.noise
+        if noise < 0:
             raise CliError("--noise must be >= 0", 2)
         init = load_rulebase(args.init)
-        world = load_world(args.world)
+        world = load_world(args.world or "rl_arena")
         start = world.start(args.start) if args.start else world.default_start
+        out = Path(args.output)
+        ckpt = args.checkpoint or out.with_suffix(".ckpt.json")
+        png = _png_of(args.png, out)
         training = RLTraining.create(
-            init, world, params=params, seed=args.seed, starts=[tuple(start)],
-            noise=args.noise, relocation=Relocation() if args.relocate_trapped else None,
+            init, world, params=params, seed=0 if args.seed is None else args.seed,
+            starts=[tuple(start)], noise=noise,
+            relocation=Relocation() if args.relocate_trapped else None,
             meta={"init": str(args.init), "start": args.start or next(iter(world.starts)),
                   "commands": [prov["command"]],
-                  "output": str(Path(args.output).expanduser().resolve()),
                   **({"why": args.why} if args.why else {})},
         )
-    out: Path = args.output or Path(str(training.meta.get("output") or _beside(args.resume)))
-    ckpt: Path = args.checkpoint or (args.resume if args.resume else
-                                     out.with_suffix(".ckpt.json"))
+    training.meta.update(_where(out, ckpt, png))
     remaining = args.steps - training.steps
     if remaining < 0:
         raise CliError(f"{args.resume}: the checkpoint is already at step {training.steps}, "
@@ -209,9 +223,7 @@ def _run(args: argparse.Namespace) -> int:
         print(f"train-rl: wrote {out}, but could not write the checkpoint {ckpt} "
               f"({ckpt_error.strerror or ckpt_error}): this run cannot be resumed",
               file=sys.stderr)
-    png = None
-    if args.png is None or str(args.png).lower() != "none":
-        png = args.png or out.with_suffix(".png")
+    if png is not None:
         plot_trajectory(training.world, training.trace.poses[:, 0],
                         training.trace.collided[:, 0], png, moved=training.trace.moved[:, 0],
                         failed=training.trace.failed[:, 0],
@@ -230,6 +242,96 @@ def _run(args: argparse.Namespace) -> int:
               f"train-rl --resume {ckpt} --steps {args.steps}", file=sys.stderr)
         return 128 + int(stop["signal"])  # 130 after SIGINT, 143 after SIGTERM
     return 1 if ckpt_error is not None else 0
+
+
+def _resume(path: Path) -> RLTraining:
+    """The run saved in ``path``; any problem with the file is one line naming it.
+
+    The checkpoint's own format is checked by :func:`~fuzzy_avoid.files.checkpoint.
+    load_checkpoint`; the training run's fields in it (simulator state, relocation) are
+    read by :meth:`RLTraining.resume`, whose complaints about a malformed field are
+    ``TypeError``/``ValueError``/``KeyError``: those are the file's fault here.
+    """
+    try:
+        training, _ = RLTraining.resume(path)
+    except FuzzyAvoidError as exc:
+        if str(path) in str(exc):
+            raise
+        raise CheckpointError(f"{path}: {one_line(exc)}") from None
+    except (TypeError, ValueError, KeyError, AttributeError) as exc:
+        raise CheckpointError(f"{path}: not a usable training checkpoint ("
+                              f"{type(exc).__name__}: {one_line(exc)[:160]})") from None
+    return training
+
+
+def _png_of(option: Path | None, out: Path) -> Path | None:
+    """The picture ``--png`` asks for: a path, None for 'none', default beside ``out``."""
+    if option is not None and str(option).lower() == "none":
+        return None
+    return option or out.with_suffix(".png")
+
+
+def _where(out: Path, ckpt: Path, png: Path | None) -> dict[str, str]:
+    """Where a run writes, absolute, kept in its checkpoint for the next --resume."""
+    return {"output": str(out.expanduser().resolve()),
+            "checkpoint": str(checkpoint_paths(ckpt.expanduser()).resolve()),
+            "png": "none" if png is None else str(png.expanduser().resolve())}
+
+
+#: Options a resumed run takes from its checkpoint instead: (dest, option text).
+_RUN_SETTINGS = (("world", "--world"), ("start", "--start"), ("seed", "--seed"),
+                 ("noise", "--noise"), ("tau", "--tau"), ("psi", "--psi"),
+                 ("eligibility", "--eligibility"), ("critic", "--critic"),
+                 ("failure", "--failure"), ("why", "--why"))
+
+
+def _name_ignored(args: argparse.Namespace, meta: dict[str, object]) -> None:
+    """Say which of the options given beside --resume it does not use."""
+    ignored = [f"{flag} {getattr(args, dest)}" for dest, flag in _RUN_SETTINGS
+               if getattr(args, dest) is not None]
+    ignored += [flag for flag in ("no_spg", "relocate_trapped") if getattr(args, flag)]
+    ignored = [f"--{text.replace('_', '-')}" if not text.startswith("--") else text
+               for text in ignored]
+    if args.init is not None and args.init != meta.get("init"):
+        ignored.insert(0, f"--init {args.init} (the run started from {meta.get('init')})")
+    if ignored:
+        print(f"train-rl: resuming {args.resume}: the run's settings come from the "
+              f"checkpoint; ignoring {', '.join(ignored)}", file=sys.stderr)
+
+
+def _same_run(resume: Path, meta: dict[str, object]) -> bool:
+    """Whether ``resume`` is the checkpoint the run itself wrote (not a copy elsewhere)."""
+    given = checkpoint_paths(resume.expanduser())
+    recorded = meta.get("checkpoint")
+    if not recorded:  # written before checkpoints recorded themselves: the default place
+        output = meta.get("output")
+        recorded = str(Path(str(output)).with_suffix(".ckpt.json")) if output else None
+    if not recorded:
+        return False
+    try:
+        return os.path.samefile(given, str(recorded))
+    except OSError:
+        return False
+
+
+def _resumed_paths(args: argparse.Namespace, meta: dict[str, object]
+                   ) -> tuple[Path, Path, Path | None]:
+    """(rule base, checkpoint, picture) of a resumed run (see the module docstring)."""
+    ckpt = args.checkpoint or args.resume
+    recorded_png = meta.get("png")
+    if _same_run(args.resume, meta):
+        out = args.output or Path(str(meta.get("output") or _beside(args.resume)))
+        if args.png is not None:
+            return out, ckpt, _png_of(args.png, out)
+        if recorded_png == "none":
+            return out, ckpt, None
+        return out, ckpt, Path(str(recorded_png)) if recorded_png else out.with_suffix(".png")
+    out = args.output or _beside(checkpoint_paths(args.resume))
+    if args.output is None and meta.get("output"):
+        print(f"train-rl: {args.resume} is not the checkpoint of the run that wrote "
+              f"{meta.get('output')} (a copy?): writing beside it, {out}", file=sys.stderr)
+    declined = args.png is None and recorded_png == "none"
+    return out, ckpt, None if declined else _png_of(args.png, out)
 
 
 def _beside(checkpoint: Path) -> Path:

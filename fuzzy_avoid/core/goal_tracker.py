@@ -6,6 +6,11 @@ goals (``goal_pose``) and publishes what it decides.  The decision itself is
 passes through unchanged; with one, goal seeking is fused in until the robot is within the
 goal tolerance, and it then stays stopped until the next goal.  A goal without a recent
 pose stops the robot: steering at a goal from a stale pose is steering blind.
+
+Goals come from whoever publishes on ``goal_pose``, at any rate: a goal that is not finite
+or lies beyond :data:`MAX_GOAL_DISTANCE` of its frame's origin is refused (no robot drives
+to it), and :meth:`GoalTracker.goal_log_due` lets the node log a goal at most once per
+:data:`GOAL_LOG_PERIOD`, counting the ones it did not log.
 """
 
 from __future__ import annotations
@@ -16,6 +21,11 @@ from dataclasses import dataclass
 
 from fuzzy_avoid.core.interfaces import MAP_FRAME, ODOM_FRAME
 from fuzzy_avoid.core.navigator import NavigatorParams, navigate
+
+#: Farthest a goal may lie from its frame's origin, metres; beyond it it is garbage.
+MAX_GOAL_DISTANCE = 1e6
+#: Seconds between two goals logged by the node (the others are counted).
+GOAL_LOG_PERIOD = 1.0
 
 
 @dataclass(frozen=True)
@@ -47,6 +57,8 @@ class GoalTracker:
         self.started = 0.0
         self.path = 0.0
         self._last_xy: tuple[float, float] | None = None
+        self._logged_at = -math.inf
+        self._unlogged = 0
 
     # -- inputs -------------------------------------------------------------------------
 
@@ -74,6 +86,9 @@ class GoalTracker:
         """Pursue a new goal from ``now``; returns why it was refused, or None."""
         if not (math.isfinite(x) and math.isfinite(y)):
             return "a goal with non-finite position"
+        if math.hypot(x, y) > MAX_GOAL_DISTANCE:
+            return (f"a goal at ({x:.6g}, {y:.6g}), beyond {MAX_GOAL_DISTANCE:g} m of the "
+                    "frame's origin (MAX_GOAL_DISTANCE)")
         if frame not in self.goal_frames():
             return (f"a goal in frame '{frame}': give it in the odometry frame "
                     f"('{self.odom_frame or ODOM_FRAME}') or '{MAP_FRAME}' (taken "
@@ -85,6 +100,16 @@ class GoalTracker:
         self.path = 0.0
         self._last_xy = None if self.pose is None else (self.pose[0], self.pose[1])
         return None
+
+    def goal_log_due(self, now: float) -> int | None:
+        """After a goal was set at ``now``: None when it should not be logged (one was
+        logged less than :data:`GOAL_LOG_PERIOD` ago), else how many goals were set since
+        the last one logged and not logged themselves."""
+        if now - self._logged_at < GOAL_LOG_PERIOD:
+            self._unlogged += 1
+            return None
+        skipped, self._unlogged, self._logged_at = self._unlogged, 0, now
+        return skipped
 
     # -- the decision ---------------------------------------------------------------------
 
@@ -104,4 +129,4 @@ class GoalTracker:
         return Decision(float(cmd.speed[0]), float(cmd.steer[0]))
 
 
-__all__ = ["Decision", "GoalTracker"]
+__all__ = ["GOAL_LOG_PERIOD", "MAX_GOAL_DISTANCE", "Decision", "GoalTracker"]

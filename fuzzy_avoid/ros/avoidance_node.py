@@ -355,13 +355,19 @@ class AvoidanceNode:
             x, y = float(msg.pose.position.x), float(msg.pose.position.y)
             frame = msg.header.frame_id
         except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
-            self.log.warning(f"{GOAL_POSE}: ignored a message: {exc}")
+            self.log.warning(f"{GOAL_POSE}: ignored a message: {exc}",
+                             throttle_duration_sec=WARN_PERIOD)
             return
-        problem = self.tracker.set_goal(x, y, frame, time.monotonic())
+        now = time.monotonic()
+        problem = self.tracker.set_goal(x, y, frame, now)
         if problem:
-            self.log.warning(f"{GOAL_POSE}: ignored {problem}")
+            self.log.warning(f"{GOAL_POSE}: ignored {problem}", throttle_duration_sec=WARN_PERIOD)
             return
-        self.log.info(f"navigating to goal ({x:.3f}, {y:.3f}) in frame '{frame or 'odom'}'")
+        skipped = self.tracker.goal_log_due(now)  # goals may come at any rate
+        if skipped is not None:
+            more = f" ({skipped} goals since the last one logged)" if skipped else ""
+            self.log.info(f"navigating to goal ({x:.3f}, {y:.3f}) in frame "
+                          f"'{frame or 'odom'}'{more}")
 
     def _report_arrival(self) -> None:
         t = self.tracker

@@ -9,7 +9,8 @@ chunks and the messages they held) is in :attr:`RecoverReport.dropped` and in a 
 record of the rewritten file (:data:`~fuzzy_avoid.bag.metadata.RECOVERY_RECORD`), so
 ``bag info`` and the readers still say it later.  It never destroys data: the recovered
 file is written beside the original, checked by reading it back, and only then put in its
-place; the original is kept as ``*.mcap.unrecovered`` unless the caller asks otherwise.  A
+place; the original is kept as ``*.mcap.unrecovered`` (and an unreadable or incomplete
+``metadata.yaml`` as ``metadata.yaml.unrecovered``) unless the caller asks otherwise.  A
 recovery that fails (a full disk) removes its partial copy and leaves the bag as it was.
 Files it writes get the permissions the umask gives.
 """
@@ -17,6 +18,7 @@ Files it writes get the permissions the umask gives.
 from __future__ import annotations
 
 import os
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -64,6 +66,12 @@ def recover_bag(path: str | os.PathLike[str], *, keep_original: bool = True) -> 
     if scan.closed and not scan.damaged:
         return RecoverReport(bag_dir, False, scan.message_count, files, [], [],
                              "bag is complete (summary and metadata.yaml present)")
+    meta_path = bag_dir / "metadata.yaml"
+    meta_backup = meta_path.with_name("metadata.yaml.unrecovered")
+    keep_meta = keep_original and meta_path.is_file() and bool(
+        scan.metadata_problem or scan.missing_files)
+    if keep_meta and meta_backup.exists():
+        raise BagError(f"{meta_backup} exists; move it away before recovering again")
     topics: dict[str, tuple[TopicSpec, int]] = {}
     states: list[StreamState] = []
     backups: list[Path] = []
@@ -95,10 +103,12 @@ def recover_bag(path: str | os.PathLike[str], *, keep_original: bool = True) -> 
         info["files"] = [_file_entry(s) for s in states]
 
     try:  # permissions: what the umask gives, as for every file written
-        atomic_write_text(bag_dir / "metadata.yaml", dump_yaml(metadata))
+        if keep_meta:  # an unreadable metadata.yaml is kept too: it may hold what we cannot
+            shutil.copyfile(meta_path, meta_backup)
+            backups.append(meta_backup)
+        atomic_write_text(meta_path, dump_yaml(metadata))
     except OSError as exc:
-        raise BagError(f"{bag_dir / 'metadata.yaml'}: cannot write it: {os_reason(exc)}") \
-            from None
+        raise BagError(f"{meta_path}: cannot write it: {os_reason(exc)}") from None
     rewritten = any(not f.closed or f.losses for f in scan.files)
     note = ("rebuilt summary and metadata.yaml" if rewritten else "rebuilt metadata.yaml")
     total = sum(s.message_count for s in states)

@@ -8,6 +8,8 @@ the file when one is there but unreadable; callers decide what an unreadable one
 
 from __future__ import annotations
 
+import copy
+import functools
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -153,6 +155,12 @@ def parse_offered_qos(text: str) -> tuple[dict[str, Any], ...]:
     if len(text) > MAX_QOS_TEXT:
         raise InputError(f"offered_qos_profiles of {len(text)} characters, over the limit of "
                          f"{MAX_QOS_TEXT} (MAX_QOS_TEXT)")
+    return copy.deepcopy(_qos_profiles(text))
+
+
+@functools.lru_cache(maxsize=64)
+def _qos_profiles(text: str) -> tuple[dict[str, Any], ...]:
+    """Parsed once per text: a bag's channels mostly share one."""
     loaded = load_yaml(text)
     if not isinstance(loaded, list):
         raise InputError("offered_qos_profiles is not a YAML list")
@@ -169,14 +177,23 @@ def read_metadata(bag_dir: Path) -> dict[str, Any] | None:
     if not meta_path.is_file():
         return None
     try:
-        loaded = read_yaml_file(meta_path)
+        st = meta_path.stat()
+        key = (str(meta_path.resolve()), st.st_ino, st.st_size, st.st_mtime_ns)
+        loaded = _parsed(key)
     except (OSError, YamlError) as exc:
         detail = shown_text(" ".join(str(exc).split())[:200])
         raise BagError(f"{meta_path}: unreadable metadata ({detail})") from None
     info = loaded.get("rosbag2_bagfile_information") if isinstance(loaded, dict) else None
     if not isinstance(info, dict):
         raise BagError(f"{meta_path}: no 'rosbag2_bagfile_information' mapping")
-    return info
+    return copy.deepcopy(info)
+
+
+@functools.lru_cache(maxsize=16)
+def _parsed(key: tuple[str, int, int, int]) -> Any:
+    """A metadata.yaml parsed once per version of the file (``bag info`` opens a bag twice
+    or three times, and PyYAML is slow)."""
+    return read_yaml_file(key[0])
 
 
 def incomplete_metadata(meta_path: Path, meta: dict[str, Any]) -> str | None:

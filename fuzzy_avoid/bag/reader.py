@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import bisect
 import contextlib
+import functools
 import itertools
 import math
 import os
@@ -279,6 +280,12 @@ def _channel_qos(metadata: dict[str, str]) -> tuple[Any, ...]:
     text = metadata.get("offered_qos_profiles") if metadata else None
     if not text or len(text) > MAX_QOS_TEXT:
         return ()
+    return _parsed_qos(text)
+
+
+@functools.lru_cache(maxsize=64)
+def _parsed_qos(text: str) -> tuple[Any, ...]:
+    """rosbags' QoS profiles of one channel's text, parsed once per text."""
     try:
         return tuple(parse_qos(text))
     except Exception:  # noqa: BLE001 - a damaged QoS string must not hide the messages

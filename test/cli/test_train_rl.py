@@ -215,3 +215,49 @@ def test_a_failed_save_keeps_the_run_and_says_how_to_recover(
     hint[hint.index("NEW.json")] = str(out)
     assert main([*hint[1:], "--png", "none", "--quiet"]) == 0
     assert load_rulebase(out).provenance["rl_steps"] == 120
+
+
+def _files(directory: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(directory.iterdir())}
+
+
+def test_resuming_a_copied_checkpoint_writes_beside_the_copy_and_names_ignored_options(
+        world_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 21: the copy used to overwrite the original run's rule base and draw the
+    picture that run had declined; --world/--seed beside --resume were silently ignored."""
+    import shutil
+
+    run, copy = tmp_path / "run", tmp_path / "COPY"
+    run.mkdir()
+    _train(world_file, run / "rl.json", "--steps", "60", "--png", "none")
+    shutil.copytree(run, copy)
+    original = _files(run)
+    capsys.readouterr()
+    code = main(["train-rl", "--resume", str(copy / "rl.ckpt.json"), "--steps", "90",
+                 "--world", "rl_arena", "--seed", "3", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert _files(run) == original  # the original run is untouched
+    assert "ignoring --world rl_arena, --seed 3" in err
+    assert f"writing beside it, {copy / 'rl.json'}" in err
+    assert load_rulebase(copy / "rl.json").provenance["rl_steps"] == 90
+    assert not list(copy.glob("*.png"))  # the run declined a picture; so does its copy
+    # the copy is a run of its own now: resuming it again writes beside it, silently
+    code = main(["train-rl", "--resume", str(copy / "rl.ckpt.json"), "--steps", "100",
+                 "--quiet"])
+    assert code == 0 and "writing beside" not in capsys.readouterr().err
+    assert _files(run) == original
+    assert load_rulebase(copy / "rl.json").provenance["rl_steps"] == 100
+
+
+def test_a_malformed_training_checkpoint_is_one_line(world_file: Path, tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    _train(world_file, tmp_path / "a.json", "--steps", "20", "--png", "none")
+    ckpt = tmp_path / "a.ckpt.json"
+    doc = json.loads(ckpt.read_text())
+    doc["extra"]["relocation"] = {"bogus": 1}
+    ckpt.write_text(json.dumps(doc))
+    capsys.readouterr()
+    assert main(["train-rl", "--resume", str(ckpt), "--steps", "30", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and str(ckpt) in err and "bogus" in err

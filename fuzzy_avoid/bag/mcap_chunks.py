@@ -180,24 +180,31 @@ def _bounded(head: ChunkHead, data: bytes) -> bytes:
     return b"".join(parts)
 
 
-def walk(data: bytes) -> list[tuple[int, int, int]]:
-    """``(opcode, body_start, body_end)`` of every record in decompressed chunk ``data``."""
-    out: list[tuple[int, int, int]] = []
+def walk(data: bytes) -> tuple[list[tuple[int, int]], list[tuple[int, int, int]]]:
+    """The records of decompressed chunk ``data``: ``(body_start, body_end)`` of every
+    Message record, and ``(opcode, body_start, body_end)`` of every other record."""
+    messages: list[tuple[int, int]] = []
+    others: list[tuple[int, int, int]] = []
+    add_message, add_other = messages.append, others.append
+    unpack = _RECORD_HEAD.unpack_from
+    head, least, message_opcode = _RECORD_HEAD.size, _MESSAGE_HEAD.size, int(Opcode.MESSAGE)
     pos, n = 0, len(data)
     while pos < n:
-        if pos + _RECORD_HEAD.size > n:
+        if pos + head > n:
             raise _fail("chunk records end inside a record header")
-        opcode, length = _RECORD_HEAD.unpack_from(data, pos)
-        start = pos + _RECORD_HEAD.size
-        end = start + length
-        if end > n:
+        opcode, length = unpack(data, pos)
+        start = pos + head
+        pos = start + length
+        if pos > n:
             raise _fail(f"a record in the chunk claims {length} bytes, beyond the chunk's "
                         "end (impossible length)")
-        if opcode == Opcode.MESSAGE and length < _MESSAGE_HEAD.size:
-            raise _fail("a message record in the chunk is shorter than its header")
-        out.append((opcode, start, end))
-        pos = end
-    return out
+        if opcode == message_opcode:
+            if length < least:
+                raise _fail("a message record in the chunk is shorter than its header")
+            add_message((start, pos))
+        else:
+            add_other((opcode, start, pos))
+    return messages, others
 
 
 def message(data: bytes | memoryview, start: int, end: int) -> Message:
@@ -231,18 +238,18 @@ def record(kind: Any, body: bytes | memoryview) -> Any:
     return rec
 
 
-def inner_records(data: bytes) -> tuple[list[tuple[int, int, int]], list[Schema],
-                                        list[Channel]]:
-    """Walk a decompressed chunk: its records, and the Schema and Channel records in it."""
-    records = walk(data)
+def inner_records(data: bytes) -> tuple[list[tuple[int, int]], list[Schema], list[Channel]]:
+    """Walk a decompressed chunk: its Message records' bodies, and the Schema and Channel
+    records in it."""
+    messages, others = walk(data)
     schemas: list[Schema] = []
     channels: list[Channel] = []
-    for opcode, start, end in records:
+    for opcode, start, end in others:
         if opcode == Opcode.SCHEMA:
             schemas.append(record(Schema, memoryview(data)[start:end]))
         elif opcode == Opcode.CHANNEL:
             channels.append(record(Channel, memoryview(data)[start:end]))
-    return records, schemas, channels
+    return messages, schemas, channels
 
 
 def plausible_record(buf: bytes, i: int, file_left: int) -> bool:

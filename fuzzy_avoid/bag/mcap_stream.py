@@ -21,6 +21,7 @@ one chunk (or one record, at most :data:`MAX_RECORD_BYTES`) at a time.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import struct
@@ -259,9 +260,9 @@ class _Pass:
         elif opcode == Opcode.CHANNEL:
             yield from self._channels([chunks.record(Channel, body)])
         else:  # an unchunked message
-            if length < 22:
+            if length < chunks.MESSAGE_BODY:
                 raise DamagedChunkError("a message record shorter than its header")
-            yield from self._messages(body, [(Opcode.MESSAGE, 0, length)], None)
+            yield from self._messages(body, [(0, length)], None)
 
     def _chunk(self, pos: int, length: int) -> Iterator[tuple[str, Any]]:
         if length > chunks.MAX_CHUNK_BYTES + chunks.MAX_CHUNK_BYTES // 32:
@@ -307,38 +308,39 @@ class _Pass:
                 self.state.channels[channel.id] = channel
                 yield "channel", channel
 
-    def _messages(self, data: bytes, records: list[tuple[int, int, int]],
+    def _messages(self, data: bytes, records: list[tuple[int, int]],
                   head: chunks.ChunkHead | None) -> Iterator[tuple[str, Any]]:
         st = self.state
-        channels, counts = st.channels, st.counts
-        times: list[int] = []
+        channels, counts, schemas = st.channels, st.counts, st.schemas
         key = chunks.MESSAGE_KEY.unpack_from
+        skip = chunks.MESSAGE_BODY
         raw = self.raw is not None
         topics = self.raw[0] if self.raw is not None else None
         ordered = self.messages or raw
-        for opcode, start, end in records:
-            if opcode != Opcode.MESSAGE:
-                continue
+        low, high = st.start_ns, st.end_ns
+        for start, end in records:
             channel_id, _, log_time = key(data, start)
             channel = channels.get(channel_id)
             if channel is None:
                 st.orphans += 1
                 continue
             counts[channel_id] = counts.get(channel_id, 0) + 1
-            times.append(log_time)
-            if head is None and ordered:
+            if low is None or log_time < low:
+                low = log_time
+            if high is None or log_time > high:
+                high = log_time
+            if not ordered:
+                continue
+            if head is None:
                 yield "chunk", log_time  # an unchunked message
             if self.messages:
-                yield "message", (st.schemas.get(channel.schema_id), channel,
+                yield "message", (schemas.get(channel.schema_id), channel,
                                   chunks.message(data, start, end))
-            elif raw and (topics is None or channel.topic in topics):
-                schema = st.schemas.get(channel.schema_id)
+            elif topics is None or channel.topic in topics:
+                schema = schemas.get(channel.schema_id)
                 yield "raw", (channel.topic, schema.name if schema is not None else "",
-                              log_time, data[start + chunks.MESSAGE_BODY:end])
-        if times:
-            low, high = min(times), max(times)
-            st.start_ns = low if st.start_ns is None else min(st.start_ns, low)
-            st.end_ns = high if st.end_ns is None else max(st.end_ns, high)
+                              log_time, data[start + skip:end])
+        st.start_ns, st.end_ns = low, high
 
     def _resync(self, start: int) -> int | None:
         """The offset of the next plausible Chunk or MessageIndex record after ``start``."""
@@ -404,7 +406,7 @@ def _summary_records(blob: bytes) -> tuple[list[Schema], list[Channel], Statisti
     schemas: list[Schema] = []
     channels: list[Channel] = []
     stats = None
-    for opcode, start, end in chunks.walk(blob):
+    for opcode, start, end in chunks.walk(blob)[1]:
         body = memoryview(blob)[start:end]
         if opcode == Opcode.SCHEMA:
             schemas.append(chunks.record(Schema, body))
@@ -416,9 +418,20 @@ def _summary_records(blob: bytes) -> tuple[list[Schema], list[Channel], Statisti
 
 
 def survey(path: Path) -> StreamState:
-    """One pass over ``path`` counting what is readable (no message is kept)."""
-    state = StreamState(path)
-    for _ in stream_records(path, state, messages=False):
+    """One pass over ``path`` counting what is readable (no message is kept).
+
+    The result is kept for the same version of the file (path, inode, size, modification
+    time): ``bag info`` and a reader opening the same bag survey it once.  Treat it as
+    read-only.
+    """
+    st = os.stat(path)
+    return _survey(str(path), st.st_ino, st.st_size, st.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=8)
+def _survey(path: str, _ino: int, _size: int, _mtime_ns: int) -> StreamState:
+    state = StreamState(Path(path))
+    for _ in stream_records(Path(path), state, messages=False):
         pass
     return state
 

@@ -254,9 +254,11 @@ def _resume(path: Path) -> RLTraining:
     """
     try:
         training, _ = RLTraining.resume(path)
-    except FuzzyAvoidError as exc:
-        if str(path) in str(exc):
+    except CheckpointError as exc:
+        if str(path.parent) in str(exc):  # it names the file at fault already
             raise
+        raise CheckpointError(f"{path}: {one_line(exc)}") from None
+    except FuzzyAvoidError as exc:  # e.g. the world it names: say which checkpoint named it
         raise CheckpointError(f"{path}: {one_line(exc)}") from None
     except (TypeError, ValueError, KeyError, AttributeError) as exc:
         raise CheckpointError(f"{path}: not a usable training checkpoint ("

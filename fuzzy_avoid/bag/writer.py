@@ -326,9 +326,8 @@ class BagRecorder:
             self._close_stream()
             from fuzzy_avoid.files.atomic import atomic_write_text
 
-            try:
-                written = atomic_write_text(self.path / "metadata.yaml", dump_yaml(metadata))
-                os.chmod(written, 0o644)
+            try:  # permissions: what the umask gives, as for the MCAP file
+                atomic_write_text(self.path / "metadata.yaml", dump_yaml(metadata))
             except OSError as exc:
                 raise self._fail(f"writing {self.path / 'metadata.yaml'} failed: "
                                  f"{os_reason(exc)}") from None

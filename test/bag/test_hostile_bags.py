@@ -11,6 +11,7 @@ import hashlib
 import os
 import resource
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -26,7 +27,7 @@ from fuzz.corpus import (
     zstd_rle_frame,
 )
 
-from conftest import exe
+from conftest import REPO, exe
 from fuzzy_avoid.bag.inspect import scan_bag
 from fuzzy_avoid.bag.mcap_chunks import (
     MAX_CHUNK_BYTES,
@@ -175,6 +176,15 @@ def test_recover_under_umask_077_writes_files_only_the_owner_reads(tmp_path: Pat
     assert res.returncode == 0, res.stderr
     for name in ("metadata.yaml", mcap_of(bag).name):
         assert (bag / name).stat().st_mode & 0o777 == 0o600, name
+    # and so does a recording closed by the recorder
+    made = tmp_path / "recorded"
+    script = (f"import sys; sys.path.insert(0, {str(REPO / 'test')!r}); from pathlib import "
+              f"Path; from fuzz.corpus import demo_bag; demo_bag(Path({str(made)!r}), "
+              "steps=10, per_chunk=5)")
+    subprocess.run([sys.executable, "-c", script], check=True, timeout=120,
+                   preexec_fn=lambda: os.umask(0o077))
+    for name in ("metadata.yaml", mcap_of(made).name):
+        assert (made / name).stat().st_mode & 0o777 == 0o600, name
 
 
 def test_topic_names_with_terminal_escapes_are_printed_escaped(

@@ -166,7 +166,7 @@ def _bounded(head: ChunkHead, data: bytes) -> bytes:
                         "(a decompression bomb?)")
         if dec.eof:
             rest = dec.unused_data
-            if not rest:
+            if not rest or total == size:  # whole: what follows is not ours (a bad length)
                 break
             dec, pending = make(), rest  # another frame follows
             continue

@@ -26,7 +26,7 @@ import os
 import re
 import struct
 import zlib
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -60,13 +60,14 @@ class Damage:
     reason: str
     lost: int | None = None  # messages, as the message indexes after it count them
     chunk: bool = True
+    skipped: bool = True  # False: read in spite of the damage (a wrong length field)
 
     def text(self) -> str:
         what = "chunk" if self.chunk else "record"
         lost = ("an unknown number of messages lost" if self.lost is None
                 else f"{self.lost} message{'s' if self.lost != 1 else ''} lost")
-        return (f"{what} at byte {self.offset} ({self.end - self.offset} bytes skipped): "
-                f"{self.reason}; {lost}")
+        skipped = f" ({self.end - self.offset} bytes skipped)" if self.skipped else ""
+        return f"{what} at byte {self.offset}{skipped}: {self.reason}; {lost}"
 
 
 @dataclass
@@ -187,6 +188,12 @@ class _Pass:
                 return
             opcode, length = _HEAD.unpack(head)
             end = pos + _HEAD.size + length
+            if opcode == Opcode.CHUNK:
+                nxt = yield from self._chunk_record(pos, length)
+                if nxt is None:
+                    return
+                pos = nxt
+                continue
             if end > self.data_end:
                 nxt = self._resync(pos + 1)
                 if nxt is None:
@@ -205,14 +212,72 @@ class _Pass:
             try:
                 yield from self._record(opcode, pos, length)
             except DamagedChunkError as exc:
-                resume = self._resync(pos + 1) if opcode == Opcode.CHUNK else None
-                self._damage(pos, resume or end, str(exc), opcode == Opcode.CHUNK)
-                pos = resume or end
-                continue
+                self._damage(pos, end, str(exc), False)
             pos = end
         st.good_end = max(st.good_end, min(pos, st.size))
         if st.closed:
             st.good_end = st.size
+
+    def _chunk_record(self, pos: int, length: int
+                      ) -> Generator[tuple[str, Any], None, int | None]:
+        """Read the Chunk record at ``pos``; return where the next record starts (None: the
+        file ends inside this one).
+
+        The chunk's own records length decides how much it holds (its CRC then vouches
+        for them), so a wrong record length costs nothing: reading goes on where the
+        records end, and the wrong length is noted (0 messages lost).
+        """
+        st = self.state
+        end = pos + _HEAD.size + length
+        self.pending = None
+        try:
+            records_end = self._chunk_extent(pos)
+            yield from self._chunk(pos, records_end - pos - _HEAD.size)
+        except DamagedChunkError as exc:
+            resume = self._resync(pos + 1)
+            if resume is None:
+                if end > self.data_end:
+                    st.problem = (
+                        f"cut off inside a record at byte {pos} of {st.size}: the last "
+                        f"{st.size - pos} bytes are an incomplete record (opcode 0x06 of "
+                        f"{length} bytes), dropped")
+                    return None
+                resume = end
+            self._damage(pos, resume, str(exc), True)
+            return resume
+        if records_end == end:
+            return end
+        if records_end > end or self._record_at(records_end) or not self._record_at(end):
+            st.damage.append(Damage(pos, records_end, (
+                f"its record length says {length} bytes, its records end after "
+                f"{records_end - pos - _HEAD.size}: read by its records' length"), lost=0,
+                skipped=False))
+            return records_end
+        return end  # padding after the records: the record length is right
+
+    def _chunk_extent(self, pos: int) -> int:
+        """Where the records of the Chunk record at ``pos`` end, by its own header."""
+        self.fh.seek(pos + _HEAD.size)
+        head = chunks.chunk_head(self.fh.read(64), 1 << 62)
+        records_end = pos + _HEAD.size + head.records_offset + head.records_length
+        if records_end > self.data_end:
+            raise DamagedChunkError(
+                f"chunk claims {head.records_length} bytes of records, beyond the end of the "
+                "file (impossible length)")
+        return records_end
+
+    def _record_at(self, offset: int) -> bool:
+        """Whether a record (or the end of the data) plausibly starts at ``offset``."""
+        if offset == self.data_end:
+            return True
+        self.fh.seek(offset)
+        buf = self.fh.read(64)
+        if len(buf) < _HEAD.size:
+            return False
+        opcode, length = _HEAD.unpack_from(buf, 0)
+        if opcode in (Opcode.CHUNK, Opcode.MESSAGE_INDEX):
+            return chunks.plausible_record(buf, 0, self.data_end - offset)
+        return 1 <= opcode <= 0x0F and offset + _HEAD.size + length <= self.data_end
 
     def _damage(self, pos: int, end: int, reason: str, chunk: bool) -> None:
         damage = Damage(pos, end, reason, chunk=chunk)
@@ -232,10 +297,6 @@ class _Pass:
                 (records_length,) = struct.unpack("<I", self._body(6)[2:])
                 if length == 6 + records_length:
                     self.pending.lost = (self.pending.lost or 0) + records_length // 16
-            return
-        if opcode == Opcode.CHUNK:
-            self.pending = None
-            yield from self._chunk(pos, length)
             return
         if opcode not in (Opcode.HEADER, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.METADATA,
                           Opcode.MESSAGE):
@@ -268,6 +329,7 @@ class _Pass:
         if length > chunks.MAX_CHUNK_BYTES + chunks.MAX_CHUNK_BYTES // 32:
             raise DamagedChunkError(f"a chunk record of {length} bytes, over the limit of "
                               f"{chunks.MAX_CHUNK_BYTES} (MAX_CHUNK_BYTES)")
+        self.fh.seek(pos + _HEAD.size)
         body = self._body(length)
         head = chunks.chunk_head(body)
         data = chunks.inflate(head, memoryview(body)[head.records_offset:

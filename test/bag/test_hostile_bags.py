@@ -140,6 +140,26 @@ def test_corrupt_zstd_data_is_a_damaged_chunk_not_a_traceback(
     assert "corrupt zstd data" in err and "was rebuilt by `fuzzy-avoid bag recover`" in err
 
 
+@pytest.mark.parametrize("length", [0, 1, 6000, 10**12], ids=["0", "1", "short", "huge"])
+def test_a_wrong_chunk_record_length_costs_no_message(tmp_path: Path, length: int) -> None:
+    """The chunk's own records length (and its CRC) say what it holds: a bad record length
+    is noted, the chunk is read, and reading goes on after it."""
+    bag = demo_bag(tmp_path / "b")
+    mcap = mcap_of(bag)
+    total = sum(sum(c.values()) for c in chunk_topic_counts(mcap))
+    offset, _ = chunk_spans(mcap)[5]
+    data = bytearray(mcap.read_bytes())
+    data[offset + 1:offset + 9] = length.to_bytes(8, "little")
+    mcap.write_bytes(bytes(data))
+    scan = scan_bag(bag)
+    assert scan.message_count == total and scan.files[0].lost == 0
+    assert scan.damaged and "read by its records' length; 0 messages lost" in \
+        scan.files[0].losses[0]
+    report = recover_bag(bag)
+    assert report.message_count == total and report.lost == 0
+    assert not scan_bag(bag).damaged
+
+
 def _limit_memory() -> None:  # in the child: 1 GiB of address space, however it decompresses
     resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
 

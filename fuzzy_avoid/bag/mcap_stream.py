@@ -25,6 +25,7 @@ import functools
 import os
 import re
 import struct
+import time
 import zlib
 from collections.abc import Generator, Iterator
 from dataclasses import dataclass, field
@@ -45,6 +46,8 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 MAX_RECORD_BYTES = 16 * 1024 * 1024
 #: Largest summary section trusted (bytes).
 MAX_SUMMARY_BYTES = 64 * 1024 * 1024
+#: A file not modified for this many seconds has its survey kept (see :func:`survey`).
+SETTLED_S = 2.0
 _FOOTER_BYTES = 9 + 20  # opcode, length, summary_start, summary_offset_start, summary_crc
 _HEAD = struct.Struct("<BQ")
 _CANDIDATE = re.compile(rb"[\x06\x07]")  # Chunk, MessageIndex: where reading may resume
@@ -483,10 +486,14 @@ def survey(path: Path) -> StreamState:
     """One pass over ``path`` counting what is readable (no message is kept).
 
     The result is kept for the same version of the file (path, inode, size, modification
-    time): ``bag info`` and a reader opening the same bag survey it once.  Treat it as
-    read-only.
+    time): ``bag info`` and a reader opening the same bag survey it once.  A file modified
+    in the last :data:`SETTLED_S` seconds is surveyed afresh every time (its modification
+    time has the file system's coarse resolution, so it may not change with a quick second
+    write).  Treat the result as read-only.
     """
     st = os.stat(path)
+    if time.time_ns() - st.st_mtime_ns < SETTLED_S * 1e9:
+        return _survey.__wrapped__(str(path), st.st_ino, st.st_size, st.st_mtime_ns)
     return _survey(str(path), st.st_ino, st.st_size, st.st_mtime_ns)
 
 

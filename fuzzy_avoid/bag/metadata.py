@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +18,7 @@ from typing import Any
 
 import yaml
 
+from fuzzy_avoid.bag.mcap_stream import SETTLED_S
 from fuzzy_avoid.bag.text import shown_text
 from fuzzy_avoid.errors import BagError, InputError
 from fuzzy_avoid.files.yaml_safe import YamlError, load_yaml, read_yaml_file
@@ -179,7 +181,8 @@ def read_metadata(bag_dir: Path) -> dict[str, Any] | None:
     try:
         st = meta_path.stat()
         key = (str(meta_path.resolve()), st.st_ino, st.st_size, st.st_mtime_ns)
-        loaded = _parsed(key)
+        settled = time.time_ns() - st.st_mtime_ns >= SETTLED_S * 1e9  # see mcap_stream
+        loaded = _parsed(key) if settled else read_yaml_file(meta_path)
     except (OSError, YamlError) as exc:
         detail = shown_text(" ".join(str(exc).split())[:200])
         raise BagError(f"{meta_path}: unreadable metadata ({detail})") from None

@@ -160,6 +160,16 @@ def test_a_wrong_chunk_record_length_costs_no_message(tmp_path: Path, length: in
     assert not scan_bag(bag).damaged
 
 
+def test_a_bag_damaged_right_after_it_was_read_is_read_afresh(tmp_path: Path) -> None:
+    """Surveys are kept per version of a file; a same-size write within the file system's
+    time resolution must not hide behind one."""
+    bag = demo_bag(tmp_path / "b")
+    assert not scan_bag(bag).damaged
+    offset, length = chunk_spans(mcap_of(bag))[2]
+    flip_bit(mcap_of(bag), offset + length // 2)  # same size, at once
+    assert scan_bag(bag).damaged and not bag_info(bag).complete
+
+
 def _limit_memory() -> None:  # in the child: 1 GiB of address space, however it decompresses
     resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
 

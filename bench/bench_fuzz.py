@@ -19,14 +19,15 @@ error (a traceback for the user), an error message of more than one line, a reco
 that is not whole or does not hold exactly the messages the damaged one had readable, or
 no answer within ``--timeout`` seconds (a hang).  It prints the counts, the time and peak
 resident memory per case, and, as the baseline measured in the same run, the same
-operations on the undamaged bag.  The 5 s target holds for each operation (a command a
-user runs), the 300 MB one for the whole case.
+operations on the undamaged bag (``recover_bag`` on it cut after its data section, as a
+killed recorder leaves it).  A miss is an operation slower than 5 s and than 3 times its
+baseline (on a loaded machine the undamaged bag itself may take longer than 5 s), or a
+case over 300 MB.
 
     .venv/bin/python bench/bench_fuzz.py                 # 1000 cases on the shipped bags
     .venv/bin/python bench/bench_fuzz.py --cases 50 --bag some_bag_dir --seed 3
 
-Exit status 1 if any case failed or hung, or an operation took more than 5 s or a case
-more than 300 MB (issue 21's targets).
+Exit status 1 if any case failed, hung or missed.
 """
 
 from __future__ import annotations
@@ -51,6 +52,9 @@ REPO = Path(__file__).resolve().parent.parent
 MUTATIONS = ("bitflip", "truncate", "chunk_length", "summary", "zeros")
 TARGET_S = 5.0
 TARGET_MB = 300.0
+#: An operation on a damaged copy slower than this many times the same operation on the
+#: undamaged bag (and than TARGET_S) counts as a miss: damage must not cost more work.
+SLOW_RATIO = 3.0
 
 
 def chunk_fields(mcap: bytes) -> list[tuple[int, int]]:
@@ -239,10 +243,18 @@ def main() -> int:
         work = Path(tmp)
         pool = Children(args.jobs, args.timeout)
         base = []
-        for bag, _name, _data, _fields, _s in sources:  # the baseline: undamaged bags
-            shutil.copytree(bag, work / "base")
-            base.append(pool.one(work / "base", True, True))
+        for bag, name, data, _fields, summary_start in sources:  # the undamaged baseline:
+            shutil.copytree(bag, work / "base")  # reading the bag as it is, and recovering
+            base.append(pool.one(work / "base", True, False))  # it killed after its data
             shutil.rmtree(work / "base")
+            (work / "base").mkdir()
+            (work / "base" / name).write_bytes(data[:summary_start])
+            base.append(pool.one(work / "base", False, True))
+            shutil.rmtree(work / "base")
+        base_ops: dict[str, float] = {}
+        for b in base:
+            for op, seconds in b.get("op_s", {}).items():
+                base_ops[op] = max(base_ops.get(op, 0.0), seconds)
         case, done = 0, 0
         while done < args.cases:
             while case < args.cases and len(pool.running) < args.jobs:
@@ -269,16 +281,14 @@ def main() -> int:
                 if outcome["status"] != "ok":
                     failures.append(f"{label}: {outcome['status']}: "
                                     f"{outcome.get('detail', '')}")
-                elif max(ops.values(), default=0.0) > TARGET_S or outcome["rss_mb"] > TARGET_MB:
+                elif outcome["rss_mb"] > TARGET_MB or any(
+                        seconds > max(TARGET_S, SLOW_RATIO * base_ops.get(op, 0.0))
+                        for op, seconds in ops.items()):
                     slow.append(f"{label}: {ops}, {outcome['rss_mb']:.0f} MB")
                 with contextlib.suppress(OSError):
                     shutil.rmtree(target)
                 if done % 100 == 0:
                     print(f"  {done} cases: {counts}", flush=True)
-    base_ops: dict[str, float] = {}
-    for b in base:
-        for op, seconds in b.get("op_s", {}).items():
-            base_ops[op] = max(base_ops.get(op, 0.0), seconds)
     base_s = max(b["seconds"] for b in base)
     base_mb = max(b["rss_mb"] for b in base)
     t = np.asarray(times) if times else np.zeros(1)
@@ -288,7 +298,9 @@ def main() -> int:
     print(f"  outcomes: ok {counts['ok']}, tracebacks {counts['traceback']}, hangs "
           f"{counts['hang']} (target: 0 and 0)")
     print(f"  time per case (all its operations): median {np.median(t):.2f} s, max "
-          f"{t.max():.2f} s; undamaged baseline {base_s:.2f} s")
+          f"{t.max():.2f} s; undamaged baseline {base_s:.2f} s; misses {len(slow)} (an "
+          f"operation over {TARGET_S:g} s and {SLOW_RATIO:g}x its baseline, or a case over "
+          f"{TARGET_MB:g} MB)")
     for op in sorted(op_max):
         ref = base_ops.get(op, 0.0)
         ratio = f", max/baseline {op_max[op] / ref:.2f}" if ref else ""

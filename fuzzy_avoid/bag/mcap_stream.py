@@ -87,6 +87,7 @@ class StreamState:
     damage: list[Damage] = field(default_factory=list)
     summary_problem: str | None = None  # a footer is there, but its summary is not usable
     expected: int | None = None  # messages the (trusted) summary counts
+    footer_summary_start: int | None = None  # where a footer says the summary starts
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
     counts: dict[int, int] = field(default_factory=dict)  # readable messages per channel
@@ -179,6 +180,26 @@ class _Pass:
         self.pending: Damage | None = None  # the last damaged chunk: its indexes count it
 
     def run(self) -> Iterator[tuple[str, Any]]:
+        yield from self._run()
+        self._settle()
+
+    def _settle(self) -> None:
+        """In a closed file the summary counts every message: what the damage cost is then
+        known in total, and a damaged part whose count its indexes did not give gets the
+        rest (all of them 0 when nothing is missing)."""
+        st = self.state
+        if not st.closed or st.expected is None:
+            return
+        unknown = [d for d in st.damage if d.lost is None]
+        rest = st.expected - st.message_count - st.orphans - sum(
+            d.lost or 0 for d in st.damage)
+        if rest <= 0:
+            for d in unknown:
+                d.lost = 0
+        elif len(unknown) == 1:
+            unknown[0].lost = rest
+
+    def _run(self) -> Iterator[tuple[str, Any]]:
         st, fh = self.state, self.fh
         pos = len(MCAP_MAGIC)
         while pos < self.data_end:
@@ -212,6 +233,9 @@ class _Pass:
             if opcode == Opcode.FOOTER and end + len(MCAP_MAGIC) == st.size:
                 st.good_end = st.size
                 return  # an untrusted tail: nothing after the footer
+            if opcode == Opcode.DATA_END and end == st.footer_summary_start:
+                st.good_end = end
+                return  # the (untrusted) summary follows: no data in it
             try:
                 yield from self._record(opcode, pos, length)
             except DamagedChunkError as exc:
@@ -437,6 +461,7 @@ def _read_summary(fh: BinaryIO, state: StreamState) -> int:
     if tail[_FOOTER_BYTES:] != MCAP_MAGIC or opcode != Opcode.FOOTER or length != 20:
         return size
     summary_start, _, crc = struct.unpack_from("<QQI", tail, _HEAD.size)
+    state.footer_summary_start = summary_start
     if summary_start == 0:
         state.summary_problem = "a footer without a summary"
         return size

@@ -13,9 +13,11 @@ import resource
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from fuzz.corpus import (
+    big_metadata_bag,
     chunk_spans,
     chunk_topic_counts,
     corrupt_zstd_bag,
@@ -23,6 +25,7 @@ from fuzz.corpus import (
     escape_topic_bag,
     flip_bit,
     mcap_of,
+    nested_metadata_bag,
     zstd_bomb,
     zstd_rle_frame,
 )
@@ -168,6 +171,28 @@ def test_a_bag_damaged_right_after_it_was_read_is_read_afresh(tmp_path: Path) ->
     offset, length = chunk_spans(mcap_of(bag))[2]
     flip_bit(mcap_of(bag), offset + length // 2)  # same size, at once
     assert scan_bag(bag).damaged and not bag_info(bag).complete
+
+
+@pytest.mark.parametrize(("make", "limit"), [
+    (nested_metadata_bag, "nested more than 32 levels deep (at line 1, column 61): refused (the "
+                          "limit is MAX_DEPTH = 32)"),
+    (big_metadata_bag, "over the limit of 262144 bytes for YAML (MAX_YAML_BYTES): refused"),
+], ids=["nested-20000-deep", "1.8MB"])
+def test_a_hostile_metadata_yaml_is_one_line_and_the_mcap_is_still_read(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], make: Any, limit: str) -> None:
+    bag = make(tmp_path / "m")
+    meta = (bag / "metadata.yaml").read_bytes()
+    assert main(["bag", "info", str(bag)]) == 0
+    out = capsys.readouterr().out
+    lines = [ln for ln in out.splitlines() if ln.startswith("metadata:")]
+    assert len(lines) == 1 and f"{bag / 'metadata.yaml'}: unreadable metadata" in lines[0]
+    assert limit in lines[0]
+    out_json = tmp_path / "sl.json"
+    assert main(["train-sl", str(bag), "-o", str(out_json), "--png", "none", "--quiet"]) == 0
+    assert limit in capsys.readouterr().err and out_json.is_file()
+    assert main(["bag", "recover", str(bag)]) == 0
+    assert (bag / "metadata.yaml.unrecovered").read_bytes() == meta  # kept as it was
+    assert scan_bag(bag).closed and len(read_pairs(bag)) == 40
 
 
 def _limit_memory() -> None:  # in the child: 1 GiB of address space, however it decompresses

@@ -1,4 +1,8 @@
-"""`fuzzy-avoid train-rl`: reinforcement learning in-process on the library simulator."""
+"""`fuzzy-avoid train-rl`: reinforcement learning in-process on the library simulator.
+
+``--resume CKPT`` continues the run saved in ``CKPT`` (:mod:`fuzzy_avoid.cli.rl_resume` says
+where it writes and which options it ignores).
+"""
 
 from __future__ import annotations
 
@@ -11,10 +15,14 @@ from types import FrameType
 
 import numpy as np
 
+from fuzzy_avoid.cli.rl_resume import load_run, name_ignored, png_of, resumed_paths, where
 from fuzzy_avoid.cli.train_rl_shared import add_arguments as add_shared_arguments
 from fuzzy_avoid.cli.train_rl_shared import run_shared
 from fuzzy_avoid.core.rl_params import recipe_params
-from fuzzy_avoid.errors import CliError, RuleBaseFileError
+from fuzzy_avoid.errors import (
+    CliError,
+    RuleBaseFileError,
+)
 from fuzzy_avoid.experiments.common import provenance
 from fuzzy_avoid.files.checkpoint import checkpoint_paths
 from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
@@ -78,12 +86,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "(default: the recipe's)")
     p.add_argument("--no-spg", action="store_true",
                    help="no stochastic perturbation (the original Sutton-Barto model)")
-    p.add_argument("--noise", type=float, default=0.0,
+    p.add_argument("--noise", type=float, default=None,
                    help="sonar noise n (sigma = n d) in the simulator (default 0)")
     p.add_argument("--relocate-trapped", action="store_true",
                    help="move a robot trapped in a small loop (or colliding back and forth) "
                    "to a random free pose, as the paper did by hand (§V-B)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     p.add_argument("--why", default=None, metavar="TEXT",
                    help="why this run was made this way, kept in the rule base's provenance "
                    "(e.g. the measurements that chose its settings)")
@@ -93,7 +101,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--checkpoint", type=Path, default=None, metavar="CKPT",
                    help="checkpoint path (default: OUT with .ckpt.json)")
     p.add_argument("--resume", type=Path, default=None, metavar="CKPT",
-                   help="continue the run saved in this checkpoint")
+                   help="continue the run saved in this checkpoint (its settings come from "
+                   "it; a copied checkpoint writes beside itself)")
     p.add_argument("--png", type=Path, default=None,
                    help="trajectory picture (default: OUT with .png; 'none' to skip)")
     p.add_argument("--json", action="store_true",
@@ -137,39 +146,35 @@ def _run(args: argparse.Namespace) -> int:
     shared = _is_shared_checkpoint(args.resume) if args.resume else args.recipe == "shared"
     if shared:
         return run_shared(args, changes)
-    args.world = args.world or "rl_arena"
     prov = provenance()
     if args.resume:
-        training, _ = RLTraining.resume(args.resume)
+        training = load_run(args.resume, RLTraining.resume)
         training.meta.setdefault("commands", []).append(prov["command"])
-        if args.init is not None and args.init != training.meta.get("init"):
-            print(f"train-rl: resuming {args.resume}: it started from "
-                  f"{training.meta.get('init')}; ignoring --init {args.init}", file=sys.stderr)
-        given = [name for name, _ in PARAM_FLAGS if getattr(args, name) is not None]
-        if given or args.no_spg:
-            print(f"train-rl: resuming {args.resume}: the run's parameters come from the "
-                  f"checkpoint; ignoring --{', --'.join(given or ['no-spg'])}", file=sys.stderr)
+        name_ignored(args, training.meta)
+        out, ckpt, png = resumed_paths(args, training.meta)
     else:
         try:
             params = recipe_params("paper", **changes)
         except (ValueError, TypeError) as exc:
             raise CliError(str(exc), 2) from None
-        if args.noise < 0:
+        noise = 0.0 if args.noise is None else args.noise
+        if noise < 0:
             raise CliError("--noise must be >= 0", 2)
         init = load_rulebase(args.init)
-        world = load_world(args.world)
+        world = load_world(args.world or "rl_arena")
         start = world.start(args.start) if args.start else world.default_start
+        out = Path(args.output)
+        ckpt = args.checkpoint or out.with_suffix(".ckpt.json")
+        png = png_of(args.png, out)
         training = RLTraining.create(
-            init, world, params=params, seed=args.seed, starts=[tuple(start)],
-            noise=args.noise, relocation=Relocation() if args.relocate_trapped else None,
+            init, world, params=params, seed=0 if args.seed is None else args.seed,
+            starts=[tuple(start)], noise=noise,
+            relocation=Relocation() if args.relocate_trapped else None,
             meta={"init": str(args.init), "start": args.start or next(iter(world.starts)),
                   "commands": [prov["command"]],
-                  "output": str(Path(args.output).expanduser().resolve()),
                   **({"why": args.why} if args.why else {})},
         )
-    out: Path = args.output or Path(str(training.meta.get("output") or _beside(args.resume)))
-    ckpt: Path = args.checkpoint or (args.resume if args.resume else
-                                     out.with_suffix(".ckpt.json"))
+    training.meta.update(where(out, ckpt, png))
     remaining = args.steps - training.steps
     if remaining < 0:
         raise CliError(f"{args.resume}: the checkpoint is already at step {training.steps}, "
@@ -250,9 +255,7 @@ def _run(args: argparse.Namespace) -> int:
         print(f"train-rl: wrote {out}, but could not write the checkpoint {ckpt} "
               f"({ckpt_error.strerror or ckpt_error}): this run cannot be resumed",
               file=sys.stderr)
-    png = None
-    if args.png is None or str(args.png).lower() != "none":
-        png = args.png or out.with_suffix(".png")
+    if png is not None:
         plot_trajectory(training.world, training.trace.poses[:, 0],
                         training.trace.collided[:, 0], png, moved=training.trace.moved[:, 0],
                         failed=training.trace.failed[:, 0],
@@ -271,10 +274,3 @@ def _run(args: argparse.Namespace) -> int:
               f"train-rl --resume {ckpt} --steps {args.steps}", file=sys.stderr)
         return 128 + int(stop["signal"])  # 130 after SIGINT, 143 after SIGTERM
     return 1 if ckpt_error is not None else 0
-
-
-def _beside(checkpoint: Path) -> Path:
-    """The rule base a checkpoint ``X.ckpt.json`` belongs to: ``X.json``."""
-    name = Path(checkpoint).name
-    stem = name[: -len(".ckpt.json")] if name.endswith(".ckpt.json") else Path(name).stem
-    return Path(checkpoint).with_name(stem + ".json")

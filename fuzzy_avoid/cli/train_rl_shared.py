@@ -18,6 +18,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from fuzzy_avoid.cli.rl_resume import load_run, name_ignored, png_of, resumed_paths, where
 from fuzzy_avoid.core.rl_params import recipe_params
 from fuzzy_avoid.errors import CliError, InputError, RuleBaseFileError
 from fuzzy_avoid.experiments.common import provenance
@@ -98,21 +99,27 @@ def _create(args: argparse.Namespace, prov: dict[str, Any],
     every = (args.validate_every if args.validate_every is not None
              else max(1, args.steps // 10))
     meta = {"init": str(args.init), "commands": [prov["command"]],
-            "output": str(Path(args.output).expanduser().resolve()),
             "validate_every": every, "validation": [worlds, starts], "keep": args.keep,
             **({"why": args.why} if args.why else {})}
-    return SharedTraining.create(init, _setup(args), params, seed=args.seed, meta=meta)
+    seed = 0 if args.seed is None else args.seed
+    return SharedTraining.create(init, _setup(args), params, seed=seed, meta=meta)
 
 
 def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
     """``train-rl`` for a shared run (fresh, or ``--resume`` of a shared checkpoint)."""
     prov = provenance()
     if args.resume:
-        training, _ = SharedTraining.resume(args.resume)
+        training = load_run(args.resume, SharedTraining.resume)
         training.meta.setdefault("commands", []).append(prov["command"])
+        name_ignored(args, training.meta)
+        out, ckpt, png = resumed_paths(args, training.meta)
     else:
         training = _create(args, prov, changes)
+        out = Path(args.output)
+        ckpt = args.checkpoint or out.with_suffix(".ckpt.json")
+        png = png_of(args.png, out)
     meta = training.meta
+    meta.update(where(out, ckpt, png))
     every = int(meta.get("validate_every", 0))
     keep = str(meta.get("keep", "best")) if every else "last"
     if every:
@@ -120,9 +127,6 @@ def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
         validator, vdesc = tune_validator(worlds=int(worlds), starts=int(starts))
         training.validate_with(validator, every)
         meta["validation_description"] = vdesc
-    out = Path(args.output or meta["output"])
-    ckpt = Path(args.checkpoint or (args.resume if args.resume else
-                                    out.with_suffix(".ckpt.json")))
     if args.steps < training.steps:
         raise CliError(f"{args.resume}: the checkpoint is already at step {training.steps}, "
                        f"beyond --steps {args.steps}", 2)
@@ -183,7 +187,7 @@ def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
             f"base elsewhere with: fuzzy-avoid train-rl --resume {ckpt} --steps "
             f"{training.steps} -o NEW.json"), file=sys.stderr)
         return 1
-    png = _picture(args, training, out)
+    png = _picture(training, png)
     if args.json:
         print(json.dumps({**summary, "kept": which, "output": str(out),
                           "checkpoint": str(ckpt), "png": str(png) if png else None,
@@ -202,10 +206,9 @@ def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
     return 1 if ckpt_error is not None else 0
 
 
-def _picture(args: argparse.Namespace, training: SharedTraining, out: Path) -> Path | None:
+def _picture(training: SharedTraining, png: Path | None) -> Path | None:
     """The validation curve (collision-free rate on the tune split against steps)."""
-    if (args.png is not None and str(args.png).lower() == "none") or \
-            not training.validation.history:
+    if png is None or not training.validation.history:
         return None
     import numpy as np
 
@@ -214,7 +217,7 @@ def _picture(args: argparse.Namespace, training: SharedTraining, out: Path) -> P
     hist = training.validation.history
     return plot_curves({"collision-free (tune split)":
                         np.array([h["collision_free"] for h in hist])},
-                       args.png or out.with_suffix(".png"),
+                       png,
                        title=f"train-rl (shared): validation every "
                        f"{training.validate_every} learning steps",
                        xlabel="validation", ylabel="share of runs")

@@ -66,3 +66,27 @@ def test_flags_of_the_paper_recipe_are_refused_with_the_shared_one(tmp_path: Pat
     code, _ = _train(tmp_path / "x.json", "--init", "paper-initial", "--steps", "30",
                      "--noise", "0.1")
     assert code == 2 and "--train-noise" in capsys.readouterr().err
+
+
+def test_resuming_a_copied_shared_checkpoint_writes_beside_the_copy(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 21's resume rules hold for the shared recipe too: a copy never writes into the
+    run it was copied from, and the options it ignores are named."""
+    import shutil
+
+    run, copy = tmp_path / "run", tmp_path / "COPY"
+    run.mkdir()
+    assert _train(run / "rl.json", "--init", "paper-initial", "--steps", "60",
+                  "--validate-every", "0", "--png", "none")[0] == 0
+    shutil.copytree(run, copy)
+    original = {p.name: p.read_bytes() for p in sorted(run.iterdir())}
+    capsys.readouterr()
+    code = main(["train-rl", "--resume", str(copy / "rl.ckpt.json"), "--steps", "90",
+                 "--seed", "3", "--robots", "5", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert {p.name: p.read_bytes() for p in sorted(run.iterdir())} == original
+    assert "ignoring --seed 3, --robots 5" in err
+    assert f"writing beside it, {copy / 'rl.json'}" in err
+    assert load_rulebase(copy / "rl.json").provenance["rl_steps"] == 90
+    assert not list(copy.glob("*.png"))

@@ -125,27 +125,50 @@ def centre_distances(geo: WorldGeometry, z: Complex) -> CentreDistances:
 def point_segment_distance(z: Complex, a: Complex, d: Complex) -> Floats:
     """Distance from points z to segments a + t d, t in [0, 1] (broadcasting; d != 0)."""
     w = z - a
-    t = np.clip((d.conj() * w).real / (d * d.conj()).real, 0.0, 1.0)
+    return _foot_distance(w, (d.conj() * w).real, (d * d.conj()).real, d)
+
+
+def _foot_distance(w: Complex, num: Floats, den: Floats, d: Complex) -> Floats:
+    """|w - t d| with t = num / den clamped into [0, 1]: the distance from a point to a
+    segment, w = point - start, num = dot(d, w), den = |d|^2 (> 0)."""
+    t = num / den
+    np.maximum(t, _ZERO, out=t)  # a -0.0 here is 0.0 there: t only scales d below
+    np.minimum(t, _ONE, out=t)
     return np.abs(w - t * d)
 
 
 def segment_segment_distance(p: Complex, pd: Complex, a: Complex, d: Complex) -> Floats:
-    """Distance between segments p + s pd and a + t d (broadcasting; d != 0).
+    """Distance between segments p + s pd and a + t d (equal shapes; d != 0).
 
-    pd may be 0 (a point).  Zero where the segments cross.
+    pd may be 0 (a point).  Zero where the segments cross.  The distance is the least of
+    the four end-point-to-segment distances; the products those need also hold the cross
+    products that decide whether the segments cross, so each is computed once.
     """
     moving = pd != 0
-    safe_pd = np.where(moving, pd, 1.0)
-    ends = np.minimum(point_segment_distance(p, a, d), point_segment_distance(p + pd, a, d))
-    back = np.minimum(point_segment_distance(a, p, safe_pd),
-                      point_segment_distance(a + d, p, safe_pd))
-    dist = np.where(moving, np.minimum(ends, back), ends)
+    still = not moving.all()
+    safe_pd = np.where(moving, pd, 1.0) if still else pd
+    dc = d.conj()
+    dd = (d * dc).real
+    w1 = p - a
+    w2 = (p + pd) - a
+    x1 = dc * w1  # dot(d, w1) + i cross(d, w1)
+    x2 = dc * w2
+    dist = np.minimum(_foot_distance(w1, x1.real, dd, d), _foot_distance(w2, x2.real, dd, d))
+    pc = safe_pd.conj()
+    ee = (safe_pd * pc).real
+    v1 = a - p
+    v2 = (a + d) - p
+    y1 = pc * v1
+    y2 = pc * v2
+    back = np.minimum(_foot_distance(v1, y1.real, ee, safe_pd),
+                      _foot_distance(v2, y2.real, ee, safe_pd))
+    if still:
+        np.putmask(dist, moving, np.minimum(dist, back))
+    else:
+        np.minimum(dist, back, out=dist)
     # proper crossing: the end points of each lie on opposite sides of the other
-    o1 = (d.conj() * (p - a)).imag
-    o2 = (d.conj() * (p + pd - a)).imag
-    o3 = (pd.conj() * (a - p)).imag
-    o4 = (pd.conj() * (a + d - p)).imag
-    cross = moving & (o1 * o2 < 0) & (o3 * o4 < 0)
-    return np.where(cross, 0.0, dist)
-
-
+    cross = (x1.imag * x2.imag < _ZERO) & (y1.imag * y2.imag < _ZERO)
+    if still:
+        cross &= moving
+    np.putmask(dist, cross, _ZERO)
+    return dist

@@ -35,7 +35,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.angles import wrap_angle
-from fuzzy_avoid.core.constants import L_MAX, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP, Y2_MAX
+from fuzzy_avoid.core.constants import (
+    L_MAX,
+    L_MIN,
+    ROBOT_RADIUS,
+    SONAR_COUNT,
+    TIME_STEP,
+    Y2_MAX,
+)
 from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.errors import InputError, WorldError
 from sim_node.alloc import keep_freed_memory
@@ -48,7 +55,7 @@ from sim_node.geometry import (
     segment_segment_distance,
     world_geometry,
 )
-from sim_node.sonar import apply_rep117, dense_scan, ragged_scan
+from sim_node.sonar import dense_scan, ragged_scan, rep117_in_place
 from sim_node.world import Pose, World
 
 #: Largest |speed| (m/s) a command may ask for; larger values are clamped.
@@ -62,6 +69,8 @@ COLLISION_POLICIES: tuple[str, ...] = ("stop", "backtrack", "reset")
 
 Floats = NDArray[np.float64]
 _MIN = np.minimum.reduce
+#: Far more than the rounding of a reading or a clearance (m): see Simulator._may_read_near.
+_NEAR_MARGIN = 1e-9
 
 
 class StepResult(NamedTuple):
@@ -163,6 +172,32 @@ def _swept_collisions(geo: WorldGeometry, z0: NDArray[np.complex128],
     return hit
 
 
+def _swept_collision_1(geo: WorldGeometry, z0: complex, z1: complex, dist: Floats) -> bool:
+    """:func:`_swept_collisions` for one robot, ``dist`` its centre distances at z1 in the
+    single-robot layout: the same numbers from the same numpy operations, without the
+    (N, M) bookkeeping."""
+    move = np.asarray([z1 - z0])
+    reach = ROBOT_RADIUS + np.abs(move)
+    m = geo.n_segments
+    si = (dist[:m] <= reach).nonzero()[0]
+    if len(si):
+        k = len(si)
+        near = segment_segment_distance(np.full(k, z0), np.full(k, move[0]), geo.a[si],
+                                        geo.d[si])
+        if np.count_nonzero(near <= ROBOT_RADIUS):
+            return True
+    ci = (dist[m:] - geo.r <= reach).nonzero()[0]
+    if not len(ci):
+        return False
+    k = len(ci)
+    c, z = geo.c[ci], np.full(k, z0)
+    if move[0] != 0:
+        near = point_segment_distance(c, z, np.full(k, move[0])) - geo.r[ci]
+    else:
+        near = np.abs(c - z) - geo.r[ci]
+    return bool(np.count_nonzero(near <= ROBOT_RADIUS))
+
+
 class Simulator:
     """One robot in a world (see the module docstring for kinematics and policies).
 
@@ -188,11 +223,21 @@ class Simulator:
         self.collisions = 0
         self._set_pose(self.start)
 
-    def _set_pose(self, pose: Pose, dists: tuple[Floats, Floats] | None = None) -> None:
+    def _set_pose(self, pose: Pose, dists: tuple[Floats, Floats] | None = None,
+                  nearest: float | None = None) -> None:
         self._pose = pose
         if dists is None:
             dists = centre_distances_1(self._geo, complex(pose.x, pose.y))
         self._dist, self._tproj = dists
+        self._nearest_now = nearest  # centre to the nearest surface, when already known
+
+    def _may_read_near(self) -> bool:
+        """Whether a true reading can fall below l_min here: every reading is at least the
+        rim's clearance, so when that is clearly larger the -inf test has nothing to do."""
+        nearest = self._nearest_now
+        if nearest is None:
+            nearest = self._nearest_now = self._nearest(self._dist)
+        return nearest - ROBOT_RADIUS <= L_MIN + _NEAR_MARGIN
 
     def _nearest(self, dist: Floats) -> float:
         """Distance from the centre to the nearest obstacle surface."""
@@ -218,7 +263,7 @@ class Simulator:
         """REP 117 readings (24,) at the current pose, with this simulator's noise."""
         x, y, theta = self._pose
         raw = dense_scan(self._geo, x, y, theta, self._dist, self._tproj)
-        return apply_rep117(raw, self.noise, self._rng)
+        return rep117_in_place(raw, self.noise, self._rng, self._may_read_near())
 
     def step(self, speed: float, steer: float) -> StepResult:
         """Move one time step with speed v (m/s) and steering y2 (rad), both clamped."""
@@ -236,16 +281,12 @@ class Simulator:
         nearest = self._nearest(dists[0])
         collided = nearest <= ROBOT_RADIUS
         if not collided and nearest <= ROBOT_RADIUS + abs(dist):
-            m = self._geo.n_segments
-            collided = bool(_swept_collisions(
-                self._geo, np.asarray([complex(x, y)]), np.asarray([z1]),
-                CentreDistances(dists[0][None, :m], dists[1][None, :m],
-                                dists[0][None, m:]))[0])
+            collided = _swept_collision_1(self._geo, complex(x, y), z1, dists[0])
         self.steps += 1
         self.time = self.steps * self.time_step
         if not collided:
             self._history.append(self._pose)
-            self._set_pose(attempted, dists)
+            self._set_pose(attempted, dists, nearest)
         else:
             self.collisions += 1
             self._set_pose(self._after_collision(theta1))
@@ -345,7 +386,7 @@ class BatchSimulator:
     def scan(self) -> Floats:
         """REP 117 readings (N, 24) at the current poses, with the batch's noise."""
         raw = ragged_scan(self._geo, self._poses, self._centre_dists())
-        return apply_rep117(raw, self.noise, self._rng)
+        return rep117_in_place(raw, self.noise, self._rng)
 
     def step(self, speed: ArrayLike, steer: ArrayLike) -> NDArray[np.bool_]:
         """Move every robot one step; ``speed``, ``steer`` (N,) or scalars, clamped.

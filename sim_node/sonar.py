@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -168,6 +167,16 @@ def nearest_in_cones(world: World, poses: ArrayLike | Pose) -> Floats:
 def apply_rep117(raw: Floats, noise: float = 0.0,
                  rng: np.random.Generator | None = None) -> Floats:
     """From true distances (..., 24) to REP 117 readings, with noise sigma = noise * d."""
+    return rep117_in_place(raw if noise else raw.copy(), noise, rng)
+
+
+def rep117_in_place(raw: Floats, noise: float = 0.0,
+                    rng: np.random.Generator | None = None, near: bool = True) -> Floats:
+    """:func:`apply_rep117` that may overwrite ``raw`` (for callers that own it).
+
+    ``near=False`` says that no distance in ``raw`` is below l_min (the caller knows the
+    clearance), so without noise the -inf test can be skipped.
+    """
     d = raw
     if noise:
         if noise < 0 or not math.isfinite(noise):
@@ -175,67 +184,85 @@ def apply_rep117(raw: Floats, noise: float = 0.0,
         gen = rng if rng is not None else np.random.default_rng()
         z = gen.standard_normal(raw.shape)
         echo = raw <= _LMAX
-        d = np.where(echo, np.where(echo, raw, _ZERO) * (1.0 + noise * z), _INF)
-    d = np.where(d < _LMIN, _NINF, d)
-    return np.where(d > _LMAX, _INF, d)
+        d = np.where(echo, raw, _ZERO)
+        d *= 1.0 + noise * z
+        np.putmask(d, ~echo, _INF)
+    if near or noise:
+        np.putmask(d, d < _LMIN, _NINF)
+    np.putmask(d, d > _LMAX, _INF)
+    return d
 
 
 # --------------------------------------------------------------------------- kernels
 
 
-#: Where the two halves (left ray l, right ray r) of a stacked kernel input sit:
-#: dense arrays are (K, 2, 24) (sonars innermost, so numpy's inner loops are long),
-#: ragged ones (2, T); both kernels reduce over that axis.
-class Halves(NamedTuple):
-    axis: int  # the stacking axis
-    expand: tuple[slice | None, ...]  # indexes a per-sonar array to broadcast over it
+#: The kernels take their inputs stacked on a first axis of two: [0] from the left
+#: boundary ray l, [1] from the right one r; (2, K, 24) in the dense path, (2, T) in the
+#: ragged one, each half contiguous.  They combine the halves with np.minimum/np.maximum
+#: (min and max are exact, so the order does not matter).
+_KP2 = _KP[:, None, :]  # (2, 1, 24): broadcasts over (2, K, 24)
+_KD2 = _KD[:, None, :]
 
 
-_DENSE = Halves(1, (slice(None), None))
-_RAGGED = Halves(0, (None,))
-_MAX = np.maximum.reduce
-
-
-def _segment_kernel(c: Floats, b: Floats, tf: Floats, w: Complex, d: Complex,
-                    halves: Halves) -> Floats:
+def _segment_kernel(nc: Floats, nb: Floats, tf: Floats, w: Complex, d: Complex,
+                    out: Floats | None = None) -> Floats:
     """Distance from the sensor to the nearest point of segment a + t d in its cone.
 
-    ``c``, ``b`` (stacked, see :data:`Halves`): the two cone conditions as t * b <= c
-    (from the left ray l and from -r); ``tf`` the unclamped foot parameter; ``w = a - p``;
-    all in one frame.  +inf where the segment misses the cone.
+    The cone's two conditions are t * b <= c (b, c from the left ray l and from -r);
+    ``nc``, ``nb`` (stacked, see above) are -c and -b, ``nb`` made by negating b (so b = 0
+    gives nb = -0.0).  ``tf`` is the unclamped foot parameter, ``w = a - p``; all in one
+    frame.  +inf where the segment misses the cone.  ``out`` receives the result when given.
     """
-    if np.count_nonzero(b) == b.size:
-        ratio = c / b
+    # b < 0 bounds t from below (t >= c / b), b > 0 and b = 0 from above; b is never -0.0
+    # (one of its two products is non-zero), so the sign of nb tells which: +inf picks
+    # the bound out of (ratio, +inf) for the lower bounds, -inf for the upper ones.
+    if not np.count_nonzero(nb == _ZERO):
+        ratio = nc / nb  # = c / b
+        side = nb * _INF
     else:  # b == 0 (parallel to a boundary): no bound if c >= 0, else nothing is inside
-        ratio = np.divide(c, b, out=np.copysign(_INF, c), where=b != _ZERO)
-    # b is never -0.0 (one of its two products is non-zero), so signbit(b) means b < 0
-    lower = np.signbit(b)
-    hi = _MIN(np.where(lower, _INF, ratio), axis=halves.axis, initial=1.0)
-    lo = _MAX(np.where(lower, ratio, _NINF), axis=halves.axis, initial=0.0)
-    t = np.minimum(np.maximum(tf, lo), hi)
-    return np.where(lo <= hi, np.abs(w + t * d), _INF)
+        c = _ZERO - nc  # exactly c, +0.0 included
+        ratio = np.divide(c, np.negative(nb), out=np.copysign(_INF, c), where=nb != _ZERO)
+        side = np.copysign(_INF, nb)
+    upper = np.maximum(ratio, side)
+    np.minimum(ratio, side, out=ratio)
+    hi = np.minimum(upper[0], upper[1])
+    np.minimum(hi, _ONE, out=hi)
+    lo = np.maximum(ratio[0], ratio[1])
+    np.maximum(lo, _ZERO, out=lo)  # a -0.0 here is 0.0 there: t only scales d below
+    t = np.maximum(tf, lo)
+    np.minimum(t, hi, out=t)
+    dist = np.abs(w + t * d, out=out)
+    np.putmask(dist, lo > hi, _INF)
+    return dist
 
 
 def _circle_kernel(zi: Floats, zr: Floats, w2: Floats, r: Floats, r2: Floats,
-                   halves: Halves) -> Floats:
+                   out: Floats | None = None) -> Floats:
     """Distance from the sensor to the nearest point of a disc in its cone.
 
     ``zi`` (stacked): cross(l, w), cross(-r, w); ``zr`` (stacked): dot(l, w), dot(r, w);
     ``w2 = |w|^2`` with w = c - p.  Negative when the sensor is inside the disc, +inf
-    where the disc misses the cone.
+    where the disc misses the cone.  ``out`` receives the result when given.
 
     Centre direction inside the cone: |w| - r.  Otherwise the nearest point of disc and
     cone is the first point where a boundary ray enters the disc, s = v.w - sqrt(disc),
     disc = (v.w)^2 - |w|^2 + r^2, taken over both rays (the one away from the centre
-    never hits first).
+    never hits first).  All inputs are finite, so "not >= 0" is "< 0" below.
     """
-    q = (w2 - r2)[halves.expand]  # |w|^2 - r^2, per sonar
-    disc = zr * zr - q
-    hit = np.where(np.minimum(disc, zr) >= _ZERO, zr - np.sqrt(np.maximum(disc, _ZERO)), _INF)
-    rays = _MIN(hit, axis=halves.axis)
-    in_cone = _MAX(zi, axis=halves.axis) <= _ZERO  # right of l and left of r
-    dist = np.sqrt(np.abs(w2)) - r
-    return np.where(in_cone | (dist <= _ZERO), dist, rays)
+    disc = zr * zr
+    disc -= (w2 - r2)[None]  # |w|^2 - r^2, per sonar
+    miss = np.minimum(disc, zr) < _ZERO
+    hit = np.maximum(disc, _ZERO)
+    np.sqrt(hit, out=hit)
+    np.subtract(zr, hit, out=hit)
+    np.putmask(hit, miss, _INF)
+    rays = np.minimum(hit[0], hit[1])
+    off_cone = np.maximum(zi[0], zi[1]) > _ZERO  # not (right of l and left of r)
+    dist = np.sqrt(np.abs(w2), out=out)
+    dist -= r
+    off_cone &= dist > _ZERO
+    np.putmask(dist, off_cone, rays)
+    return dist
 
 
 def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, dist: Floats,
@@ -246,35 +273,44 @@ def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, dist: Float
     (:func:`sim_node.geometry.centre_distances_1`); only obstacles within sensing range
     take part.
     """
-    sel = (dist <= geo.all_reach).nonzero()[0]
+    near = dist <= geo.all_reach
+    sel = near.nonzero()[0]
     n = len(sel)
     if n == 0:
         return np.full(SONAR_COUNT, np.inf)
-    k = int(np.searchsorted(sel, geo.n_segments))  # sel is sorted: segments first
+    k = int(np.count_nonzero(near[:geo.n_segments]))  # sel is sorted: segments first
     y3 = geo.all_g3.take(sel, axis=1)  # (3, n), C-contiguous
     y3[0] -= complex(x, y)
     y3 *= complex(math.cos(theta), -math.sin(theta))  # world -> base_link
     # rows [a - z | c - z], [d | 0], [conj(dn) | 0] (base_link) against the sonar rows of _V
     mat = y3.view(np.float64).reshape(-1, 2) @ _VT
-    kc = n - k
+    each = np.empty((n, SONAR_COUNT))  # per obstacle and sonar, reduced once at the end
+    # The column groups of _V as halves (2, n, 24), made contiguous (numpy's loops over
+    # strided views cost about twice as much): -c = cross(v, a - p) for segments,
+    # cross(v, c - p) for circles, in one subtraction.
+    cross = np.empty((2, n, SONAR_COUNT))
+    np.subtract(_halves(mat[:n]), _KP2, out=cross)
     if k:
-        c = (_KP48 - mat[:k, :48]).reshape(k, 2, SONAR_COUNT)
-        b = mat[n:n + k, :48].reshape(k, 2, SONAR_COUNT)
-        tf = tproj[sel[:k]][:, None] - mat[2 * n:2 * n + k, 96:120]
+        nb = np.negative(_halves(mat[n:n + k]), order="C")
+        tf = tproj.take(sel[:k])[:, None] - mat[2 * n:2 * n + k, 96:120]
         w = y3[0, :k, None] - _P
-        best = _MIN(_segment_kernel(c, b, tf, w, y3[1, :k, None], _DENSE), axis=0)
-    if kc:
+        _segment_kernel(cross[:, :k], nb, tf, w, y3[1, :k, None], out=each[:k])
+    if k < n:
         ci = sel[k:]
-        # cross(v, c - p), dot(v, c - p) and 2 P.c - R_v^2 in one subtraction
-        m = mat[k:n] - _K144
-        zi = m[:, :48].reshape(kc, 2, SONAR_COUNT)
-        zr = m[:, 48:96].reshape(kc, 2, SONAR_COUNT)
-        cz = dist[ci]
-        w2 = (cz * cz)[:, None] - m[:, 120:144]  # |c - p|^2 = |c|^2 - 2 P.c + R_v^2
-        near = _MIN(_circle_kernel(zi, zr, w2, geo.all_r[ci, None], geo.all_r2[ci, None],
-                                   _DENSE), axis=0)
-        best = np.minimum(best, near) if k else near
-    return best
+        # dot(v, c - p) and 2 P.c - R_v^2 from the rows of _V
+        zr = np.subtract(_halves(mat[k:n], 4)[2:], _KD2, order="C")
+        cz = dist.take(ci)
+        w2 = (cz * cz)[:, None] - (mat[k:n, 120:144] - _RV2)  # |c|^2 - 2 P.c + R_v^2
+        _circle_kernel(cross[:, k:], zr, w2, geo.all_r.take(ci)[:, None],
+                       geo.all_r2.take(ci)[:, None], out=each[k:])
+    return _MIN(each, axis=0)
+
+
+def _halves(rows: Floats, groups: int = 2) -> Floats:
+    """The first ``groups`` column groups of 24 of matrix rows (K, 144), as (groups, K, 24)
+    (a view)."""
+    return rows[:, :groups * SONAR_COUNT].reshape(len(rows), groups, SONAR_COUNT).transpose(
+        1, 0, 2)
 
 
 def _sector_range(lo: Floats, hi: Floats) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
@@ -332,10 +368,10 @@ def ragged_scan(geo: WorldGeometry, poses: Floats,
             pair, j = _expand(first, count)
             sv = _SEG_TAB[:, j]
             wp, dp, ynp = np.stack([w, d, yn])[:, pair]
-            c = _KP[:, j] - (sv[:2] * wp).imag
-            b = (sv[:2] * dp).imag
+            nc = (sv[:2] * wp).imag - _KP[:, j]
+            nb = np.negative((sv[:2] * dp).imag)
             tf = tp[pair] - (sv[2] * ynp).real
-            dist = _segment_kernel(c, b, tf, wp - sv[3], dp, _RAGGED)
+            dist = _segment_kernel(nc, nb, tf, wp - sv[3], dp)
             np.minimum.at(best, ri[pair] * SONAR_COUNT + j, dist)
         ri, ci = (dists.circ <= geo.reach).nonzero()
         if len(ri):
@@ -353,7 +389,7 @@ def ragged_scan(geo: WorldGeometry, poses: Floats,
             zi = prod[:2].imag - _KP[:, j]
             zr = prod[2:4].real - _KD[:, j]
             w2 = (czp * czp + _RV2) - prod[4].real
-            dist = _circle_kernel(zi, zr, w2, geo.r[cp], geo.r2[cp], _RAGGED)
+            dist = _circle_kernel(zi, zr, w2, geo.r[cp], geo.r2[cp])
             np.minimum.at(best, ri[pair] * SONAR_COUNT + j, dist)
     return best.reshape(n, SONAR_COUNT)
 

@@ -20,6 +20,22 @@
     start: ''
     # What a collision does. One of: stop, backtrack, reset.
     collision_policy: 'stop'
+    # Specular misses: a wall met at an incidence (sonar axis to wall normal) beyond this
+    # angle (deg) gives no echo; the sonar reads the next obstacle in its cone or +inf.
+    # Discs always echo. 90: off. Range [0, 90].
+    artifacts.specular_angle: 90.0
+    # Dropouts: probability that a reading is lost (+inf), per sonar and scan. Range [0,
+    # 1].
+    artifacts.dropout: 0.0
+    # Crosstalk: probability that a sonar hears a neighbour's burst (k-1 or k+1) and reads
+    # the earlier of its own and the neighbour's echo, per sonar and scan. Range [0, 1].
+    artifacts.crosstalk: 0.0
+    # Late delivery: the sonars of artifacts.delayed_sonars deliver the reading measured
+    # this long before (s, in whole steps of time_step), with that measurement's stamp.
+    # Range [0, 60].
+    artifacts.delay: 0.0
+    # Sonars delivered late, e.g. '5-11' (the front) or '3,7-9'; '' for all 24.
+    artifacts.delayed_sonars: ''
     # Real time: stop the robot after this many seconds without cmd_vel. Range [0.05, 60].
     cmd_timeout: 1.0
     # Lockstep: re-publish the waiting scan (same stamp) every this many seconds. Range

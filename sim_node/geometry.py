@@ -37,6 +37,7 @@ class WorldGeometry:
     d: Complex
     dn: Complex
     dd: Floats
+    dlen: Floats  # |d|: the segments' lengths
     g3: Complex
     c: Complex
     r: Floats
@@ -73,7 +74,7 @@ def world_geometry(world: World) -> WorldGeometry:
         all_a, all_d = np.concatenate([a, c]), np.concatenate([d, zeros])
         all_dn = np.concatenate([dn, zeros])
         geo = WorldGeometry(
-            a=a, d=d, dn=dn, dd=dd, g3=np.stack([a, d, dn.conj()]),
+            a=a, d=d, dn=dn, dd=dd, dlen=np.sqrt(dd), g3=np.stack([a, d, dn.conj()]),
             c=c, r=circ[:, 2].copy(), r2=circ[:, 2] ** 2, reach=circ[:, 2] + sensing,
             all_a=all_a, all_d=all_d, all_dn=all_dn,
             all_g3=np.stack([all_a, all_d, all_dn.conj()]),

@@ -55,6 +55,7 @@ from __future__ import annotations
 import array
 import math
 import time
+from collections import deque
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -90,11 +91,12 @@ from fuzzy_avoid.core.interfaces import (
     SONAR_TOPICS,
     WORLD_MARKERS,
 )
-from fuzzy_avoid.errors import ParameterError, StartupError, WorldError
+from fuzzy_avoid.errors import InputError, ParameterError, StartupError, WorldError
 from fuzzy_avoid.ros.convert import yaw_of
 from fuzzy_avoid.ros.node_support import declare_parameters, run
 from fuzzy_avoid.ros.qos import CMD_QOS, LATCHED_QOS, POSE_QOS, SENSOR_PUB_QOS
 from fuzzy_avoid.ros.specs import SIM_NODE
+from sim_node.artifacts import SonarArtifacts, parse_sonars
 from sim_node.frames import Transform, odom_transform, static_transforms
 from sim_node.lidar import beam_angles, laser_ranges
 from sim_node.markers import MarkerBuilder
@@ -146,6 +148,19 @@ def parse_start(text: str, world: World) -> Pose | str | None:
     return text
 
 
+def artifacts_from_parameters(values: dict[str, Any], time_step: float) -> SonarArtifacts:
+    """The ``artifacts.*`` parameters as :class:`SonarArtifacts` (the delay in seconds
+    becomes whole steps of ``time_step``: one scan per step)."""
+    try:
+        return SonarArtifacts(
+            specular_angle=values["artifacts.specular_angle"],
+            dropout=values["artifacts.dropout"], crosstalk=values["artifacts.crosstalk"],
+            delay=round(values["artifacts.delay"] / time_step),
+            delayed=parse_sonars(values["artifacts.delayed_sonars"]))
+    except InputError as exc:
+        raise ParameterError(f"parameters 'artifacts.*': {exc}") from exc
+
+
 class SimNode:
     """The node object :func:`fuzzy_avoid.ros.node_support.run` spins (see the module docstring).
 
@@ -174,10 +189,13 @@ class SimNode:
             raise StartupError(f"parameter 'world': {exc}") from exc
         start = parse_start(v["start"], self.world)
         seed = None if v["seed"] < 0 else v["seed"]
+        artifacts = artifacts_from_parameters(v, self.time_step)
+        #: stamps of the last scans, for sonars delivered late (their real stamps)
+        self._stamps: deque[Any] = deque(maxlen=artifacts.delay + 1)
         try:
             self.sim: Simulator = Simulator(
                 self.world, time_step=self.time_step, noise=v["noise"], seed=seed,
-                start=start, collision_policy=v["collision_policy"])
+                start=start, collision_policy=v["collision_policy"], artifacts=artifacts)
         except ValueError as exc:
             raise StartupError(f"parameter 'start': {exc}") from exc
         if v["scan"] and v["scan_range_min"] >= v["scan_range_max"]:
@@ -286,7 +304,8 @@ class SimNode:
             f"{'sim time on /clock' if self.sim_clock else 'wall-clock stamps'}, "
             f"noise {self.sim.noise}, collision policy {self.sim.collision_policy}, "
             f"cmd_vel {'TwistStamped' if self.stamped else 'Twist'}"
-            + (f", scan {self._scan_beams} beams" if self._scan is not None else ""))
+            + (f", scan {self._scan_beams} beams" if self._scan is not None else "")
+            + (f"; sonar artifacts: {artifacts.describe()}" if artifacts.active else ""))
         self._publish_scan()
 
     def _start_tf(self, quiet: PublisherEventCallbacks) -> None:
@@ -356,8 +375,14 @@ class SimNode:
         bumper.range = -math.inf if self.collided else math.inf
         self._bumper_pub.publish(bumper)
         readings = self.sim.scan().tolist()
-        for msg, pub, value in zip(self._ranges, self._range_pubs, readings, strict=True):
-            msg.header.stamp = stamp
+        if self.sim.artifacts.delay:  # late readings keep the stamps of their scans
+            self._stamps.append(stamp)
+            stamps = [self._stamps[-1 - age] for age in self.sim.scan_age.tolist()]
+        else:
+            stamps = [stamp] * len(readings)
+        for msg, pub, value, st in zip(self._ranges, self._range_pubs, readings, stamps,
+                                       strict=True):
+            msg.header.stamp = st
             msg.range = value
             pub.publish(msg)
         if self._scan is not None and self._scan_pub is not None:
@@ -516,7 +541,7 @@ class SimNode:
             return
         self._markers_wall = now
         self._markers_dirty = False
-        stamp = self._ranges[0].header.stamp
+        stamp = self._odom.header.stamp  # the current scan's (a sonar's may be late)
         self._marker_pub.publish(self._markers.build(self.sim.pose, self._last_readings, stamp))
 
 

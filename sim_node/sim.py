@@ -46,6 +46,7 @@ from fuzzy_avoid.core.constants import (
 from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.errors import InputError, WorldError
 from sim_node.alloc import keep_freed_memory
+from sim_node.artifacts import NO_ARTIFACTS, ArtifactChannel, SonarArtifacts
 from sim_node.geometry import (
     CentreDistances,
     WorldGeometry,
@@ -172,6 +173,22 @@ def _swept_collisions(geo: WorldGeometry, z0: NDArray[np.complex128],
     return hit
 
 
+def _artifact_setup(artifacts: SonarArtifacts | None, seed: int | None
+                    ) -> tuple[SonarArtifacts, float | None, ArtifactChannel | None]:
+    """The artifacts a simulator uses, cos of their critical angle, and their channel
+    (None when none is on, so that the ideal sonar's path is taken)."""
+    arts = NO_ARTIFACTS if artifacts is None else artifacts
+    if not isinstance(arts, SonarArtifacts):
+        raise InputError(f"artifacts must be a SonarArtifacts, got {type(arts).__name__}")
+    channel = ArtifactChannel(arts, seed) if (arts.dropout or arts.crosstalk or arts.delay) \
+        else None
+    return arts, arts.specular_cos, channel
+
+
+def _scan_age(channel: ArtifactChannel | None) -> NDArray[np.intp]:
+    return np.zeros(SONAR_COUNT, dtype=np.intp) if channel is None else channel.age.copy()
+
+
 def _swept_collision_1(geo: WorldGeometry, z0: complex, z1: complex, dist: Floats) -> bool:
     """:func:`_swept_collisions` for one robot, ``dist`` its centre distances at z1 in the
     single-robot layout: the same numbers from the same numpy operations, without the
@@ -202,12 +219,14 @@ class Simulator:
     """One robot in a world (see the module docstring for kinematics and policies).
 
     ``start`` is a pose (x, y, theta), the name of one of the world's starts, or None for
-    the world's first start.  ``seed`` seeds the noise generator.
+    the world's first start.  ``seed`` seeds the noise generator (and the artifacts' own).
+    ``artifacts``: sonar artifacts of real rings (:mod:`sim_node.artifacts`), none when None.
     """
 
     def __init__(self, world: World, *, time_step: float = TIME_STEP, noise: float = 0.0,
                  seed: int | None = None, start: Pose | Sequence[float] | str | None = None,
-                 collision_policy: CollisionPolicy | str = "stop") -> None:
+                 collision_policy: CollisionPolicy | str = "stop",
+                 artifacts: SonarArtifacts | None = None) -> None:
         _check_common(time_step, noise, collision_policy)
         self.world = world
         self.time_step = float(time_step)
@@ -215,6 +234,7 @@ class Simulator:
         self.collision_policy = str(collision_policy)
         self._geo = world_geometry(world)
         self._rng = np.random.default_rng(seed)
+        self.artifacts, self._specular, self._channel = _artifact_setup(artifacts, seed)
         self.start = _resolve_pose(world, start, "start")
         _check_free(world, np.asarray([self.start]), "start")
         self._history: deque[Pose] = deque(maxlen=BACKTRACK_STEPS)
@@ -260,10 +280,21 @@ class Simulator:
         return np.where(raw > L_MAX, np.inf, raw)
 
     def scan(self) -> Floats:
-        """REP 117 readings (24,) at the current pose, with this simulator's noise."""
+        """REP 117 readings (24,) at the current pose, with this simulator's noise and
+        sonar artifacts."""
         x, y, theta = self._pose
-        raw = dense_scan(self._geo, x, y, theta, self._dist, self._tproj)
-        return rep117_in_place(raw, self.noise, self._rng, self._may_read_near())
+        raw = dense_scan(self._geo, x, y, theta, self._dist, self._tproj, self._specular)
+        channel = self._channel
+        if channel is None:
+            return rep117_in_place(raw, self.noise, self._rng, self._may_read_near())
+        raw = channel.crosstalk(raw)
+        return channel.deliver(rep117_in_place(raw, self.noise, self._rng))
+
+    @property
+    def scan_age(self) -> NDArray[np.intp]:
+        """Per sonar (24,): how many scans before the last :meth:`scan` the reading it
+        delivered was measured (0 unless readings are delivered late)."""
+        return _scan_age(self._channel)
 
     def step(self, speed: float, steer: float) -> StepResult:
         """Move one time step with speed v (m/s) and steering y2 (rad), both clamped."""
@@ -320,13 +351,15 @@ class BatchSimulator:
 
     ``starts``: None (the world's first start for all), a start name, one pose (3,), or
     poses (N, 3).  Readings and motion equal :class:`Simulator`'s for the same poses; the
-    noise of all N robots comes from one generator seeded with ``seed``.
+    noise of all N robots comes from one generator seeded with ``seed`` (and the
+    artifacts', as :class:`Simulator`'s: a batch of one draws what one robot draws).
     """
 
     def __init__(self, world: World, n: int, *, time_step: float = TIME_STEP,
                  noise: float = 0.0, seed: int | None = None,
                  starts: ArrayLike | str | None = None,
-                 collision_policy: CollisionPolicy | str = "stop") -> None:
+                 collision_policy: CollisionPolicy | str = "stop",
+                 artifacts: SonarArtifacts | None = None) -> None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise InputError(f"n must be a positive integer, got {n!r}")
         _check_common(time_step, noise, collision_policy)
@@ -338,6 +371,7 @@ class BatchSimulator:
         self.collision_policy = str(collision_policy)
         self._geo = world_geometry(world)
         self._rng = np.random.default_rng(seed)
+        self.artifacts, self._specular, self._channel = _artifact_setup(artifacts, seed)
         self.starts = self._resolve_starts(starts)
         _check_free(world, self.starts, "starts")
         self._poses = self.starts.copy()
@@ -384,9 +418,19 @@ class BatchSimulator:
         return np.where(raw > L_MAX, np.inf, raw)
 
     def scan(self) -> Floats:
-        """REP 117 readings (N, 24) at the current poses, with the batch's noise."""
-        raw = ragged_scan(self._geo, self._poses, self._centre_dists())
-        return rep117_in_place(raw, self.noise, self._rng)
+        """REP 117 readings (N, 24) at the current poses, with the batch's noise and sonar
+        artifacts."""
+        raw = ragged_scan(self._geo, self._poses, self._centre_dists(), self._specular)
+        channel = self._channel
+        if channel is None:
+            return rep117_in_place(raw, self.noise, self._rng)
+        raw = channel.crosstalk(raw)
+        return channel.deliver(rep117_in_place(raw, self.noise, self._rng))
+
+    @property
+    def scan_age(self) -> NDArray[np.intp]:
+        """Per sonar (24,), the same for every robot: as :attr:`Simulator.scan_age`."""
+        return _scan_age(self._channel)
 
     def step(self, speed: ArrayLike, steer: ArrayLike) -> NDArray[np.bool_]:
         """Move every robot one step; ``speed``, ``steer`` (N,) or scalars, clamped.

@@ -79,6 +79,7 @@ _U: Complex = np.exp(1j * SONAR_ANGLES)
 _P: Complex = ROBOT_RADIUS * _U  # sensor positions on the rim
 _L: Complex = _U * np.exp(1j * HALF_FOV)  # left boundary rays
 _R: Complex = _U * np.exp(-1j * HALF_FOV)  # right boundary rays
+_UC: Complex = _U.conj()
 
 
 def _cross_row(v: Complex) -> Floats:
@@ -266,12 +267,13 @@ def _circle_kernel(zi: Floats, zr: Floats, w2: Floats, r: Floats, r2: Floats,
 
 
 def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, dist: Floats,
-               tproj: Floats) -> Floats:
+               tproj: Floats, specular: float | None = None) -> Floats:
     """Nearest distances (24,) for one robot (values beyond l_max are not yet +inf).
 
     ``dist``, ``tproj``: the robot centre's distances in the single-robot layout
     (:func:`sim_node.geometry.centre_distances_1`); only obstacles within sensing range
-    take part.
+    take part.  ``specular``: cos of the critical incidence angle, when walls met beyond
+    it give no echo (:mod:`sim_node.artifacts`).
     """
     near = dist <= geo.all_reach
     sel = near.nonzero()[0]
@@ -295,6 +297,9 @@ def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, dist: Float
         tf = tproj.take(sel[:k])[:, None] - mat[2 * n:2 * n + k, 96:120]
         w = y3[0, :k, None] - _P
         _segment_kernel(cross[:, :k], nb, tf, w, y3[1, :k, None], out=each[:k])
+        if specular is not None:
+            _specular_misses(each[:k], y3[1, :k, None], specular * geo.dlen.take(sel[:k])[:, None],
+                             _UC)
     if k < n:
         ci = sel[k:]
         # dot(v, c - p) and 2 P.c - R_v^2 from the rows of _V
@@ -304,6 +309,15 @@ def dense_scan(geo: WorldGeometry, x: float, y: float, theta: float, dist: Float
         _circle_kernel(cross[:, k:], zr, w2, geo.all_r.take(ci)[:, None],
                        geo.all_r2.take(ci)[:, None], out=each[k:])
     return _MIN(each, axis=0)
+
+
+def _specular_misses(dist: Floats, d: Complex, limit: Floats, uc: Complex) -> None:
+    """+inf in ``dist`` where a sonar meets the wall of direction ``d`` beyond the critical
+    incidence: |cos(incidence)| = |cross(u, d)| / |d| below ``limit`` / |d| (``uc`` =
+    conj of the sonar axes u, broadcasting like ``dist``)."""
+    cos_len = (uc * d).imag  # cross(u, d) = |d| cos(angle between u and the wall's normal)
+    np.abs(cos_len, out=cos_len)
+    np.putmask(dist, cos_len < limit, _INF)
 
 
 def _halves(rows: Floats, groups: int = 2) -> Floats:
@@ -335,10 +349,12 @@ def _expand(first: NDArray[np.intp], count: NDArray[np.intp]
 
 
 def ragged_scan(geo: WorldGeometry, poses: Floats,
-                dists: CentreDistances | None = None) -> Floats:
+                dists: CentreDistances | None = None,
+                specular: float | None = None) -> Floats:
     """Nearest distances (N, 24) for N robots (values beyond l_max are not yet +inf).
 
-    ``dists`` are the robots' centre distances when already known.
+    ``dists`` are the robots' centre distances when already known; ``specular`` as for
+    :func:`dense_scan`.
     """
     n = len(poses)
     z = poses[:, 0] + 1j * poses[:, 1]
@@ -372,6 +388,8 @@ def ragged_scan(geo: WorldGeometry, poses: Floats,
             nb = np.negative((sv[:2] * dp).imag)
             tf = tp[pair] - (sv[2] * ynp).real
             dist = _segment_kernel(nc, nb, tf, wp - sv[3], dp)
+            if specular is not None:
+                _specular_misses(dist, dp, specular * geo.dlen[si[pair]], _UC[j])
             np.minimum.at(best, ri[pair] * SONAR_COUNT + j, dist)
         ri, ci = (dists.circ <= geo.reach).nonzero()
         if len(ri):

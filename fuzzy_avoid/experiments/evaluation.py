@@ -72,6 +72,7 @@ from fuzzy_avoid.core.decision import Controller, DecisionStep, FuzzyController
 from fuzzy_avoid.core.navigator import NavigatorParams
 from fuzzy_avoid.core.safety import GUARD_OFF, GuardConfig
 from fuzzy_avoid.errors import InputError
+from sim_node.artifacts import SonarArtifacts
 from sim_node.sim import BatchSimulator
 
 FloatArray = NDArray[np.float64]
@@ -203,7 +204,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
                    params: NavigatorParams | None = None, record: bool = False,
                    time_step: float = TIME_STEP, progress: Any = None,
                    guard: GuardConfig | None = None,
-                   starts: Any = None) -> NavigationRuns:
+                   starts: Any = None, artifacts: SonarArtifacts | None = None) -> NavigationRuns:
     """Run ``runs`` independent navigations from ``start`` to ``goal`` in ``world``.
 
     ``start``/``goal`` are names in the world file or explicit (x, y, theta) / (x, y);
@@ -212,7 +213,8 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
     ``noise`` is the sonar noise ratio n (sigma = n d).  ``record`` keeps trajectories.
     ``guard``: sonar filter and safety layer around the controller (module docstring);
     None: raw readings, commands as the controller and navigator give them.
-    ``progress(done_runs)`` is called now and then if given.
+    ``progress(done_runs)`` is called now and then if given.  ``artifacts``: sonar
+    artifacts of real rings in the simulator (:mod:`sim_node.artifacts`), none when None.
     """
 
     params = params or NavigatorParams(time_step=time_step)
@@ -232,7 +234,7 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
     def make(starts: FloatArray) -> Any:
         return BatchSimulator(world, len(starts), time_step=time_step, noise=noise,
                               seed=int(rng.integers(2**63 - 1)), starts=starts,
-                              collision_policy="stop")
+                              collision_policy="stop", artifacts=artifacts)
 
     n = int(runs)
     steps = np.zeros(n, dtype=np.int64)

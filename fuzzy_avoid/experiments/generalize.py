@@ -24,6 +24,9 @@ Per controller, guard and noise level: the collision-free rate (share of runs wi
 collision), the mean speed (distance covered over the run's time, averaged over runs), the
 mean distance covered (m), the share of runs that covered less than :data:`STUCK_DISTANCE`
 (stopped or spinning), and the share of steps the safety layer turned the robot in place.
+``--artifacts`` adds the sonar artifacts of real rings to every run
+(:data:`sim_node.artifacts.MEASURED_ARTIFACTS`: specular misses beyond 60 deg of
+incidence, 5 % dropouts, 5 % crosstalk; the output names them).
 Outputs: ``generalize.md``, ``generalize.json`` and ``generalize_worst.png`` (the worst
 runs of the first controller with the first guard: collisions first, then the shortest
 distances covered).
@@ -44,6 +47,7 @@ from fuzzy_avoid.experiments.baselines import BASELINES, available
 from fuzzy_avoid.experiments.common import guard_parameters, markdown_table, write_results
 from fuzzy_avoid.experiments.evaluation import run_navigation
 from fuzzy_avoid.progress import Progress
+from sim_node.artifacts import MEASURED_ARTIFACTS, SonarArtifacts
 from sim_node.worldgen import SPLITS as WORLD_SPLITS
 from sim_node.worldgen import generate_world
 
@@ -96,6 +100,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--no-safety", action="store_true",
                    help="measure only without the sonar filter and the safety layer")
     p.add_argument("--seed", type=int, default=0, help="seed of the starts and the noise")
+    p.add_argument("--artifacts", action="store_true",
+                   help="measure with the sonar artifacts of real rings on: "
+                   f"{MEASURED_ARTIFACTS.describe()} (sim_node.artifacts)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=_run)
 
@@ -113,9 +120,11 @@ def guard_configs(no_safety: bool) -> dict[str, Any]:
 
 def measure(seeds: list[int], controllers: list[Any], noise: list[float],
             guards: dict[str, Any], *, starts: int, steps: int, seed: int,
-            progress: Any = None) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+            progress: Any = None, artifacts: SonarArtifacts | None = None
+            ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Run everything; returns the summaries [guard][controller] -> rows per noise level,
-    and the recorded runs of the first controller with the first guard."""
+    and the recorded runs of the first controller with the first guard.  ``artifacts``:
+    sonar artifacts in every run (none when None)."""
 
 
     acc: dict[str, dict[str, dict[float, list[Any]]]] = {
@@ -133,7 +142,7 @@ def measure(seeds: list[int], controllers: list[Any], noise: list[float],
                     rec = gname == first_guard and ci == 0
                     res = run_navigation(world, c, starts=poses, goal=None, noise=n,
                                          seed=seed * 7919 + wi * 31 + ni, max_steps=steps,
-                                         guard=cfg, record=rec)
+                                         guard=cfg, record=rec, artifacts=artifacts)
                     acc[gname][c.name][n].append(res)
                     if rec:
                         for k in range(res.runs):
@@ -187,6 +196,10 @@ def markdown(results: dict[str, Any], missing: dict[str, str], params: dict[str,
         "Sonar noise sigma = n l on every reading. Guards: "
         + "; ".join(f"`{g}` = {cfg.describe()}" for g, cfg in guards.items()) + "."
     )
+    if "artifacts" in params:
+        out += ["", f"**Sonar artifacts on** (`--artifacts`, `sim_node.artifacts`): "
+                f"{params['artifacts']['described']}, in every run, every controller and "
+                "guard: what the guard gets are the readings with the artifacts."]
     headers = ["controller", "n", "runs", "collision-free", "collisions",
                "worlds with a collision", "mean speed (m/s)", "mean distance (m)",
                "stuck (< 1 m)", "turning in place", "mean |y2| (rad)"]
@@ -291,9 +304,10 @@ def _run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     total = len(seeds) * len(guards) * len(controllers) * len(noise) * args.starts
     bar = Progress(total, "generalize", enabled=not args.quiet)
+    artifacts = MEASURED_ARTIFACTS if args.artifacts else None
     results, recorded = measure(seeds, controllers, noise, guards, starts=args.starts,
                                 steps=args.steps, seed=args.seed,
-                                progress=lambda d: bar.update(d))
+                                progress=lambda d: bar.update(d), artifacts=artifacts)
     bar.close(total)
     first_guard = next(iter(guards))
     worst = worst_runs(recorded)
@@ -303,6 +317,8 @@ def _run(args: argparse.Namespace) -> int:
               "starts": args.starts, "steps": args.steps, "noise": noise, "seed": args.seed,
               "controllers": [c.name for c in controllers], "guards": list(guards),
               "start_clearance_m": START_CLEARANCE, "no_safety": bool(args.no_safety)}
+    if artifacts is not None:
+        params["artifacts"] = {**artifacts.as_dict(), "described": artifacts.describe()}
     data = {"results": results, "missing": missing,
             "guards": {g: cfg.describe() for g, cfg in guards.items()},
             "guard_parameters": {g: guard_parameters(cfg) for g, cfg in guards.items()},

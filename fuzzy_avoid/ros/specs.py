@@ -11,7 +11,9 @@ from fuzzy_avoid.core.constants import TIME_STEP, Y2_MAX
 from fuzzy_avoid.core.interfaces import DEFAULT_RECORD_TOPICS
 from fuzzy_avoid.core.safety import SafetyParams
 from fuzzy_avoid.core.sonar_filter import FilterParams
+from fuzzy_avoid.errors import InputError
 from fuzzy_avoid.ros.params import NodeSpec, Param
+from sim_node.artifacts import NO_ARTIFACTS, parse_sonars
 from sim_node.sim import COLLISION_POLICIES
 from teleop.keys import MAX_SPEED, MAX_TURN
 
@@ -19,6 +21,36 @@ from teleop.keys import MAX_SPEED, MAX_TURN
 def _world_given(value: str) -> str | None:
     return None if value.strip() else "must name a shipped world or a .yaml file"
 
+
+def _sonar_list(value: str) -> str | None:
+    try:
+        parse_sonars(value)
+    except InputError as exc:
+        return f"must name sonars like '5-11,19' or be '' for all: {exc}"
+    return None
+
+
+#: Sonar artifacts of real rings (sim_node.artifacts, with their sources); all off by default.
+SONAR_ARTIFACT_PARAMS = (
+    Param("artifacts.specular_angle", NO_ARTIFACTS.specular_angle,
+          "Specular misses: a wall met at an incidence (sonar axis to wall normal) beyond this "
+          "angle (deg) gives no echo; the sonar reads the next obstacle in its cone or +inf. "
+          "Discs always echo. 90: off.", low=0.0, high=90.0),
+    Param("artifacts.dropout", NO_ARTIFACTS.dropout,
+          "Dropouts: probability that a reading is lost (+inf), per sonar and scan.",
+          low=0.0, high=1.0),
+    Param("artifacts.crosstalk", NO_ARTIFACTS.crosstalk,
+          "Crosstalk: probability that a sonar hears a neighbour's burst (k-1 or k+1) and reads "
+          "the earlier of its own and the neighbour's echo, per sonar and scan.",
+          low=0.0, high=1.0),
+    Param("artifacts.delay", 0.0,
+          "Late delivery: the sonars of artifacts.delayed_sonars deliver the reading measured "
+          "this long before (s, in whole steps of time_step), with that measurement's stamp.",
+          low=0.0, high=60.0),
+    Param("artifacts.delayed_sonars", "",
+          "Sonars delivered late, e.g. '5-11' (the front) or '3,7-9'; '' for all 24.",
+          check=_sonar_list),
+)
 
 SIM_NODE = NodeSpec(
     executable="sim_node",
@@ -53,6 +85,7 @@ SIM_NODE = NodeSpec(
               "Start pose: a start name of the world, 'x,y,theta' (m, m, rad), or '' for "
               "the world's first start."),
         Param("collision_policy", "stop", "What a collision does.", choices=COLLISION_POLICIES),
+        *SONAR_ARTIFACT_PARAMS,
         Param("cmd_timeout", 1.0,
               "Real time: stop the robot after this many seconds without cmd_vel.",
               low=0.05, high=60.0),
@@ -367,4 +400,5 @@ AVOIDANCE = NodeSpec(
 #: Every executable's spec, by executable name.
 SPECS = {spec.executable: spec for spec in (SIM_NODE, TELEOP, TRAINER, AVOIDANCE)}
 
-__all__ = ["AVOIDANCE", "SAFETY_PARAMS", "SIM_NODE", "SPECS", "TELEOP", "TRAINER"]
+__all__ = ["AVOIDANCE", "SAFETY_PARAMS", "SIM_NODE", "SONAR_ARTIFACT_PARAMS", "SPECS", "TELEOP",
+           "TRAINER"]

@@ -57,3 +57,17 @@ def test_generalize_no_safety_and_bad_arguments(tmp_path: Path,
     assert main(["experiment", "generalize", "-o", str(out), "--worlds", "0"]) == 2
     assert main(["experiment", "generalize", "-o", str(out), "--noise", "x"]) == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_generalize_with_sonar_artifacts_names_them(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "a"
+    assert main(["experiment", "generalize", "-o", str(out), "--quiet", "--worlds", "1",
+                 "--starts", "2", "--steps", "20", "--noise", "0", "--artifacts",
+                 "--controllers", "potential-field"]) == 0
+    data = json.loads((out / "generalize.json").read_text())
+    arts = data["provenance"]["parameters"]["artifacts"]
+    assert (arts["specular_angle"], arts["dropout"], arts["crosstalk"]) == (60.0, 0.05, 0.05)
+    md = (out / "generalize.md").read_text()
+    assert "Sonar artifacts on" in md and "specular misses beyond 60 deg" in md
+    capsys.readouterr()

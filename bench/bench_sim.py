@@ -15,6 +15,9 @@ Baselines, measured in the same run (so machine load affects both alike):
   batch path, which the single-robot path specialises);
 * batch: 1000 :class:`Simulator` objects stepped one after the other in Python.
 
+A third single-robot figure, with the sonar artifacts of ``experiment generalize
+--artifacts`` on, shows what they cost (no target).
+
 Timings are wall-clock, the best of several repeats (the least disturbed by other
 processes); the median, the CPU time of the single step (which leaves out time the
 process waited for a CPU) and the load average are printed too, since this machine is
@@ -33,6 +36,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from sim_node.artifacts import MEASURED_ARTIFACTS, SonarArtifacts
 from sim_node.sim import BatchSimulator, Simulator
 from sim_node.world import World, parse_world
 
@@ -78,9 +82,9 @@ def commands(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return speed, steer
 
 
-def time_single(world: World, steps: int, clock: Callable[[], float] = time.perf_counter
-                ) -> float:
-    sim = Simulator(world, collision_policy="backtrack")
+def time_single(world: World, steps: int, clock: Callable[[], float] = time.perf_counter,
+                artifacts: SonarArtifacts | None = None) -> float:
+    sim = Simulator(world, collision_policy="backtrack", seed=0, artifacts=artifacts)
     speed, steer = commands(steps, 1)
     sp, st = speed.tolist(), steer.tolist()
     t0 = clock()
@@ -144,6 +148,9 @@ def main() -> int:
           f"{'met' if single * 1e6 <= SINGLE_TARGET_US else 'NOT met'})")
     print(f"  baseline, the batch path with n = 1: {base * 1e6:.1f} us best, "
           f"{base_med * 1e6:.1f} us median -> single path is {base / single:.2f}x faster")
+    arts, _ = best_and_median(lambda: time_single(world, 3000, artifacts=MEASURED_ARTIFACTS), 3)
+    print(f"  with sonar artifacts ({MEASURED_ARTIFACTS.describe()}): {arts * 1e6:.1f} us "
+          f"best ({arts / single:.2f}x; no target)")
 
     starts = world.sample_free_poses(N_BATCH, np.random.default_rng(0), clearance=0.3)
     rate_t, rate_med_t = best_and_median(lambda: time_batch(world, starts, 20), 5)

@@ -35,10 +35,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fuzzy_avoid.core.angles import wrap_angle
-from fuzzy_avoid.core.constants import L_MAX, ROBOT_RADIUS, SONAR_COUNT, TIME_STEP, Y2_MAX
+from fuzzy_avoid.core.constants import (
+    L_MAX,
+    L_MIN,
+    ROBOT_RADIUS,
+    SONAR_COUNT,
+    TIME_STEP,
+    Y2_MAX,
+)
 from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.errors import InputError, WorldError
 from sim_node.alloc import keep_freed_memory
+from sim_node.artifacts import NO_ARTIFACTS, ArtifactChannel, SonarArtifacts
 from sim_node.geometry import (
     CentreDistances,
     WorldGeometry,
@@ -48,7 +56,7 @@ from sim_node.geometry import (
     segment_segment_distance,
     world_geometry,
 )
-from sim_node.sonar import apply_rep117, dense_scan, ragged_scan
+from sim_node.sonar import dense_scan, ragged_scan, rep117_in_place
 from sim_node.world import Pose, World
 
 #: Largest |speed| (m/s) a command may ask for; larger values are clamped.
@@ -62,6 +70,8 @@ COLLISION_POLICIES: tuple[str, ...] = ("stop", "backtrack", "reset")
 
 Floats = NDArray[np.float64]
 _MIN = np.minimum.reduce
+#: Far more than the rounding of a reading or a clearance (m): see Simulator._may_read_near.
+_NEAR_MARGIN = 1e-9
 
 
 class StepResult(NamedTuple):
@@ -163,16 +173,60 @@ def _swept_collisions(geo: WorldGeometry, z0: NDArray[np.complex128],
     return hit
 
 
+def _artifact_setup(artifacts: SonarArtifacts | None, seed: int | None
+                    ) -> tuple[SonarArtifacts, float | None, ArtifactChannel | None]:
+    """The artifacts a simulator uses, cos of their critical angle, and their channel
+    (None when none is on, so that the ideal sonar's path is taken)."""
+    arts = NO_ARTIFACTS if artifacts is None else artifacts
+    if not isinstance(arts, SonarArtifacts):
+        raise InputError(f"artifacts must be a SonarArtifacts, got {type(arts).__name__}")
+    channel = ArtifactChannel(arts, seed) if (arts.dropout or arts.crosstalk or arts.delay) \
+        else None
+    return arts, arts.specular_cos, channel
+
+
+def _scan_age(channel: ArtifactChannel | None) -> NDArray[np.intp]:
+    return np.zeros(SONAR_COUNT, dtype=np.intp) if channel is None else channel.age.copy()
+
+
+def _swept_collision_1(geo: WorldGeometry, z0: complex, z1: complex, dist: Floats) -> bool:
+    """:func:`_swept_collisions` for one robot, ``dist`` its centre distances at z1 in the
+    single-robot layout: the same numbers from the same numpy operations, without the
+    (N, M) bookkeeping."""
+    move = np.asarray([z1 - z0])
+    reach = ROBOT_RADIUS + np.abs(move)
+    m = geo.n_segments
+    si = (dist[:m] <= reach).nonzero()[0]
+    if len(si):
+        k = len(si)
+        near = segment_segment_distance(np.full(k, z0), np.full(k, move[0]), geo.a[si],
+                                        geo.d[si])
+        if np.count_nonzero(near <= ROBOT_RADIUS):
+            return True
+    ci = (dist[m:] - geo.r <= reach).nonzero()[0]
+    if not len(ci):
+        return False
+    k = len(ci)
+    c, z = geo.c[ci], np.full(k, z0)
+    if move[0] != 0:
+        near = point_segment_distance(c, z, np.full(k, move[0])) - geo.r[ci]
+    else:
+        near = np.abs(c - z) - geo.r[ci]
+    return bool(np.count_nonzero(near <= ROBOT_RADIUS))
+
+
 class Simulator:
     """One robot in a world (see the module docstring for kinematics and policies).
 
     ``start`` is a pose (x, y, theta), the name of one of the world's starts, or None for
-    the world's first start.  ``seed`` seeds the noise generator.
+    the world's first start.  ``seed`` seeds the noise generator (and the artifacts' own).
+    ``artifacts``: sonar artifacts of real rings (:mod:`sim_node.artifacts`), none when None.
     """
 
     def __init__(self, world: World, *, time_step: float = TIME_STEP, noise: float = 0.0,
                  seed: int | None = None, start: Pose | Sequence[float] | str | None = None,
-                 collision_policy: CollisionPolicy | str = "stop") -> None:
+                 collision_policy: CollisionPolicy | str = "stop",
+                 artifacts: SonarArtifacts | None = None) -> None:
         _check_common(time_step, noise, collision_policy)
         self.world = world
         self.time_step = float(time_step)
@@ -180,6 +234,7 @@ class Simulator:
         self.collision_policy = str(collision_policy)
         self._geo = world_geometry(world)
         self._rng = np.random.default_rng(seed)
+        self.artifacts, self._specular, self._channel = _artifact_setup(artifacts, seed)
         self.start = _resolve_pose(world, start, "start")
         _check_free(world, np.asarray([self.start]), "start")
         self._history: deque[Pose] = deque(maxlen=BACKTRACK_STEPS)
@@ -188,11 +243,21 @@ class Simulator:
         self.collisions = 0
         self._set_pose(self.start)
 
-    def _set_pose(self, pose: Pose, dists: tuple[Floats, Floats] | None = None) -> None:
+    def _set_pose(self, pose: Pose, dists: tuple[Floats, Floats] | None = None,
+                  nearest: float | None = None) -> None:
         self._pose = pose
         if dists is None:
             dists = centre_distances_1(self._geo, complex(pose.x, pose.y))
         self._dist, self._tproj = dists
+        self._nearest_now = nearest  # centre to the nearest surface, when already known
+
+    def _may_read_near(self) -> bool:
+        """Whether a true reading can fall below l_min here: every reading is at least the
+        rim's clearance, so when that is clearly larger the -inf test has nothing to do."""
+        nearest = self._nearest_now
+        if nearest is None:
+            nearest = self._nearest_now = self._nearest(self._dist)
+        return nearest - ROBOT_RADIUS <= L_MIN + _NEAR_MARGIN
 
     def _nearest(self, dist: Floats) -> float:
         """Distance from the centre to the nearest obstacle surface."""
@@ -215,10 +280,21 @@ class Simulator:
         return np.where(raw > L_MAX, np.inf, raw)
 
     def scan(self) -> Floats:
-        """REP 117 readings (24,) at the current pose, with this simulator's noise."""
+        """REP 117 readings (24,) at the current pose, with this simulator's noise and
+        sonar artifacts."""
         x, y, theta = self._pose
-        raw = dense_scan(self._geo, x, y, theta, self._dist, self._tproj)
-        return apply_rep117(raw, self.noise, self._rng)
+        raw = dense_scan(self._geo, x, y, theta, self._dist, self._tproj, self._specular)
+        channel = self._channel
+        if channel is None:
+            return rep117_in_place(raw, self.noise, self._rng, self._may_read_near())
+        raw = channel.crosstalk(raw)
+        return channel.deliver(rep117_in_place(raw, self.noise, self._rng))
+
+    @property
+    def scan_age(self) -> NDArray[np.intp]:
+        """Per sonar (24,): how many scans before the last :meth:`scan` the reading it
+        delivered was measured (0 unless readings are delivered late)."""
+        return _scan_age(self._channel)
 
     def step(self, speed: float, steer: float) -> StepResult:
         """Move one time step with speed v (m/s) and steering y2 (rad), both clamped."""
@@ -236,16 +312,12 @@ class Simulator:
         nearest = self._nearest(dists[0])
         collided = nearest <= ROBOT_RADIUS
         if not collided and nearest <= ROBOT_RADIUS + abs(dist):
-            m = self._geo.n_segments
-            collided = bool(_swept_collisions(
-                self._geo, np.asarray([complex(x, y)]), np.asarray([z1]),
-                CentreDistances(dists[0][None, :m], dists[1][None, :m],
-                                dists[0][None, m:]))[0])
+            collided = _swept_collision_1(self._geo, complex(x, y), z1, dists[0])
         self.steps += 1
         self.time = self.steps * self.time_step
         if not collided:
             self._history.append(self._pose)
-            self._set_pose(attempted, dists)
+            self._set_pose(attempted, dists, nearest)
         else:
             self.collisions += 1
             self._set_pose(self._after_collision(theta1))
@@ -279,13 +351,15 @@ class BatchSimulator:
 
     ``starts``: None (the world's first start for all), a start name, one pose (3,), or
     poses (N, 3).  Readings and motion equal :class:`Simulator`'s for the same poses; the
-    noise of all N robots comes from one generator seeded with ``seed``.
+    noise of all N robots comes from one generator seeded with ``seed`` (and the
+    artifacts', as :class:`Simulator`'s: a batch of one draws what one robot draws).
     """
 
     def __init__(self, world: World, n: int, *, time_step: float = TIME_STEP,
                  noise: float = 0.0, seed: int | None = None,
                  starts: ArrayLike | str | None = None,
-                 collision_policy: CollisionPolicy | str = "stop") -> None:
+                 collision_policy: CollisionPolicy | str = "stop",
+                 artifacts: SonarArtifacts | None = None) -> None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
             raise InputError(f"n must be a positive integer, got {n!r}")
         _check_common(time_step, noise, collision_policy)
@@ -297,6 +371,7 @@ class BatchSimulator:
         self.collision_policy = str(collision_policy)
         self._geo = world_geometry(world)
         self._rng = np.random.default_rng(seed)
+        self.artifacts, self._specular, self._channel = _artifact_setup(artifacts, seed)
         self.starts = self._resolve_starts(starts)
         _check_free(world, self.starts, "starts")
         self._poses = self.starts.copy()
@@ -343,9 +418,19 @@ class BatchSimulator:
         return np.where(raw > L_MAX, np.inf, raw)
 
     def scan(self) -> Floats:
-        """REP 117 readings (N, 24) at the current poses, with the batch's noise."""
-        raw = ragged_scan(self._geo, self._poses, self._centre_dists())
-        return apply_rep117(raw, self.noise, self._rng)
+        """REP 117 readings (N, 24) at the current poses, with the batch's noise and sonar
+        artifacts."""
+        raw = ragged_scan(self._geo, self._poses, self._centre_dists(), self._specular)
+        channel = self._channel
+        if channel is None:
+            return rep117_in_place(raw, self.noise, self._rng)
+        raw = channel.crosstalk(raw)
+        return channel.deliver(rep117_in_place(raw, self.noise, self._rng))
+
+    @property
+    def scan_age(self) -> NDArray[np.intp]:
+        """Per sonar (24,), the same for every robot: as :attr:`Simulator.scan_age`."""
+        return _scan_age(self._channel)
 
     def step(self, speed: ArrayLike, steer: ArrayLike) -> NDArray[np.bool_]:
         """Move every robot one step; ``speed``, ``steer`` (N,) or scalars, clamped.

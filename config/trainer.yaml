@@ -1,4 +1,4 @@
-# trainer -- supervised learning from bags, then on-line reinforcement learning against sim_node
+# trainer -- supervised learning from bags or live demonstrations, then on-line reinforcement learning against sim_node or on a robot
 # Every parameter with its default. Generated from fuzzy_avoid/ros/specs.py by
 # `python -m fuzzy_avoid.ros.config_files`: edit a copy, not this file. Use it with
 #   ros2 run fuzzy_avoid trainer --ros-args --params-file FILE
@@ -6,13 +6,24 @@
 /**/trainer:
   ros__parameters:
     # Demonstration bags (rosbag2 directories or .mcap/.db3 files) for the supervised
-    # phase. Empty: reinforcement learning starts from 'init'.
+    # phase. Empty: no supervised phase from bags.
     bags: []
-    # Rule base the supervised phase starts from (or RL, without bags): a file,
+    # Rule base the supervised phase starts from (or RL, without demonstrations): a file,
     # 'paper-initial' or 'default'.
     init: 'paper-initial'
-    # Reinforcement-learning steps in total (a resumed run continues up to this); 0 =
-    # supervised phase only. Range [0, 1e+09].
+    # bags: the supervised phase from 'bags' at start-up, then reinforcement learning;
+    # live: after the bags (if any), learn from live demonstrations on cmd_vel until
+    # ~/reinforce is called. One of: bags, live.
+    demonstrations: 'bags'
+    # sim: reinforcement learning against sim_node (lockstep or not, bumper,
+    # backtracking); robot: on a robot in real time, every command through the guard, no
+    # bumper needed (used when present), nothing moved back. One of: sim, robot.
+    target: 'sim'
+    # Neither learn nor drive (the robot is stopped once); false goes on. Also the service
+    # ~/pause. Can be changed while the node runs.
+    paused: false
+    # Reinforcement-learning steps in total (a resumed run continues up to this); 0 = no
+    # reinforcement learning. Range [0, 1e+09].
     rl_steps: 10000
     # Where to save the learned rule base (JSON).
     output: ''
@@ -20,8 +31,13 @@
     checkpoint: ''
     # Continue from the checkpoint if it exists.
     resume: true
-    # Save checkpoint and rule base every N steps (0: only at the end and on shutdown).
-    # Range [0, 1e+09].
+    # Directory the live demonstrations are recorded under, one bag per live phase
+    # (live_001, live_002, ...; '' = OUTPUT_demos beside output).
+    record: ''
+    # Compression of the bag's MCAP chunks. One of: zstd, lz4, none.
+    compression: 'zstd'
+    # Save checkpoint and rule base every N steps or live pairs (0: only at switches, the
+    # end and on shutdown). Range [0, 1e+09].
     checkpoint_every: 1000
     # SPG threshold tau of eq. (18) (Table IV: 0.25). Range [0, 1].
     tau: 0.25
@@ -40,13 +56,55 @@
     seed: 0
     # Decision period ΔT (s): angular.z = y2 / ΔT. Range [0.05, 2].
     time_step: 0.3
-    # Seconds without a complete scan after which the simulator counts as gone (stop,
-    # save, exit 1). Range [0.5, 600].
+    # target sim: seconds without a complete scan after which the simulator counts as gone
+    # (stop, save, exit 1). Range [0.5, 600].
     sim_timeout: 5.0
-    # Seconds an answered scan may be repeated before the same command is sent again (lost
-    # command in lockstep). Range [0.05, 60].
+    # target sim: seconds an answered scan may be repeated before the same command is sent
+    # again (lost command in lockstep). Range [0.05, 60].
     resend_after: 0.5
-    # Log a progress line every N steps. Range [1, 1e+09].
+    # A sonar silent for longer than this (s) stops the robot until data is fresh. Range
+    # [0.05, 10].
+    sensor_timeout: 0.9
+    # The least time to contact (s) a forward or reverse move may have with an echo in the
+    # cones across its path (the filter's delay is added). Range [0.2, 10].
+    safety.time_to_contact: 1.0
+    # Contact distance (m) a move never uses up. Range [0, 0.5].
+    safety.stop_distance: 0.05
+    # Added to the robot radius for the swept path (m). Range [0, 0.3].
+    safety.lateral_margin: 0.02
+    # Below this allowed speed (m/s) the front counts as blocked: turn in place. Range [0,
+    # 0.2].
+    safety.creep_speed: 0.02
+    # Turn in place per step (rad) while the front is blocked; at most safety.max_steer.
+    # Range [0.01, 0.523599].
+    safety.turn_step: 0.5235987755982988
+    # Free path straight ahead (m, beyond stop_distance) that ends a turn in place. Range
+    # [0, 2].
+    safety.release_distance: 0.3
+    # Steps after a turn in place without steering back toward the escaped side. Range [0,
+    # 100].
+    safety.commit_steps: 4
+    # A new block within this many steps of a release turns the same way again. Range [0,
+    # 1000].
+    safety.side_memory_steps: 20
+    # Scans the near-field memory keeps echoes for (0: no memory). Range [0, 50].
+    safety.memory_steps: 6
+    # Echoes within this range (m) of their sonar are remembered. Range [0, 2.1].
+    safety.memory_range: 0.6
+    # Raw scans in a row after which a blocked or unusable sonar counts as blocked
+    # whatever the filter says (0: never). Range [0, 50].
+    safety.blocked_scans: 3
+    # Turn limit of the guarded command (rad per step). Range [0.01, 0.523599].
+    safety.max_steer: 0.5235987755982988
+    # Scans per sonar in the median filter (1 = no filtering; the filter delays an
+    # approaching echo by (window - 1) / 2 scans, counted in the limit). Range [1, 25].
+    safety.filter_window: 9
+    # Carry the filter's past echoes with the robot's motion between scans.
+    safety.filter_compensate_motion: true
+    # Give the rule base and the navigator the filter's smoothed view (the mean of the
+    # middle votes) instead of the median.
+    safety.filter_smooth: true
+    # Log a progress line every N steps or live pairs. Range [1, 1e+09].
     log_every: 1000
     # Where the 24 sonar readings come from: sonar = 24 sensor_msgs/Range topics
     # PREFIX/s01 .. s24; scan = one sensor_msgs/LaserScan on 'scan' (remap it to the

@@ -192,69 +192,6 @@ TELEOP = NodeSpec(
 )
 
 
-def _output_given(value: str) -> str | None:
-    return None if value.strip() else "must be given (a path for the learned rule base)"
-
-
-TRAINER = NodeSpec(
-    executable="trainer",
-    node_name="trainer",
-    summary="supervised learning from bags, then on-line reinforcement learning against sim_node",
-    description="""
-        First the supervised phase: the pairs of the bags are read (a bad bag fails before
-        anything is trained) and the rule base is trained by the on-line GDRFPA scheme
-        from 'init'; the result is saved to 'output' at once. Then reinforcement learning
-        (modified Sutton-Barto model with the SPG) against a running sim_node: every
-        complete scan (24 sonars + bumper with one stamp) is one learning step and gets
-        one perturbed cmd_vel; in lockstep each scan is answered once. Checkpoint and
-        rule base are saved every 'checkpoint_every' steps, at the end and on
-        SIGINT/SIGTERM; a restart resumes from the checkpoint. If the simulator goes
-        silent for 'sim_timeout' s the robot is stopped, everything saved, exit code 1.
-        """,
-    params=(
-        Param("bags", [], "Demonstration bags (rosbag2 directories or .mcap/.db3 files) "
-              "for the supervised phase. Empty: reinforcement learning starts from 'init'."),
-        Param("init", "paper-initial", "Rule base the supervised phase starts from (or RL, "
-              "without bags): a file, 'paper-initial' or 'default'."),
-        Param("rl_steps", 10000, "Reinforcement-learning steps in total (a resumed run "
-              "continues up to this); 0 = supervised phase only.", low=0, high=10**9),
-        Param("output", "", "Where to save the learned rule base (JSON).", _output_given),
-        Param("checkpoint", "", "Learner checkpoint (default: output with .ckpt.json)."),
-        Param("resume", True, "Continue from the checkpoint if it exists."),
-        Param("checkpoint_every", 1000, "Save checkpoint and rule base every N steps "
-              "(0: only at the end and on shutdown).", low=0, high=10**9),
-        Param("tau", 0.25, "SPG threshold tau of eq. (18) (Table IV: 0.25).", low=0.0, high=1.0),
-        Param("psi", 1.0, "psi of eq. (18).", low=0.0, high=10.0),
-        Param("recipe", "shared", "Learner readings: the shared recipe's (additive centres, "
-              "the SPG's draw in eq. 16, the progress reward, zone entries as failures; "
-              "docs/design.md, 'Making RL learn') or the paper's as printed.",
-              choices=("shared", "paper")),
-        Param("eligibility", "recipe", "Eq. (16): the recipe's, or with the applied action "
-              "(printed), the perturbation y' - y, or the SPG's draw (noise).",
-              choices=("recipe", "printed", "perturbation", "noise")),
-        Param("spg", True, "Stochastic perturbation generator on (false: original "
-              "Sutton-Barto)."),
-        Param("seed", 0, "Seed of the learner's random generator.", low=0, high=2**31 - 1),
-        Param("time_step", TIME_STEP, "Decision period ΔT (s): angular.z = y2 / ΔT.",
-              low=0.05, high=2.0),
-        Param("sim_timeout", 5.0, "Seconds without a complete scan after which the "
-              "simulator counts as gone (stop, save, exit 1).", low=0.5, high=600.0),
-        Param("resend_after", 0.5, "Seconds an answered scan may be repeated before the "
-              "same command is sent again (lost command in lockstep).", low=0.05, high=60.0),
-        Param("log_every", 1000, "Log a progress line every N steps.", low=1, high=10**9),
-        *INPUT_PARAMS,
-        *CMD_VEL_PARAMS,
-    ),
-    interfaces=(
-        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range  (sensor-data QoS; input sonar)",
-        "sub  scan                    sensor_msgs/msg/LaserScan (sensor-data QoS; input scan)",
-        "sub  bumper                  sensor_msgs/msg/Range  (-inf: the step collided)",
-        "pub  cmd_vel                 geometry_msgs/msg/Twist (perturbed action; "
-        "TwistStamped: stamped)",
-    ),
-)
-
-
 _SAFE = SafetyParams()
 _FILTER = FilterParams()
 
@@ -360,6 +297,111 @@ AVOIDANCE = NodeSpec(
         "guard's rule; latched)",
         "pub  /diagnostics            diagnostic_msgs/msg/DiagnosticArray (1 Hz)",
         "srv  reload                  std_srvs/srv/Trigger (re-read rule_base)",
+    ),
+)
+
+
+def _output_given(value: str) -> str | None:
+    return None if value.strip() else "must be given (a path for the learned rule base)"
+
+
+TRAINER = NodeSpec(
+    executable="trainer",
+    node_name="trainer",
+    summary="supervised learning from bags or live demonstrations, then on-line reinforcement "
+            "learning against sim_node or on a robot",
+    description="""
+        First the supervised phase: the pairs of the bags are read (a bad bag fails before
+        anything is trained) and the rule base is trained by the on-line GDRFPA scheme
+        from 'init'; the result is saved to 'output' at once. With demonstrations:=live the
+        trainer then learns, supervised and on-line, from whatever drives the robot on
+        cmd_vel (teleop, teleop_twist_keyboard, a joystick; Twist or TwistStamped): each
+        command is paired with the scan it answered by the bags' rule, trained at once and
+        recorded, with the sonars, into a bag under 'record' (replayable with train-sl);
+        it publishes nothing meanwhile. Reinforcement learning (modified Sutton-Barto model
+        with the SPG): every complete scan is one learning step and gets one cmd_vel.
+        target:=sim (default) learns against a running sim_node: a scan is the 24 sonars
+        and the bumper with one stamp, in lockstep each scan is answered once, a contact
+        ends the trial (sim_node backtracks), and if the simulator goes silent for
+        'sim_timeout' s the robot is stopped, everything saved, exit code 1. target:=robot
+        learns on a robot in real time: every exploratory command goes through the guard
+        (safety.*, as the avoidance node's), the guard's command is published, and a
+        command the guard had to override ends the trial (r = -1) as an entry into eq.
+        (9)'s zone does (and a contact, where a bumper publishes); the robot recovers by
+        itself and the next trial begins where it stands; sonars older than
+        sensor_timeout stop the robot and pause learning. Hand-over without a restart:
+        the services ~/demonstrate and ~/reinforce switch between live demonstrations and
+        reinforcement, ~/pause (or the parameter 'paused') pauses and resumes, ~/save saves.
+        Checkpoint and rule base are saved every 'checkpoint_every' steps, at every switch,
+        at the end and on SIGINT/SIGTERM; a restart resumes from the checkpoint.
+        /diagnostics shows the phase, steps, failures and guard interventions per 1000
+        steps and the rule coverage; one log line every 'log_every' steps.
+        """,
+    params=(
+        Param("bags", [], "Demonstration bags (rosbag2 directories or .mcap/.db3 files) "
+              "for the supervised phase. Empty: no supervised phase from bags."),
+        Param("init", "paper-initial", "Rule base the supervised phase starts from (or RL, "
+              "without demonstrations): a file, 'paper-initial' or 'default'."),
+        Param("demonstrations", "bags", "bags: the supervised phase from 'bags' at start-up, "
+              "then reinforcement learning; live: after the bags (if any), learn from live "
+              "demonstrations on cmd_vel until ~/reinforce is called.",
+              choices=("bags", "live")),
+        Param("target", "sim", "sim: reinforcement learning against sim_node (lockstep or "
+              "not, bumper, backtracking); robot: on a robot in real time, every command "
+              "through the guard, no bumper needed (used when present), nothing moved back.",
+              choices=("sim", "robot")),
+        Param("paused", False, "Neither learn nor drive (the robot is stopped once); false "
+              "goes on. Also the service ~/pause.", read_only=False),
+        Param("rl_steps", 10000, "Reinforcement-learning steps in total (a resumed run "
+              "continues up to this); 0 = no reinforcement learning.", low=0, high=10**9),
+        Param("output", "", "Where to save the learned rule base (JSON).", _output_given),
+        Param("checkpoint", "", "Learner checkpoint (default: output with .ckpt.json)."),
+        Param("resume", True, "Continue from the checkpoint if it exists."),
+        Param("record", "", "Directory the live demonstrations are recorded under, one bag "
+              "per live phase (live_001, live_002, ...; '' = OUTPUT_demos beside output)."),
+        TELEOP.param("compression"),
+        Param("checkpoint_every", 1000, "Save checkpoint and rule base every N steps or live "
+              "pairs (0: only at switches, the end and on shutdown).", low=0, high=10**9),
+        Param("tau", 0.25, "SPG threshold tau of eq. (18) (Table IV: 0.25).", low=0.0, high=1.0),
+        Param("psi", 1.0, "psi of eq. (18).", low=0.0, high=10.0),
+        Param("recipe", "shared", "Learner readings: the shared recipe's (additive centres, "
+              "the SPG's draw in eq. 16, the progress reward, zone entries as failures; "
+              "docs/design.md, 'Making RL learn') or the paper's as printed.",
+              choices=("shared", "paper")),
+        Param("eligibility", "recipe", "Eq. (16): the recipe's, or with the applied action "
+              "(printed), the perturbation y' - y, or the SPG's draw (noise).",
+              choices=("recipe", "printed", "perturbation", "noise")),
+        Param("spg", True, "Stochastic perturbation generator on (false: original "
+              "Sutton-Barto)."),
+        Param("seed", 0, "Seed of the learner's random generator.", low=0, high=2**31 - 1),
+        Param("time_step", TIME_STEP, "Decision period ΔT (s): angular.z = y2 / ΔT.",
+              low=0.05, high=2.0),
+        Param("sim_timeout", 5.0, "target sim: seconds without a complete scan after which "
+              "the simulator counts as gone (stop, save, exit 1).", low=0.5, high=600.0),
+        Param("resend_after", 0.5, "target sim: seconds an answered scan may be repeated "
+              "before the same command is sent again (lost command in lockstep).",
+              low=0.05, high=60.0),
+        AVOIDANCE.param("sensor_timeout"),
+        *SAFETY_PARAMS,
+        Param("log_every", 1000, "Log a progress line every N steps or live pairs.", low=1,
+              high=10**9),
+        *INPUT_PARAMS,
+        *CMD_VEL_PARAMS,
+    ),
+    interfaces=(
+        "sub  sonar/s01 .. sonar/s24  sensor_msgs/msg/Range  (sensor-data QoS; input sonar)",
+        "sub  scan                    sensor_msgs/msg/LaserScan (sensor-data QoS; input scan)",
+        "sub  bumper                  sensor_msgs/msg/Range  (-inf: the step collided; "
+        "target robot: optional)",
+        "sub  cmd_vel                 geometry_msgs/msg/Twist or TwistStamped (live "
+        "demonstrations)",
+        "pub  cmd_vel                 geometry_msgs/msg/Twist (reinforcement; TwistStamped: "
+        "stamped)",
+        "pub  /diagnostics            diagnostic_msgs/msg/DiagnosticArray (1 Hz)",
+        "srv  ~/demonstrate           std_srvs/srv/Trigger (switch to live demonstrations)",
+        "srv  ~/reinforce             std_srvs/srv/Trigger (switch to reinforcement learning)",
+        "srv  ~/pause                 std_srvs/srv/SetBool (true: pause, false: go on)",
+        "srv  ~/save                  std_srvs/srv/Trigger (save checkpoint and rule base now)",
     ),
 )
 

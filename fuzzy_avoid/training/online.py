@@ -1,91 +1,69 @@
-"""The ``trainer`` node's method without ROS: supervised phase from bags, then on-line RL.
+"""The ``trainer`` node's method without ROS: the supervised phase from bags, then on-line
+learning -- by reinforcement, or from live demonstrations -- with saving and exact resume.
 
 :func:`supervised_from_bags` is the coarse phase (§III-A/B, §V-A): demonstration pairs
 from bags (:func:`fuzzy_avoid.bag.pairs.read_pairs`, which fails on the first bad bag before
 anything is trained) and the on-line GDRFPA scheme (:func:`fuzzy_avoid.core.supervised.
 train_online`).
 
-:class:`OnlineTrainer` is the fine phase as a scan-in, command-out object: every complete
-scan (24 raw REP 117 readings plus the simulator's bumper) is one learning step of a
-:class:`~fuzzy_avoid.core.reinforcement.ReinforcementLearner` (N = 1), which returns the
-perturbed action to apply.  It saves the learned rule base (with provenance) and an exact
-checkpoint of the learner, both atomically, and resumes from that checkpoint; a save that
-fails (:meth:`OnlineTrainer.try_save`) says why and leaves the learner running, so that no
-unwritable file ends a run.  The node
-(:mod:`fuzzy_avoid.ros.trainer_node`) only moves messages; tests drive this class directly
-with the library simulator.
+:class:`OnlineTrainer` is the rest as a scan-in, command-out object with two phases:
+
+* ``rl``: every complete scan (24 raw REP 117 readings; whether the step that led to it
+  collided; whether the guard had to override the last command) is one learning step of
+  a :class:`~fuzzy_avoid.core.reinforcement.ReinforcementLearner` (N = 1), which returns
+  the perturbed action to apply;
+* ``live``: readings and commands of whoever drives the robot are paired by the bags'
+  rule and trained as they come (:mod:`fuzzy_avoid.training.live`).
+
+A switch from ``live`` to ``rl`` rebases the reinforcement learner on the rule base the
+demonstrations made (:func:`rebased`: its centres become eq. (17)'s bases; the critic, the
+random stream and the counters go on); a switch back starts the demonstrations from the
+learner's current rule base.  :class:`~fuzzy_avoid.training.stats.LearningStats` keeps
+what the user sees.  The trainer saves the current rule base (with provenance) and an exact
+checkpoint (the learner, the phase, the figures, a live phase's learned arrays), both
+atomically, and resumes from that checkpoint; a save that fails
+(:meth:`OnlineTrainer.try_save`) says why and leaves the learner running, so that no
+unwritable file ends a run.  The node (:mod:`fuzzy_avoid.ros.trainer_node`) only moves
+messages; tests drive this class directly with the library simulator.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import tempfile
 import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from fuzzy_avoid.bag.pairs import read_pairs
-from fuzzy_avoid.core.constants import TIME_STEP
+from fuzzy_avoid.core.pairing import Pairs
 from fuzzy_avoid.core.reinforcement import ReinforcementLearner, RLParams
-from fuzzy_avoid.core.rl_params import recipe_params
 from fuzzy_avoid.core.rulebase import RuleBase
 from fuzzy_avoid.core.sensing import group_distances
 from fuzzy_avoid.core.supervised import train_online
 from fuzzy_avoid.errors import (
     BagError,
     CheckpointError,
-    FuzzyAvoidError,
     InputError,
     RuleBaseFileError,
-    StartupError,
-    one_line,
 )
-from fuzzy_avoid.files.atomic import why_unwritable
 from fuzzy_avoid.files.checkpoint import checkpoint_paths, load_checkpoint, save_checkpoint
-from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
+from fuzzy_avoid.files.rulebase_json import save_rulebase
+from fuzzy_avoid.training.live import SETTLE, LivePairer, LiveSupervised
+from fuzzy_avoid.training.saving import SaveResult, save_failure_reason
+from fuzzy_avoid.training.stats import LearningStats
 
 #: Checkpoint ``extra`` tag of the trainer node.
 TRAINER_KIND = "fuzzy_avoid.trainer/1"
 #: Name prefix of the temporary directory a save falls back to (:meth:`OnlineTrainer.rescue`).
 RESCUE_PREFIX = "fuzzy_avoid-trainer-"
-
-
-def save_failure_reason(exc: BaseException) -> str:
-    """Why a save failed, without the file's name (the caller names the file once).
-
-    An ``OSError``'s reason is its ``strerror`` (e.g. "Not a directory (... is a regular
-    file)"); a rule base the file format refuses gives its field and problem.
-    """
-    if isinstance(exc, RuleBaseFileError):
-        return f"{exc.field}: {exc.problem}" if exc.field else exc.problem
-    if isinstance(exc, OSError) and exc.strerror:
-        return exc.strerror
-    return one_line(exc)
-
-
-@dataclass(frozen=True)
-class SaveResult:
-    """What one save did: the paths written (or tried) and, for each failure, why.
-
-    The reasons name no file (:func:`save_failure_reason`); ``checkpoint`` is the JSON
-    file of the checkpoint.
-    """
-
-    step: int
-    checkpoint: Path
-    output: Path
-    checkpoint_error: str | None = None
-    output_error: str | None = None
-
-    @property
-    def ok(self) -> bool:
-        """Both files were written."""
-        return self.checkpoint_error is None and self.output_error is None
+#: The trainer's phases.
+PHASES = ("rl", "live")
 
 
 def supervised_from_bags(bags: Sequence[str], init: RuleBase, *,
@@ -108,21 +86,41 @@ def supervised_from_bags(bags: Sequence[str], init: RuleBase, *,
     return result.rulebase, summary
 
 
+def rebased(learner: ReinforcementLearner, rule_base: RuleBase) -> ReinforcementLearner:
+    """``learner`` continued from ``rule_base``: its breakpoints frozen, its centres the new
+    bases of eq. (17) (so the learner's rule base *is* ``rule_base``), omega zero and a new
+    trial; the critic, the step counter, the counters and the random stream go on."""
+    meta = json.loads(json.dumps(learner.state_meta()))
+    meta["init_provenance"] = dict(rule_base.provenance)
+    arrays = learner.state_arrays()
+    arrays["init_breakpoints"] = np.array(rule_base.breakpoints, dtype=np.float64)
+    arrays["init_speed"] = np.array(rule_base.speed, dtype=np.float64)
+    arrays["init_steer"] = np.array(rule_base.steer, dtype=np.float64)
+    for name in ("w", "e", "mubar", "p_prev", "trial_steps"):
+        arrays[name] = np.zeros_like(arrays[name])
+    return ReinforcementLearner.from_state(meta, arrays, "rebased learner")
+
+
 class OnlineTrainer:
-    """One RL learner answering scans, with saving and exact resume.
+    """One robot's on-line learning, with saving and exact resume (module docstring).
 
     ``meta`` is JSON-able provenance (bags, supervised summary, init, command...) that is
     stored in the checkpoint and in every saved rule base.
     """
 
     def __init__(self, learner: ReinforcementLearner, *, output: Path, checkpoint: Path,
-                 meta: Mapping[str, Any]) -> None:
+                 meta: Mapping[str, Any], stats: LearningStats | None = None,
+                 live_counts: Mapping[str, Any] | None = None) -> None:
         if learner.n != 1:
             raise InputError("the trainer drives one robot")
         self.learner = learner
         self.output = Path(output)
         self.checkpoint = checkpoint_paths(checkpoint)
         self.meta = dict(meta)
+        self.stats = stats or LearningStats()
+        self.live: LiveSupervised | None = None
+        self.pairer: LivePairer | None = None
+        self._live_counts = dict(live_counts or {})
         self.recent_r: deque[float] = deque(maxlen=500)
         self.first_decision: float | None = None  # monotonic time of this session's first
         self.t0 = learner.t
@@ -131,8 +129,9 @@ class OnlineTrainer:
     def start(cls, init: RuleBase, *, output: Path, checkpoint: Path,
               params: RLParams | None = None, seed: int | None = 0,
               meta: Mapping[str, Any] | None = None) -> OnlineTrainer:
-        """A fresh learner.  Not ``failure="zone"``: that would need the simulator to move
-        the robot back at a zone entry, and over ROS it backtracks on contact only."""
+        """A fresh learner.  Not ``failure="zone"``: that would need someone to move the
+        robot back at a zone entry, and over ROS the simulator backtracks on contact only
+        (a robot not at all)."""
         params = params or RLParams()
         if params.failure == "zone":
             raise InputError("the trainer cannot end trials with failure='zone' (the robot "
@@ -144,34 +143,142 @@ class OnlineTrainer:
 
     @classmethod
     def resume(cls, checkpoint: Path, *, output: Path) -> OnlineTrainer:
-        """Continue from a trainer checkpoint (CheckpointError if it is not one)."""
-        learner, extra, _ = load_checkpoint(checkpoint)
+        """Continue from a trainer checkpoint (CheckpointError if it is not one), in the
+        phase it was saved in."""
+        learner, extra, arrays = load_checkpoint(checkpoint)
         if extra.get("kind") != TRAINER_KIND:
             raise CheckpointError(f"{checkpoint_paths(checkpoint)}: not a trainer checkpoint")
-        return cls(learner, output=output, checkpoint=checkpoint,
-                   meta=dict(extra.get("meta", {})))
+        session = dict(extra.get("session", {}))
+        stats = LearningStats.from_json(dict(session.get("stats", {})),
+                                        arrays.get("coverage_hits"))
+        trainer = cls(learner, output=output, checkpoint=checkpoint,
+                      meta=dict(extra.get("meta", {})), stats=stats,
+                      live_counts=dict(session.get("live", {})))
+        if session.get("phase") == "live":
+            try:
+                start = learner.rulebase(0).replace(breakpoints=arrays["live_breakpoints"],
+                                                    steer=arrays["live_steer"])
+            except (KeyError, ValueError) as exc:
+                raise CheckpointError(f"{checkpoint_paths(checkpoint)}: the live phase's "
+                                      f"rule base is missing or bad ({exc})") from None
+            trainer.start_live(start)
+        return trainer
 
-    # -- the learning step --------------------------------------------------------------------
+    # -- phases -------------------------------------------------------------------------------
 
-    def decide(self, ranges: Sequence[float], collided: bool) -> tuple[float, float]:
+    @property
+    def phase(self) -> str:
+        """``live`` (demonstrations) or ``rl`` (reinforcement)."""
+        return "live" if self.live is not None else "rl"
+
+    def current(self) -> RuleBase:
+        """The rule base learned so far (the provenance of how it was learned)."""
+        return self.live.rulebase() if self.live is not None else self.learner.rulebase(0)
+
+    def start_live(self, start: RuleBase | None = None, settle: float = SETTLE) -> None:
+        """Learn from live demonstrations from now on, from ``start`` (default: the current
+        rule base); no-op when already live."""
+        if self.live is not None:
+            return
+        self.live = LiveSupervised(start if start is not None else self.current())
+        self.pairer = LivePairer(self.learner.params.time_step, settle)
+        self.pairer.restore(self._live_counts)
+
+    def start_rl(self) -> int:
+        """Learn by reinforcement from now on: the commands still waiting are paired and
+        learned, then the learner is rebased on the demonstrations' rule base; returns the
+        pairs learned at the switch (0 when already reinforcing)."""
+        if self.live is None or self.pairer is None:
+            return 0
+        learned = self.flush_live()
+        self._live_counts = self.pairer.summary()
+        self.learner = rebased(self.learner, self.live.rulebase())
+        self.live = None
+        self.pairer = None
+        return learned
+
+    def interrupt(self) -> None:
+        """The scans broke off (stale data, a pause): the next step begins a new trial,
+        without a failure signal."""
+        self.learner.new_trial([0])
+
+    # -- the reinforcement step ---------------------------------------------------------------
+
+    def decide(self, ranges: Sequence[float], collided: bool,
+               guard_failed: bool = False) -> tuple[float, float]:
         """One learning step on a raw scan; returns (speed m/s, steering per step rad).
 
         ``collided`` says that the step that led to this scan ended in a collision (the
-        simulator's bumper).  Unusable (NaN) readings count as very near, as in the
-        avoidance node.
+        bumper); ``guard_failed`` that the guard had to override the command of the last
+        step (:mod:`fuzzy_avoid.training.robot`).  Both end the trial, and so does, with the
+        recipe's ``failure="entry"``, an entry into eq. (9)'s zone.  Unusable (NaN)
+        readings count as very near, as in the avoidance node.
         """
+        if self.live is not None:
+            raise InputError("the trainer learns from live demonstrations now, not by "
+                             "reinforcement")
         if self.first_decision is None:
             self.first_decision = time.monotonic()
             self.t0 = self.learner.t
         d, _ = group_distances(np.asarray(ranges, dtype=np.float64), unusable="very_near")
-        failed = None
+        zone = False
         if self.learner.params.failure == "entry":  # eq. (9): entering the zone fails
-            failed = self.learner.zone_entries(d[None, :]) & (not collided)
-        out = self.learner.step(d[None, :], [bool(collided)], failed)
+            zone = bool(self.learner.zone_entries(d[None, :])[0])
+        collided = bool(collided)
+        failed = (zone or bool(guard_failed)) and not collided
+        out = self.learner.step(d[None, :], [collided], [failed])
         last = self.learner.last
         assert last is not None
         self.recent_r.append(float(last.r[0]))
+        causes = ("contact",) if collided else tuple(
+            c for c, on in (("zone", zone), ("guard", guard_failed)) if on)
+        self.stats.learning_step(causes)
+        self.stats.cover(self.learner.x, d)
         return float(out[0, 0]), float(out[0, 1])
+
+    # -- live demonstrations ------------------------------------------------------------------
+
+    def _pairer(self) -> LivePairer:
+        if self.pairer is None:
+            raise InputError("the trainer learns by reinforcement now, not from live "
+                             "demonstrations")
+        return self.pairer
+
+    def reading(self, index: int, t_ns: int, value: float, decoded: bool = True) -> None:
+        """A sonar reading of a live demonstration (see :class:`LivePairer`)."""
+        self._pairer().reading(index, t_ns, value, decoded)
+
+    def command(self, t_ns: int, linear_x: float, angular_z: float) -> None:
+        """A command of whoever drives (see :class:`LivePairer`)."""
+        self._pairer().command(t_ns, linear_x, angular_z)
+
+    def learn_due(self, now_ns: int) -> int:
+        """Pair and learn the commands old enough (:meth:`LivePairer.due`); how many pairs."""
+        return self.learn_pairs(self._pairer().due(now_ns))
+
+    def flush_live(self) -> int:
+        """Pair and learn every command still waiting (the end of a live phase)."""
+        return self.learn_pairs(self.pairer.flush()) if self.pairer is not None else 0
+
+    def learn_pairs(self, pairs: Pairs) -> int:
+        """Train the live learner on ``pairs`` in order; returns how many."""
+        if self.live is None or not len(pairs.y2d):
+            return 0
+        self.live.train(pairs.d, pairs.y2d)
+        self.stats.cover(self.live.learner.breakpoints, pairs.d)
+        return len(pairs.y2d)
+
+    @property
+    def live_counts(self) -> dict[str, Any]:
+        """Live demonstrations so far: commands, pairs, skips by reason, clipped."""
+        return self.pairer.summary() if self.pairer is not None else dict(self._live_counts)
+
+    @property
+    def pairs(self) -> int:
+        """Live pairs learned so far (over every live phase)."""
+        return int(self.live_counts.get("pairs", 0))
+
+    # -- figures ------------------------------------------------------------------------------
 
     @property
     def steps(self) -> int:
@@ -182,21 +289,30 @@ class OnlineTrainer:
         return int(self.learner.state.collisions[0])
 
     def status(self) -> dict[str, Any]:
-        """Figures for a progress log line."""
+        """Figures for a progress line and /diagnostics."""
         last = self.learner.last
         dw = float(math.hypot(*last.dw_norm[0])) if last is not None else 0.0
         done = self.steps - self.t0
         elapsed = 0.0 if self.first_decision is None else time.monotonic() - self.first_decision
+        failures, interventions = self.stats.per_1000()
         return {
+            "phase": self.phase,
             "steps": self.steps,
             "collisions": self.collisions,
+            "failures": self.stats.failures,
+            "interventions": self.stats.interventions,
+            "failures_per_1000": failures,
+            "interventions_per_1000": interventions,
+            "coverage": self.stats.covered,
+            "pairs": self.pairs,
+            "commands": int(self.live_counts.get("commands", 0)),
             "mean_r": float(np.mean(self.recent_r)) if self.recent_r else 0.0,
             "dw": dw,
             # learning steps per second of this session, after its first decision
             "rate": (done - 1) / elapsed if done > 1 and elapsed > 0 else 0.0,
         }
 
-    # -- saving -----------------------------------------------------------------------------
+    # -- saving -------------------------------------------------------------------------------
 
     def rulebase(self, stage: str, checkpoint: Path | None = None) -> RuleBase:
         """The current rule base with provenance; ``stage`` says how far training got.
@@ -204,28 +320,51 @@ class OnlineTrainer:
         ``checkpoint`` is where the matching checkpoint was written, if not at the usual
         place (a rescued one), so that the provenance points at a file that exists.
         """
-        return self.learner.rulebase(0, provenance={
+        s = self.stats
+        prov: dict[str, Any] = {
             "made_by": "fuzzy_avoid trainer",
             "stage": stage,
             **self.meta,
+            "phase": self.phase,
+            "training": {"rl_steps": s.steps, "failures": s.failures,
+                         "failure_causes": dict(s.causes),
+                         "guard_interventions": s.interventions,
+                         "rule_coverage": s.covered},
             "checkpoint": str(checkpoint or self.checkpoint),
-        })
+        }
+        if self.live is not None or self._live_counts:
+            prov["live_demonstrations"] = {**self.live_counts,
+                                           **(self.live.summary() if self.live else {})}
+        if self.live is not None:
+            return self.live.rulebase(prov)
+        return self.learner.rulebase(0, provenance=prov)
+
+    def _checkpoint_data(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """The checkpoint's ``extra`` and its arrays: phase, figures, a live phase's state."""
+        extra = {"kind": TRAINER_KIND, "meta": self.meta,
+                 "session": {"phase": self.phase, "stats": self.stats.to_json(),
+                             "live": self.live_counts}}
+        arrays: dict[str, np.ndarray] = {"coverage_hits": self.stats.hits}
+        if self.live is not None:
+            arrays["live_breakpoints"] = np.asarray(self.live.learner.breakpoints)
+            arrays["live_steer"] = np.asarray(self.live.learner.steer)
+        return extra, arrays
 
     def save(self, stage: str) -> tuple[Path, Path]:
         """Write the checkpoint, then the rule base (both atomically); returns both paths.
 
         Raises on the first file that cannot be written; :meth:`try_save` never does.
         """
-
-        ck = save_checkpoint(self.checkpoint, self.learner,
-                             extra={"kind": TRAINER_KIND, "meta": self.meta})
+        extra, arrays = self._checkpoint_data()
+        ck = save_checkpoint(self.checkpoint, self.learner, extra=extra, extra_arrays=arrays)
         save_rulebase(self.rulebase(stage), self.output)
         return ck, self.output
 
     def _write_checkpoint(self, path: Path) -> str | None:
         """Write the checkpoint to ``path``; None, or why it could not be written."""
+        extra, arrays = self._checkpoint_data()
         try:
-            save_checkpoint(path, self.learner, extra={"kind": TRAINER_KIND, "meta": self.meta})
+            save_checkpoint(path, self.learner, extra=extra, extra_arrays=arrays)
         except OSError as exc:
             return save_failure_reason(exc)
         return None
@@ -283,130 +422,5 @@ class OnlineTrainer:
         return SaveResult(failed.step, ck, out, ck_error, out_error)
 
 
-@dataclass(frozen=True)
-class TrainerSetup:
-    """What the trainer was asked to do (the node's parameters, ROS-free).
-
-    ``checkpoint`` None means ``output`` with ``.ckpt.json``; ``command`` is the command
-    line, kept in the provenance of everything saved.
-    """
-
-    output: Path
-    checkpoint: Path | None = None
-    resume: bool = True
-    init: str = "paper-initial"
-    bags: tuple[str, ...] = ()
-    recipe: str = "shared"
-    tau: float = 0.25
-    psi: float = 1.0
-    eligibility: str = "recipe"
-    spg: bool = True
-    seed: int | None = 0
-    time_step: float = TIME_STEP
-    command: str = ""
-
-    @property
-    def checkpoint_path(self) -> Path:
-        return self.checkpoint or self.output.with_suffix(".ckpt.json")
-
-
-def refuse_unwritable(setup: TrainerSetup) -> None:
-    """Raise :class:`~fuzzy_avoid.errors.StartupError` naming the parameter if the rule base
-    or the checkpoint of ``setup`` could not be written.
-
-    Checked before anything is read, trained or written: a run must not learn for hours
-    only to fail at its first save, nor leave a checkpoint beside an output it then
-    refuses (``output:=DIR`` used to write ``DIR.ckpt.json`` first).
-    """
-    ck_json = checkpoint_paths(setup.checkpoint_path)
-    why = why_unwritable(setup.output)
-    if why is not None:
-        raise StartupError(f"parameter 'output': {why}")
-    why = why_unwritable(ck_json)
-    if why is not None:
-        if setup.checkpoint:
-            raise StartupError(f"parameter 'checkpoint': {why}")
-        raise StartupError(f"parameter 'output' (the checkpoint beside it): {why}")
-    if ck_json.resolve() == setup.output.resolve():
-        raise StartupError(f"parameter 'checkpoint': {ck_json} is also the 'output': the rule "
-                           "base would overwrite the checkpoint")
-
-
-def start_or_resume(setup: TrainerSetup, say: Callable[[str], None] = print) -> OnlineTrainer:
-    """The trainer of ``setup``: resumed from its checkpoint when there is one (and
-    ``resume``), else started -- the supervised phase on the bags first, if any -- and
-    saved at step 0.  Bad input raises a :class:`~fuzzy_avoid.errors.StartupError` naming
-    the parameter, an output that cannot be written before anything is written
-    (:func:`refuse_unwritable`); ``say`` receives progress lines.
-    """
-    refuse_unwritable(setup)
-    ck_json = checkpoint_paths(setup.checkpoint_path)
-    if setup.resume and ck_json.exists():
-        try:
-            trainer = OnlineTrainer.resume(ck_json, output=setup.output)
-        except CheckpointError as exc:
-            raise StartupError(f"parameter 'checkpoint': {exc}") from exc
-        trainer.meta.setdefault("commands", []).append(setup.command)
-        say(f"resuming from {ck_json} at step {trainer.steps} "
-            f"({trainer.collisions} collisions so far); bags not re-read")
-        return trainer
-    own = {} if setup.eligibility == "recipe" else {"eligibility": setup.eligibility}
-    try:
-        params = recipe_params(setup.recipe, tau=setup.tau, psi=setup.psi, spg=setup.spg,
-                               time_step=setup.time_step, **own)
-    except InputError as exc:
-        raise StartupError(f"parameter 'recipe' or 'eligibility': {exc}") from exc
-    try:
-        init = load_rulebase(setup.init)
-    except (FuzzyAvoidError, OSError) as exc:
-        raise StartupError(f"parameter 'init': cannot load '{setup.init}': "
-                           f"{one_line(exc)}") from exc
-    meta: dict[str, Any] = {"command": setup.command, "commands": [setup.command],
-                            "init": setup.init, "bags": list(setup.bags),
-                            "simulator": "sim_node over ROS"}
-    if setup.bags:
-        say(f"supervised phase: reading {len(setup.bags)} bag(s)")
-        started = time.monotonic()
-
-        def progress(n: int, ese: float) -> None:
-            if n % 2000 == 0:
-                say(f"supervised: {n} pairs, ESE {ese:.4g}")
-
-        try:
-            init, summary = supervised_from_bags(list(setup.bags), init, progress=progress,
-                                                 time_step=setup.time_step)
-        except BagError as exc:
-            raise StartupError(f"parameter 'bags': {exc}") from exc
-        meta["supervised"] = summary
-        say(f"supervised phase done in {time.monotonic() - started:.1f} s: "
-            f"{summary['pairs']} pairs, ESE {summary['final_ese']:.4g} "
-            f"({summary['final_error_deg']:.2f} deg)")
-    trainer = OnlineTrainer.start(init, output=setup.output, checkpoint=setup.checkpoint_path,
-                                  params=params, seed=setup.seed, meta=meta)
-    stage = "supervised" if setup.bags else "initial"
-    saved = trainer.try_save(stage)
-    if not saved.ok:
-        raise StartupError(_startup_save_failed(trainer, stage, saved, bool(setup.bags)))
-    say(f"saved {saved.output} and {saved.checkpoint} (step 0)")
-    return trainer
-
-
-def _startup_save_failed(trainer: OnlineTrainer, stage: str, saved: SaveResult,
-                         supervised: bool) -> str:
-    """The error of a failed step-0 save (the files passed :func:`refuse_unwritable`, so
-    something changed or filled up in between).  Nothing of the reinforcement phase is
-    lost yet; a supervised phase's result is rescued to a temporary directory."""
-    failures = [f"{path} ({why})" for path, why in ((saved.checkpoint, saved.checkpoint_error),
-                                                    (saved.output, saved.output_error))
-                if why is not None]
-    text = f"cannot save at step 0: {' and '.join(failures)}"
-    if saved.checkpoint_error is None:
-        return (f"{text}; the checkpoint was written: a restart with the parameter "
-                f"checkpoint:={saved.checkpoint} resumes from it")
-    if not supervised:
-        return text
-    rescued = trainer.rescue(stage, saved)
-    if rescued.checkpoint_error is None:
-        return (f"{text}; the supervised phase's result is kept in {rescued.checkpoint}: "
-                f"resume from it with the parameter checkpoint:={rescued.checkpoint}")
-    return f"{text}; the supervised phase's result could not be kept ({rescued.checkpoint_error})"
+__all__ = ["PHASES", "RESCUE_PREFIX", "TRAINER_KIND", "OnlineTrainer", "SaveResult", "rebased",
+           "save_failure_reason", "supervised_from_bags"]

@@ -15,6 +15,9 @@ from fuzzy_avoid.ros.specs import SPECS
 
 pytestmark = pytest.mark.ros
 
+#: The parameters that may change while a node runs.
+RUN_TIME = {("avoidance", "rule_base"), ("trainer", "paused")}
+
 
 @pytest.mark.parametrize("executable", sorted(SPECS))
 def test_start_up_parameters_refuse_a_set_and_keep_their_value(ros: RosHarness,
@@ -36,7 +39,7 @@ def test_start_up_parameters_refuse_a_set_and_keep_their_value(ros: RosHarness,
             kept = node.get_parameter_or(p.name, Parameter(p.name, value=[])).value
             assert (kept or values[p.name]) == values[p.name]  # an empty list reads None
         for p in spec.params:
-            if not p.read_only:  # e.g. the avoidance node's rule_base
-                assert executable == "avoidance" and p.name == "rule_base"
+            if not p.read_only:  # the avoidance node's rule_base, the trainer's paused
+                assert (executable, p.name) in RUN_TIME
     finally:
         node.destroy_node()

@@ -160,7 +160,7 @@ def test_the_trainer_refuses_zone_failures(tmp_path: Path) -> None:
 
 def test_start_or_resume_starts_saves_and_then_resumes(tmp_path: Path) -> None:
     from fuzzy_avoid.errors import StartupError
-    from fuzzy_avoid.training.online import TrainerSetup, start_or_resume
+    from fuzzy_avoid.training.setup import TrainerSetup, start_or_resume
 
     said: list[str] = []
     setup = TrainerSetup(output=tmp_path / "rb.json", init="paper-initial", command="cmd 1")

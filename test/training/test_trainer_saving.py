@@ -13,12 +13,8 @@ from fuzzy_avoid.errors import RuleBaseFileError, StartupError
 from fuzzy_avoid.files.checkpoint import load_checkpoint
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.training import online
-from fuzzy_avoid.training.online import (
-    RESCUE_PREFIX,
-    OnlineTrainer,
-    TrainerSetup,
-    start_or_resume,
-)
+from fuzzy_avoid.training.online import RESCUE_PREFIX, OnlineTrainer
+from fuzzy_avoid.training.setup import TrainerSetup, start_or_resume
 
 #: A scan that is open all round: every sonar reads its maximum.
 OPEN = [2.0] * 24

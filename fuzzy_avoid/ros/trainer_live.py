@@ -6,11 +6,12 @@ drives nothing; :class:`LiveTap` listens:
 * to the 24 sonar topics and to ``cmd_vel``, *raw* (the CDR bytes as received), so that each
   message's log time is the middleware's receive time -- the time the pair rule orders
   readings and commands by, whatever order the executor hands them over in;
-* to ``cmd_vel`` of whatever type its publishers offer that a demonstration can be:
-  ``geometry_msgs/msg/Twist`` or ``TwistStamped`` (our teleop, teleop_twist_keyboard, a
-  joystick; the first type heard is the phase's, a publisher of the other is named in a
-  warning and not used, as one bag topic has one type); a publisher of any other type is
-  named in one warning and ignored.  Our own publisher is not a demonstrator;
+* to ``cmd_vel`` as ``geometry_msgs/msg/Twist``, or ``TwistStamped`` with ``stamped:=true``
+  (our teleop, teleop_twist_keyboard, a joystick): the type of the trainer's own commands,
+  since one DDS participant has one type per topic, and the robot takes one type anyway.
+  A publisher of the other command type is named in one warning ("give both the same
+  'stamped'"), a publisher of any other type too, and neither is used.  Our own publisher
+  is not a demonstrator;
 * and records every message it learns from into one rosbag2/MCAP bag per live phase
   (:class:`fuzzy_avoid.bag.writer.BagRecorder`, crash-safe): ``RECORD/live_001``,
   ``live_002``, ...  ``fuzzy-avoid train-sl`` on that bag pairs exactly what the trainer
@@ -47,6 +48,8 @@ from fuzzy_avoid.training.online import OnlineTrainer
 COMMAND_TYPES = (TWIST_TYPE, TWIST_STAMPED_TYPE)
 #: How often cmd_vel's publishers are looked up (s).
 DISCOVERY_PERIOD = 0.5
+#: The node name the graph gives an endpoint before its node is discovered.
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 #: Name prefix of the bags (``live_001``, ...).
 BAG_PREFIX = "live_"
 
@@ -68,7 +71,7 @@ class LiveTap:
     def __init__(self, node: Node, trainer: Callable[[], OnlineTrainer], *,
                  sonar_topics: Sequence[str], record: Path, compression: str,
                  paused: Callable[[], bool], say: Callable[[str, bool], None],
-                 custom_data: dict[str, str]) -> None:
+                 custom_data: dict[str, str], stamped: bool = False) -> None:
         self.node = node
         self.trainer = trainer
         self.sonar_topics = tuple(node.resolve_topic_name(t) for t in sonar_topics)
@@ -81,10 +84,12 @@ class LiveTap:
         self.recorder: BagRecorder | None = None
         self.bags: list[str] = []
         self.active = False
-        self.cmd_type: str | None = None
+        #: The type of cmd_vel: the trainer's own (``stamped``), as one DDS participant has
+        #: one type per topic.
+        self.cmd_type = TWIST_STAMPED_TYPE if stamped else TWIST_TYPE
+        self._cmd_class: Any = message_class(self.cmd_type)
         self._subs: list[Any] = []
         self._cmd_sub: Any = None
-        self._cmd_class: Any = None
         self._warned: set[tuple[str, str]] = set()
         self._own = (node.get_name(), node.get_namespace())
         self.messages = 0
@@ -103,7 +108,6 @@ class LiveTap:
         self.recorder = recorder
         self.bags.append(str(recorder.path))
         self.active = True
-        self.cmd_type = None
         self._subs = [self.node.create_subscription(Range, topic, partial(self._on_sonar, k),
                                                     SENSOR_SUB_QOS, raw=True)
                       for k, topic in enumerate(self.sonar_topics)]
@@ -150,36 +154,37 @@ class LiveTap:
         """Subscribe to cmd_vel once a demonstrator publishes it; name the others."""
         if not self.active:
             return
+        # (a publisher whose node is not discovered yet is looked at next time: it may be
+        # our own)
         infos = [i for i in self.node.get_publishers_info_by_topic(self.cmd_topic)
-                 if (i.node_name, i.node_namespace) != self._own]
+                 if (i.node_name, i.node_namespace) != self._own
+                 and i.node_name != UNKNOWN_NODE]
         for info in infos:
             who = f"{info.node_namespace.rstrip('/')}/{info.node_name}"
-            if info.topic_type not in COMMAND_TYPES:
+            if info.topic_type in COMMAND_TYPES and info.topic_type != self.cmd_type:
+                self._warn_once(
+                    (who, info.topic_type),
+                    f"{self.cmd_topic}: {who} publishes {info.topic_type}, but this trainer's "
+                    f"cmd_vel is {self.cmd_type} (stamped:="
+                    f"{str(self.cmd_type == TWIST_STAMPED_TYPE).lower()}): its commands are "
+                    f"not learned from; give both the same 'stamped'")
+            elif info.topic_type not in COMMAND_TYPES:
                 self._warn_once(
                     (who, info.topic_type),
                     f"{self.cmd_topic}: {who} publishes {info.topic_type}; live "
                     f"demonstrations take {TWIST_TYPE} or {TWIST_STAMPED_TYPE}: ignored")
-            elif self.cmd_type is not None and info.topic_type != self.cmd_type:
-                self._warn_once(
-                    (who, info.topic_type),
-                    f"{self.cmd_topic}: {who} publishes {info.topic_type}, but this live phase "
-                    f"learns from {self.cmd_type} (heard first; a bag topic has one type): "
-                    f"ignored")
-        if self._cmd_sub is not None:
+        demonstrators = [i for i in infos if i.topic_type == self.cmd_type]
+        if self._cmd_sub is not None or not demonstrators:
             return
-        types = sorted({i.topic_type for i in infos if i.topic_type in COMMAND_TYPES})
-        if not types:
-            return
-        self.cmd_type = types[0]
-        self._cmd_class = message_class(self.cmd_type)
-        offers = [qos_to_dict(i.qos_profile) for i in infos if i.topic_type == self.cmd_type]
+        offers = [qos_to_dict(i.qos_profile) for i in demonstrators]
         if self.recorder is not None and self.recorder.is_open:
             self._add_topic(self.cmd_topic, self.cmd_type, offers)
         self._cmd_sub = self.node.create_subscription(
             self._cmd_class, self.cmd_topic, cast(Any, self._on_cmd),
             qos_from_dict(adapted_qos(offers)), raw=True)
+        names = sorted({i.node_name for i in demonstrators})
         self.say(f"live demonstrations: learning from {self.cmd_type} on {self.cmd_topic} "
-                 f"({', '.join(sorted({i.node_name for i in infos}))})", False)
+                 f"({', '.join(names)})", False)
 
     def _warn_once(self, key: tuple[str, str], text: str) -> None:
         if key not in self._warned:
@@ -200,7 +205,7 @@ class LiveTap:
         self.trainer().reading(index, received, value, decoded)
 
     def _on_cmd(self, data: bytes, info: Any) -> None:
-        if not self.active or self.paused() or self.cmd_type is None:
+        if not self.active or self.paused():
             return
         received = int(info.get("received_timestamp") or time.time_ns())
         self._write(self.cmd_topic, self.cmd_type, received, data, info)

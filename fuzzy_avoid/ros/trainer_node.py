@@ -177,7 +177,8 @@ class TrainerNode:
                             record=self.record, compression=v["compression"],
                             paused=lambda: self.paused, say=self._say,
                             custom_data={"source": "fuzzy_avoid trainer, live demonstrations",
-                                         "trainer_command": _command_line()})
+                                         "trainer_command": _command_line()},
+                            stamped=v["stamped"])
         self.diag_pub = self.node.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         # timers on the steady clock: under use_sim_time a stopped simulator also stops
@@ -311,7 +312,10 @@ class TrainerNode:
         self.cmd_pub.publish(linear, angular)
 
     def _say(self, text: str, warn: bool = False) -> None:
-        (self.log.warning if warn else self.log.info)(text)
+        if warn:  # (one call site per severity: rclpy refuses a site that changes it)
+            self.log.warning(text)
+        else:
+            self.log.info(text)
 
     # -- watchdogs ----------------------------------------------------------------------------
 
@@ -511,6 +515,7 @@ class TrainerNode:
         if self._saved_final:
             return
         self._saved_final = True
+        self.trainer.stats.close_block()
         t = self.trainer.steps
         if self.trainer.phase == "live":
             stage = f"live demonstrations ({self.trainer.pairs} pairs)"

@@ -51,6 +51,8 @@ class LearningStats:
     def learning_step(self, causes: tuple[str, ...] = ()) -> None:
         """One reinforcement-learning step; ``causes`` (of :data:`CAUSES`): why it ended a
         trial (none: it did not)."""
+        if self.steps - self._block_start[0] >= self.block:
+            self.close_block()  # here, so that the last step's guard decision is in its block
         self.steps += 1
         failed = bool(causes)
         if failed:
@@ -58,8 +60,6 @@ class LearningStats:
             for cause in causes:
                 self.causes[cause] += 1
         self._recent.append([failed, False])
-        if self.steps - self._block_start[0] >= self.block:
-            self.close_block()
 
     def guard_decided(self, rule: str, intervened: bool) -> None:
         """The guard's decision on the last step's command (its rule's name)."""

@@ -5,7 +5,8 @@ Three ``diagnostic_msgs/DiagnosticStatus`` named after the node, once a second:
 * ``NODE: learning`` -- the phase (reinforcement learning, live demonstrations, paused,
   finished) with its figures: reinforcement steps of ``rl_steps``, complete scans met,
   collisions, failures (steps that ended a trial, by cause) and guard interventions, each
-  also per 1000 steps over the last 1000 steps, the rule coverage of what was learned from,
+  also per 1000 decisions over the last 1000, the decisions the guard drove while the
+  robot recovered (no learning steps), the rule coverage of what was learned from,
   live commands and pairs (and why commands gave none), the bag being recorded;
 * ``NODE: sonars`` -- OK "fresh", WARN "no reading yet", ERROR "stale: s03, s07" (the
   oldest reading's age, ``sensor_timeout``, the watchdog's zero commands), as the
@@ -58,6 +59,7 @@ def _learning(name: str, f: Mapping[str, Any]) -> DiagnosticStatus:
         **{f"failures: {cause}": n for cause, n in causes.items()},
         "guard interventions": f["interventions"],
         "guard interventions per 1000 steps": f"{f['interventions_per_1000']:.1f}",
+        "recovery decisions": f.get("recovery", 0),
         "rule coverage": f"{f['coverage']}/{RULE_COUNT}",
         "live commands": f["commands"],
         "live pairs": f["pairs"],

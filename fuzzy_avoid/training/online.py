@@ -301,6 +301,7 @@ class OnlineTrainer:
             "collisions": self.collisions,
             "failures": self.stats.failures,
             "interventions": self.stats.interventions,
+            "recovery": self.stats.recovery,
             "failures_per_1000": failures,
             "interventions_per_1000": interventions,
             "coverage": self.stats.covered,
@@ -329,6 +330,7 @@ class OnlineTrainer:
             "training": {"rl_steps": s.steps, "failures": s.failures,
                          "failure_causes": dict(s.causes),
                          "guard_interventions": s.interventions,
+                         "recovery_decisions": s.recovery,
                          "rule_coverage": s.covered},
             "checkpoint": str(checkpoint or self.checkpoint),
         }

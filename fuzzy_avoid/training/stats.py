@@ -5,8 +5,9 @@ online.OnlineTrainer`) and saved in its checkpoints, so the figures of a resumed
 on: reinforcement-learning steps, *failures* (steps that ended a trial, by cause: a
 contact on the bumper, an entry into eq. (9)'s zone, a command the guard had to override),
 guard interventions (decisions the guard changed, :data:`fuzzy_avoid.core.guard_decision.
-INTERVENTIONS`), both also per 1000 steps over the last :data:`WINDOW` steps, a history
-of both per block of steps (the curve a session's report shows), and the *rule coverage*
+INTERVENTIONS`, on exploratory commands and while the robot recovers), both also per 1000
+decisions over the last :data:`WINDOW`, a history of both per block of learning steps (the
+curve a session's report shows), the decisions of recovery, and the *rule coverage*
 of the inputs learned from (the rules fired with a normalised strength of at least 0.5, as
 ``train-sl`` counts them).  Numpy only.
 """
@@ -40,18 +41,20 @@ class LearningStats:
         self.failures = 0
         self.causes = dict.fromkeys(CAUSES, 0)
         self.interventions = 0
+        self.recovery = 0  # decisions while the robot recovered (no learning step)
         self.rules: dict[str, int] = {}
         self.history: list[dict[str, int]] = []
         self.hits: NDArray[np.int64] = np.zeros(RULE_COUNT, dtype=np.int64)
         self._recent: deque[list[bool]] = deque(maxlen=WINDOW)
-        self._block_start = (0, 0, 0)  # steps, failures, interventions at the block's start
+        #: The counters at the start of the current history block.
+        self._block_start = self._counters()
 
     # -- what happens -----------------------------------------------------------------------
 
     def learning_step(self, causes: tuple[str, ...] = ()) -> None:
         """One reinforcement-learning step; ``causes`` (of :data:`CAUSES`): why it ended a
         trial (none: it did not)."""
-        if self.steps - self._block_start[0] >= self.block:
+        if self.steps - self._block_start["steps"] >= self.block:
             self.close_block()  # here, so that the last step's guard decision is in its block
         self.steps += 1
         failed = bool(causes)
@@ -61,13 +64,17 @@ class LearningStats:
                 self.causes[cause] += 1
         self._recent.append([failed, False])
 
-    def guard_decided(self, rule: str, intervened: bool) -> None:
-        """The guard's decision on the last step's command (its rule's name)."""
+    def guard_decided(self, rule: str, intervened: bool, exploring: bool = True) -> None:
+        """The guard's decision (its rule's name) on the command of the last learning step
+        (``exploring``), or on the rule base's while the robot recovers (no learning step:
+        a decision of its own in the rates)."""
         self.rules[rule] = self.rules.get(rule, 0) + 1
-        if intervened:
-            self.interventions += 1
-            if self._recent:
-                self._recent[-1][1] = True
+        self.interventions += int(intervened)
+        if exploring and self._recent:
+            self._recent[-1][1] = self._recent[-1][1] or intervened
+        elif not exploring:
+            self.recovery += 1
+            self._recent.append([False, intervened])
 
     def cover(self, breakpoints: ArrayLike, d: ArrayLike) -> None:
         """Count the rules inputs ``d`` (N, 5) fire with a normalised strength >= 0.5."""
@@ -81,12 +88,17 @@ class LearningStats:
 
     def close_block(self) -> None:
         """End the current history block (if it holds any step)."""
-        s0, f0, i0 = self._block_start
-        if self.steps > s0:
-            self.history.append({"step": self.steps, "steps": self.steps - s0,
-                                 "failures": self.failures - f0,
-                                 "interventions": self.interventions - i0})
-        self._block_start = (self.steps, self.failures, self.interventions)
+        now = self._counters()
+        if self.steps > self._block_start["steps"]:
+            self.history.append({"step": self.steps,
+                                 **{k: v - self._block_start.get(k, 0) for k, v in now.items()}})
+        self._block_start = now
+
+    def _counters(self) -> dict[str, int]:
+        """What a history block counts: learning steps, recovery decisions, failures (and
+        those of them the guard's overrides), guard interventions."""
+        return {"steps": self.steps, "recovery": self.recovery, "failures": self.failures,
+                "guard_failures": self.causes["guard"], "interventions": self.interventions}
 
     # -- figures ----------------------------------------------------------------------------
 
@@ -96,7 +108,8 @@ class LearningStats:
         return int((self.hits > 0).sum())
 
     def per_1000(self) -> tuple[float, float]:
-        """(failures, interventions) per 1000 steps over the last :data:`WINDOW` steps."""
+        """(failures, interventions) per 1000 decisions (learning steps and recovery
+        decisions) over the last :data:`WINDOW`."""
         n = len(self._recent)
         if n == 0:
             return 0.0, 0.0
@@ -109,9 +122,10 @@ class LearningStats:
     def to_json(self) -> dict[str, Any]:
         """Everything but the rule hits (an array: :attr:`hits`)."""
         return {"steps": self.steps, "failures": self.failures, "causes": dict(self.causes),
-                "interventions": self.interventions, "rules": dict(self.rules),
+                "interventions": self.interventions, "recovery": self.recovery,
+                "rules": dict(self.rules),
                 "history": [dict(h) for h in self.history], "block": self.block,
-                "block_start": list(self._block_start),
+                "block_start": dict(self._block_start),
                 "recent": [[bool(f), bool(i)] for f, i in self._recent]}
 
     @classmethod
@@ -124,11 +138,13 @@ class LearningStats:
         stats.causes.update({k: int(v) for k, v in dict(data.get("causes", {})).items()
                              if k in stats.causes})
         stats.interventions = int(data.get("interventions", 0))
+        stats.recovery = int(data.get("recovery", 0))
         stats.rules = {str(k): int(v) for k, v in dict(data.get("rules", {})).items()}
         stats.history = [{str(k): int(v) for k, v in dict(h).items()}
                          for h in data.get("history", [])]
-        start = data.get("block_start", [stats.steps, stats.failures, stats.interventions])
-        stats._block_start = (int(start[0]), int(start[1]), int(start[2]))
+        start = data.get("block_start")
+        stats._block_start = ({str(k): int(v) for k, v in start.items()}
+                              if isinstance(start, Mapping) else stats._counters())
         stats._recent.extend([bool(f), bool(i)] for f, i in data.get("recent", []))
         if hits is not None:
             arr = np.asarray(hits, dtype=np.int64).reshape(-1)

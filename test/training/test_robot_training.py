@@ -43,36 +43,41 @@ def _trainer(tmp_path: Path, init: str = "paper-initial", seed: int = 0) -> Onli
 
 def test_the_guard_drives_and_an_override_ends_the_trial(world, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     """paper-initial drives into the obstacle unguarded; inside the guard nothing touches,
-    every override is the next step's failure (a new trial where the robot stands), and
-    the command applied is always the guard's."""
+    every override of an exploratory command ends the trial at the next scan (r = -1),
+    then the rule base drives inside the guard, learning nothing, until the guard lets it
+    pass, and the next trial begins where the robot stands."""
     from sim_node.sim import Simulator
 
     trainer = _trainer(tmp_path)
     explorer = GuardedExploration(GUARD_ON)
     sim = Simulator(world, start="s1", collision_policy="stop")
-    overridden = 0
-    for _ in range(600):
-        before = trainer.learner.state.trial_steps[0]
-        decision = explorer.decide(trainer, sim.scan().tolist(), False)
-        if overridden:  # the step after an override ended the trial
-            assert trainer.learner.last is not None and trainer.learner.last.r[0] == -1.0
-            assert trainer.learner.state.trial_steps[0] == 0
-        elif before > 0 and trainer.learner.last is not None and trainer.learner.last.r[0] > -1:
-            assert trainer.learner.state.trial_steps[0] == before + 1
-        overridden = int(decision.intervened)
-        assert abs(decision.speed) <= abs(decision.requested_speed) + 1e-12
-        res = sim.step(decision.speed, decision.steer)
-        assert not res.collided
     s = trainer.stats
-    assert sim.collisions == 0 and s.steps == 600
-    assert s.interventions > 0 and s.causes["guard"] > 0
-    # every override but (maybe) the last one is a failure at the next step
-    assert s.causes["guard"] in (s.interventions, s.interventions - 1)
-    assert s.failures >= s.causes["guard"]
+    pending = False  # the last exploratory command was overridden
+    terminal = recoveries = 0
+    for _ in range(600):
+        t, recovering = trainer.steps, explorer.recovering is not None
+        decision = explorer.decide(trainer, sim.scan().tolist(), False)
+        if pending:  # the terminal step, then the rule base drives
+            assert trainer.steps == t + 1 and trainer.learner.last is not None
+            assert trainer.learner.last.r[0] == -1.0
+            terminal += 1
+            recoveries += 1
+        elif recovering:  # no learning while the guard drives the rule base
+            assert trainer.steps == t
+        else:
+            assert trainer.steps == t + 1
+        if explorer.recovering is None and (pending or recovering):  # recovered: a new trial
+            assert trainer.learner.state.trial_steps[0] == 0
+        pending = explorer.overridden
+        assert abs(decision.speed) <= abs(decision.requested_speed) + 1e-12
+        assert not sim.step(decision.speed, decision.steer).collided
+    assert sim.collisions == 0
+    assert terminal > 0 and s.causes["guard"] == terminal
+    assert s.steps + s.recovery == 600 + terminal  # one guard decision per scan
     assert sum(s.rules.values()) == 600
     assert sum(n for r, n in s.rules.items() if r in {x.value for x in INTERVENTIONS}) \
-        == s.interventions
-    assert s.covered > 0
+        == s.interventions >= terminal
+    assert s.failures >= s.causes["guard"] and s.covered > 0
 
     # unguarded, the same learner from the same start collides: the guard is what kept it out
     bare = _trainer(tmp_path / "bare")
@@ -108,10 +113,13 @@ def test_stats_rates_history_and_their_round_trip() -> None:
         stats.guard_decided("turn_in_place" if i % 25 == 0 else "pass", i % 25 == 0)
     failures, interventions = stats.per_1000()
     assert failures == pytest.approx(20.0) and interventions == pytest.approx(40.0)
+    stats.guard_decided("turn_in_place", True, exploring=False)  # a recovery decision
+    assert stats.recovery == 1 and stats.interventions == 101
     assert len(stats.history) == 24 and all(h["steps"] == 100 for h in stats.history)
     stats.close_block()
     assert len(stats.history) == 25
-    assert [h["interventions"] for h in stats.history] == [4] * 25
+    assert [h["interventions"] for h in stats.history] == [4] * 24 + [5]
+    assert [h["recovery"] for h in stats.history] == [0] * 24 + [1]
     assert [h["failures"] for h in stats.history] == [2] * 25
     stats.cover(load_rulebase("default").breakpoints, np.full((3, 5), 2.2))  # all far
     again = LearningStats.from_json(stats.to_json(), stats.hits)

@@ -186,6 +186,11 @@ class LiveTap:
         self.say(f"live demonstrations: learning from {self.cmd_type} on {self.cmd_topic} "
                  f"({', '.join(names)})", False)
 
+    @property
+    def heard_commands(self) -> bool:
+        """Whether a demonstrator's cmd_vel is subscribed (in this live phase)."""
+        return self._cmd_sub is not None
+
     def _warn_once(self, key: tuple[str, str], text: str) -> None:
         if key not in self._warned:
             self._warned.add(key)

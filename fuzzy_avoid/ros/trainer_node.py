@@ -130,6 +130,10 @@ class TrainerNode:
             why = why_unwritable(self.record / "live_001" / "metadata.yaml")
             if why is not None:
                 raise StartupError(f"parameter 'record': {why}")
+        if v["sonar_prefix"].rstrip("/").rsplit("/", 1)[-1] != "sonar":
+            self.log.warning(f"sonar_prefix '{v['sonar_prefix']}': the bags of live "
+                             f"demonstrations keep these topic names, and train-sl pairs "
+                             f".../sonar/sNN topics only")
         self.explorer = (GuardedExploration(guard_config({**v, "safety": True}))
                          if self.robot else None)
         try:
@@ -352,6 +356,11 @@ class TrainerNode:
         if self._finished:
             return
         now = time.monotonic()
+        if self.trainer.phase == "live" and not self.live.heard_commands and \
+                now - self._waiting_logged > WARN_PERIOD:
+            self._waiting_logged = now
+            self.log.info(f"live demonstrations: waiting for a demonstrator on "
+                          f"{self.live.cmd_topic} ({self.live.cmd_type})")
         if not self.assembler.heard:
             if now - self._waiting_logged > WARN_PERIOD:
                 self._waiting_logged = now

@@ -168,9 +168,11 @@ def test_guarded_rl_against_sim_node_in_real_time_without_simulator_topics(
         except Exception:  # noqa: BLE001 -- not discovered yet
             return False
         subscribed.update(n for n, _ in names)
-        return bool(names)
+        # discovery of one node's endpoints arrives piecemeal: wait for all it should have
+        return {"/bumper", *(f"/sonar/s{k:02d}" for k in range(1, 25))} <= subscribed
 
-    ros.spin_until(trainer_topics, timeout=60, what="the trainer's subscriptions")
+    ros.spin_until(trainer_topics, timeout=60, what="the trainer's subscriptions (24 sonars "
+                   "and bumper)")
     ros.spin_until(lambda: diag.number("learning", "steps") >= 15, timeout=90,
                    what="15 learning steps on /diagnostics")
     assert diag.value("learning", "target") == "robot"

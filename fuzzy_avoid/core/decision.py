@@ -154,13 +154,20 @@ class DecisionStep:
         """Robots in the step."""
         return self.guard.n
 
-    def sense(self, ranges: ArrayLike, motion: ArrayLike | None = None) -> FloatArray:
+    def sense(self, ranges: ArrayLike, motion: ArrayLike | None = None,
+              unusable: ArrayLike | None = None) -> FloatArray:
         """Stage 1: the view (N, 24) to decide on for raw scans ``ranges`` (N, 24) or (24,);
-        ``motion`` (N, 3) [dx, dy, dtheta] since the previous scan (None: as commanded)."""
+        ``motion`` (N, 3) [dx, dy, dtheta] since the previous scan (None: as commanded);
+        ``unusable`` (N, 24) bool: sonars whose readings must not be used (stale, stamped
+        in the future, two publishers): they count as blocked, and a robot with none
+        left is stopped (``stale_data``, :class:`fuzzy_avoid.core.safety.Guard`)."""
         scans = np.asarray(ranges, dtype=np.float64)
         if scans.shape[-1:] != (SONAR_COUNT,) or scans.reshape(-1, SONAR_COUNT).shape[0] != self.n:
             raise InputError(f"expected ({self.n}, {SONAR_COUNT}) readings, got {scans.shape}")
-        return np.asarray(self.guard.sense(scans.reshape(-1, SONAR_COUNT), motion),
+        if unusable is not None and np.asarray(unusable).size != self.n * SONAR_COUNT:
+            raise InputError(f"unusable: expected ({self.n}, {SONAR_COUNT}) flags, got "
+                             f"{np.shape(unusable)}")
+        return np.asarray(self.guard.sense(scans.reshape(-1, SONAR_COUNT), motion, unusable),
                           dtype=np.float64)
 
     def limit(self, speed: ArrayLike, steer: ArrayLike,
@@ -193,11 +200,13 @@ class DecisionStep:
 
     def decide(self, ranges: ArrayLike, poses: ArrayLike | None = None,
                goals: ArrayLike | None = None, *, hold: ArrayLike | None = None,
-               motion: ArrayLike | None = None) -> StepResult:
+               motion: ArrayLike | None = None, unusable: ArrayLike | None = None
+               ) -> StepResult:
         """The whole step for raw scans ``ranges`` (N, 24): with ``goals`` (N, 2) the
         navigator steers toward them from ``poses`` (N, 3) [x, y, theta] (one frame);
-        ``hold`` (N,) bool: robots the caller stops (e.g. a goal without a pose)."""
-        view = self.sense(ranges, motion)
+        ``hold`` (N,) bool: robots the caller stops (e.g. a goal without a pose);
+        ``motion``, ``unusable``: as for :meth:`sense`."""
+        view = self.sense(ranges, motion, unusable)
         if self.controller is None:
             raise InputError("decide: the step has no controller (give one, or call "
                              "sense and limit with your own command)")
@@ -222,7 +231,8 @@ class DecisionStep:
                           navigation=navigation)
 
     def reset(self, robots: ArrayLike | None = None) -> None:
-        """Forget the filter's history and the layer's state (all robots, or ``robots``)."""
+        """Forget the filter's history and the layer's state (all robots, or ``robots``);
+        free space is confirmed again before they move (``confirming``)."""
         self.guard.reset(robots)
 
     def keep(self, robots: ArrayLike) -> None:

@@ -30,6 +30,11 @@ class Rule(StrEnum):
 
     In order of precedence, the first that applies names the decision:
 
+    * ``stale_data`` -- no sonar can be used: every one is older than the sensor
+      timeout, stamped in the future, not advancing or fed by two publishers (the caller
+      says which, :meth:`fuzzy_avoid.core.decision.DecisionStep.sense`), or the clock the
+      node judges them by jumped; (0, 0).  The avoidance node's watchdog stops go by the
+      same name.
     * ``no_data`` -- rule 3: all 24 sonars blocked or unusable; (0, 0).
     * ``navigation_stop`` -- the caller (navigation: at the goal, a goal without a pose)
       asked for a stop; (0, 0), never a turn in place.
@@ -38,6 +43,9 @@ class Rule(StrEnum):
       unusable in each of the last ``blocked_scans`` raw scans).
     * ``turn_in_place`` -- rule 2: the path is blocked; speed 0, a turn toward the freer
       side, held until the path ahead is free.
+    * ``confirming`` -- free space is not confirmed yet: fewer than ``clear_scans`` scans
+      since the guard started or was reset (the scans before count as not clear); speed
+      0, the steering as decided.
     * ``time_to_contact`` -- rule 1: the speed was cut to the limit (the filtered view's,
       or the fast view's for an echo not yet confirmed).
     * ``no_steer_back`` -- rule 2's commitment: steering back toward the side just
@@ -49,10 +57,12 @@ class Rule(StrEnum):
     * ``pass`` -- the command went through unchanged.
     """
 
+    STALE_DATA = "stale_data"
     NO_DATA = "no_data"
     NAVIGATION_STOP = "navigation_stop"
     BLIND_FRONT = "blind_front"
     TURN_IN_PLACE = "turn_in_place"
+    CONFIRMING = "confirming"
     TIME_TO_CONTACT = "time_to_contact"
     NO_STEER_BACK = "no_steer_back"
     INVALID_COMMAND = "invalid_command"
@@ -125,6 +135,9 @@ class RobotDecision:
         """One line for a log or a status: the rule, and what it acted on."""
         what = {
             Rule.PASS: "command passed unchanged",
+            Rule.STALE_DATA: "no usable sonar data (stale, in the future, not advancing or "
+                             "contested): stopped",
+            Rule.CONFIRMING: "free space not confirmed yet (just started or reset): no motion",
             Rule.NO_DATA: "no usable sonar: stopped",
             Rule.NAVIGATION_STOP: "stopped by the navigation (goal reached or no pose)",
             Rule.BLIND_FRONT: "sonars that cannot see block the path",
@@ -137,7 +150,7 @@ class RobotDecision:
         }[self.rule]
         if self.turning and self.rule is Rule.BLIND_FRONT:
             what += ": turning in place"
-        if self.sonars and self.rule is not Rule.NO_DATA:
+        if self.sonars and self.rule not in (Rule.NO_DATA, Rule.STALE_DATA):
             what += " (" + " ".join(f"s{k:02d}" for k in self.sonars) + ")"
         return what
 
@@ -153,7 +166,8 @@ class GuardDecision:
     direction where it decided anything (below the requested speed or below
     ``creep_speed``), +inf elsewhere; ``sonars`` (N, 24) bool: the sonars whose echoes
     (current, remembered or bridged) made the rule act (all unusable ones for
-    ``no_data``; none for the other rules); ``turning``: where the robot turns in place.
+    ``no_data`` and ``stale_data``; none for the other rules); ``turning``: where the
+    robot turns in place.
     ``decision[i]`` is robot i's :class:`RobotDecision`.
     """
 
@@ -208,14 +222,29 @@ class GuardDecision:
         """This decision with the robots ``hold`` stopped by the caller (navigation_stop)."""
         if not hold.any():
             return self
-        return GuardDecision(
-            speed=np.where(hold, 0.0, self.speed), steer=np.where(hold, 0.0, self.steer),
-            requested_speed=self.requested_speed, requested_steer=self.requested_steer,
-            rule=np.where(hold & (self.rule != rule_code[Rule.NO_DATA]),
-                          rule_code[Rule.NAVIGATION_STOP], self.rule).astype(np.int8),
-            limit=self.limit, sonars=self.sonars & ~hold[:, None],
-            turning=self.turning & ~hold)
+        return self.overruled(hold, Rule.NAVIGATION_STOP)
 
+    def overruled(self, robots: NDArray[np.bool_], rule: Rule, *, keep_steer: bool = False,
+                  sonars: NDArray[np.bool_] | None = None) -> GuardDecision:
+        """This decision with ``robots`` (N,) bool stopped by ``rule``: speed 0, steering 0
+        (or as decided, ``keep_steer``: a turn in place may go on), the rule unless one of
+        higher precedence decided already; ``sonars`` (N, 24) names what is behind it
+        (None: the sonars already named, except that a stop without a turn has none)."""
+        if not robots.any():
+            return self
+        code = rule_code[rule]
+        new_rule = np.where(robots, np.minimum(self.rule, code), self.rule).astype(np.int8)
+        took = robots & (new_rule == code)
+        turning = self.turning & ~(robots if not keep_steer else np.zeros_like(robots))
+        if sonars is not None:
+            named = np.where(took[:, None], sonars, self.sonars)
+        else:
+            named = self.sonars & ~(robots & ~turning)[:, None]
+        return GuardDecision(
+            speed=np.where(robots, 0.0, self.speed),
+            steer=self.steer if keep_steer else np.where(robots, 0.0, self.steer),
+            requested_speed=self.requested_speed, requested_steer=self.requested_steer,
+            rule=new_rule, limit=self.limit, sonars=named, turning=turning)
 
 __all__ = ["INTERVENTIONS", "RULES", "GuardDecision", "RobotDecision", "Rule", "per_robot",
            "rule_code", "rule_codes"]

@@ -85,6 +85,7 @@ from fuzzy_avoid.core.constants import (
     L_MAX,
     L_MIN,
     ROBOT_RADIUS,
+    SONAR_COUNT,
     TIME_STEP,
     Y2_MAX,
 )
@@ -118,7 +119,6 @@ from fuzzy_avoid.core.point_cloud import (
 )
 from fuzzy_avoid.core.robots import robot_indices
 from fuzzy_avoid.core.sonar_filter import (
-    FAST_VOTES,
     FilterParams,
     PersistentBlocks,
     SonarFilter,
@@ -131,6 +131,9 @@ FloatArray = NDArray[np.float64]
 
 #: Relative and absolute slack (m) on how far the layer looks: rounding never hides a point.
 _REACH_SLACK = 1e-9
+#: Scans of delay the time-to-contact rule counts for the near view: its echoes are read in
+#: the newest scan, but the command they limit runs a whole step before the next scan.
+NEAR_DELAY_SCANS = 1
 
 
 @dataclass(frozen=True)
@@ -146,8 +149,9 @@ class SafetyParams:
     release without steering back toward the escaped side; ``side_memory_steps``: a new
     block within this many steps of a release turns the same way; ``memory_steps`` and
     ``memory_range`` (m): how long and how near echoes are remembered (0 steps: no
-    memory); ``blocked_scans``: raw scans in a row after which a blocked or unusable
-    sonar counts as blocked whatever the filter says (rule 5; 0: never);
+    memory); ``blocked_scans`` and ``blocked_window``: a sonar blocked or unusable in at
+    least ``blocked_scans`` of the last ``blocked_window`` raw scans counts as blocked
+    whatever the filter says (rule 5; 0: never; the window is at least ``blocked_scans``);
     ``max_steer`` (rad per step): the turn limit; ``time_step`` (s): dT.
 
     Raises :class:`fuzzy_avoid.errors.InputError` naming the field at fault.
@@ -164,6 +168,7 @@ class SafetyParams:
     memory_steps: int = 6
     memory_range: float = 0.6
     blocked_scans: int = 3
+    blocked_window: int = 9
     max_steer: float = Y2_MAX
     time_step: float = TIME_STEP
 
@@ -220,6 +225,7 @@ class SafetyLayer:
         self._side = np.zeros(self.n, dtype=np.int8)  # side of the current/last turn
         self._turning = np.zeros(self.n, dtype=bool)
         self._since = np.full(self.n, 10**9, dtype=np.int64)  # steps since the last release
+        self._near_blocked = np.zeros(self.n, dtype=np.int64)  # steps the near view blocked
         self._memory = EchoMemory(self.n, self.params.memory_steps, self.params.memory_range)
 
     @property
@@ -233,6 +239,7 @@ class SafetyLayer:
         self._side[idx] = 0
         self._turning[idx] = False
         self._since[idx] = 10**9
+        self._near_blocked[idx] = 0
         self._memory.reset(robots)
 
     def keep(self, robots: ArrayLike) -> None:
@@ -243,29 +250,33 @@ class SafetyLayer:
         self._side = self._side[idx].copy()
         self._turning = self._turning[idx].copy()
         self._since = self._since[idx].copy()
+        self._near_blocked = self._near_blocked[idx].copy()
         self._memory.keep(idx)
         self.n = len(idx)
 
-    def _reach(self, v_req: FloatArray, fast_delay: float) -> FloatArray:
+    def _reach(self, v_req: FloatArray, near_delay: float) -> FloatArray:
         """How far from the centre (N,) an echo can decide anything this step (m): what the
         speed limit for the request, the creep test and the release test can look at."""
         p = self.params
         horizon = np.maximum(np.abs(v_req), p.creep_speed) * (
-            p.time_to_contact + max(self.delay, fast_delay))
+            p.time_to_contact + max(self.delay, near_delay))
         look = np.maximum(p.stop_distance + horizon, p.stop_distance + p.release_distance)
         return p.radius + look * (1.0 + _REACH_SLACK) + _REACH_SLACK
 
     def apply(self, ranges: ArrayLike, speed: ArrayLike, steer: ArrayLike,
-              motion: ArrayLike | None = None, fast: ArrayLike | None = None,
-              fast_delay: float = 0.0, blind: NDArray[np.bool_] | None = None
+              motion: ArrayLike | None = None, near: ArrayLike | None = None,
+              near_delay: float = 0.0, blind: NDArray[np.bool_] | None = None
               ) -> GuardDecision:
         """Make one step's requested commands (N,) safe (module docstring, rules 1-4).
 
-        ``fast`` (optional, (N, 24)): a quicker but less confirmed view of the same scans
-        (the filter's fast view, delay ``fast_delay`` s): it limits the speed by the same
-        time-to-contact rule, but only the confirmed ``ranges`` make the robot turn in
-        place -- a reading not yet confirmed may stop the robot, never steer it.
-        ``blind`` (optional, (N, 24)): the sonars rule 5 marks, read as blocked in both.
+        ``near`` (optional, (N, 24)): an unconfirmed view of the same scans that shows
+        danger at once (the filter's near view, counted with a delay of ``near_delay`` s):
+        it limits the speed by the same time-to-contact rule at once, and a turn in place
+        ends only when it too finds the path ahead free; but it makes the robot turn in
+        place only once it has left less than ``creep_speed`` for ``blocked_scans`` steps
+        in a row (a single unconfirmed reading stops the robot, it does not steer it).
+        ``blind`` (optional, (N, 24)): the sonars that cannot be believed (rule 5's marks,
+        the caller's unusable ones), read as blocked in both.
         """
         p = self.params
         scans = as_scans(ranges)
@@ -280,26 +291,33 @@ class SafetyLayer:
             self._memory.move(np.asarray(motion, dtype=np.float64))
         clean = rep117_ordered(scans)
         usable = clean >= L_MIN  # False for -inf and NaN
-        reach = self._reach(v_req, fast_delay)
+        reach = self._reach(v_req, near_delay)
         # the arcs that can matter, and the memory (its points lie close by anyway:
         # weighing them all costs less than sorting them out)
         conf = (join(arcs_within(clean, reach), bridges_within(clean, 2.0 * p.radius, reach)),
                 self._memory.cloud())
         was_turning = self._turning
-        release, ahead, rows_t = self._release(conf)
+        near_clean, quick_parts = self._near_view(near, blind, scans, near_delay, reach)
+        release, ahead, rows_t = self._release(conf + quick_parts)
         steer_c, back = self._commitment(s_req, release, was_turning)
         reverse = v_req < 0
         heading = np.where(reverse, steer_c + math.pi, steer_c)
-        quick_parts = self._fast_view(fast, blind, scans, fast_delay, reach)
         along, quick = Contacts.along(conf, heading, p.radius, quick_parts)
         limit = _allowed(along.nearest(), p, self.delay)
         blocked = limit < p.creep_speed
         if quick is not None:
-            limit = np.minimum(limit, _allowed(quick.nearest(), p, fast_delay))
+            near_limit = _allowed(quick.nearest(), p, near_delay)
+            limit = np.minimum(limit, near_limit)
+            self._near_blocked = np.where((near_limit < p.creep_speed) & ~was_turning,
+                                          self._near_blocked + 1, 0)
+            if p.blocked_scans:
+                blocked |= self._near_blocked >= p.blocked_scans
+        else:
+            self._near_blocked[:] = 0
         speed_c = np.where(reverse, -np.minimum(-v_req, limit), np.minimum(v_req, limit))
         enter = ~was_turning & blocked
         if enter.any():
-            self._choose_sides(np.flatnonzero(enter), clean, s_req)
+            self._choose_sides(np.flatnonzero(enter), clean, near_clean, s_req)
         none = ~usable.any(axis=1)
         turning = ((was_turning & ~release) | enter) & ~none
         self._turning = turning
@@ -308,7 +326,7 @@ class SafetyLayer:
         # The decision: which rule acted, and the sonars behind it.
         slowed = (limit < np.abs(v_req)) & ~turning & ~none
         bits = self._behind(slowed, enter & turning, turning, np.abs(v_req), along, quick,
-                            ahead, rows_t, fast_delay)
+                            ahead, rows_t, near_delay)
         # only now, with the contacts read: the memory is updated in place
         self._memory.add(clean, usable)
         rule = rule_codes(
@@ -347,30 +365,33 @@ class SafetyLayer:
         back = hold & (steer_c * self._side < 0)
         return np.where(back, 0.0, steer_c), back
 
-    def _fast_view(self, fast: ArrayLike | None, blind: NDArray[np.bool_] | None,
-                   scans: FloatArray, fast_delay: float, reach: FloatArray
-                   ) -> tuple[Cloud, ...]:
-        """The fast view's arcs and bridges within reach; none when there is no fast view,
-        or when it equals the confirmed one while its delay is the shorter (its points are
-        then the confirmed ones: neither the limit nor the sonars can change)."""
-        if fast is None:
-            return ()
-        quick = as_scans(fast) if blind is None else np.where(blind, -np.inf, as_scans(fast))
-        if fast_delay <= self.delay and np.array_equal(quick, scans, equal_nan=True):
-            return ()
+    def _near_view(self, near: ArrayLike | None, blind: NDArray[np.bool_] | None,
+                   scans: FloatArray, near_delay: float, reach: FloatArray
+                   ) -> tuple[FloatArray | None, tuple[Cloud, ...]]:
+        """The near view (REP 117 ordered) and its arcs and bridges within reach; none when
+        there is no near view, or when it equals the confirmed one while its delay is the
+        shorter (its points are then the confirmed ones: nothing can change)."""
+        if near is None:
+            return None, ()
+        quick = as_scans(near) if blind is None else np.where(blind, -np.inf, as_scans(near))
+        if near_delay <= self.delay and np.array_equal(quick, scans, equal_nan=True):
+            return None, ()
         quick_clean = rep117_ordered(quick)
-        return (arcs_within(quick_clean, reach),
-                bridges_within(quick_clean, 2.0 * self.params.radius, reach))
+        return quick_clean, (arcs_within(quick_clean, reach),
+                             bridges_within(quick_clean, 2.0 * self.params.radius, reach))
 
-    def _choose_sides(self, idx: NDArray[np.intp], clean: FloatArray, s_req: FloatArray
-                      ) -> None:
+    def _choose_sides(self, idx: NDArray[np.intp], clean: FloatArray,
+                      near: FloatArray | None, s_req: FloatArray) -> None:
         """Rule 2 on entry: the side to turn to for the robots ``idx`` entering a turn, from
-        every point they have (full rings and memory), or the side they turned before."""
+        every point they have (full rings of both views, memory), or the side they turned
+        before."""
         p = self.params
         remembered = (self._since[idx] < p.side_memory_steps) & (self._side[idx] != 0)
-        everything = np.concatenate(
-            [echo_points(clean[idx]), bridge_points(clean[idx], 2.0 * p.radius),
-             self._memory.cloud(idx).points], axis=1)
+        parts = [echo_points(clean[idx]), bridge_points(clean[idx], 2.0 * p.radius),
+                 self._memory.cloud(idx).points]
+        if near is not None:
+            parts += [echo_points(near[idx]), bridge_points(near[idx], 2.0 * p.radius)]
+        everything = np.concatenate(parts, axis=1)
         side = free_side(everything, p.radius, p.stop_distance + p.release_distance,
                          s_req[idx])
         self._side[idx] = np.where(remembered, self._side[idx], side)
@@ -378,7 +399,7 @@ class SafetyLayer:
     def _behind(self, slowed: NDArray[np.bool_], entered: NDArray[np.bool_],
                 turning: NDArray[np.bool_], speed: FloatArray, along: Contacts,
                 quick: Contacts | None, ahead: Contacts | None,
-                ahead_rows: NDArray[np.intp], fast_delay: float) -> NDArray[np.int32]:
+                ahead_rows: NDArray[np.intp], near_delay: float) -> NDArray[np.int32]:
         """The sonar bits (N,) behind each robot's decision: the points that cut the speed
         below the request, made the front count as blocked, or keep the path ahead shut."""
         p = self.params
@@ -388,11 +409,14 @@ class SafetyLayer:
             below = speed[rows][:, None]
             bits[rows] = along.bits(rows, lambda s: _allowed(s, p, self.delay) < below)
             if quick is not None:
-                bits[rows] |= quick.bits(rows, lambda s: _allowed(s, p, fast_delay) < below)
+                bits[rows] |= quick.bits(rows, lambda s: _allowed(s, p, near_delay) < below)
         rows = np.flatnonzero(entered)
         if rows.size:
             bits[rows] |= along.bits(rows, lambda s: _allowed(s, p, self.delay)
                                      < p.creep_speed)
+            if quick is not None:
+                bits[rows] |= quick.bits(rows, lambda s: _allowed(s, p, near_delay)
+                                         < p.creep_speed)
         if ahead is not None:  # the robots that were turning, in that order
             stuck = ahead.bits(None, lambda s: np.maximum(s, 0.0) - p.stop_distance
                                < p.release_distance)
@@ -409,17 +433,25 @@ class Guard:
         speed, steer = controller / navigator (view)
         decision = guard.limit(speed, steer)          # GuardDecision: the safe command
 
-    ``sense`` keeps the filter's majority-median view of the same scan for ``limit`` (the
-    view whose delay the time-to-contact rule counts) and returns the smoothed view for
-    the controller and the navigator (:mod:`fuzzy_avoid.core.sonar_filter`); it also
-    counts the raw scan for rule 5.  The robot's motion since the previous scan, which
-    the filter and the near-field memory compensate, is taken to be the command ``limit``
-    returned last (eq. 19: turn by y2, then move v dT), unless ``sense`` is given it (e.g.
-    from odometry).  ``limit`` judges whatever command it is given -- a controller's, a
-    navigator's, a learner's exploratory one -- once per sensed scan; ``hold`` marks the
-    robots whose caller wants them stopped (``navigation_stop``: never a turn in place).
-    ``filter_params=None`` reads raw scans, ``safety=None`` passes commands through
-    unchanged: with both None the guard does nothing (the paper's method as published).
+    ``sense`` keeps the filter's majority-median view and its near view of the same scan
+    for ``limit`` (the views whose delays the time-to-contact rule counts) and returns the
+    smoothed view for the controller and the navigator
+    (:mod:`fuzzy_avoid.core.sonar_filter`); it also counts the raw scan for rule 5.  The
+    robot's motion since the previous scan, which the filter and the near-field memory
+    compensate, is taken to be the command ``limit`` returned last (eq. 19: turn by y2,
+    then move v dT), unless ``sense`` is given it (e.g. from odometry).  ``sense`` may
+    also be told which sonars cannot be used at all (``unusable``: stale, stamped in the
+    future, fed by two publishers -- what only the caller knows): their readings are
+    dropped (NaN), they count as blocked wherever they look (a blind front is a blocked
+    front), and a robot with none left is stopped (``stale_data``).  ``limit`` judges
+    whatever command it is given -- a controller's, a navigator's, a learner's
+    exploratory one -- once per sensed scan; ``hold`` marks the robots whose caller wants
+    them stopped (``navigation_stop``: never a turn in place).  Free space needs
+    confirmation: for the first ``clear_scans`` scans after the start or a reset no robot
+    moves (``confirming``; a turn in place may go on).  ``filter_params=None`` reads raw
+    scans, ``safety=None`` passes commands through unchanged: with both None the guard
+    does nothing but stop a robot whose sonars are all unusable (the paper's method as
+    published).
     """
 
     def __init__(self, n: int = 1, *, filter_params: FilterParams | None = None,
@@ -432,8 +464,11 @@ class Guard:
         self._last_speed = np.zeros(self.n)
         self._motion: FloatArray | None = None
         self._view: FloatArray | None = None
-        self._fast: FloatArray | None = None
-        self._blocks = PersistentBlocks(n, safety.blocked_scans if safety is not None else 0)
+        self._near: FloatArray | None = None
+        self._unusable: NDArray[np.bool_] | None = None
+        self._blocks = PersistentBlocks(
+            n, safety.blocked_scans if safety is not None else 0,
+            safety.blocked_window if safety is not None else None)
 
     @classmethod
     def default(cls, n: int = 1) -> Guard:
@@ -452,26 +487,44 @@ class Guard:
             return self.filter.params.time_step
         return self.safety.params.time_step if self.safety is not None else TIME_STEP
 
-    def sense(self, ranges: ArrayLike, motion: ArrayLike | None = None) -> FloatArray:
+    @property
+    def clear_scans(self) -> int:
+        """Scans after a start or reset before any robot may move (0 without a filter)."""
+        if self.filter is None or self.safety is None:
+            return 0
+        return self.filter.params.near_votes
+
+    def sense(self, ranges: ArrayLike, motion: ArrayLike | None = None,
+              unusable: ArrayLike | None = None) -> FloatArray:
         """The scan the controller and the navigator should decide on (N, 24) or (24,):
         the filter's smoothed view (or the raw scan without a filter).
 
         ``motion`` (N, 3) [dx, dy, dtheta]: how the robots moved since the previous scan
         (e.g. from odometry); None: as the last command from :meth:`limit` moves them.
+        ``unusable`` (N, 24) bool: sonars whose readings must not be used (class
+        docstring); None: all can be.
         """
+        raw = np.asarray(ranges, dtype=np.float64)
+        self._unusable = None
+        if unusable is not None:
+            bad = np.broadcast_to(np.asarray(unusable, dtype=bool).reshape(-1, SONAR_COUNT),
+                                  (self.n, SONAR_COUNT))
+            if bad.any():
+                self._unusable = bad.copy()
+                raw = np.where(bad.reshape(raw.shape), np.nan, raw)
         if not self.enabled:  # the paper's method: nothing to filter, nothing to move
-            self._view = np.asarray(ranges, dtype=np.float64)
+            self._view = raw
             return self._view
         if motion is None:
             step = self.filter.params.time_step if self.filter is not None else TIME_STEP
             motion = motion_from_command(self._last_speed, self._last_steer, step)
         self._motion = np.asarray(motion, dtype=np.float64)
-        self._blocks.update(ranges)
+        self._blocks.update(raw)
         if self.filter is None:
-            self._view = np.asarray(ranges, dtype=np.float64)
+            self._view = raw
             return self._view
-        self._view = self.filter.update(ranges, self._motion)
-        self._fast = self.filter.fast
+        self._view = self.filter.update(raw, self._motion)
+        self._near = self.filter.near
         return self.filter.smoothed
 
     def limit(self, speed: ArrayLike, steer: ArrayLike,
@@ -480,18 +533,23 @@ class Guard:
         for the scan last given to :meth:`sense`; ``hold`` (N,) bool: robots to stop."""
         if self.safety is None:
             decision = GuardDecision.passed(speed, steer)
-            if not self.enabled:
-                return decision if hold is None else decision.stopped(
-                    per_robot(hold, len(decision), bool))
         else:
             if self._view is None:
                 raise InputError("limit: no scan (call sense first)")
-            delay = ((FAST_VOTES - 1) // 2) * self.time_step
-            decision = self.safety.apply(self._view, speed, steer, self._motion, self._fast,
-                                         delay, self._blocks.marked())
+            blind = self._blocks.marked()
+            if self._unusable is not None:
+                blind = self._unusable if blind is None else blind | self._unusable
+            delay = NEAR_DELAY_SCANS * self.time_step
+            decision = self.safety.apply(self._view, speed, steer, self._motion, self._near,
+                                         delay, blind)
             self._motion = None
+            confirming = self._blocks.seen < self.clear_scans
+            decision = decision.overruled(confirming, Rule.CONFIRMING, keep_steer=True)
         if hold is not None:
             decision = decision.stopped(per_robot(hold, len(decision), bool))
+        if self._unusable is not None:
+            dead = self._unusable.all(axis=1)
+            decision = decision.overruled(dead, Rule.STALE_DATA, sonars=self._unusable)
         self._last_steer = np.clip(_nan_to_zero(per_robot(decision.steer, self.n)),
                                    -Y2_MAX, Y2_MAX)
         self._last_speed = np.clip(_nan_to_zero(per_robot(decision.speed, self.n)),
@@ -499,7 +557,8 @@ class Guard:
         return decision
 
     def reset(self, robots: ArrayLike | None = None) -> None:
-        """Forget filter history and turn state (all robots, or ``robots``)."""
+        """Forget filter history and turn state (all robots, or ``robots``): the next
+        ``clear_scans`` scans confirm free space again."""
         if self.filter is not None:
             self.filter.reset(robots)
         if self.safety is not None:

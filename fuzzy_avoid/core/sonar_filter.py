@@ -22,9 +22,13 @@ consumer of raw scans takes it unchanged.  Two views of the same votes are forme
 
 * the *majority median* (:func:`majority_median`), whose delay on a newly appearing echo
   is stated exactly (:attr:`FilterParams.delay`) -- what the safety layer reads;
-* the *fast* view (:attr:`SonarFilter.fast`): the majority median of the newest three
-  votes -- a wrong reading passes it only when it shows in two scans of three, and a new
-  echo passes after two; the safety layer limits speed by it too (it reacts sooner);
+* the *near* view (:attr:`SonarFilter.near`): the nearest of the newest
+  ``clear_scans`` votes -- danger needs no confirmation, only free space does.  A near echo
+  shows in it from the scan it is first read in, and a sonar (a place, carried with the
+  motion like every vote) that read near in any of those scans stays near until it has
+  read clear ``clear_scans`` times; a reading that flaps between near and clear at least
+  that often never opens it.  The safety layer limits the speed by it (it may stop the
+  robot, never steer it);
 * the *smoothed* view (:func:`central_mean`, :attr:`SonarFilter.smoothed`): the mean of
   the middle half of the votes where they are finite, the majority median elsewhere --
   as robust to a few wrong readings, less noisy for a real echo (a median throws away
@@ -69,8 +73,6 @@ from fuzzy_avoid.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
-#: Votes (newest scans) in the fast view; its delay is (FAST_VOTES - 1) // 2 scans.
-FAST_VOTES = 3
 #: Angular spacing of the sonars (rad): sonar k's axis is at (8 - k) * spacing.
 SONAR_SPACING = 2.0 * math.pi / SONAR_COUNT
 
@@ -84,17 +86,22 @@ class FilterParams:
     in fewer than five of nine consecutive scans); ``time_step`` (s): the scan period
     dT, for :attr:`delay`; ``compensate_motion``: carry the kept echo points with the
     robot's motion between scans (module docstring); ``smooth``: also form the smoothed
-    view (:func:`central_mean`) for the controller and the navigator.
+    view (:func:`central_mean`) for the controller and the navigator; ``clear_scans``:
+    the votes of the near view -- how many scans in a row a place must read clear before
+    the near view opens it (at most ``window``: the votes kept).
     """
 
     window: int = 9
     time_step: float = TIME_STEP
     compensate_motion: bool = True
     smooth: bool = True
+    clear_scans: int = 3
 
     def __post_init__(self) -> None:
-        if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 1:
-            raise InputError(f"window must be an integer >= 1, got {self.window!r}")
+        for name in ("window", "clear_scans"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise InputError(f"{name} must be an integer >= 1, got {v!r}")
         if not (math.isfinite(self.time_step) and self.time_step > 0):
             raise InputError(f"time_step must be > 0 s, got {self.time_step}")
 
@@ -107,6 +114,11 @@ class FilterParams:
     def delay(self) -> float:
         """That lag in seconds: how much older than the newest scan the filtered view is."""
         return self.delay_scans * self.time_step
+
+    @property
+    def near_votes(self) -> int:
+        """Votes in the near view: ``clear_scans``, at most the ``window`` kept."""
+        return min(self.clear_scans, self.window)
 
 
 def rep117_ordered(ranges: ArrayLike) -> FloatArray:
@@ -136,14 +148,6 @@ def _central_of_sorted(ordered: FloatArray, k: NDArray[np.intp], med: FloatArray
     finite = np.isfinite(mid_vals)
     mean = np.where(finite, mid_vals, 0.0).sum(axis=-1) / np.maximum(k - 2 * cut, 1)
     return np.where((k >= 5) & finite.all(axis=-1), mean, med)
-
-
-def _median_of_three(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
-    """:func:`majority_median` of three votes (NaN: no vote), without sorting: the middle
-    of three, the larger of two, the one of one."""
-    middle = np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))
-    every = ~(np.isnan(a) | np.isnan(b) | np.isnan(c))
-    return np.where(every, middle, np.fmax(np.fmax(a, b), c))
 
 
 def _sorting_network(n: int) -> tuple[tuple[int, int], ...]:
@@ -306,8 +310,8 @@ class SonarFilter:
         self._pts = np.full((self.params.window - 1, self.n, SONAR_COUNT), np.nan + 0j)
         #: The smoothed view of the last scan given to :meth:`update` (module docstring).
         self.smoothed: FloatArray = np.full((self.n, SONAR_COUNT), np.nan)
-        #: The fast view: the majority median of the newest FAST_VOTES votes only.
-        self.fast: FloatArray = np.full((self.n, SONAR_COUNT), np.nan)
+        #: The near view of the last scan: the nearest of the newest ``clear_scans`` votes.
+        self.near: FloatArray = np.full((self.n, SONAR_COUNT), np.nan)
         self._slot_cache: NDArray[np.intp] | None = None
 
     @property
@@ -332,8 +336,8 @@ class SonarFilter:
 
     def update(self, ranges: ArrayLike, motion: ArrayLike | None = None) -> FloatArray:
         """Add a scan and return the filtered scan (same shape as ``ranges``): the majority
-        median, whose delay :attr:`delay` states; :attr:`smoothed` then holds the smoothed
-        view of the same votes.
+        median, whose delay :attr:`delay` states; :attr:`smoothed` and :attr:`near` then
+        hold the smoothed and the near view of the same votes.
 
         ``motion``: how each robot moved since the previous scan, (N, 3) or (3,)
         [dx, dy, dtheta] in the previous robot frame (:func:`motion_from_command`);
@@ -346,7 +350,7 @@ class SonarFilter:
         scan = rep117_ordered(raw.reshape(-1, SONAR_COUNT))
         w = self.params.window
         if w == 1:
-            self.smoothed = self.fast = scan[0] if single else scan
+            self.smoothed = self.near = scan[0] if single else scan
             return self.smoothed
         if motion is not None and self.params.compensate_motion:
             self._move(np.asarray(motion, dtype=np.float64))
@@ -367,14 +371,14 @@ class SonarFilter:
             k = sector_of(q)
             # the nearest of the points in a sector is its vote (fmin: NaN is "none yet")
             np.fmin.at(votes.reshape(-1), slot + k, reading_at(q, k))
-        fast = _median_of_three(votes[0], votes[1], votes[2]) if w >= FAST_VOTES else None
+        # (fmin: a missing vote is no vote; NaN only where all of them are missing)
+        near = np.fmin.reduce(votes[:self.params.near_votes], axis=0)
         count = (~np.isnan(votes)).sum(axis=0)
         ordered = np.moveaxis(_sort_votes(votes), 0, -1)
         out = _median_of_sorted(ordered, count)
         smooth = _central_of_sorted(ordered, count, out) if self.params.smooth else out
         self.smoothed = smooth[0] if single else smooth
-        self.fast = (out if fast is None else fast)[0] if single else \
-            (out if fast is None else fast)
+        self.near = near[0] if single else near
         # Age the kept points by one scan; the new scan's points go in front.
         self._pts = np.concatenate([echo_points(scan)[None], pts[:-1]], axis=0)
         return out[0] if single else out
@@ -399,43 +403,48 @@ class SonarFilter:
 
 class PersistentBlocks:
     """Rule 5's raw history for N robots: which sonars read blocked (-inf, finite below
-    l_min) or unusable (NaN) in each of the last ``scans`` raw scans."""
+    l_min) or unusable (NaN) in at least ``scans`` of the last ``window`` raw scans
+    (``window`` at least ``scans``; ``scans`` 0: the rule is off), and how many scans each
+    robot has been given since its last reset (:attr:`seen`)."""
 
-    def __init__(self, n: int, scans: int) -> None:
+    def __init__(self, n: int, scans: int, window: int | None = None) -> None:
         self.n = int(n)
         self.scans = int(scans)
-        self._bad = np.zeros((self.scans, self.n, SONAR_COUNT), dtype=bool)  # a ring
+        self.window = max(self.scans, int(window if window is not None else self.scans))
+        self._bad = np.zeros((self.window, self.n, SONAR_COUNT), dtype=bool)  # a ring
         self._next = 0
-        self._seen = np.zeros(self.n, dtype=np.int64)
+        #: Scans given to :meth:`update` since each robot's last reset (N,).
+        self.seen = np.zeros(self.n, dtype=np.int64)
 
     def update(self, ranges: ArrayLike) -> None:
         """Count one raw scan (N, 24)."""
+        self.seen += 1
         if self.scans:
             raw = np.asarray(ranges, dtype=np.float64).reshape(-1, SONAR_COUNT)
             self._bad[self._next] = ~(raw >= L_MIN)  # -inf, below l_min, NaN
-            self._next = (self._next + 1) % self.scans
-            self._seen += 1
+            self._next = (self._next + 1) % self.window
 
     def marked(self) -> NDArray[np.bool_] | None:
         """The sonars (N, 24) rule 5 reads as blocked; None when the rule is off."""
         if not self.scans:
             return None
-        return self._bad.all(axis=0) & (self._seen >= self.scans)[:, None]
+        if self.window == self.scans:
+            return self._bad.all(axis=0) & (self.seen >= self.scans)[:, None]
+        return self._bad.sum(axis=0, dtype=np.int16) >= self.scans
 
     def reset(self, robots: ArrayLike | None = None) -> None:
         """Forget the history of ``robots`` (indices or a bool mask; all when None)."""
         idx = slice(None) if robots is None else robot_indices(robots, self.n)
         self._bad[:, idx] = False
-        self._seen[idx] = 0
+        self.seen[idx] = 0
 
     def keep(self, robots: NDArray[np.intp]) -> None:
         """Keep only ``robots`` (indices), in that order."""
         self._bad = self._bad[:, robots].copy()
-        self._seen = self._seen[robots].copy()
+        self.seen = self.seen[robots].copy()
         self.n = len(robots)
 
 __all__ = [
-    "FAST_VOTES",
     "SONAR_SPACING",
     "FilterParams",
     "PersistentBlocks",

@@ -57,6 +57,11 @@ def test_a_callers_own_command_goes_through_the_same_guard() -> None:
     d = step.limit([0.3, 0.3], [0.0, 0.1])
     assert d[0].intervened and d[0].rule is Rule.TURN_IN_PLACE and d[0].speed == 0.0
     assert {7, 8, 9} <= set(d[0].sonars)
+    # free space is not confirmed by one scan: no motion yet, the steering as asked
+    assert d[1].rule is Rule.CONFIRMING and (d[1].speed, d[1].steer) == (0.0, 0.1)
+    for _ in range(2):
+        step.sense(np.stack([BLOCKED, FREE]))
+        d = step.limit([0.3, 0.3], [0.0, 0.1])
     assert not d[1].intervened and (d[1].speed, d[1].steer) == (0.3, 0.1)
     with pytest.raises(InputError, match="controller"):
         step.decide(np.stack([FREE, FREE]))
@@ -65,7 +70,8 @@ def test_a_callers_own_command_goes_through_the_same_guard() -> None:
 @pytest.mark.parametrize("guard", [GUARD_OFF, GUARD_ON], ids=["unguarded", "guarded"])
 def test_the_robot_limits_hold_and_are_named(guard: object) -> None:
     step = DecisionStep(None, 4, guard=guard)  # type: ignore[arg-type]
-    step.sense(np.stack([FREE] * 4))
+    for _ in range(3):  # (guarded: free space confirmed)
+        step.sense(np.stack([FREE] * 4))
     d = step.limit([0.9, 0.1, np.nan, -0.9], [0.0, 1.0, 0.0, -np.inf])
     assert d.rules == (Rule.SPEED_CLIP, Rule.TURN_CLIP, Rule.INVALID_COMMAND,
                        Rule.INVALID_COMMAND)
@@ -81,8 +87,9 @@ def test_arrival_and_a_hold_are_navigation_stops(fuzzy: FuzzyController) -> None
     step = DecisionStep(fuzzy, 3, guard=GUARD_ON)
     poses = np.zeros((3, 3))
     goals = np.array([[0.05, 0.0], [3.0, 0.0], [3.0, 0.0]])
-    res = step.decide(np.stack([BLOCKED, BLOCKED, FREE]), poses, goals,
-                      hold=[False, True, False])
+    for _ in range(3):  # (free space confirmed for the third robot)
+        res = step.decide(np.stack([BLOCKED, BLOCKED, FREE]), poses, goals,
+                          hold=[False, True, False])
     assert res.arrived.tolist() == [True, False, False]
     assert res.decision.rules[:2] == (Rule.NAVIGATION_STOP, Rule.NAVIGATION_STOP)
     assert res.decision.speed[:2].tolist() == [0.0, 0.0]

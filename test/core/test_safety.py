@@ -212,8 +212,9 @@ def test_guard_keep_and_reset_follow_the_robots() -> None:
     g = Guard.default(3)
     blocked = scan(s07=-np.inf, s08=-np.inf, s09=-np.inf)
     scans = np.stack([FREE, blocked, FREE])
-    g.sense(scans)
-    v = g.limit([0.2, 0.2, 0.2], [0.0, 0.0, 0.0]).speed
+    for _ in range(3):  # (free space confirmed)
+        g.sense(scans)
+        v = g.limit([0.2, 0.2, 0.2], [0.0, 0.0, 0.0]).speed
     assert v[1] == 0.0 and v[0] > 0 and v[2] > 0
     g.keep([1, 2])
     assert g.n == 2 and g.safety is not None and g.safety.turning.tolist() == [True, False]
@@ -279,9 +280,10 @@ def test_bridges_close_narrow_gaps_between_adjacent_echoes() -> None:
     assert np.isnan(bridge_points(scan(s07=-np.inf, s08=0.3)[None], 0.44)).all()
 
 
-def test_unconfirmed_near_echo_slows_but_does_not_steer() -> None:
-    """A near echo seen in the last two scans only: the fast view limits the speed at
-    once, but the turn in place waits until the majority of the window confirms it."""
+def test_danger_limits_the_very_next_command_and_a_turn_waits_for_confirmation() -> None:
+    """A near echo slows the robot from the scan it is first read in (the near view); the
+    turn in place waits until the majority of the window confirms it, or until the near
+    view has kept the front blocked for blocked_scans steps."""
     g = Guard.default(1)
     far = scan(s08=1.8)
     for _ in range(9):
@@ -292,13 +294,84 @@ def test_unconfirmed_near_echo_slows_but_does_not_steer() -> None:
     for _ in range(6):
         g.sense(near, motion=np.zeros(3))
         decisions.append(g.limit([0.2], [0.0])[0])
-    speeds = [d.speed for d in decisions]
-    assert speeds[0] == pytest.approx(0.2)  # one scan: not even the fast view believes it
-    assert decisions[0].rule is Rule.PASS
-    assert speeds[1] <= 0.06 and not decisions[1].turning  # two of three: slowed, not steered
-    assert decisions[1].rule is Rule.TIME_TO_CONTACT and decisions[1].limit == speeds[1]
-    assert set(decisions[1].sonars) <= {5, 6, 7, 8, 9, 10, 11} and 8 in decisions[1].sonars
-    assert all(s <= 0.06 for s in speeds[1:])
+    first = decisions[0]
+    assert first.speed <= 0.06 and not first.turning  # slowed at once, not steered
+    assert first.rule is Rule.TIME_TO_CONTACT and first.limit == first.speed
+    assert set(first.sonars) <= {5, 6, 7, 8, 9, 10, 11} and 8 in first.sonars
+    assert all(d.speed <= 0.06 for d in decisions)
+
+
+def test_an_echo_that_appears_at_the_rim_stops_the_next_command() -> None:
+    """Issue 20: an obstacle appearing 5 cm ahead (-inf) used to pass for two more scans
+    (the fast view needed two of three); now the next command does not move forward."""
+    step = node_step()
+    for _ in range(12):
+        d = step.decide(FREE).decision[0]
+    assert d.speed > 0.1
+    for k in range(8):
+        d = step.decide(scan(s07=-np.inf, s08=-np.inf, s09=-np.inf)).decision[0]
+        assert d.speed <= 0.0, (k, d)
+
+
+@pytest.mark.parametrize("rule_base", ["straight", "default"])
+def test_a_front_that_flaps_between_blocked_and_free_never_opens(rule_base: str) -> None:
+    """Issue 20: s05-s11 alternate -inf / +inf every scan behind a rule base that says full
+    speed ahead -- it used to go forward on every +inf scan.  Danger needs no
+    confirmation, only free space does: never forward, and it turns."""
+    rb = load_rulebase("default")
+    if rule_base == "straight":
+        rb = rb.replace(speed=np.full(243, 0.5), steer=np.zeros(243))
+    step = DecisionStep(FuzzyController(rb, single=True), 1, guard=GUARD_ON)
+    for _ in range(12):
+        step.decide(FREE)
+    flap = {f"s{k:02d}": -np.inf for k in range(5, 12)}
+    turned = 0.0
+    for k in range(40):
+        d = step.decide(scan(**flap) if k % 2 == 0 else FREE).decision[0]
+        assert d.speed <= 0.0, (k, d)
+        turned += d.steer
+    assert abs(turned) > math.radians(90)
+
+
+def test_free_space_is_confirmed_after_a_start_or_a_reset() -> None:
+    """The scans before the start (or a reset) count as not clear: for clear_scans scans
+    the robot does not move (confirming), though a turn in place may go on."""
+    step = node_step()
+    blocked = scan(s07=-np.inf, s08=-np.inf, s09=-np.inf)
+    for stamp in range(2):
+        d = step.decide(np.stack([FREE])).decision[0]
+        assert d.rule is Rule.CONFIRMING and d.speed == 0.0 and d.intervened, stamp
+    assert step.decide(FREE).decision[0].rule is Rule.PASS
+    step.reset()
+    d = step.decide(blocked).decision[0]
+    assert d.turning and d.speed == 0.0 and abs(d.steer) > 0 and d.rule is Rule.TURN_IN_PLACE
+    assert step.decide(FREE).decision[0].speed == 0.0  # still confirming
+
+
+def test_unusable_sonars_count_as_blocked_and_none_left_stops() -> None:
+    """Sonars the caller says are unusable (stale, stamped in the future, two publishers):
+    a blind front is a blocked front; with none left the robot stops (stale_data)."""
+    front = np.zeros(24, dtype=bool)
+    front[4:11] = True
+    step = node_step()
+    for _ in range(5):
+        d = step.decide(FREE, unusable=front[None]).decision[0]
+        assert d.speed <= 0.0 and d.turning and d.rule is Rule.BLIND_FRONT
+        assert set(d.sonars) & set(range(5, 12))
+    rear = np.zeros(24, dtype=bool)
+    rear[16:22] = True
+    step = node_step()
+    for _ in range(5):
+        d = step.decide(FREE, unusable=rear[None]).decision[0]
+    assert d.speed > 0.1 and d.rule is Rule.PASS  # what cannot be seen behind does not block
+    for guard in (GUARD_ON, GUARD_OFF):
+        step = DecisionStep(FuzzyController(load_rulebase("default")), 2, guard=guard)
+        every = np.zeros((2, 24), dtype=bool)
+        every[0] = True
+        d = step.decide(np.stack([FREE, FREE]), unusable=every).decision
+        assert d[0].rule is Rule.STALE_DATA and (d[0].speed, d[0].steer) == (0.0, 0.0)
+        assert d[0].sonars == tuple(range(1, 25)) and d[0].intervened
+        assert d[1].rule is not Rule.STALE_DATA
 
 
 def test_release_does_not_hand_the_robot_back_toward_the_obstacle() -> None:

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from fuzzy_avoid.core.scan_assembler import ScanAssembler
+from fuzzy_avoid.core.scan_assembler import ScanAssembler, stamp_faults
 
 
 def _feed(asm: ScanAssembler, stamp: float, now: float, values: list[float] | None = None,
@@ -128,3 +128,72 @@ def test_bad_index() -> None:
         asm.add(24, 1.0, 0.0, 0.0)
     with pytest.raises(ValueError):
         ScanAssembler(0)
+
+
+# -- issue 20: stamps that do not advance, two publishers, stamp ages ------------------------
+
+
+def test_a_sonar_flipping_between_two_frozen_stamps_is_contested() -> None:
+    """Each step back of its stamps is a conflict: a sonar flipping between two frozen
+    stamps is contested (its readings cannot be told apart from another source's)."""
+    asm = ScanAssembler()
+    for step in range(8):
+        t = 0.3 * step
+        for k in range(24):
+            stamp = (5.0 if step % 2 == 0 else 5.3) if k == 7 else 1.0 + t
+            asm.add(k, 1.0, stamp, t)
+        if asm.complete():
+            asm.take()
+    assert asm.contested(2.0, 0.9) == [8]
+
+
+def test_two_publishers_on_one_topic_are_contested_a_restart_is_not() -> None:
+    asm = ScanAssembler()
+    # one publisher restarting: its sequence numbers and stamps start again, once
+    for k in range(24):
+        asm.add(k, 1.0, 100.0, 0.0, sequence=500)
+    for k in range(24):
+        asm.add(k, 1.0, 0.3, 0.1, sequence=1)
+    for k in range(24):
+        asm.add(k, 1.0, 0.6, 0.2, sequence=2)
+    assert asm.contested(0.3, 0.9) == []
+    # a second publisher on s05 (its own count, its own stamps): the counts interleave
+    for i in range(4):
+        asm.add(4, 1.0, 0.9 + 0.3 * i, 0.3 + 0.1 * i, sequence=3 + i)
+        asm.add(4, math.inf, 0.9 + 0.3 * i, 0.35 + 0.1 * i, sequence=1 + i)
+    assert asm.contested(0.7, 0.9) == [5]
+    assert asm.contested(2.0, 0.9) == []  # quiet for the window: usable again
+    # without sequence numbers: the same stamp with another value is a conflict too
+    asm = ScanAssembler()
+    for i in range(3):
+        asm.add(6, 1.0, 2.0 + i, 0.1 * i)
+        asm.add(6, math.inf, 2.0 + i, 0.1 * i + 0.05)
+    assert asm.contested(0.3, 0.9) == [7]
+    # the lockstep simulator's re-published scans (same stamp, same value) are not
+    asm = ScanAssembler()
+    for i in range(5):
+        asm.add(6, math.nan, 2.0, 0.1 * i, sequence=i + 1)
+    assert asm.contested(0.5, 0.9) == []
+
+
+def test_restart_forgets_the_old_time_line() -> None:
+    asm = ScanAssembler()
+    _feed(asm, 100.0, 100.0)
+    asm.take()
+    asm.restart(70.0)  # the caller's clock jumped back 30 s
+    assert not asm.complete() and asm.stale(70.5, 0.9) == []
+    assert asm.stale(71.0, 0.9) == list(range(1, 25))  # silent sonars go stale from now
+    assert _feed(asm, 70.3, 70.4)[-1]  # stamps of the new time line are new readings
+    assert asm.contested(70.5, 0.9) == []
+    scan = asm.take()
+    assert scan.stamps == (70.3,) * 24
+
+
+def test_stamp_faults_judge_every_sonar_on_the_clock_or_none() -> None:
+    stamps = (10.0,) * 20 + (5.0, 41.0, 0.0, 10.1)
+    faults = stamp_faults(stamps, 10.2, 0.9, 0.5, 60.0)
+    assert faults == ([21], [22])  # 5.2 s old; 30.8 s ahead; a zero stamp is not judged
+    assert stamp_faults((5.0,) * 24, 1e9, 0.9, 0.5, 60.0) is None  # another time base
+    assert stamp_faults((0.0,) * 24, 10.0, 0.9, 0.5, 60.0) is None
+    # one on the clock is enough: then the far one is judged too
+    assert stamp_faults((10.0,) + (1e6,) * 23, 10.0, 0.9, 0.5, 60.0) == ([], list(range(2, 25)))

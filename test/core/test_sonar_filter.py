@@ -10,6 +10,7 @@ import pytest
 
 from fuzzy_avoid.core.sonar_filter import (
     FilterParams,
+    PersistentBlocks,
     SonarFilter,
     majority_median,
     motion_from_command,
@@ -60,6 +61,69 @@ def test_a_real_obstacle_passes_after_the_documented_delay() -> None:
     assert all(o == pytest.approx(1.5) for o in outs[:-1])
     assert outs[-1] == pytest.approx(0.3)
     assert p.delay == pytest.approx(p.delay_scans * p.time_step) and p.delay_scans == 4
+
+
+def test_danger_shows_in_the_near_view_at_once_and_stays_until_read_clear() -> None:
+    """Danger needs no confirmation, only free space does: a near echo is in the near view
+    from the scan it is read in, and a place that read near stays near until it has read
+    clear clear_scans times in a row."""
+    p = FilterParams()
+    f = SonarFilter(1, p)
+    for _ in range(9):
+        f.update(np.full(24, 1.5))
+    near = np.full(24, 1.5)
+    near[7] = 0.3
+    f.update(near)
+    assert f.near[7] == pytest.approx(0.3) and f.near[6] == pytest.approx(1.5)
+    held = []
+    for _ in range(p.clear_scans + 1):
+        f.update(np.full(24, 1.5))
+        held.append(float(f.near[7]))
+    assert held[:p.clear_scans - 1] == pytest.approx([0.3] * (p.clear_scans - 1))
+    assert held[-1] == pytest.approx(1.5)
+    # the majority median never saw it (one scan of nine)
+    assert f.update(np.full(24, 1.5))[7] == pytest.approx(1.5)
+
+
+@pytest.mark.parametrize("period", [2, 3])
+def test_a_reading_that_flaps_never_opens_the_near_view(period: int) -> None:
+    f = SonarFilter(1, FilterParams())
+    for k in range(30):
+        s = np.full(24, np.inf)
+        if k % period == 0:
+            s[4:11] = -np.inf
+        f.update(s)
+        assert np.all(f.near[4:11] == -np.inf), k
+
+
+def test_clear_scans_is_validated_and_capped_by_the_window() -> None:
+    with pytest.raises(ValueError, match="clear_scans"):
+        FilterParams(clear_scans=0)
+    assert FilterParams(window=1, clear_scans=5).near_votes == 1
+    f = SonarFilter(1, FilterParams(window=1))
+    near = np.full(24, 0.4)
+    f.update(near)
+    assert np.array_equal(f.near, near)
+
+
+def test_rule_5_counts_blocked_readings_in_a_window_not_only_in_a_row() -> None:
+    """Blocked or unusable in blocked_scans of the last window raw scans: a sonar that
+    flaps between -inf and a reading is its own, not a point of the world."""
+    pb = PersistentBlocks(1, 3, 9)
+    flap = np.full(24, 1.0)
+    flap[7] = -np.inf
+    marked = []
+    for k in range(8):
+        pb.update(flap if k % 2 == 0 else np.full(24, 1.0))
+        marked.append(bool(pb.marked()[0, 7]))
+    assert marked == [False, False, False, False, True, True, True, True]
+    assert pb.seen[0] == 8
+    pb.reset()
+    assert pb.seen[0] == 0 and not pb.marked().any()
+    in_a_row = PersistentBlocks(1, 3)  # window = scans: three in a row, as before
+    for k in range(5):
+        in_a_row.update(flap if k % 2 == 0 else np.full(24, 1.0))
+    assert not in_a_row.marked().any()
 
 
 def test_window_one_passes_scans_through() -> None:

@@ -98,6 +98,7 @@ from fuzzy_avoid.ros.convert import yaw_of
 from fuzzy_avoid.ros.node_support import WARN_PERIOD, declare_parameters, run, waiting_for
 from fuzzy_avoid.ros.qos import LATCHED_QOS, POSE_QOS, SENSOR_SUB_QOS
 from fuzzy_avoid.ros.readings import ReadingInput
+from fuzzy_avoid.ros.sonar_health import SonarHealth, reasons
 from fuzzy_avoid.ros.specs import AVOIDANCE, SAFETY_PARAMS
 
 if TYPE_CHECKING:
@@ -142,6 +143,9 @@ class AvoidanceNode:
         values = declare_parameters(self.node, SPEC)
         self.time_step: float = values["time_step"]
         self.sensor_timeout: float = values["sensor_timeout"]
+        #: Stamps this far ahead of the node's clock are still believed (s): never less
+        #: than a step (a lockstep simulator's scan may come before its step's /clock).
+        self.future_tolerance: float = max(values["future_tolerance"], self.time_step)
         try:
             self.nav_params = NavigatorParams(goal_tolerance=values["goal_tolerance"],
                                               time_step=self.time_step)
@@ -164,13 +168,15 @@ class AvoidanceNode:
         self._blocked = False
         self._guard_state: tuple[str, tuple[int, ...]] | None = None
         self._guard_lock = threading.Lock()
-        self.clock = NodeTime(self.node)
         self.assembler = ScanAssembler()
+        self.clock = NodeTime(self.node, on_jump=self._on_clock_jump)
         self.tracker = GoalTracker(self.nav_params, pose_timeout=self.sensor_timeout)
         self.decisions = 0
         self.stops = 0  # zero commands from the watchdog
         self._stale = False
-        self._foreign_stamps = False
+        self._reset_pending = False  # the watchdog thread asks the executor's to reset
+        #: The sonars the last scan could not use, with why (1-based number -> reason).
+        self.unusable: dict[int, str] = {}
         self._waiting_since = time.monotonic()
         self._waiting_said = -math.inf
         self._rate = (time.monotonic(), 0)  # for the decision rate in /diagnostics
@@ -191,8 +197,11 @@ class AvoidanceNode:
         self.input = ReadingInput(self.node, self._on_reading, kind=values["input"],
                                   sonar_prefix=values["sonar_prefix"],
                                   scan_origin=(values["scan_x"], values["scan_y"],
-                                               values["scan_yaw"]))
+                                               values["scan_yaw"]), sequence=True)
         self.topics = self.input.topics
+        self.health = SonarHealth(self.assembler, self.clock, self.log, self.topics,
+                                  timeout=self.sensor_timeout,
+                                  tolerance=self.future_tolerance)
         self._goal_sub = self.node.create_subscription(
             PoseStamped, GOAL_POSE, self._on_goal, POSE_QOS)
         self._reload_srv = self.node.create_service(Trigger, RELOAD_SERVICE, self._on_reload)
@@ -209,12 +218,13 @@ class AvoidanceNode:
 
     # ------------------------------------------------------------------ sonar path
 
-    def _on_reading(self, index: int, value: float, stamp: float) -> None:
+    def _on_reading(self, index: int, value: float, stamp: float,
+                    sequence: int | None = None) -> None:
         try:
             now, rebased = self.clock.now()
             if rebased:
                 self.assembler.rebase(now)
-            if self.assembler.add(index, value, stamp, now):
+            if self.assembler.add(index, value, stamp, now, sequence):
                 self._decide(now)
         except Exception as exc:  # noqa: BLE001 -- never let a message kill the node
             self.log.warning(f"{self.topics[min(index, len(self.topics) - 1)]}: ignored a "
@@ -222,19 +232,23 @@ class AvoidanceNode:
 
     def _decide(self, now: float) -> None:
         scan = self.assembler.take()
+        if self._reset_pending:  # the watchdog stopped the robot: the history is old
+            self._reset_pending = False
+            self.step.reset()
         if now - scan.first_arrival > self.sensor_timeout:
             self._stop_stale(now)
             return
-        age = self.clock.stamp_age(scan.stamp)
-        if age is None and scan.stamp != 0.0 and not self._foreign_stamps:
-            self._foreign_stamps = True
-            self.log.info("sonar stamps are not on this node's clock (a simulator's sim time "
-                          "without use_sim_time?): freshness is judged by arrival")
-        if age is not None and age > self.sensor_timeout:
-            self._stop_stale(now, f"its stamps are {age:.2f} s old")
+        problem = self.clock.problem(self.sensor_timeout)
+        if problem:
+            self._stop_stale(now, problem)
+            return
+        self.unusable = self.health.judge(scan, now)
+        if len(self.unusable) == self.assembler.count:
+            self.rule_counts[Rule.STALE_DATA] += 1
+            self._stop_stale(now, reasons(self.unusable))
             return
         try:
-            speed, steer = self._command(scan.ranges)
+            speed, steer = self._command(scan.ranges, self.unusable)
         except Exception as exc:  # noqa: BLE001 -- stop safely, keep serving
             self.log.warning(f"decision failed, stopping: {type(exc).__name__}: {exc}",
                              throttle_duration_sec=WARN_PERIOD)
@@ -246,7 +260,8 @@ class AvoidanceNode:
         angular = max(-self.max_angular, min(self.max_angular, steer / self.time_step))
         self.cmd_pub.publish(speed, angular)
 
-    def _command(self, ranges: Sequence[float]) -> tuple[float, float]:
+    def _command(self, ranges: Sequence[float], unusable: dict[int, str] | None = None
+                 ) -> tuple[float, float]:
         """(speed m/s, steering per step rad) for one raw scan: the decision step."""
         target = self.tracker.pursuit(time.monotonic())
         if target.problem:
@@ -254,7 +269,11 @@ class AvoidanceNode:
         poses = goals = None
         if target.pose is not None and target.goal is not None:
             poses, goals = [target.pose], [target.goal]
-        result = self.step.decide([ranges], poses, goals, hold=[True] if target.hold else None)
+        mask = None
+        if unusable:
+            mask = [[k + 1 in unusable for k in range(self.assembler.count)]]
+        result = self.step.decide([ranges], poses, goals, hold=[True] if target.hold else None,
+                                  unusable=mask)
         if goals is not None and bool(result.arrived[0]):
             self.tracker.reached()
             self._report_arrival()
@@ -315,23 +334,45 @@ class AvoidanceNode:
         if not self.assembler.heard:
             self._say_waiting()
             return
-        if self.assembler.stale(now, self.sensor_timeout):
-            self._stop_stale(now)
+        problem = self.clock.problem(self.sensor_timeout)
+        if problem:
+            self._stop_stale(now, problem, watchdog=True)
+        elif self.assembler.stale(now, self.sensor_timeout):
+            self._stop_stale(now, watchdog=True)
 
-    def _stop_stale(self, now: float, why: str = "") -> None:
+    def _on_clock_jump(self, why: str) -> None:
+        """The node's clock jumped back (or changed kind): stop at once, forget the history
+        and the stamps of the old time line (called where the clock moved: the executor)."""
+        now, _ = self.clock.now()
+        self.assembler.restart(now)
+        self.health.restart()
+        self._stale = False  # (re-entered just below: the reset happens here and now)
+        self._stop_stale(now, why)
+        self.clock.clear_jump()
+
+    def _stop_stale(self, now: float, why: str = "", *, watchdog: bool = False) -> None:
         stale = self.assembler.stale(now, self.sensor_timeout)
         if not self._stale:
-            self.step.reset()  # the filter's history is old now; the robot has stopped
+            # the filter's history is old now; the robot has stopped.  The watchdog's
+            # thread leaves the reset to the executor's, which runs the step.
+            if watchdog:
+                self._reset_pending = True
+            else:
+                self.step.reset()
         self._stale = True
         self.stops += 1
         self.cmd_pub.stop()
-        names = (", ".join(f"s{k:02d}" for k in stale) or "all") if self.input.kind == "sonar" \
-            else self.topics[0]
+        if not stale and not why:
+            stale = list(range(1, self.assembler.count + 1))
+        names = (", ".join(f"s{k:02d}" for k in stale) or "none") \
+            if self.input.kind == "sonar" else self.topics[0]
         reason = why or "no new stamp"
         if self._guard_state is None or self._guard_state[0] != WATCHDOG_RULE:
             self._publish_guard(WATCHDOG_RULE, tuple(stale), DiagnosticStatus.ERROR,
-                                f"stopped: sonar data older than sensor_timeout ({names})", {})
-        self.log.warning(f"sonar data older than sensor_timeout {self.sensor_timeout} s "
+                                f"stopped: no usable sonar data ({reason}; older than "
+                                f"sensor_timeout: {names})",
+                                {"why": reason})
+        self.log.warning(f"no usable sonar data within sensor_timeout {self.sensor_timeout} s "
                          f"(stale: {names}; {reason}): publishing zero cmd_vel",
                          throttle_duration_sec=WARN_PERIOD)
 
@@ -350,19 +391,26 @@ class AvoidanceNode:
         self._rate = (t, n)
         stale = self.assembler.stale(now, self.sensor_timeout)
         oldest = now - self.assembler.oldest_advance()
+        problem = self.clock.problem(self.sensor_timeout)
+        unusable = dict(self.unusable)
         sonars = DiagnosticStatus(name=f"{self.node.get_name()}: sonars",
                                   hardware_id=self.node.get_name())
         if not self.assembler.heard:
             sonars.level, sonars.message = DiagnosticStatus.WARN, "no reading yet"
-        elif stale:
+        elif stale or unusable or problem:
             sonars.level = DiagnosticStatus.ERROR
-            sonars.message = "stale: " + ", ".join(f"s{k:02d}" for k in stale)
+            parts = (["stale: " + ", ".join(f"s{k:02d}" for k in stale)] if stale else []) + \
+                (["unusable: " + reasons(unusable)] if unusable else []) + \
+                ([f"clock: {problem}"] if problem else [])
+            sonars.message = "; ".join(parts)
         else:
             sonars.level, sonars.message = DiagnosticStatus.OK, "fresh"
         sonars.values = [KeyValue(key="oldest reading age (s)",
                                   value=f"{oldest:.3f}" if math.isfinite(oldest) else "never"),
                          KeyValue(key="sensor_timeout (s)", value=f"{self.sensor_timeout:g}"),
-                         KeyValue(key="watchdog stops", value=str(self.stops))]
+                         KeyValue(key="watchdog stops", value=str(self.stops)),
+                         KeyValue(key="unusable",
+                                  value=" ".join(f"s{k:02d}" for k in sorted(unusable)))]
         made_by = self.rule_base.provenance.get("made_by", "unknown")
         rules = DiagnosticStatus(name=f"{self.node.get_name()}: rule base",
                                  hardware_id=self.node.get_name(), level=DiagnosticStatus.OK,
@@ -493,7 +541,8 @@ def guard_config(values: dict[str, Any]) -> GuardConfig:
         return GuardConfig(
             filter=FilterParams(window=given.pop("filter_window"),
                                 compensate_motion=given.pop("filter_compensate_motion"),
-                                smooth=given.pop("filter_smooth"), time_step=step),
+                                smooth=given.pop("filter_smooth"),
+                                clear_scans=given.pop("filter_clear_scans"), time_step=step),
             safety=SafetyParams(**given, time_step=step))
     except FuzzyAvoidError as exc:
         raise ParameterError(f"parameters safety.*: {exc}") from exc

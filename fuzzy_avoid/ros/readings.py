@@ -5,8 +5,11 @@
 listens on ``scan`` (remap it to the robot's lidar) and turns every scan into the 24
 readings by :func:`fuzzy_avoid.core.laserscan.scan_to_sonar` -- the same ring geometry the
 rule base was learned on, so a lidar robot drops in.  Either way the node gets
-``deliver(index, value, stamp)`` per reading; a scan delivers all 24 with its own stamp, so
-one scan is one complete sonar scan.  A malformed message is dropped with a throttled
+``deliver(index, value, stamp)`` per reading -- with ``sequence=True``, ``deliver(index,
+value, stamp, sequence)``, the middleware's publication sequence number of the message
+(None where the middleware gives none): the count each publisher keeps, so two publishers
+on one topic show as a count that does not rise.  A scan delivers all 24 with its own
+stamp, so one scan is one complete sonar scan.  A malformed message is dropped with a throttled
 warning: it counts as no reading, and the node's staleness rules then stop the robot.
 """
 
@@ -28,20 +31,23 @@ from fuzzy_avoid.ros.qos import SENSOR_SUB_QOS
 #: Seconds between two repeats of the same warning about input messages.
 _WARN_PERIOD = 5.0
 
-Deliver = Callable[[int, float, float], None]
+Deliver = Callable[..., None]
 
 
 class ReadingInput:
-    """Subscribes the node's reading topics; ``deliver(index 0..23, value m, stamp s)``."""
+    """Subscribes the node's reading topics; ``deliver(index 0..23, value m, stamp s)``
+    (and the sequence number, with ``sequence``)."""
 
     def __init__(self, node: Node, deliver: Deliver, *, kind: str = "sonar",
                  sonar_prefix: str = "sonar",
-                 scan_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
+                 scan_origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 sequence: bool = False) -> None:
         if kind not in ("sonar", "scan"):
             raise ValueError(f"input must be 'sonar' or 'scan', got {kind!r}")
         self.node = node
         self.kind = kind
         self.deliver = deliver
+        self.sequence = sequence
         x, y, yaw = scan_origin
         self.origin = (float(x), float(y), float(yaw))
         self.log = node.get_logger()
@@ -56,7 +62,10 @@ class ReadingInput:
                 for k, topic in enumerate(sonar_topics(sonar_prefix))]
         else:
             self.topics = (SCAN,)
-            self.subscriptions = [node.create_subscription(LaserScan, SCAN, self._on_scan,
+            # (rclpy's type says one argument; it hands a second, the message info, to a
+            # callback that takes two)
+            on_scan: Any = self._on_scan
+            self.subscriptions = [node.create_subscription(LaserScan, SCAN, on_scan,
                                                            SENSOR_SUB_QOS)]
         #: The topics read, resolved (namespace and remapping applied): what the log names.
         self.topics = tuple(str(sub.topic_name) for sub in self.subscriptions)
@@ -69,7 +78,7 @@ class ReadingInput:
                  f"at ({self.origin[0]:g}, {self.origin[1]:g}) m, yaw {self.origin[2]:g} rad")
         return f"LaserScan on {self.topics[0]} ({where}) binned into the 24 sonar cones"
 
-    def _on_range(self, index: int, msg: Any) -> None:
+    def _on_range(self, index: int, msg: Any, info: Any) -> None:
         try:
             value = float(msg.range)
             stamp = stamp_to_seconds(msg.header.stamp)
@@ -82,9 +91,12 @@ class ReadingInput:
             self.log.warning(f"{self.topics[index]}: frame_id '{msg.header.frame_id}' "
                              f"(expected '{SONAR_FRAMES[index]}'); using the reading by its "
                              f"topic")
-        self.deliver(index, value, stamp)
+        if self.sequence:
+            self.deliver(index, value, stamp, _sequence(info))
+        else:
+            self.deliver(index, value, stamp)
 
-    def _on_scan(self, msg: Any) -> None:
+    def _on_scan(self, msg: Any, info: Any) -> None:
         try:
             readings = scan_to_sonar(np.asarray(msg.ranges, dtype=np.float64),
                                      msg.angle_min, msg.angle_increment, msg.range_min,
@@ -101,8 +113,21 @@ class ReadingInput:
             self.log.warning(f"{self.topics[0]}: frame_id '{frame}' is read as if the lidar "
                              f"sat at the centre of {BASE_FRAME}; give its pose with scan_x, "
                              f"scan_y, scan_yaw")
+        seq = _sequence(info)
         for k, value in enumerate(readings.tolist()):
-            self.deliver(k, value, stamp)
+            if self.sequence:
+                self.deliver(k, value, stamp, seq)
+            else:
+                self.deliver(k, value, stamp)
+
+
+def _sequence(info: Any) -> int | None:
+    """The publication sequence number of a message's info (rclpy's dict), if any."""
+    try:
+        seq = info.get("publication_sequence_number") if info is not None else None
+    except AttributeError:
+        return None
+    return int(seq) if isinstance(seq, int) and seq > 0 else None
 
 
 __all__ = ["ReadingInput"]

@@ -288,8 +288,12 @@ SAFETY_PARAMS = (
     Param("safety.memory_range", _SAFE.memory_range,
           "Echoes within this range (m) of their sonar are remembered.", low=0.0, high=2.1),
     Param("safety.blocked_scans", _SAFE.blocked_scans,
-          "Raw scans in a row after which a blocked or unusable sonar counts as blocked "
-          "whatever the filter says (0: never).", low=0, high=50),
+          "A sonar blocked or unusable in this many of the last safety.blocked_window raw "
+          "scans counts as blocked whatever the filter says; a front the near view keeps "
+          "blocked this many steps turns the robot in place (0: never).", low=0, high=50),
+    Param("safety.blocked_window", _SAFE.blocked_window,
+          "Raw scans rule 5 counts blocked or unusable readings over (at least "
+          "safety.blocked_scans).", low=1, high=50),
     Param("safety.max_steer", _SAFE.max_steer,
           "Turn limit of the guarded command (rad per step).", low=0.01, high=Y2_MAX),
     Param("safety.filter_window", _FILTER.window,
@@ -301,6 +305,11 @@ SAFETY_PARAMS = (
     Param("safety.filter_smooth", _FILTER.smooth,
           "Give the rule base and the navigator the filter's smoothed view (the mean of the "
           "middle votes) instead of the median."),
+    Param("safety.filter_clear_scans", _FILTER.clear_scans,
+          "Danger needs no confirmation, free space does: a near echo limits the speed from "
+          "the scan it is read in, and a place stays near until it has read clear this "
+          "many scans in a row (at most safety.filter_window); after a start or reset the "
+          "robot waits this many scans before it moves.", low=1, high=25),
 )
 
 
@@ -321,10 +330,14 @@ AVOIDANCE = NodeSpec(
         and a safety layer, parameters safety.*) keeps every command's time to contact with
         what the sonars see above safety.time_to_contact and turns in place when the front
         is blocked; each decision's rule (pass, time_to_contact, turn_in_place, ...) goes
-        out on ~/guard when it changes. A watchdog publishes a zero
-        command while any sonar's stamp has not advanced for sensor_timeout (on the node
-        clock: sim time under use_sim_time). Setting rule_base, or the reload service,
-        loads the file; a bad file is refused and the running rule base kept.
+        out on ~/guard when it changes. Every sonar is judged on its own: stamped older
+        than sensor_timeout or ahead of the node clock, or fed by two publishers, it is
+        unusable and read as blocked. A watchdog publishes a zero command while any
+        sonar's stamp has not advanced for sensor_timeout (on the node clock: sim time
+        under use_sim_time), while no sonar is usable, and when the node clock jumps back
+        or /clock stops; the sonar filter's history is then forgotten. Setting rule_base,
+        or the reload service, loads the file; a bad file is refused and the running rule
+        base kept.
     """,
     params=(
         Param("rule_base", "default",
@@ -334,8 +347,14 @@ AVOIDANCE = NodeSpec(
               "Decision period dT (s): angular.z = steering per step / time_step.",
               low=0.05, high=2.0),
         Param("sensor_timeout", round(3 * TIME_STEP, 6),
-              "A sonar silent for longer than this (s) stops the robot until data is fresh.",
-              low=0.05, high=10.0),
+              "A sonar silent for longer than this (s), or whose stamp is older on the node "
+              "clock, is unusable (read as blocked); with none usable, or a node clock that "
+              "jumped back or a /clock that stopped this long, the robot is stopped until "
+              "data is fresh.", low=0.05, high=10.0),
+        Param("future_tolerance", 0.5,
+              "A sonar stamped further ahead of the node clock than this (s; never less than "
+              "time_step: a lockstep simulator's scan may come before its /clock) is "
+              "unusable.", low=0.0, high=10.0),
         Param("goal_tolerance", 0.2,
               "Arrival radius (m) around a goal_pose goal.", low=0.01, high=10.0),
         Param("safety", True,

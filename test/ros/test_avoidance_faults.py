@@ -42,8 +42,9 @@ def test_a_frozen_stamp_stops_the_robot_and_names_the_sonar(
     probe = Probe(ros)
     probe.wait_connected(timeout=60.0)
     values = [1.2] * 24
-    t = probe.scan_until(values, lambda: bool(probe.cmds), "a first decision", stamp=5.0)
-    assert all(c.linear.x > 0 for c in probe.cmds)
+    # (the first scans confirm free space: no motion until safety.filter_clear_scans)
+    t = probe.scan_until(values, lambda: any(c.linear.x > 0 for c in probe.cmds),
+                         "a first decision that drives", stamp=5.0)
     frozen_stamp = t
     # keep publishing: every sonar (or only s07) with the same stamp again and again
     end_cmds = len(probe.cmds)
@@ -93,8 +94,8 @@ def test_a_rule_base_that_is_a_fifo_is_refused_and_the_node_keeps_driving(
     probe.wait_connected(timeout=60.0)
     res = probe.set_rule_base(str(fifo))
     assert not res.successful and "is a FIFO" in res.reason and "keeping" in res.reason
-    probe.scan_until([1.2] * 24, lambda: bool(probe.cmds), "a decision")
-    assert probe.cmds[-1].linear.x > 0  # still driving with the running rule base
+    probe.scan_until([1.2] * 24, lambda: any(c.linear.x > 0 for c in probe.cmds),
+                     "a decision that drives")  # still driving with the running rule base
     assert proc.popen.poll() is None
 
 
@@ -135,8 +136,9 @@ def test_stamped_commands_carry_their_frame(ros: RosHarness, procs: ProcessLaunc
     _start(procs, "stamped:=true", "frame_id:=robot1/base_link", "sensor_timeout:=10.0")
     probe = Probe(ros, stamped=True)
     probe.wait_connected(timeout=60.0)
-    probe.scan_until([1.2] * 24, lambda: bool(probe.stamped_cmds), "a stamped command")
-    cmd = probe.stamped_cmds[0]
+    probe.scan_until([1.2] * 24, lambda: any(c.twist.linear.x > 0 for c in probe.stamped_cmds),
+                     "a stamped command that drives")
+    cmd = probe.stamped_cmds[-1]
     assert cmd.header.frame_id == "robot1/base_link" and cmd.twist.linear.x > 0
     assert cmd.header.stamp.sec > 0
 

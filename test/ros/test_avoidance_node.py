@@ -111,6 +111,7 @@ def test_fuzzed_range_content_never_breaks_the_node(ros: RosHarness, start_node:
             0.1, 0.0999, 2.1, 2.1001, 1e6, -1e-6]
     frames = ["", "base_link", "sonar_99", "ñ" * 50, "x" * 300]
     n = 60
+    stamp = 100.0
     for i in range(n):
         kind = rng.integers(3)
         if kind == 0:
@@ -121,7 +122,9 @@ def test_fuzzed_range_content_never_breaks_the_node(ros: RosHarness, start_node:
             values = (rng.standard_normal(24) * 10.0 ** rng.integers(-5, 30)).tolist()
         values = [float(np.float32(v)) for v in values]  # what a Range can carry
         bad_frames = [frames[j] for j in rng.integers(len(frames), size=24)] if i % 3 else None
-        stamp = float(rng.integers(0, 2**31 - 1)) + 0.5 if i % 7 == 0 else 100.0 + i
+        # stamps that advance, now and then by a great leap (stamps that step back or
+        # repeat with other values are two publishers: test_avoidance_faults.py)
+        stamp += float(rng.integers(1, 2**20)) + 0.5 if i % 7 == 0 else TIME_STEP
         probe.scan(values, stamp=stamp, frames=bad_frames)
         probe.wait_cmds(i + 1)
         lin, ang = expected_command(rb, values)
@@ -129,6 +132,15 @@ def test_fuzzed_range_content_never_breaks_the_node(ros: RosHarness, start_node:
         assert math.isfinite(got.linear.x) and math.isfinite(got.angular.z)
         assert (got.linear.x, got.angular.z) == pytest.approx((lin, ang), abs=1e-12)
     assert node.decisions == n
+    # stamps anywhere (forward, back, on the node's clock or not): still no exception, and
+    # every command either the rule base's or a stop
+    for i in range(12):
+        values = [float(np.float32(v)) for v in rng.uniform(-3.0, 5.0, 24)]
+        probe.scan(values, stamp=float(rng.integers(0, 2**31 - 1)) + 0.25)
+        probe.wait_cmds(n + i + 1)
+        got = probe.cmds[n + i]
+        lin, ang = expected_command(rb, values)
+        assert (got.linear.x, got.angular.z) in ((0.0, 0.0), pytest.approx((lin, ang)))
 
 
 def test_reload_good_and_bad_files(ros: RosHarness, start_node: Any, rulebase_io: Any,
@@ -281,8 +293,10 @@ def test_process_watchdog_stops_warns_and_resumes(ros: RosHarness,
             t += TIME_STEP
             ros.spin_for(0.1)
 
-    feed_until(lambda: len(probe.cmds) >= 3, "three decisions")
-    assert all(c.linear.x > 0 for c in probe.cmds)
+    # free space is confirmed first (safety.filter_clear_scans scans without motion)
+    feed_until(lambda: sum(c.linear.x > 0 for c in probe.cmds) >= 3, "three decisions")
+    moving = next(i for i, c in enumerate(probe.cmds) if c.linear.x > 0)
+    assert moving <= 2 and all(c.linear.x > 0 for c in probe.cmds[moving:])
     # Sonar 5 goes silent: no scan is complete, so after any late answer to the scans
     # before, only the watchdog's zero Twists may follow -- repeated while it lasts.
     fresh = len(probe.cmds)

@@ -4,6 +4,7 @@ header stamps, not on the wall clock)."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from functools import partial
 from typing import Any
@@ -60,7 +61,10 @@ def test_on_sim_time_freshness_follows_the_clock_not_the_wall(ros: RosHarness,
     probe.wait_connected()
     t = 100.0
 
+    ticked = [0.0]
+
     def tick(seconds: float) -> None:
+        ticked[0] = time.monotonic()
         msg = Clock()
         msg.clock.sec, msg.clock.nanosec = int(seconds), round(seconds % 1 * 1e9)
         clock_pub.publish(msg)
@@ -78,10 +82,13 @@ def test_on_sim_time_freshness_follows_the_clock_not_the_wall(ros: RosHarness,
         probe.wait_cmds(i + 1)
         assert probe.cmds[i].linear.x > 0
         t += TIME_STEP
-    # the simulator waits (the clock stands still): wall time passes, nothing goes stale
+    # the clock stands still: sim time stops every staleness check that runs on it, so the
+    # wall says when /clock has stopped -- sensor_timeout after its last tick
     n = len(probe.cmds)
-    ros.spin_for(2.0)
-    assert len(probe.cmds) == n and node.stops == 0
+    ros.spin_until(lambda: node.stops > 0, timeout=30, what="a stop for a /clock that stopped")
+    assert time.monotonic() - ticked[0] >= 0.9
+    assert all(c.linear.x == 0.0 and c.angular.z == 0.0 for c in probe.cmds[n:])
+    assert len(probe.cmds) > n
     # the clock moves on past sensor_timeout without a scan: the robot is stopped
     tick(t + 1.5)
     ros.spin_until(lambda: len(probe.cmds) > n and probe.cmds[-1].linear.x == 0.0,

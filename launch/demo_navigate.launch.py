@@ -29,6 +29,7 @@ def generate_launch_description():
                 "rule_base": LaunchConfiguration("rule_base"),
                 "world": LaunchConfiguration("world"),
                 "lockstep": "true",
+                "use_sim_time": "true",  # lockstep's clock: stamps and timeouts agree
             }.items(),
         ),
     ])

@@ -29,6 +29,7 @@ def generate_launch_description():
                 "max_steps": LaunchConfiguration("steps"),
                 "prefix": "",
                 "lockstep": "true",
+                "use_sim_time": "true",  # lockstep's clock: stamps and timeouts agree
             }.items(),
         ),
     ])

@@ -35,6 +35,7 @@ def generate_launch_description():
                 "world": "rl_arena",
                 "collision_policy": "backtrack",
                 "lockstep": "true",
+                "use_sim_time": "true",  # lockstep's clock: stamps and timeouts agree
             }.items(),
         ),
     ])

@@ -46,8 +46,9 @@ def generate_launch_description():
                               description="stop, backtrack or reset"),
         DeclareLaunchArgument("lockstep", default_value="true",
                               description="true: the simulator steps once per cmd_vel"),
-        DeclareLaunchArgument("use_sim_time", default_value="false",
-                              description="true: every node on sim_node's /clock"),
+        DeclareLaunchArgument("use_sim_time", default_value="true",
+                              description="true: every node on sim_node's /clock (keep it "
+                                          "true with lockstep)"),
         DeclareLaunchArgument("namespace", default_value="",
                               description="namespace of both nodes (e.g. robot1)"),
         Node(

@@ -10,9 +10,15 @@
     rule_base: 'default'
     # Decision period dT (s): angular.z = steering per step / time_step. Range [0.05, 2].
     time_step: 0.3
-    # A sonar silent for longer than this (s) stops the robot until data is fresh. Range
+    # A sonar silent for longer than this (s), or whose stamp is older on the node clock,
+    # is unusable (read as blocked); with none usable, or a node clock that jumped back or
+    # a /clock that stopped this long, the robot is stopped until data is fresh. Range
     # [0.05, 10].
     sensor_timeout: 0.9
+    # A sonar stamped further ahead of the node clock than this (s; never less than
+    # time_step: a lockstep simulator's scan may come before its /clock) is unusable.
+    # Range [0, 10].
+    future_tolerance: 0.5
     # Arrival radius (m) around a goal_pose goal. Range [0.01, 10].
     goal_tolerance: 0.2
     # Sonar filter + safety layer (fuzzy_avoid.core.safety): never drive toward an echo
@@ -45,9 +51,13 @@
     safety.memory_steps: 6
     # Echoes within this range (m) of their sonar are remembered. Range [0, 2.1].
     safety.memory_range: 0.6
-    # Raw scans in a row after which a blocked or unusable sonar counts as blocked
-    # whatever the filter says (0: never). Range [0, 50].
+    # A sonar blocked or unusable in this many of the last safety.blocked_window raw scans
+    # counts as blocked whatever the filter says; a front the near view keeps blocked this
+    # many steps turns the robot in place (0: never). Range [0, 50].
     safety.blocked_scans: 3
+    # Raw scans rule 5 counts blocked or unusable readings over (at least
+    # safety.blocked_scans). Range [1, 50].
+    safety.blocked_window: 9
     # Turn limit of the guarded command (rad per step). Range [0.01, 0.523599].
     safety.max_steer: 0.5235987755982988
     # Scans per sonar in the median filter (1 = no filtering; the filter delays an
@@ -58,6 +68,11 @@
     # Give the rule base and the navigator the filter's smoothed view (the mean of the
     # middle votes) instead of the median.
     safety.filter_smooth: true
+    # Danger needs no confirmation, free space does: a near echo limits the speed from the
+    # scan it is read in, and a place stays near until it has read clear this many scans
+    # in a row (at most safety.filter_window); after a start or reset the robot waits this
+    # many scans before it moves. Range [1, 25].
+    safety.filter_clear_scans: 3
     # Turn limit (rad/s): |angular.z| never exceeds it (30 deg per 0.3 s step). Range
     # [0.1, 10].
     max_angular: 1.7453292519943295

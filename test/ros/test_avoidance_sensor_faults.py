@@ -131,7 +131,7 @@ def test_a_sonar_whose_stamps_are_wrong_is_unusable_and_named(
     if case == "future":
         assert "ahead of the clock" in err
     if case == "23_stale":
-        assert "s20" not in node.unusable and len(node.unusable) >= 23 - 1
+        assert set(node.unusable) == set(range(1, 25)) - {20}, node.unusable
 
 
 # -- row 3: the front flaps between -inf and +inf --------------------------------------------

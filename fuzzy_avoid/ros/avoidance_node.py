@@ -180,6 +180,7 @@ class AvoidanceNode:
         self._waiting_since = time.monotonic()
         self._waiting_said = -math.inf
         self._rate = (time.monotonic(), 0)  # for the decision rate in /diagnostics
+        self._goal_clock = self.node.get_clock().now()
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.cmd_pub = CmdVelPublisher(self.node, stamped=values["stamped"],
@@ -461,6 +462,7 @@ class AvoidanceNode:
         if problem:
             self.log.warning(f"{GOAL_POSE}: ignored {problem}", throttle_duration_sec=WARN_PERIOD)
             return
+        self._goal_clock = self.node.get_clock().now()  # "reached in": the node's own time
         skipped = self.tracker.goal_log_due(now)  # goals may come at any rate
         if skipped is not None:
             more = f" ({skipped} goals since the last one logged)" if skipped else ""
@@ -476,8 +478,9 @@ class AvoidanceNode:
         msg.pose.position.x, msg.pose.position.y = t.goal
         msg.pose.orientation.w = 1.0
         self.reached_pub.publish(msg)
+        took = (self.node.get_clock().now() - self._goal_clock).nanoseconds / 1e9
         self.log.info(f"goal ({t.goal[0]:.3f}, {t.goal[1]:.3f}) reached: path {t.path:.2f} m "
-                      f"in {time.monotonic() - t.started:.1f} s")
+                      f"in {took:.1f} s" + (" of sim time" if self.clock.base == "sim" else ""))
 
     # ------------------------------------------------------------------ rule base changes
 

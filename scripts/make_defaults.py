@@ -72,7 +72,7 @@ def spawn(argv: list[str], log: Path) -> subprocess.Popen[bytes]:
 
 def record(bag: str, start: str, seed: int) -> None:
     """One demonstration: sim_node (lockstep) and the demonstrator, recorded by teleop."""
-    from fuzzy_avoid.ros.launcher import Launcher, sim_params, wait_for
+    from fuzzy_avoid.demo.launcher import Launcher, sim_params, wait_for
 
     target = ROOT / bag
     if target.exists():

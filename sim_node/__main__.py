@@ -1,5 +1,5 @@
 """`python -m sim_node` = `ros2 run fuzzy_avoid sim_node`."""
 
-from sim_node.node import main
+from sim_node.ros.node import main
 
 raise SystemExit(main())

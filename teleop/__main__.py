@@ -1,5 +1,5 @@
 """`python -m teleop` = `ros2 run fuzzy_avoid teleop`."""
 
-from teleop.node import main
+from teleop.ros.node import main
 
 raise SystemExit(main())

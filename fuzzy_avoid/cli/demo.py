@@ -26,6 +26,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from fuzzy_avoid.ros.demo import run_demo
+    from fuzzy_avoid.demo.pipeline import run_demo
 
     return run_demo(args.output, budget="quick" if args.quick else "normal")

@@ -12,7 +12,7 @@ from test_sim_node import Probe, sim_argv
 
 from conftest import ProcessLauncher, RosHarness
 from sim_node.artifacts import SonarArtifacts
-from sim_node.node import artifacts_from_parameters
+from sim_node.ros.node import artifacts_from_parameters
 from sim_node.sim import Simulator
 from sim_node.world import load_world
 

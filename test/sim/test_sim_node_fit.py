@@ -261,7 +261,7 @@ def test_the_laser_scan_is_the_simulators_lidar(ros: RosHarness,
 def test_the_tf_messages_carry_the_frames_numbers(ros: RosHarness) -> None:
     # tf2_msgs is not importable here: the TF path of the node shell runs with its
     # publishers captured (the transforms are geometry_msgs, which exist)
-    from sim_node.node import SimNode
+    from sim_node.ros.node import SimNode
 
     node = SimNode(ros.context, overrides={"world": "lab_l4", "lockstep": True})
     ros.add(node.node)

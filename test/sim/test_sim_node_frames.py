@@ -48,7 +48,7 @@ def test_a_prefix_with_a_leading_slash_is_refused() -> None:
 @pytest.mark.ros
 def test_every_published_frame_id_carries_the_prefix(ros: RosHarness) -> None:
     """In-process: the sonars, odom, bumper, scan and the odom -> base_link transform."""
-    from sim_node.node import SimNode
+    from sim_node.ros.node import SimNode
 
     node = SimNode(ros.context, overrides={"world": "lab_l4", "lockstep": True, "scan": True,
                                            "frame_prefix": "robot1/"})

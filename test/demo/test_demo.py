@@ -48,8 +48,8 @@ def test_quick_demo_runs_every_stage(ros_domain: int, tmp_path: Path) -> None:
 
 def test_output_of_a_previous_demo_is_replaced_and_other_directories_are_kept(
         tmp_path: Path) -> None:
+    from fuzzy_avoid.demo.pipeline import MARKER, prepare_output
     from fuzzy_avoid.errors import DemoError
-    from fuzzy_avoid.ros.demo import MARKER, prepare_output
 
     out = tmp_path / "demo_out"
     prepare_output(out)  # new directory
@@ -71,7 +71,7 @@ def test_output_of_a_previous_demo_is_replaced_and_other_directories_are_kept(
 
 
 def test_a_failed_navigation_is_a_failed_demo_and_has_no_relative_error() -> None:
-    from fuzzy_avoid.ros.demo import NavResult
+    from fuzzy_avoid.demo.pipeline import NavResult
 
     ok = NavResult("course_9", True, 0, 8.8, 60.0, 10.0, 8.35, [])
     assert ok.failure() is None and ok.relative_error == pytest.approx(0.45 / 8.35)
@@ -84,8 +84,8 @@ def test_a_failed_navigation_is_a_failed_demo_and_has_no_relative_error() -> Non
 
 
 def test_the_demo_runs_on_an_exported_domain_id(monkeypatch: pytest.MonkeyPatch) -> None:
+    from fuzzy_avoid.demo import pipeline as demo
     from fuzzy_avoid.errors import DemoError
-    from fuzzy_avoid.ros import demo
 
     monkeypatch.setenv("ROS_DOMAIN_ID", "42")
     with demo._domain() as dom:

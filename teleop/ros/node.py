@@ -65,8 +65,8 @@ from fuzzy_avoid.ros.qos import POSE_QOS
 from fuzzy_avoid.ros.specs import TELEOP
 from teleop.demonstrator import Demonstrator
 from teleop.keys import KeyCommand, decode_keys
+from teleop.ros.tap import TopicTap
 from teleop.screen import ViewState, WorldView, render, world_from_markers
-from teleop.tap import TopicTap
 from teleop.terminal import Terminal
 
 if TYPE_CHECKING:

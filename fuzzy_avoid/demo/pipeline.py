@@ -38,13 +38,13 @@ from domain_coordinator import domain_id
 
 from fuzzy_avoid.bag.pairs import read_pairs
 from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
+from fuzzy_avoid.demo.launcher import Launcher, say, sim_params, wait_for
+from fuzzy_avoid.demo.observer import ros_observer
 from fuzzy_avoid.errors import DemoError
 from fuzzy_avoid.experiments.table6 import COURSES as ALL_COURSES
 from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
 from fuzzy_avoid.files.atomic import atomic_write_text
 from fuzzy_avoid.plots import navigation as nvp
-from fuzzy_avoid.ros.demo_observer import ros_observer
-from fuzzy_avoid.ros.launcher import Launcher, say, sim_params, wait_for
 from sim_node.world import load_world, world_names
 
 #: The largest ROS_DOMAIN_ID (rmw's limit with the default port layout).

@@ -101,7 +101,7 @@ from fuzzy_avoid.ros.specs import SIM_NODE
 from sim_node.artifacts import SonarArtifacts, parse_sonars
 from sim_node.frames import Transform, odom_transform, static_transforms
 from sim_node.lidar import beam_angles, laser_ranges
-from sim_node.markers import MarkerBuilder
+from sim_node.ros.markers import MarkerBuilder
 from sim_node.sim import MAX_SPEED, MAX_STEER, Simulator
 from sim_node.world import Pose, load_world
 

@@ -7,12 +7,16 @@ import cycle closes within a layer), so the folders are a picture of the depende
 1. ``fuzzy_avoid.core`` -- the method, numpy only
 2. ``fuzzy_avoid.files`` -- file formats
 3. ``fuzzy_avoid.bag`` -- rosbag2 / MCAP
-4. ``sim_node`` and ``teleop`` libraries (everything but their ``node`` shells)
+4. ``sim_node`` and ``teleop`` libraries (everything but their ``ros`` sub-packages)
 5. ``fuzzy_avoid.training``, ``fuzzy_avoid.plots``
 6. ``fuzzy_avoid.experiments``
-7. ``fuzzy_avoid.ros`` and the ROS shells of ``sim_node`` (``node``, ``markers``) and
-   ``teleop`` (``node``)
-8. ``fuzzy_avoid.cli``
+7. the ROS layer, adapters and node shells only: ``fuzzy_avoid.ros``, ``sim_node.ros``,
+   ``teleop.ros`` (and the ``__main__`` of ``sim_node`` and ``teleop``)
+8. ``fuzzy_avoid.demo`` -- the end-to-end demo, an application on top of the nodes
+9. ``fuzzy_avoid.cli``
+
+The ROS layer adapts what lies below it and nothing else: no plots, no experiments, no
+application, no other package's node shell, and it starts no processes.
 """
 
 from __future__ import annotations
@@ -41,11 +45,17 @@ LAYERS = (
     ("fuzzy_avoid.ros", 7), ("sim_node.ros", 7), ("sim_node.__main__", 7),
     ("teleop.ros", 7), ("teleop.__main__", 7),
     ("fuzzy_avoid.demo", 8),
-    ("fuzzy_avoid.cli", 8), ("fuzzy_avoid.__main__", 8),
+    ("fuzzy_avoid.cli", 9), ("fuzzy_avoid.__main__", 9),
 )
 #: The layers whose modules must load neither rclpy nor matplotlib.
 ROS_FREE = ("fuzzy_avoid.errors", "fuzzy_avoid.progress", "fuzzy_avoid.core",
             "fuzzy_avoid.files", "fuzzy_avoid.bag", "sim_node", "teleop")
+#: The ROS layer (adapters and node shells).
+ROS_LAYER = 7
+#: Below the ROS layer but not for it to import: what the applications draw and measure with.
+NOT_ADAPTED = ("fuzzy_avoid.plots", "fuzzy_avoid.experiments")
+#: The one module above the ROS layer that may import rclpy: the demo's observer node.
+RCLPY_APPLICATIONS = ("fuzzy_avoid.demo.observer",)
 MAX_LINES = 600
 
 
@@ -135,8 +145,49 @@ def test_only_the_bag_package_imports_the_bag_libraries() -> None:
 
 def test_only_the_ros_layer_imports_rclpy() -> None:
     users = sorted(m for m in modules() if "rclpy" in third_party_imports(m)
-                   and layer(m)[0] != 7 and m != "fuzzy_avoid.demo.observer")
+                   and layer(m)[0] != ROS_LAYER and m not in RCLPY_APPLICATIONS)
     assert users == []
+
+
+def ros_layer_may_import(module: str, dep: str) -> bool:
+    """May ``module`` of the ROS layer import ``dep``?
+
+    What it adapts (any layer below but the plots and the experiments), the shared adapters
+    of ``fuzzy_avoid.ros``, and its own package's shell; never an application, nor another
+    package's shell (``fuzzy_avoid.ros`` does not reach into ``teleop.ros``).
+    """
+    theirs, prefix = layer(dep)
+    if theirs < ROS_LAYER:
+        return not any(dep == p or dep.startswith(p + ".") for p in NOT_ADAPTED)
+    if theirs > ROS_LAYER:
+        return False
+    return prefix == "fuzzy_avoid.ros" or dep.split(".")[0] == module.split(".")[0]
+
+
+@pytest.mark.parametrize(("module", "dep"), [
+    ("fuzzy_avoid.ros.specs", "fuzzy_avoid.experiments.table6"),
+    ("fuzzy_avoid.ros.avoidance_node", "fuzzy_avoid.plots.navigation"),
+    ("fuzzy_avoid.ros.trainer_node", "fuzzy_avoid.demo.launcher"),
+    ("fuzzy_avoid.ros.trainer_node", "fuzzy_avoid.cli.app"),
+    ("fuzzy_avoid.ros.readings", "teleop.ros.node"),
+    ("sim_node.ros.node", "teleop.ros.tap"),
+    ("teleop.ros.node", "sim_node.ros.markers"),
+])
+def test_the_ros_layer_rule_refuses_what_it_must(module: str, dep: str) -> None:
+    assert not ros_layer_may_import(module, dep)
+
+
+def test_the_ros_layer_holds_adapters_and_node_shells_only() -> None:
+    shells = [m for m in modules() if layer(m)[0] == ROS_LAYER]
+    wrong = sorted(f"{m} imports {dep}" for m in shells for dep in imports(m)
+                   if not ros_layer_may_import(m, dep))
+    launching = sorted(m for m in shells if "subprocess" in third_party_imports(m))
+    assert wrong == []
+    assert launching == [], "starting processes is the applications' (fuzzy_avoid.demo)"
+    # what the layer does adapt: the method, bags, training, the simulator and teleop libraries
+    adapted = {layer(dep)[1] for m in shells for dep in imports(m)}
+    assert {"fuzzy_avoid.core", "fuzzy_avoid.bag", "fuzzy_avoid.training", "sim_node",
+            "teleop"} <= adapted
 
 
 def test_imports_go_down_the_layers() -> None:

@@ -1,4 +1,4 @@
-"""`ros2 run fuzzy_avoid sim_node`: the simulator as a ROS node (a thin shell over sim.py).
+"""`ros2 run fuzzy_avoid sim_node`: the simulator as a ROS node (a shell over `sim_node.sim`).
 
 Topics, frames and conventions are those of :mod:`fuzzy_avoid.core.interfaces`:
 

@@ -24,7 +24,8 @@ from fuzzy_avoid import __version__
 from fuzzy_avoid.errors import CliError, FuzzyAvoidError, one_line
 
 #: The command modules of :mod:`fuzzy_avoid.cli`, in help order (alphabetical).
-COMMANDS = ("bag", "demo", "experiment", "report", "rulebase", "train_rl", "train_sl", "world")
+COMMANDS = ("bag", "demo", "experiment", "goal", "report", "rulebase", "train_rl", "train_sl",
+            "world")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -19,7 +19,10 @@ topic                     type                                 who
 ``world_markers``         ``visualization_msgs/msg/MarkerArray``  sim_node
 ========================  ===================================  =============================
 
-Services (``std_srvs/srv/Trigger``): ``reset`` (sim_node), ``reload`` (avoidance).
+Services (``std_srvs/srv/Trigger``), in the node's private namespace as ROS nodes keep
+theirs, so two nodes never collide: ``~/reset`` of sim_node (``/sim_node/reset``),
+``~/reload`` of avoidance (``/avoidance/reload``); a namespace or ``__node:=`` moves them
+with the node.
 
 Conventions:
 
@@ -68,8 +71,14 @@ INITIAL_POSE = "initialpose"
 WORLD_MARKERS = "world_markers"
 #: Absolute, as every ROS tool expects them there.
 DIAGNOSTICS = "/diagnostics"
-RESET_SERVICE = "reset"
-RELOAD_SERVICE = "reload"
+#: Private (``~/``): the node's own name is part of the service's.
+RESET_SERVICE = "~/reset"
+RELOAD_SERVICE = "~/reload"
+#: The default node names, and the services as a caller in the same namespace names them.
+SIM_NODE_NAME = "sim_node"
+AVOIDANCE_NODE_NAME = "avoidance"
+SIM_RESET = f"{SIM_NODE_NAME}/reset"
+AVOIDANCE_RELOAD = f"{AVOIDANCE_NODE_NAME}/reload"
 
 BASE_FRAME = "base_link"
 ODOM_FRAME = "odom"

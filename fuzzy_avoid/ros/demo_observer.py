@@ -21,7 +21,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Range
 from std_srvs.srv import Trigger
 
-from fuzzy_avoid.core.interfaces import BUMPER, GOAL_POSE, GOAL_REACHED, ODOM, RESET_SERVICE
+from fuzzy_avoid.core.interfaces import BUMPER, GOAL_POSE, GOAL_REACHED, ODOM, SIM_RESET
 from fuzzy_avoid.errors import DemoError
 from fuzzy_avoid.ros.convert import stamp_to_seconds
 from fuzzy_avoid.ros.qos import POSE_QOS
@@ -48,7 +48,7 @@ class Observer:
         self.node.create_subscription(Odometry, ODOM, self._on_odom, every_message)
         self.node.create_subscription(Range, BUMPER, self._on_bumper, every_message)
         self.node.create_subscription(PoseStamped, GOAL_REACHED, self._on_reached, POSE_QOS)
-        self.reset_client = self.node.create_client(Trigger, RESET_SERVICE)
+        self.reset_client = self.node.create_client(Trigger, SIM_RESET)
         self._from: tuple[float, float] | None = None  # measure from the first odom here
         self.xy: list[tuple[float, float]] = []
         self.path = 0.0

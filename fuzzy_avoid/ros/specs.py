@@ -102,7 +102,7 @@ SIM_NODE = NodeSpec(
         "pub  world_markers           visualization_msgs/msg/MarkerArray (frame map)",
         "sub  cmd_vel                 geometry_msgs/msg/Twist (TwistStamped: stamped:=true)",
         "sub  initialpose             geometry_msgs/msg/PoseWithCovarianceStamped",
-        "srv  reset                   std_srvs/srv/Trigger (robot back to its start)",
+        "srv  ~/reset                 std_srvs/srv/Trigger (robot back to its start)",
     ),
 )
 
@@ -336,7 +336,7 @@ AVOIDANCE = NodeSpec(
         is blocked; each decision's rule (pass, time_to_contact, turn_in_place, ...) goes
         out on ~/guard when it changes. A watchdog publishes a zero
         command while any sonar's stamp has not advanced for sensor_timeout (on the node
-        clock: sim time under use_sim_time). Setting rule_base, or the reload service,
+        clock: sim time under use_sim_time). Setting rule_base, or the ~/reload service,
         loads the file; a bad file is refused and the running rule base kept.
     """,
     params=(
@@ -372,7 +372,7 @@ AVOIDANCE = NodeSpec(
         "pub  ~/guard                 diagnostic_msgs/msg/DiagnosticStatus (each change of the "
         "guard's rule; latched)",
         "pub  /diagnostics            diagnostic_msgs/msg/DiagnosticArray (1 Hz)",
-        "srv  reload                  std_srvs/srv/Trigger (re-read rule_base)",
+        "srv  ~/reload                std_srvs/srv/Trigger (re-read rule_base)",
     ),
 )
 

@@ -148,6 +148,8 @@ def test_reload_good_and_bad_files(ros: RosHarness, start_node: Any, rulebase_io
     rulebase_io.save_rulebase(turned, path)
     res = probe.call_reload()
     assert res.success, res.message
+    services = {name for name, _ in probe.node.get_service_names_and_types()}
+    assert "/avoidance/reload" in services and "/reload" not in services  # private: ~/reload
     probe.scan(values, stamp=2.0)
     probe.wait_cmds(2)
     assert (probe.cmds[1].linear.x, probe.cmds[1].angular.z) == pytest.approx(

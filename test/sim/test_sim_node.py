@@ -18,7 +18,7 @@ from support.deadlines import scaled
 
 from conftest import ProcessLauncher, RosHarness, exe
 from fuzzy_avoid.core.constants import L_MAX, L_MIN, SONAR_FOV
-from fuzzy_avoid.core.interfaces import SONAR_FRAMES, SONAR_TOPICS
+from fuzzy_avoid.core.interfaces import SIM_RESET, SONAR_FRAMES, SONAR_TOPICS
 from sim_node.sim import Simulator
 from sim_node.world import load_world
 
@@ -80,7 +80,7 @@ class Probe:
         self.cmd = self.node.create_publisher(Twist, "cmd_vel", CMD_QOS)
         self.pose_pub = self.node.create_publisher(PoseWithCovarianceStamped, "initialpose",
                                                    POSE_QOS)
-        self.reset_client = self.node.create_client(Trigger, "reset")
+        self.reset_client = self.node.create_client(Trigger, SIM_RESET)
         self._Twist = Twist
         self._Pose = PoseWithCovarianceStamped
         self._Trigger = Trigger
@@ -225,6 +225,8 @@ def test_lockstep_topics_fields_stepping_reset_and_bad_commands(
     # -- reset: back to the start pose with a new stamp
     reply = probe.call_reset()
     assert reply.success and "reset" in reply.message
+    services = {name for name, _ in probe.node.get_service_names_and_types()}
+    assert "/sim_node/reset" in services and "/reset" not in services  # private: ~/reset
     ros.spin_until(lambda: len(probe.complete()) > len(stamps), what="scan after reset")
     after = probe.complete()[-1]
     assert after > stamps[-1]

@@ -11,7 +11,7 @@ import numpy as np
 
 from conftest import RosHarness
 from fuzzy_avoid.core.constants import TIME_STEP
-from fuzzy_avoid.core.interfaces import SONAR_FRAMES, SONAR_TOPICS
+from fuzzy_avoid.core.interfaces import AVOIDANCE_RELOAD, SONAR_FRAMES, SONAR_TOPICS
 from fuzzy_avoid.core.sensing import group_distances
 
 
@@ -58,7 +58,7 @@ class Probe:
         self.params = self.node.create_client(SetParameters, "avoidance/set_parameters")
         self.SetParameters = SetParameters
         self.node.create_subscription(PoseStamped, "goal_reached", self.reached.append, POSE_QOS)
-        self.reload = self.node.create_client(Trigger, "reload")
+        self.reload = self.node.create_client(Trigger, AVOIDANCE_RELOAD)
         self.Odometry, self.PoseStamped, self.Trigger = Odometry, PoseStamped, Trigger
 
     def wait_connected(self, timeout: float = 30.0) -> None:

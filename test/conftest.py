@@ -2,8 +2,9 @@
 
 ROS isolation: every test marked ``ros`` (or using a ROS fixture) runs only when
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` is set (``make test`` and ``.ci/run`` set it),
-and gets a ``ROS_DOMAIN_ID`` of its own from ``domain_coordinator`` for its in-process
-contexts and the processes it starts.
+and holds a ``ROS_DOMAIN_ID`` for its in-process contexts and the processes it starts:
+one of ``FUZZY_AVOID_TEST_DOMAINS=LO-HI`` when given, else the exported ``ROS_DOMAIN_ID``,
+else a free one from 1 up (``support/domains.py``; the header of the run says which).
 
 Fixtures:
 
@@ -32,15 +33,18 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from support import domains
 from support.deadlines import scaled, slowdown
 
 REPO = Path(__file__).resolve().parent.parent
 VENV_BIN = Path(sys.executable).parent
 
 
-def pytest_report_header() -> str:
-    return (f"machine slowdown {slowdown():.2f} (waits on DDS and processes are stretched by "
-            "it; support/deadlines.py)")
+def pytest_report_header() -> list[str]:
+    return [f"machine slowdown {slowdown():.2f} (waits on DDS and processes are stretched by "
+            "it; support/deadlines.py)",
+            f"ROS domains: {domains.ALLOWED.start}..{domains.ALLOWED.stop - 1} "
+            f"({domains.SOURCE}; support/domains.py)"]
 
 
 def _require_localhost() -> None:
@@ -65,11 +69,15 @@ def _ros_marker_guard(request: pytest.FixtureRequest) -> None:
 
 @pytest.fixture
 def ros_domain(monkeypatch: pytest.MonkeyPatch) -> Iterator[int]:
-    """A ROS_DOMAIN_ID no other run on this machine holds, exported while the test runs."""
+    """A ROS_DOMAIN_ID the user allows and no other run on this machine holds, exported
+    while the test runs (support/domains.py)."""
     _require_localhost()
-    from domain_coordinator import domain_id
-
-    with domain_id() as dom:
+    stack = contextlib.ExitStack()
+    try:
+        dom = stack.enter_context(domains.hold_domain())
+    except domains.DomainChoiceError as exc:
+        pytest.fail(str(exc), pytrace=False)
+    with stack:
         monkeypatch.setenv("ROS_DOMAIN_ID", str(dom))
         yield int(dom)
 

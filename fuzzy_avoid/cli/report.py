@@ -22,6 +22,7 @@ import contextlib
 import importlib
 import io
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -56,9 +57,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "report",
         help="run every experiment with a small budget into DIR/report.md",
-        description="Run all experiments (fig8, table3, table5, compare, rl_variants, "
-        "table6, table7 -- whatever exists) with small budgets into DIR/NAME/ and write "
-        "DIR/report.md with their tables and pictures.",
+        description=textwrap.fill(
+            "Run every experiment (" + ", ".join(cli_name(n) for n in experiment_names())
+            + ") with small budgets into DIR/NAME/ and write DIR/report.md with their "
+            "tables and pictures.", 78, break_on_hyphens=False),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
     p.add_argument("--budget", choices=("tiny", "small", "full"), default="small",
@@ -71,6 +74,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def experiment_names() -> list[str]:
     """The experiment modules, in report order."""
     return list(EXPERIMENTS)
+
+
+def cli_name(name: str) -> str:
+    """The ``fuzzy-avoid experiment`` name of experiment module ``name`` (dashes)."""
+    return name.replace("_", "-")
 
 
 def budget_args(name: str, budget: str, accepted: set[str]) -> list[str]:
@@ -102,7 +110,7 @@ def _accepted_options(name: str) -> set[str]:
     """Option strings that ``fuzzy-avoid experiment NAME`` accepts."""
 
     experiment = _subcommand(build_parser(), "experiment")
-    target = _subcommand(experiment, name) if experiment is not None else None
+    target = _subcommand(experiment, cli_name(name)) if experiment is not None else None
     if target is None:
         return set()
     return {o for a in target._actions for o in a.option_strings}
@@ -122,11 +130,11 @@ def _run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     names = experiment_names()
     if args.only:
-        wanted = [s.strip() for s in args.only.split(",") if s.strip()]
+        wanted = [s.strip().replace("-", "_") for s in args.only.split(",") if s.strip()]
         unknown = [w for w in wanted if w not in names]
         if unknown:
             raise CliError(f"--only: no experiment named {', '.join(unknown)} "
-                           f"(have: {', '.join(names)})", 2)
+                           f"(have: {', '.join(cli_name(n) for n in names)})", 2)
         names = [n for n in names if n in wanted]
     rows = []
     sections = []
@@ -135,7 +143,7 @@ def _run(args: argparse.Namespace) -> int:
     for k, name in enumerate(names, 1):
         sub = out / name
         extra = budget_args(name, args.budget, _accepted_options(name))
-        argv = ["experiment", name, "-o", str(sub), *extra]
+        argv = ["experiment", cli_name(name), "-o", str(sub), *extra]
         print(f"report: [{k}/{len(names)}] {name} {' '.join(extra)}".rstrip(), file=sys.stderr,
               flush=True)
         t0 = time.monotonic()

@@ -56,6 +56,25 @@ def test_report_runs_experiments_and_embeds_pictures(
     assert "report: [1/1] table7" in captured.err
 
 
+def test_help_names_every_experiment_as_the_cli_spells_it(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["report", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for name in ("fig8", "table3", "table5", "compare", "rl-variants", "learning-curve",
+                 "table6", "table7", "generalize"):
+        assert name in text, name
+
+
+@pytest.mark.parametrize("name", experiment_names())
+def test_every_experiment_runs_under_its_cli_name(name: str) -> None:
+    """The report calls `experiment NAME` with what the parser knows (learning-curve, not
+    the module's learning_curve: that was refused as an invalid choice)."""
+    from fuzzy_avoid.cli.report import _accepted_options
+
+    assert "-o" in _accepted_options(name), name
+
+
 def test_report_bad_only(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["report", "-o", str(tmp_path), "--only", "nope"]) == 2
     assert "no experiment named nope" in capsys.readouterr().err

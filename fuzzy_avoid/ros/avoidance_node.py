@@ -97,6 +97,7 @@ from fuzzy_avoid.ros.cmd_vel import CmdVelPublisher
 from fuzzy_avoid.ros.convert import yaw_of
 from fuzzy_avoid.ros.node_support import WARN_PERIOD, declare_parameters, run, waiting_for
 from fuzzy_avoid.ros.qos import LATCHED_QOS, POSE_QOS, SENSOR_SUB_QOS
+from fuzzy_avoid.ros.rate import EventRate
 from fuzzy_avoid.ros.readings import ReadingInput
 from fuzzy_avoid.ros.specs import AVOIDANCE, SAFETY_PARAMS
 
@@ -173,7 +174,7 @@ class AvoidanceNode:
         self._foreign_stamps = False
         self._waiting_since = time.monotonic()
         self._waiting_said = -math.inf
-        self._rate = (time.monotonic(), 0)  # for the decision rate in /diagnostics
+        self._rate = EventRate()  # the decision rate in /diagnostics
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.cmd_pub = CmdVelPublisher(self.node, stamped=values["stamped"],
@@ -241,8 +242,10 @@ class AvoidanceNode:
             speed, steer = 0.0, 0.0
         if self._stale:
             self._stale = False
-            self.log.info("all sonars fresh again: resuming")
+            self.log.info(f"{'all sonars' if self.input.kind == 'sonar' else 'the scan'} "
+                          "fresh again: resuming")
         self.decisions += 1
+        self._rate.tick(time.monotonic())
         angular = max(-self.max_angular, min(self.max_angular, steer / self.time_step))
         self.cmd_pub.publish(speed, angular)
 
@@ -328,10 +331,11 @@ class AvoidanceNode:
         names = (", ".join(f"s{k:02d}" for k in stale) or "all") if self.input.kind == "sonar" \
             else self.topics[0]
         reason = why or "no new stamp"
+        data = "sonar data" if self.input.kind == "sonar" else "scan data"
         if self._guard_state is None or self._guard_state[0] != WATCHDOG_RULE:
             self._publish_guard(WATCHDOG_RULE, tuple(stale), DiagnosticStatus.ERROR,
-                                f"stopped: sonar data older than sensor_timeout ({names})", {})
-        self.log.warning(f"sonar data older than sensor_timeout {self.sensor_timeout} s "
+                                f"stopped: {data} older than sensor_timeout ({names})", {})
+        self.log.warning(f"{data} older than sensor_timeout {self.sensor_timeout} s "
                          f"(stale: {names}; {reason}): publishing zero cmd_vel",
                          throttle_duration_sec=WARN_PERIOD)
 
@@ -345,9 +349,7 @@ class AvoidanceNode:
 
     def _on_diagnostics(self) -> None:
         now, _ = self.clock.now()
-        t, n = time.monotonic(), self.decisions
-        rate = (n - self._rate[1]) / max(t - self._rate[0], 1e-9)
-        self._rate = (t, n)
+        n, rate = self.decisions, self._rate.per_second(time.monotonic())
         stale = self.assembler.stale(now, self.sensor_timeout)
         oldest = now - self.assembler.oldest_advance()
         sonars = DiagnosticStatus(name=f"{self.node.get_name()}: sonars",

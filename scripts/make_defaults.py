@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -58,7 +59,7 @@ def git(*args: str) -> str:
 
 def run(argv: list[str]) -> None:
     """Run one pipeline command from the repository root, echoing it."""
-    print("$ " + " ".join(argv), flush=True)
+    print("$ " + shlex.join(argv), flush=True)
     subprocess.run(argv, cwd=ROOT, check=True)
 
 

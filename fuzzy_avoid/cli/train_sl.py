@@ -182,5 +182,7 @@ def _run(args: argparse.Namespace) -> int:
             line += (f"; held-out ({held_out['pairs']} pairs) steering error "
                      f"{held_out['before_deg']:.2f} -> {held_out['after_deg']:.2f} deg")
         print(line)
+        if png is not None:
+            print(f"wrote {png}: the learning curve (ESE over the pairs)")
         print(coverage.text())
     return 0

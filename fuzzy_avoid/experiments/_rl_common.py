@@ -1,7 +1,8 @@
 """Shared parts of the reinforcement-learning experiments (table5, compare, rl-variants).
 
 * the initial rule base: ``supervised`` (the default) trains one on the shipped
-  demonstration bags with the supervised phase (cached in the output directory), anything
+  demonstration bags with the supervised phase (once per process, a copy in the output
+  directory), anything
   else goes to :func:`fuzzy_avoid.files.rulebase_json.load_rulebase`;
 * batch learning runs on the library simulator with a progress line;
 * the measures of §V-B: collisions over learning, steps until a long collision-free
@@ -10,11 +11,9 @@
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import math
-import os
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -70,9 +69,10 @@ def shipped_bags() -> list[Path]:
     return []
 
 
-def _cache_dir() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "fuzzy_avoid"
+#: Supervised starts computed in this process (KEY -> rule base): a report runs several
+#: experiments in one process and trains the start once.  Nothing is kept on disk but the
+#: copy in each experiment's output directory: everything a run writes goes there.
+_SUPERVISED: dict[str, RuleBase] = {}
 
 
 def _supervised_key(bags: Sequence[Path]) -> str:
@@ -95,10 +95,10 @@ def _supervised_key(bags: Sequence[Path]) -> str:
 def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, str]:
     """The initial rule base named by ``spec`` and a description of where it came from.
 
-    ``supervised``: the supervised phase on the shipped bags.  It is computed once per
-    machine and cached (``$XDG_CACHE_HOME/fuzzy_avoid/supervised-KEY.json``, KEY a hash of
-    the bags and of the supervised-learning code); a copy goes to
-    ``out_dir/supervised_init.json`` so the results directory says what was used.
+    ``supervised``: the supervised phase on the shipped bags, trained once per process
+    (KEY, a hash of the bags and of the supervised-learning code, names it); a copy goes to
+    ``out_dir/supervised_init.json`` so the results directory says what was used.  Nothing
+    is written outside ``out_dir``.
     """
 
     if spec != "supervised":
@@ -109,22 +109,15 @@ def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, s
                                 "(give --init FILE instead)")
     names = [b.name for b in bags]
     key = _supervised_key(bags)
-    cache = _cache_dir() / f"supervised-{key}.json"
-    rb = None
-    if cache.is_file():
-        try:
-            rb = load_rulebase(cache)
-        except Exception:  # noqa: BLE001 -- a bad cache entry is simply recomputed
-            rb = None
+    rb = _SUPERVISED.get(key)
     if rb is None:
         if log is not None:
-            log(f"supervised phase on {len(bags)} shipped bag(s) (cached in {cache})")
+            log(f"supervised phase on {len(bags)} shipped bag(s)")
         rb, summary = supervised_from_bags([str(b) for b in bags], paper_initial())
         rb = rb.replace(provenance={**rb.provenance, "made_by": "fuzzy_avoid experiments "
                                     "(supervised start)", "supervised": summary,
                                     "supervised_bag_names": names, "cache_key": key})
-        with contextlib.suppress(OSError):  # no writable cache: compute again next time
-            save_rulebase(rb, cache)
+        _SUPERVISED[key] = rb
     out_dir.mkdir(parents=True, exist_ok=True)
     save_rulebase(rb, out_dir / "supervised_init.json")
     return rb, f"supervised on the shipped bags ({', '.join(names)}; `supervised_init.json`)"

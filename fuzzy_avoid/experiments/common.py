@@ -13,6 +13,7 @@ import datetime as _dt
 import json
 import os
 import platform
+import shlex
 import subprocess
 import sys
 from collections.abc import Mapping, Sequence
@@ -51,12 +52,14 @@ def git_commit() -> str | None:
 def provenance(parameters: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """How a result was produced: command, version, commit, time, machine, parameters.
 
+    The command is quoted for a POSIX shell (``shlex.join``), so it can be pasted back.
+
     The date is now, or ``SOURCE_DATE_EPOCH`` when set (the reproducible-builds convention:
     the tool that re-makes the shipped files sets it to the commit's time, so two runs
     write the same bytes).
     """
     return {
-        "command": " ".join(["fuzzy-avoid", *sys.argv[1:]]) if sys.argv else "",
+        "command": shlex.join(["fuzzy-avoid", *sys.argv[1:]]) if sys.argv else "",
         "fuzzy_avoid_version": __version__,
         "git_commit": git_commit(),
         "date": build_date(),

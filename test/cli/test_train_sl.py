@@ -70,6 +70,17 @@ def test_train_sl_options(drive_bag: Path, tmp_path: Path,
     assert prov["pairs_trained"] == 300 and prov["parameters"]["max_iterations"] == 5
     assert prov["parameters"]["eta"] == 0.5
     assert not out.with_suffix(".png").exists()
+    assert ".png" not in line
+
+
+def test_train_sl_says_where_its_picture_went(drive_bag: Path, tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "sl.json"
+    assert main(["train-sl", str(drive_bag), "-o", str(out), "--max-samples", "200",
+                 "--iterations", "3", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert out.with_suffix(".png").is_file()
+    assert f"wrote {out.with_suffix('.png')}: the learning curve" in printed
 
 
 def _fails(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:

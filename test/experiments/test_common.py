@@ -13,3 +13,14 @@ def test_source_date_epoch_fixes_the_provenance_date(monkeypatch: pytest.MonkeyP
     assert provenance()["date"] == "2025-12-16T00:00:00+00:00"
     monkeypatch.delenv("SOURCE_DATE_EPOCH")
     assert build_date() != "2025-12-16T00:00:00+00:00"
+
+
+def test_the_recorded_command_can_be_pasted_back(monkeypatch: pytest.MonkeyPatch) -> None:
+    import shlex
+    import sys
+
+    why = "critic as printed (eq. 14): it steers `smoothly`; 99.2 % it's fine"
+    argv = ["fuzzy-avoid", "train-rl", "--why", why, "-o", "out dir/rb.json"]
+    monkeypatch.setattr(sys, "argv", argv)
+    command = provenance()["command"]
+    assert shlex.split(command) == argv

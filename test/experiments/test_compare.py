@@ -131,8 +131,8 @@ def test_rl_variants_end_to_end(tmp_path: Path) -> None:
     assert "Verdict from these numbers" in (out / "rl_variants.md").read_text()
 
 
-def test_supervised_start_is_trained_once_and_cached(tmp_path: Path,
-                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+def test_supervised_start_is_trained_once_per_process_and_kept_in_the_output(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from support.bags import messages_of, recording, write_rosbag
 
     bags = tmp_path / "bags"
@@ -140,6 +140,8 @@ def test_supervised_start_is_trained_once_and_cached(tmp_path: Path,
     write_rosbag(bags / "demo_a", messages_of(recording(120, seed=1)))
     monkeypatch.setattr(rc, "shipped_bags", lambda: [bags / "demo_a"])
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.setattr(rc, "_SUPERVISED", {})
     calls = []
     real = rc.supervised_from_bags
 
@@ -160,6 +162,8 @@ def test_supervised_start_is_trained_once_and_cached(tmp_path: Path,
     monkeypatch.setattr(rc, "shipped_bags", lambda: [bags / "demo_a", bags / "demo_b"])
     rb3, _ = rc.resolve_init("supervised", tmp_path / "out3")
     assert len(calls) == 2 and rb3.provenance["supervised"]["pairs"] == 200
+    # nothing outside the output directories (it went to ~/.cache/fuzzy_avoid)
+    assert not (tmp_path / "cache").exists() and not (tmp_path / "home").exists()
 
 
 def test_supervised_start_without_bags_says_so(monkeypatch: pytest.MonkeyPatch,

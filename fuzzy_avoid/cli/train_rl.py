@@ -181,7 +181,7 @@ def _run(args: argparse.Namespace) -> int:
         stop["signal"] = signum
 
     previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    progress = Progress(args.steps, "train-rl", enabled=not args.quiet)
+    progress = Progress(args.steps, "train-rl", enabled=not args.quiet, start=training.steps)
     window = 500
     warned: dict[str, bool] = {}
 

@@ -133,7 +133,7 @@ def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
         stop["signal"] = signum
 
     previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    bar = Progress(args.steps, "train-rl", enabled=not args.quiet)
+    bar = Progress(args.steps, "train-rl", enabled=not args.quiet, start=training.steps)
     next_ckpt = {"at": (training.steps // args.checkpoint_every + 1) * args.checkpoint_every
                  if args.checkpoint_every else None}
 

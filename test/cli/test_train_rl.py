@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -220,3 +221,23 @@ def test_a_failed_save_keeps_the_run_and_says_how_to_recover(
     hint[hint.index("NEW.json")] = str(out)
     assert main([*hint[1:], "--png", "none", "--quiet"]) == 0
     assert load_rulebase(out).provenance["rl_steps"] == 120
+
+
+def test_a_resumed_runs_progress_counts_only_its_own_steps(
+        world_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The ETA's rate must not count the steps done before the resume ("eta 0s")."""
+    import fuzzy_avoid.cli.train_rl as cli
+    from fuzzy_avoid.progress import Progress
+
+    bars: list[Progress] = []
+
+    class Recorded(Progress):
+        def __init__(self, *a: Any, **k: Any) -> None:
+            super().__init__(*a, **k)
+            bars.append(self)
+
+    _train(world_file, tmp_path / "part.json", "--steps", "200", "--png", "none")
+    monkeypatch.setattr(cli, "Progress", Recorded)
+    _train(world_file, tmp_path / "part.json", "--steps", "400", "--png", "none",
+           "--resume", str(tmp_path / "part.ckpt.json"))
+    assert [(b.total, b.start_done) for b in bars] == [(400, 200)]

@@ -7,6 +7,7 @@ import contextlib
 import io
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -53,6 +54,27 @@ def test_a_resumed_shared_run_ends_where_an_uninterrupted_one_does(tmp_path: Pat
     full, part = load_rulebase(tmp_path / "full.json"), load_rulebase(tmp_path / "part.json")
     np.testing.assert_array_equal(full.steer, part.steer)
     np.testing.assert_array_equal(full.speed, part.speed)
+
+
+def test_a_resumed_shared_runs_progress_counts_only_its_own_steps(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The ETA's rate must not count the steps done before the resume ("eta 0s")."""
+    import fuzzy_avoid.cli.train_rl_shared as cli
+    from fuzzy_avoid.progress import Progress
+
+    bars: list[Progress] = []
+
+    class Recorded(Progress):
+        def __init__(self, *a: Any, **k: Any) -> None:
+            super().__init__(*a, **k)
+            bars.append(self)
+
+    args = ("--init", "paper-initial", "--validate-every", "0", "--png", "none")
+    assert _train(tmp_path / "part.json", *args, "--steps", "60")[0] == 0
+    monkeypatch.setattr(cli, "Progress", Recorded)
+    assert _train(tmp_path / "part.json", "--resume", str(tmp_path / "part.ckpt.json"),
+                  "--steps", "120")[0] == 0
+    assert [(b.total, b.start_done) for b in bars] == [(120, 60)]
 
 
 def test_flags_of_the_paper_recipe_are_refused_with_the_shared_one(tmp_path: Path,

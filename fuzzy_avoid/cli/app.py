@@ -53,6 +53,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return 2
+    from fuzzy_avoid.experiments.common import mark_start, restore_start
+
+    before = mark_start(list(argv) if argv is not None else None)
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
@@ -69,5 +72,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = exc.code if isinstance(exc, CliError) else 1
         print(f"fuzzy-avoid: error: {one_line(exc)}", file=sys.stderr)
         return code
+    finally:
+        restore_start(before)
 
 

@@ -1,9 +1,9 @@
 """What every experiment writes: JSON + Markdown + PNG in one directory, with provenance.
 
 "Every number states how it was produced": :func:`provenance` records the command line,
-package version, git commit (when run from a checkout), time, host CPU count and the
-parameters; :func:`write_results` puts it into the JSON and, as a short paragraph, under
-the Markdown table.
+package version, git commit (when run from a checkout), time, host CPU count, the
+parameters and what the run cost (:func:`cost`); :func:`write_results` puts it into the JSON
+and, as a short paragraph, under the Markdown table.
 """
 
 from __future__ import annotations
@@ -13,9 +13,11 @@ import datetime as _dt
 import json
 import os
 import platform
+import resource
 import shlex
 import subprocess
 import sys
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -49,6 +51,45 @@ def git_commit() -> str | None:
     return out.stdout.strip() + ("-dirty" if dirty else "")
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and of its reaped children."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(
+        resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+_started = (time.monotonic(), _cpu_seconds())
+#: The arguments of the command running now (set by :func:`mark_start`), else sys.argv's.
+_command: list[str] | None = None
+
+
+def mark_start(argv: Sequence[str] | None = None) -> tuple[Any, ...]:
+    """A command begins: start the clock of :func:`cost` and note its arguments (``report``
+    runs each experiment as a command in its own process, whose arguments are not
+    ``sys.argv``).  Returns what was marked before, for :func:`restore_start`."""
+    global _started, _command
+    before = (_started, _command)
+    _started = (time.monotonic(), _cpu_seconds())
+    _command = None if argv is None else [str(a) for a in argv]
+    return before
+
+
+def restore_start(before: tuple[Any, ...]) -> None:
+    """A nested command ended: the outer command's clock and arguments hold again."""
+    global _started, _command
+    _started, _command = before
+
+
+def cost() -> dict[str, float]:
+    """What the command cost so far: wall and CPU seconds (user + sys, children included:
+    on an idle machine single-threaded work takes about its CPU time), and the 1-minute
+    load average now (how shared the machine was)."""
+    wall0, cpu0 = _started
+    return {"wall_s": round(time.monotonic() - wall0, 2),
+            "cpu_s": round(_cpu_seconds() - cpu0, 2),
+            "load": round(os.getloadavg()[0], 2)}
+
+
 def provenance(parameters: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """How a result was produced: command, version, commit, time, machine, parameters.
 
@@ -59,13 +100,15 @@ def provenance(parameters: Mapping[str, Any] | None = None) -> dict[str, Any]:
     write the same bytes).
     """
     return {
-        "command": shlex.join(["fuzzy-avoid", *sys.argv[1:]]) if sys.argv else "",
+        "command": shlex.join(["fuzzy-avoid", *(_command if _command is not None else
+                                                sys.argv[1:])]),
         "fuzzy_avoid_version": __version__,
         "git_commit": git_commit(),
         "date": build_date(),
         "python": platform.python_version(),
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
         "parameters": dict(parameters or {}),
+        "cost": cost(),
     }
 
 
@@ -96,8 +139,9 @@ def write_results(out_dir: Path, name: str, data: Mapping[str, Any], markdown: s
     json_path = atomic_write_text(out_dir / f"{name}.json", json.dumps(payload, indent=2) + "\n")
     how = (
         f"\n_Produced by `{prov['command']}` (fuzzy_avoid {prov['fuzzy_avoid_version']}, "
-        f"commit {prov['git_commit'] or 'unknown'}) on {prov['date']}, {prov['machine']}; "
-        f"parameters: {json.dumps(prov['parameters'])}._\n"
+        f"commit {prov['git_commit'] or 'unknown'}) on {prov['date']}, {prov['machine']} "
+        f"({prov['cost']['cpu_s']:.0f} s CPU, {prov['cost']['wall_s']:.0f} s wall at load "
+        f"{prov['cost']['load']:.1f}); parameters: {json.dumps(prov['parameters'])}._\n"
     )
     md_path = atomic_write_text(out_dir / f"{name}.md", markdown.rstrip() + "\n" + how)
     return json_path, md_path

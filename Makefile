@@ -17,7 +17,7 @@ USERS_STAMP := $(USERS_VENV)/.installed-stamp
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 unexport ROS_LOCALHOST_ONLY ROS_STATIC_PEERS
 
-.PHONY: venv users-venv demo test test-users lint bench defaults clean
+.PHONY: venv users-venv demo test test-users lint bench defaults figures results clean
 
 venv: $(STAMP)
 
@@ -59,6 +59,14 @@ bench: venv
 # minutes; see scripts/make_defaults.py). Review `git diff --stat`, then commit.
 defaults: venv
 	$(BIN)/python scripts/make_defaults.py
+
+# The README's result figures from the JSON under docs/results/ (scripts/readme_figures.py);
+# `results` re-runs every experiment at its defaults first (hours: see the README).
+figures: venv
+	$(BIN)/python scripts/readme_figures.py
+
+results: venv
+	$(BIN)/python scripts/readme_figures.py --run
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -30,6 +30,7 @@ import argparse
 import difflib
 import json
 import math
+import os
 import re
 import shlex
 import subprocess
@@ -55,6 +56,7 @@ EXPERIMENTS: dict[str, list[str]] = {
     "table7_inputs": ["experiment", "table7", "--noise-model", "inputs"],
     "generalize": ["experiment", "generalize"],
     "learning_curve": ["experiment", "learning-curve"],
+    "rl_variants": ["experiment", "rl-variants"],  # no figure in the README: its cost only
 }
 #: The experiment module behind each result (its report budgets, its JSON's name).
 MODULE = {name: argv[1].replace("-", "_") for name, argv in EXPERIMENTS.items()}
@@ -326,6 +328,27 @@ def block_learning(r: Mapping[str, Mapping[str, Any]]) -> str:
     return "\n".join(out) + "\n\n" + source_line(*blocks)
 
 
+def block_learning_curve(r: Mapping[str, Mapping[str, Any]]) -> str:
+    lc = r["learning_curve"]
+    params = lc["provenance"]["parameters"]
+    lines = [f"Each variant trained from each start, its current rule base measured alone "
+             f"(unguarded, no goal) from {params['starts']} random starts in each of "
+             f"{params['worlds']} held-out `tune` worlds, {params['eval_steps']} steps per run, "
+             f"seed {params['seed']}.", "",
+             "| variant | from | collision-free at step 0 | at the last step | lowest on the "
+             "way | mean speed at the last step |", "|---|---|---|---|---|---|"]
+    for res in lc["results"]:
+        rows = res["rows"]
+        first, last = rows[0], rows[-1]
+        lowest = min(rows[1:] or rows, key=lambda row: row["alone"]["collision_free"])
+        lines.append(f"| `{res['variant']}` | `{res['start']}` | "
+                     f"{pct(first['alone']['collision_free'])} | "
+                     f"{pct(last['alone']['collision_free'])} (step {last['step']}) | "
+                     f"{pct(lowest['alone']['collision_free'])} (step {lowest['step']}) | "
+                     f"{num(last['alone']['mean_speed'])} m/s |")
+    return "\n".join(lines) + "\n\n" + source_line(("learning_curve", lc))
+
+
 def block_runtimes(r: Mapping[str, Mapping[str, Any]]) -> str:
     lines = ["| result | command | CPU time (user + sys) | wall time | load |",
              "|---|---|---|---|---|"]
@@ -340,6 +363,10 @@ def block_runtimes(r: Mapping[str, Mapping[str, Any]]) -> str:
                      + (f"{cpu:.0f} s" if cpu is not None else "n/a") + " | "
                      + (f"{wall:.0f} s" if wall is not None else "n/a") + " | "
                      + (f"{load:.1f}" if load is not None else "n/a") + " |")
+    cpus = [(r[n]["provenance"].get("cost") or {}).get("cpu_s") for n in EXPERIMENTS if n in r]
+    if cpus and all(c is not None for c in cpus):
+        lines.append(f"| all | `python scripts/readme_figures.py --run` (this budget) | "
+                     f"{sum(float(c) for c in cpus if c is not None):.0f} s | | |")
     return "\n".join(lines)
 
 
@@ -349,6 +376,7 @@ BLOCKS: dict[str, tuple[tuple[str, ...], Callable[[Mapping[str, Mapping[str, Any
     "table6": (("table6",), block_table6),
     "table7": (("table7", "table7_inputs"), block_table7),
     "learning": (("fig8", "table3", "table5", "compare"), block_learning),
+    "learning_curve": (("learning_curve",), block_learning_curve),
     "runtimes": (tuple(EXPERIMENTS), block_runtimes),
 }
 
@@ -405,23 +433,36 @@ def strip(data: Any) -> Any:
     return data
 
 
+#: numpy's plain loops, not its SIMD ones: a SIMD complex product rounds its last bit by
+#: where the arrays lie in memory (docs/design.md, "The simulator"), so without this two
+#: runs of one command differ in last bits and, where a trajectory passes a threshold
+#: there, in a figure.  With it, a command and its seed give the same JSON.
+PLAIN_LOOPS = {"NPY_DISABLE_CPU_FEATURES": "AVX2 FMA3 F16C AVX AVX512F AVX512CD AVX512_KNL "
+               "AVX512_KNM AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL"}
+
+
 def _experiment(argv: Sequence[str]) -> None:
     print("$ fuzzy-avoid " + shlex.join(argv), flush=True)
-    subprocess.run([sys.executable, "-m", "fuzzy_avoid", *argv], cwd=REPO, check=True)
+    subprocess.run([sys.executable, "-m", "fuzzy_avoid", *argv], cwd=REPO, check=True,
+                   env={**os.environ, **PLAIN_LOOPS})
 
 
 def run(names: Sequence[str], budget: str,
         overrides: Mapping[str, Sequence[str]] | None = None) -> None:
     """Run the experiments ``names`` into build/results/NAME and copy their stripped JSON."""
-    RESULTS.mkdir(parents=True, exist_ok=True)
+    made = {}
     for name in names:
         out = BUILD / name
         extra = (overrides or {}).get(name)
         if extra is None:
             extra = tiny_args(name) if budget == "tiny" else []
         _experiment([*EXPERIMENTS[name], "-o", str(out.relative_to(REPO)), *extra])
-        made = json.loads((out / f"{MODULE[name]}.json").read_text())
-        (RESULTS / f"{name}.json").write_text(json.dumps(strip(made), indent=1) + "\n")
+        made[name] = json.loads((out / f"{MODULE[name]}.json").read_text())
+    # Into docs/results/ only now: a file written there earlier would mark the tree dirty
+    # in the provenance of every later run.
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    for name, data in made.items():
+        (RESULTS / f"{name}.json").write_text(json.dumps(strip(data), indent=1) + "\n")
 
 
 def differences(old: Any, new: Any, where: str = "") -> list[str]:
@@ -443,7 +484,9 @@ def differences(old: Any, new: Any, where: str = "") -> list[str]:
             return [f"{where}: {len(old)} items committed, {len(new)} re-run"]
         return [d for i, (a, b) in enumerate(zip(old, new, strict=True)) for d in
                 differences(a, b, f"{where}[{i}]")]
-    return [] if old == new else [f"{where}: committed {old!r}, re-run {new!r}"]
+    if old == new or (_nan(old) and _nan(new)):
+        return []
+    return [f"{where}: committed {old!r}, re-run {new!r}"]
 
 
 def reproduce(names: Sequence[str], root: Path = RESULTS) -> dict[str, list[str]]:

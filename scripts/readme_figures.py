@@ -490,8 +490,8 @@ def differences(old: Any, new: Any, where: str = "") -> list[str]:
 
 
 def reproduce(names: Sequence[str], root: Path = RESULTS) -> dict[str, list[str]]:
-    """Re-run each committed result's own command (its budget, its seed) into
-    build/reproduce/NAME; returns, per result, where the re-run's JSON differs."""
+    """Re-run each committed result's own command (its budget, its seed, its output
+    directory under build/); returns, per result, where the re-run's JSON differs."""
     found: dict[str, list[str]] = {}
     for name in names:
         path = root / f"{name}.json"
@@ -499,10 +499,9 @@ def reproduce(names: Sequence[str], root: Path = RESULTS) -> dict[str, list[str]
             continue
         old = json.loads(path.read_text())
         argv = shlex.split(old["provenance"]["command"])[1:]
-        out = REPO / "build" / "reproduce" / name
-        for flag in ("-o", "--output"):
-            if flag in argv:
-                argv[argv.index(flag) + 1] = str(out.relative_to(REPO))
+        # The committed command as it stands, its output directory included: results name
+        # the files they wrote.
+        out = REPO / argv[argv.index("-o" if "-o" in argv else "--output") + 1]
         _experiment(argv)
         new = strip(json.loads((out / f"{MODULE[name]}.json").read_text()))
         found[name] = differences(old, new, name)

@@ -107,6 +107,9 @@ def provenance(parameters: Mapping[str, Any] | None = None) -> dict[str, Any]:
         "date": build_date(),
         "python": platform.python_version(),
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
+        # numpy's SIMD loops round a complex product's last bit by heap layout; the plain
+        # ones (this variable) make a command and its seed give the same JSON.
+        "numpy_disabled_cpu_features": os.environ.get("NPY_DISABLE_CPU_FEATURES") or None,
         "parameters": dict(parameters or {}),
         "cost": cost(),
     }

@@ -46,6 +46,7 @@ def test_a_command_records_its_own_arguments_and_cost(tmp_path: Path) -> None:
         cost = prov["cost"]
         assert set(cost) == {"wall_s", "cpu_s", "load"}
         assert cost["cpu_s"] > 0 and cost["wall_s"] > 0
+        assert "numpy_disabled_cpu_features" in prov
         assert provenance()["command"] == "fuzzy-avoid report --budget tiny"
     finally:
         common.restore_start(outer)

@@ -114,6 +114,55 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.set_defaults(func=_run)
 
 
+def _cell(world: Any, c: Any, n: float, run_seed: int, *, runs: int, start: str, goal: str,
+          max_steps: int, noise_model: str, tick: Any, guard: Any) -> dict[str, Any]:
+    """The summary of ``runs`` runs of controller ``c`` at noise level ``n``."""
+    if noise_model == "inputs":
+        res = run_navigation(world, InputNoise(c, n, seed=run_seed), runs=runs, start=start,
+                             goal=goal, noise=0.0, seed=run_seed, max_steps=max_steps,
+                             progress=tick, guard=guard)
+    else:
+        res = run_navigation(world, c, runs=runs, start=start, goal=goal, noise=n,
+                             seed=run_seed, max_steps=max_steps, progress=tick, guard=guard)
+    summary = res.summary()
+    summary["noise"] = float(n)  # under the inputs model the simulator's is 0
+    summary["noise_model"] = noise_model
+    summary["VSI_cm_per_s"] = 100.0 * summary["VSI_m_per_s"]
+    return summary
+
+
+def measure_guards(world: Any, controllers: list[Any], noise: list[float], guards: list[Any],
+                   *, runs: int, start: str, goal: str, max_steps: int, seed: int,
+                   noise_model: str = "readings", progress: Any = None
+                   ) -> list[dict[str, list[dict[str, Any]]]]:
+    """:func:`measure` for each of ``guards``, one result per guard, cell by cell: each
+    controller and noise level under every guard before the next, so the work's mix (a
+    guarded run costs several unguarded ones) stays the same all along and the progress
+    line's rate, hence its ETA, holds for the work left.  Each cell has its own seed, so
+    the order changes no result."""
+
+    out: list[dict[str, list[dict[str, Any]]]] = [{} for _ in guards]
+    done = 0
+    for ci, c in enumerate(controllers):
+        for res in out:
+            res[c.name] = []
+        for ni, n in enumerate(noise):
+            for gi, guard in enumerate(guards):
+                base = done
+
+                def tick(k: int, base: int = base) -> None:
+                    if progress is not None:
+                        progress(base + k)
+
+                out[gi][c.name].append(_cell(
+                    world, c, n, seed + 1000 * ci + ni, runs=runs, start=start, goal=goal,
+                    max_steps=max_steps, noise_model=noise_model, tick=tick, guard=guard))
+                done += runs
+                if progress is not None:
+                    progress(done)
+    return out
+
+
 def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int,
             start: str, goal: str, max_steps: int, seed: int, noise_model: str = "readings",
             progress: Any = None, guard: Any = None) -> dict[str, list[dict[str, Any]]]:
@@ -121,35 +170,9 @@ def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int
     noise goes, :data:`NOISE_MODELS`; ``inputs`` needs rule-base controllers; ``guard``: a
     :class:`fuzzy_avoid.core.safety.GuardConfig` around every controller, None = off)."""
 
-    out: dict[str, list[dict[str, Any]]] = {}
-    done = 0
-    for ci, c in enumerate(controllers):
-        out[c.name] = []
-        for ni, n in enumerate(noise):
-            base = done
-
-            def tick(k: int, base: int = base) -> None:
-                if progress is not None:
-                    progress(base + k)
-
-            run_seed = seed + 1000 * ci + ni
-            if noise_model == "inputs":
-                res = run_navigation(world, InputNoise(c, n, seed=run_seed), runs=runs,
-                                     start=start, goal=goal, noise=0.0, seed=run_seed,
-                                     max_steps=max_steps, progress=tick, guard=guard)
-            else:
-                res = run_navigation(world, c, runs=runs, start=start, goal=goal, noise=n,
-                                     seed=run_seed, max_steps=max_steps, progress=tick,
-                                     guard=guard)
-            summary = res.summary()
-            summary["noise"] = float(n)  # under the inputs model the simulator's is 0
-            summary["noise_model"] = noise_model
-            summary["VSI_cm_per_s"] = 100.0 * summary["VSI_m_per_s"]
-            out[c.name].append(summary)
-            done += runs
-            if progress is not None:
-                progress(done)
-    return out
+    return measure_guards(world, controllers, noise, [guard], runs=runs, start=start,
+                          goal=goal, max_steps=max_steps, seed=seed, noise_model=noise_model,
+                          progress=progress)[0]
 
 
 def _rows(rows: list[dict[str, Any]]) -> list[list[Any]]:
@@ -313,17 +336,13 @@ def _run(args: argparse.Namespace) -> int:
     batches = 1 if compare is None else 2
     total = batches * len(controllers) * len(noise) * args.runs
     bar = Progress(total, "table7", enabled=not args.quiet)
-    results = measure(world, controllers, noise, runs=args.runs, start=args.start,
-                      goal=args.goal, max_steps=args.max_steps, seed=args.seed,
-                      noise_model=args.noise_model, progress=lambda d: bar.update(d),
-                      guard=guard)
-    no_safety = None
-    if compare is not None:
-        base = total // 2
-        no_safety = measure(world, controllers, noise, runs=args.runs, start=args.start,
-                            goal=args.goal, max_steps=args.max_steps, seed=args.seed,
-                            noise_model=args.noise_model,
-                            progress=lambda d: bar.update(base + d), guard=compare)
+    measured = measure_guards(world, controllers, noise,
+                              [guard] if compare is None else [guard, compare], runs=args.runs,
+                              start=args.start, goal=args.goal, max_steps=args.max_steps,
+                              seed=args.seed, noise_model=args.noise_model,
+                              progress=lambda d: bar.update(d))
+    results = measured[0]
+    no_safety = measured[1] if compare is not None else None
     bar.close(total)
     f12 = plot_fig12(results, out / "table7_fig12.png")
     f11 = fig11(world, controllers[0], args.start, args.goal, args.max_steps,

@@ -25,10 +25,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
+from queue import Empty
 from typing import Any
 
 from fuzzy_avoid.core.reinforcement import RLParams
@@ -211,35 +213,55 @@ def measure_rulebase(rb: RuleBase, m: Mapping[str, Any]) -> dict[str, Any]:
     return row
 
 
-def run_task(task: Task) -> dict[str, Any]:
-    """Train one run and measure it at each requested step."""
+def work(steps: Sequence[int]) -> list[int]:
+    """The progress units of reaching and measuring each of ``steps``: the learning steps
+    trained since the one before (at least 1, for a measurement with no training)."""
+    return [max(1, b - a) for a, b in zip([0, *steps[:-1]], steps, strict=True)]
+
+
+def run_task(task: Task, done: Any = None) -> dict[str, Any]:
+    """Train one run and measure it at each requested step; ``done``: a queue that gets
+    the :func:`work` units of each measurement when it is made."""
     trainer = _Trainer(task, start_rulebase(task.start))
     rows = []
-    for target in task.steps:
+    for target, units in zip(task.steps, work(task.steps), strict=True):
         trainer.advance(target)
         rows.append({"step": trainer.steps, **trainer.counts(),
                      **measure_rulebase(trainer.rulebase(), task.measure)})
+        if done is not None:
+            done.put(units)
     return {"variant": task.variant.name, "start": task.start, "rows": rows}
 
 
 def measure(tasks: Sequence[Task], jobs: int = 1,
             progress: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
-    """Every task's rows, in task order (``jobs`` > 1: in worker processes)."""
+    """Every task's rows, in task order (``jobs`` > 1: in worker processes).
+
+    ``progress(k)``: k :func:`work` units done, learning steps trained and measured over
+    all tasks, not whole tasks: a task is hours at the default budget, and a rate counted
+    in tasks would say nothing for hours, then jump."""
+    count = [0]
+
+    class _Done:
+        @staticmethod
+        def put(units: int) -> None:
+            count[0] += units
+            if progress is not None:
+                progress(count[0])
+
     if jobs <= 1 or len(tasks) <= 1:
-        out = []
-        for k, t in enumerate(tasks):
-            out.append(run_task(t))
-            if progress is not None:
-                progress(k + 1)
-        return out
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(run_task, t) for t in tasks]
-        results = []
-        for k, f in enumerate(futures):
-            results.append(f.result())
-            if progress is not None:
-                progress(k + 1)
-        return results
+        return [run_task(t, _Done) for t in tasks]
+    with multiprocessing.Manager() as manager, ProcessPoolExecutor(max_workers=jobs) as pool:
+        queue = manager.Queue()
+        futures = [pool.submit(run_task, t, queue) for t in tasks]
+        while not all(f.done() for f in futures):
+            try:
+                _Done.put(queue.get(timeout=0.5))
+            except Empty:
+                continue
+        while not queue.empty():
+            _Done.put(queue.get())
+        return [f.result() for f in futures]
 
 
 def target_checks(results: Sequence[Mapping[str, Any]]) -> list[str]:
@@ -317,9 +339,10 @@ def _run(args: argparse.Namespace) -> int:
          "noise": noise, "seed": args.seed, "guarded": bool(args.guarded)}
     tasks = [Task(VARIANTS[v], s, steps, args.seed, m, args.setup_worlds)
              for s in starts for v in names]
-    bar = Progress(len(tasks), "learning-curve", enabled=not args.quiet)
+    total = len(tasks) * sum(work(steps))
+    bar = Progress(total, "learning-curve", enabled=not args.quiet)
     results = measure(tasks, args.jobs, progress=lambda k: bar.update(k, force=True))
-    bar.close(len(tasks))
+    bar.close(total)
     out: Path = args.output
     out.mkdir(parents=True, exist_ok=True)
     from fuzzy_avoid.plots.rl import plot_learning_curve

@@ -35,6 +35,7 @@ import re
 import shlex
 import subprocess
 import sys
+import time
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -447,16 +448,46 @@ def _experiment(argv: Sequence[str]) -> None:
                    env={**os.environ, **PLAIN_LOOPS})
 
 
+def _last_cost(name: str, argv: Sequence[str]) -> float | None:
+    """CPU seconds of the committed result ``name`` if the same command made it."""
+    path = RESULTS / f"{name}.json"
+    if not path.is_file():
+        return None
+    prov = json.loads(path.read_text()).get("provenance", {})
+    if shlex.split(prov.get("command", ""))[1:] != list(argv):
+        return None
+    cpu = (prov.get("cost") or {}).get("cpu_s")
+    return float(cpu) if cpu is not None else None
+
+
 def run(names: Sequence[str], budget: str,
         overrides: Mapping[str, Sequence[str]] | None = None) -> None:
     """Run the experiments ``names`` into build/results/NAME and copy their stripped JSON."""
-    made = {}
+    from fuzzy_avoid.progress import format_duration
+
+    argvs = {}
     for name in names:
-        out = BUILD / name
         extra = (overrides or {}).get(name)
         if extra is None:
             extra = tiny_args(name) if budget == "tiny" else []
-        _experiment([*EXPERIMENTS[name], "-o", str(out.relative_to(REPO)), *extra])
+        argvs[name] = [*EXPERIMENTS[name], "-o", str((BUILD / name).relative_to(REPO)), *extra]
+    # What each command cost when the committed result was made by the same command: the
+    # estimate of the rest, before the experiment's own progress line takes over.
+    last = {name: _last_cost(name, argv) for name, argv in argvs.items()}
+    made = {}
+    t0 = time.monotonic()
+    for k, name in enumerate(names, 1):
+        rest = [last[n] for n in names[k - 1:]]
+        known = sum(c for c in rest if c is not None)
+        mine = last[name]
+        print(f"[{k}/{len(names)}] {name}: "
+              + (f"last run {format_duration(mine)} CPU" if mine is not None
+                 else "no committed run of this command")
+              + f"; the rest about {format_duration(known)} CPU"
+              + (f" and {sum(c is None for c in rest)} not run before" if None in rest else "")
+              + f" ({format_duration(time.monotonic() - t0)} so far)", flush=True)
+        _experiment(argvs[name])
+        out = BUILD / name
         made[name] = json.loads((out / f"{MODULE[name]}.json").read_text())
     # Into docs/results/ only now: a file written there earlier would mark the tree dirty
     # in the provenance of every later run.

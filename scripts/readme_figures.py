@@ -434,18 +434,24 @@ def strip(data: Any) -> Any:
     return data
 
 
-#: numpy's plain loops, not its SIMD ones: a SIMD complex product rounds its last bit by
-#: where the arrays lie in memory (docs/design.md, "The simulator"), so without this two
-#: runs of one command differ in last bits and, where a trajectory passes a threshold
-#: there, in a figure.  With it, a command and its seed give the same JSON.
-PLAIN_LOOPS = {"NPY_DISABLE_CPU_FEATURES": "AVX2 FMA3 F16C AVX AVX512F AVX512CD AVX512_KNL "
-               "AVX512_KNM AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL"}
+def plain_loops() -> dict[str, str]:
+    """The environment for numpy's plain loops, not its SIMD ones: a SIMD complex product
+    rounds its last bit by where the arrays lie in memory (docs/design.md, "The
+    simulator"), so without this two runs of one command differ in last bits and, where a
+    trajectory passes a threshold there, in a figure.  With it, a command and its seed
+    give the same JSON.  Every feature this numpy dispatches to is turned off, in the
+    names of this numpy (1.x: AVX2, FMA3, ...; 2.4 on: X86_V3, X86_V4, ...; a name the
+    build does not know is ignored, with an ImportWarning)."""
+    import importlib
+
+    umath = importlib.import_module("numpy._core._multiarray_umath")
+    return {"NPY_DISABLE_CPU_FEATURES": " ".join(umath.__cpu_dispatch__)}
 
 
 def _experiment(argv: Sequence[str]) -> None:
     print("$ fuzzy-avoid " + shlex.join(argv), flush=True)
     subprocess.run([sys.executable, "-m", "fuzzy_avoid", *argv], cwd=REPO, check=True,
-                   env={**os.environ, **PLAIN_LOOPS})
+                   env={**os.environ, **plain_loops()})
 
 
 def _last_cost(name: str, argv: Sequence[str]) -> float | None:

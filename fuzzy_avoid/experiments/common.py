@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
+import importlib.metadata
 import json
 import os
 import platform
@@ -109,6 +110,7 @@ def provenance(parameters: Mapping[str, Any] | None = None) -> dict[str, Any]:
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
         # numpy's SIMD loops round a complex product's last bit by heap layout; the plain
         # ones (this variable) make a command and its seed give the same JSON.
+        "numpy": importlib.metadata.version("numpy"),
         "numpy_disabled_cpu_features": os.environ.get("NPY_DISABLE_CPU_FEATURES") or None,
         "parameters": dict(parameters or {}),
         "cost": cost(),

@@ -55,7 +55,7 @@ def _run(experiment: str, out: Path, extra: list[str]) -> dict[str, object]:
     name, args = SMALL[experiment]
     done = subprocess.run([sys.executable, "-m", "fuzzy_avoid", "experiment", experiment,
                            "-o", str(out), *args, *extra], capture_output=True, text=True,
-                          cwd=REPO, env={**os.environ, **figures.PLAIN_LOOPS})
+                          cwd=REPO, env={**os.environ, **figures.plain_loops()})
     assert done.returncode == 0, done.stderr[-2000:]
     data: dict[str, object] = figures.strip(json.loads((out / f"{name}.json").read_text()))
     return data

@@ -135,7 +135,7 @@ SIM_NODE = NodeSpec(
         "pub  world_markers           visualization_msgs/msg/MarkerArray (frame map)",
         "sub  cmd_vel                 geometry_msgs/msg/Twist (TwistStamped: stamped:=true)",
         "sub  initialpose             geometry_msgs/msg/PoseWithCovarianceStamped",
-        "srv  reset                   std_srvs/srv/Trigger (robot back to its start)",
+        "srv  ~/reset                 std_srvs/srv/Trigger (robot back to its start)",
     ),
 )
 
@@ -319,7 +319,7 @@ AVOIDANCE = NodeSpec(
         sonar's stamp has not advanced for sensor_timeout (on the node clock: sim time
         under use_sim_time), while no sonar is usable, and when the node clock jumps back
         or /clock stops; the sonar filter's history is then forgotten. Setting rule_base,
-        or the reload service, loads the file; a bad file is refused and the running rule
+        or the ~/reload service, loads the file; a bad file is refused and the running rule
         base kept.
     """,
     params=(
@@ -361,7 +361,7 @@ AVOIDANCE = NodeSpec(
         "pub  ~/guard                 diagnostic_msgs/msg/DiagnosticStatus (each change of the "
         "guard's rule; latched)",
         "pub  /diagnostics            diagnostic_msgs/msg/DiagnosticArray (1 Hz)",
-        "srv  reload                  std_srvs/srv/Trigger (re-read rule_base)",
+        "srv  ~/reload                std_srvs/srv/Trigger (re-read rule_base)",
     ),
 )
 

@@ -62,7 +62,9 @@
     # target sim: seconds an answered scan may be repeated before the same command is sent
     # again (lost command in lockstep). Range [0.05, 60].
     resend_after: 0.5
-    # A sonar silent for longer than this (s) stops the robot until data is fresh. Range
+    # A sonar silent for longer than this (s), or whose stamp is older on the node clock,
+    # is unusable (read as blocked); with none usable, or a node clock that jumped back or
+    # a /clock that stopped this long, the robot is stopped until data is fresh. Range
     # [0.05, 10].
     sensor_timeout: 0.9
     # The least time to contact (s) a forward or reverse move may have with an echo in the
@@ -91,9 +93,13 @@
     safety.memory_steps: 6
     # Echoes within this range (m) of their sonar are remembered. Range [0, 2.1].
     safety.memory_range: 0.6
-    # Raw scans in a row after which a blocked or unusable sonar counts as blocked
-    # whatever the filter says (0: never). Range [0, 50].
+    # A sonar blocked or unusable in this many of the last safety.blocked_window raw scans
+    # counts as blocked whatever the filter says; a front the near view keeps blocked this
+    # many steps turns the robot in place (0: never). Range [0, 50].
     safety.blocked_scans: 3
+    # Raw scans rule 5 counts blocked or unusable readings over (at least
+    # safety.blocked_scans). Range [1, 50].
+    safety.blocked_window: 9
     # Turn limit of the guarded command (rad per step). Range [0.01, 0.523599].
     safety.max_steer: 0.5235987755982988
     # Scans per sonar in the median filter (1 = no filtering; the filter delays an
@@ -104,6 +110,11 @@
     # Give the rule base and the navigator the filter's smoothed view (the mean of the
     # middle votes) instead of the median.
     safety.filter_smooth: true
+    # Danger needs no confirmation, free space does: a near echo limits the speed from the
+    # scan it is read in, and a place stays near until it has read clear this many scans
+    # in a row (at most safety.filter_window); after a start or reset the robot waits this
+    # many scans before it moves. Range [1, 25].
+    safety.filter_clear_scans: 3
     # Log a progress line every N steps or live pairs. Range [1, 1e+09].
     log_every: 1000
     # Where the 24 sonar readings come from: sonar = 24 sensor_msgs/Range topics

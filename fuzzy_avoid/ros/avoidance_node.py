@@ -474,13 +474,12 @@ class AvoidanceNode:
     def _report_arrival(self) -> None:
         t = self.tracker
         assert t.goal is not None
-        msg = PoseStamped()
-        msg.header.frame_id = t.goal_frame
-        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg, now = PoseStamped(), self.node.get_clock().now()
+        msg.header.frame_id, msg.header.stamp = t.goal_frame, now.to_msg()
         msg.pose.position.x, msg.pose.position.y = t.goal
         msg.pose.orientation.w = 1.0
         self.reached_pub.publish(msg)
-        took = (self.node.get_clock().now() - self._goal_clock).nanoseconds / 1e9
+        took = (now - self._goal_clock).nanoseconds / 1e9
         self.log.info(f"goal ({t.goal[0]:.3f}, {t.goal[1]:.3f}) reached: path {t.path:.2f} m "
                       f"in {took:.1f} s" + (" of sim time" if self.clock.base == "sim" else ""))
 

@@ -178,8 +178,7 @@ class AvoidanceNode:
         self._reset_pending = False  # the watchdog thread asks the executor's to reset
         #: The sonars the last scan could not use, with why (1-based number -> reason).
         self.unusable: dict[int, str] = {}
-        self._waiting_since = time.monotonic()
-        self._waiting_said = -math.inf
+        self._waiting_since, self._waiting_said = time.monotonic(), -math.inf
         self._rate = EventRate()  # the decision rate in /diagnostics
         self._goal_clock = self.node.get_clock().now()
 

@@ -1,4 +1,6 @@
-"""The paper's experiments (`fuzzy-avoid experiment NAME`), one module each; see common.py.
+"""The paper's experiments (`fuzzy-avoid experiment NAME`), one module each, on one skeleton
+(:mod:`.skeleton`: options, controllers, guards, progress, output; :mod:`.common`: the
+provenance every result carries).
 
 Beside them the measuring instruments they share: :mod:`.evaluation` (navigation runs on
 the batch simulator), :mod:`.baselines` (the controllers compared) and :mod:`.visibility`

@@ -1,22 +1,26 @@
 """Shared parts of the reinforcement-learning experiments (table5, compare, rl-variants).
 
-* the initial rule base: ``supervised`` (the default) trains one on the shipped
-  demonstration bags with the supervised phase (cached in the output directory), anything
-  else goes to :func:`fuzzy_avoid.files.rulebase_json.load_rulebase`;
-* batch learning runs on the library simulator with a progress line;
+* their start (:func:`setup`, options by :func:`add_learning_options`): the sizes checked,
+  the output directory, the log, and the initial rule base -- ``supervised`` (the default)
+  trains one on the shipped demonstration bags with the supervised phase (cached per
+  machine, copied to the output directory), anything else goes to
+  :func:`fuzzy_avoid.files.rulebase_json.load_rulebase`;
+* batch learning runs on the library simulator with a progress line, and the greedy
+  replay of what they learned (:func:`learn_and_replay`);
 * the measures of §V-B: collisions over learning, steps until a long collision-free
-  stretch, trapped runs, and a zigzag measure of the learned behaviour (greedy replay).
+  stretch, trapped runs (the one definition, :func:`trapped`), and a zigzag measure of the
+  learned behaviour.
 """
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import hashlib
-import json
 import math
 import os
-import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,10 +37,12 @@ import fuzzy_avoid.core.supervised as supervised
 from fuzzy_avoid.core.reinforcement import RLParams, recommended_action
 from fuzzy_avoid.core.rulebase import RuleBase, firing_strengths, paper_initial
 from fuzzy_avoid.core.sensing import group_distances
-from fuzzy_avoid.errors import BaselineMissingError
+from fuzzy_avoid.errors import BaselineMissingError, CliError
+from fuzzy_avoid.experiments import shipped
+from fuzzy_avoid.experiments import skeleton as sk
 from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
 from fuzzy_avoid.progress import Progress
-from fuzzy_avoid.training.in_process import RLTraining, revisit_fraction
+from fuzzy_avoid.training.in_process import Relocation, RLTraining, revisit_fraction
 from fuzzy_avoid.training.online import supervised_from_bags
 from sim_node.sim import BatchSimulator
 
@@ -44,30 +50,14 @@ FloatArray = NDArray[np.float64]
 
 #: Collision-free stretch that counts as "learned" (§V-B.2: no collision for 2000 steps).
 QUIET_STEPS = 2000
-#: Trapped: in the final window, this fraction of positions revisits an earlier one ...
-TRAP_REVISIT = 0.8
-#: ... within this distance (m), at least TRAP_GAP steps earlier, ...
-TRAP_RADIUS = 0.15
-TRAP_GAP = 20
-#: ... and the window's bounding box is at most this fraction of the world's diagonal.
-TRAP_EXTENT = 0.5
+#: What "trapped" means: the loop test of the relocation rule of training (its revisit
+#: fraction, radius, gap and extent; the window is the caller's).
+TRAP = Relocation()
 #: Steering changes above this (rad) with alternating sign count as a zigzag.
 ZIGZAG_MIN = math.radians(2.0)
 
 
 # -- initial rule base --------------------------------------------------------------------
-
-
-def shipped_bags() -> list[Path]:
-    """The demonstration bags shipped with the package (checkout or installed share)."""
-    here = Path(__file__).resolve().parent.parent.parent
-    for root in (here / "bags", Path(sys.prefix) / "share" / "fuzzy_avoid" / "bags"):
-        if root.is_dir():
-            bags = sorted(p for p in root.iterdir() if p.is_dir() and
-                          (p / "metadata.yaml").is_file())
-            if bags:
-                return bags
-    return []
 
 
 def _cache_dir() -> Path:
@@ -82,11 +72,12 @@ def _supervised_key(bags: Sequence[Path]) -> str:
     h = hashlib.sha256()
     for bag in bags:
         h.update(bag.name.encode())
-        for f in sorted(bag.iterdir()):
+        for f in sorted(bag.iterdir()) if bag.is_dir() else [bag]:
             if f.is_file():
                 st = f.stat()
                 h.update(f"{f.name}:{st.st_size}".encode())
-        h.update((bag / "metadata.yaml").read_bytes())
+        if (bag / "metadata.yaml").is_file():
+            h.update((bag / "metadata.yaml").read_bytes())
     for module in (supervised, adaptation, bag_pairs, pairing, sensing, rulebase, inference):
         h.update(Path(str(module.__file__)).read_bytes())
     return h.hexdigest()[:16]
@@ -103,7 +94,7 @@ def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, s
 
     if spec != "supervised":
         return load_rulebase(spec), spec
-    bags = shipped_bags()
+    bags = shipped.shipped_bags()
     if not bags:
         raise BaselineMissingError("no shipped demonstration bags found for --init supervised "
                                 "(give --init FILE instead)")
@@ -128,6 +119,59 @@ def resolve_init(spec: str, out_dir: Path, log: Any = None) -> tuple[RuleBase, s
     out_dir.mkdir(parents=True, exist_ok=True)
     save_rulebase(rb, out_dir / "supervised_init.json")
     return rb, f"supervised on the shipped bags ({', '.join(names)}; `supervised_init.json`)"
+
+
+# -- the skeleton of the learning experiments ----------------------------------------------
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What every learning experiment starts from: its output directory, its log and the
+    initial rule base (with where it came from)."""
+
+    out: Path
+    log: Callable[[str], None]
+    init: RuleBase
+    init_desc: str
+
+
+def add_learning_options(p: argparse.ArgumentParser, *, init_help: str,
+                         tau_help: str | None = None, replay_steps: int | None = None
+                         ) -> None:
+    """``--init``, ``--tau``, ``--replay-steps`` (when ``replay_steps``, its default),
+    ``--seed`` and ``--quiet``: the options compare and rl-variants share."""
+    p.add_argument("--init", default="supervised", help=init_help)
+    p.add_argument("--tau", type=float, default=0.25, help=tau_help)
+    if replay_steps is not None:
+        p.add_argument("--replay-steps", type=int, default=replay_steps,
+                       help=f"greedy replay length (default {replay_steps})")
+    sk.add_seed(p)
+    sk.add_quiet(p, None)
+
+
+def setup(args: argparse.Namespace, experiment: str) -> Setup:
+    """Check ``--runs``, ``--steps`` (and ``--replay-steps``), make ``-o DIR`` and resolve
+    ``--init`` (:func:`resolve_init`)."""
+    replay = getattr(args, "replay_steps", None)
+    if args.runs < 1 or args.steps < 1 or (replay is not None and replay < 2):
+        raise CliError("--runs and --steps must be >= 1"
+                       + ("" if replay is None else ", --replay-steps >= 2"), 2)
+    out = sk.output_dir(args)
+    log = sk.logger(experiment, args.quiet)
+    init, init_desc = resolve_init(args.init, out, log)
+    return Setup(out, log, init, init_desc)
+
+
+def learn_and_replay(init: RuleBase, world: Any, params: RLParams, args: argparse.Namespace,
+                     *, starts: FloatArray, replay_starts: FloatArray, label: str
+                     ) -> tuple[RLTraining, dict[str, Any]]:
+    """``--runs`` learning runs of ``--steps`` steps from ``starts``, then each learned rule
+    base replayed greedily for ``--replay-steps`` steps from ``replay_starts``."""
+    tr = run_batch(init, world, n=args.runs, steps=args.steps, params=params,
+                   seed=args.seed, starts=starts, label=label, quiet=args.quiet)
+    replay = greedy_replay(world, tr.learner.x, tr.learner.centres(), replay_starts,
+                           args.replay_steps, params.time_step)
+    return tr, replay
 
 
 # -- runs ------------------------------------------------------------------------------------
@@ -183,13 +227,13 @@ def quiet_start(collided: NDArray[np.bool_], quiet: int = QUIET_STEPS) -> list[i
 
 
 def trapped(poses: FloatArray, world: Any, window: int = QUIET_STEPS) -> list[bool]:
-    """Per run: is the robot circulating in a small loop at the end (see constants)?
+    """Per run: is the robot circulating in a small loop at the end?
 
-    ``poses`` (T, N, 3).  Trapped = in the final ``window`` steps at least TRAP_REVISIT
-    of the positions come back within TRAP_RADIUS of an earlier one, and the region the
-    window covers spans at most TRAP_EXTENT of the world's diagonal (a loop around one or
-    two obstacles, or a back-and-forth between two, as in Figs. 9(d) and 10) -- not a
-    tour of the whole world.
+    ``poses`` (T, N, 3).  Trapped = in the final ``window`` steps at least ``TRAP.revisit``
+    of the positions come back within ``TRAP.radius`` of one at least ``TRAP.gap`` steps
+    older, and the region the window covers spans at most ``TRAP.extent`` of the world's
+    diagonal (a loop around one or two obstacles, or a back-and-forth between two, as in
+    Figs. 9(d) and 10) -- not a tour of the whole world.
     """
     xmin, ymin, xmax, ymax = world.bounds
     diag = math.hypot(xmax - xmin, ymax - ymin)
@@ -197,9 +241,17 @@ def trapped(poses: FloatArray, world: Any, window: int = QUIET_STEPS) -> list[bo
     for i in range(poses.shape[1]):
         xy = poses[-window:, i, :2]
         extent = float(np.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
-        out.append(bool(revisit_fraction(xy, TRAP_RADIUS, TRAP_GAP) >= TRAP_REVISIT
-                        and extent <= TRAP_EXTENT * diag))
+        out.append(bool(revisit_fraction(xy, TRAP.radius, TRAP.gap) >= TRAP.revisit
+                        and extent <= TRAP.extent * diag))
     return out
+
+
+def trapped_text(window: int = QUIET_STEPS) -> str:
+    """The definition of :func:`trapped` in words, for the reports."""
+    return (f"in the final {window} steps ≥ {100 * TRAP.revisit:.0f} % of the positions "
+            f"revisit an earlier one within {TRAP.radius:g} m, in a region spanning "
+            f"≤ {'half' if TRAP.extent == 0.5 else f'{TRAP.extent:g} of'} the world's "
+            "diagonal")
 
 
 def zigzag(steer: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -240,11 +292,6 @@ def greedy_replay(world: Any, x: FloatArray, centres: FloatArray, starts: FloatA
     return {"poses": poses, "collided": hits, "steer": steer, "speed": speed}
 
 
-def learned_centres(tr: RLTraining) -> FloatArray:
-    """(N, 2, 243) centres of every run of a training batch."""
-    return tr.learner.centres()
-
-
 def spearman(x: Sequence[float] | FloatArray, y: Sequence[float] | FloatArray) -> float:
     """Spearman's rank correlation of two series (ties get their mean rank); NaN if a series
     is constant."""
@@ -276,7 +323,3 @@ def fmt_ms(mean: float, sd: float, digits: int = 3) -> str:
     if math.isnan(mean):
         return "n/a"
     return f"{mean:.{digits}g} ± {sd:.{digits}g}"
-
-
-def dump(obj: Mapping[str, Any]) -> str:
-    return json.dumps(obj, indent=2)

@@ -1,6 +1,6 @@
 """What the learned rule base is compared with: named controllers for Tables VI and VII.
 
-Every baseline has the interface of :class:`fuzzy_avoid.experiments.evaluation.Controller`
+Every baseline has the interface of :class:`fuzzy_avoid.core.decision.Controller`
 (raw REP 117 scans in, speed and steering per step out) and runs inside the same navigator, so the
 tables measure the obstacle-avoidance module and nothing else:
 

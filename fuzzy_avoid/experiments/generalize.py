@@ -37,18 +37,16 @@ distances covered).
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from fuzzy_avoid.core.safety import GUARD_OFF, GUARD_ON
 from fuzzy_avoid.errors import CliError
-from fuzzy_avoid.experiments.baselines import BASELINES, available
-from fuzzy_avoid.experiments.common import guard_parameters, markdown_table, write_results
+from fuzzy_avoid.experiments import skeleton as sk
+from fuzzy_avoid.experiments.baselines import BASELINES
+from fuzzy_avoid.experiments.common import guard_parameters, markdown_table
 from fuzzy_avoid.experiments.evaluation import run_navigation
-from fuzzy_avoid.progress import Progress
 from sim_node.artifacts import MEASURED_ARTIFACTS, SonarArtifacts
 from sim_node.worldgen import SPLITS as WORLD_SPLITS
 from sim_node.worldgen import generate_world
@@ -68,7 +66,6 @@ STUCK_DISTANCE = 1.0
 #: Targets checked for the first controller (the shipped default).
 TARGETS = {"safe": {0.0: 0.99, 0.3: 0.98}, "paper": {0.0: 0.97}}
 TARGET_SPEED = 0.10
-GUARDS = ("safe", "paper")
 #: Budgets of `fuzzy-avoid report --budget tiny|small`.
 REPORT_ARGS = {
     "tiny": ["--worlds", "3", "--starts", "4", "--controllers", "default,potential-field"],
@@ -77,47 +74,35 @@ REPORT_ARGS = {
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser(
-        "generalize",
+    p = sk.add_experiment(
+        sub, "generalize", run=_run,
         help="held-out generated worlds, no goal: collision-free rate, speed, distance",
         description="Drive every controller without a goal from random starts in worlds "
         "generated from seeds never used for training or tuning (sim_node.worldgen), "
         "with and without the sonar filter + safety layer, under sonar noise; writes "
         "DIR/generalize.md, DIR/generalize.json and DIR/generalize_worst.png.",
     )
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
     p.add_argument("--worlds", type=int, default=DEFAULT_WORLDS, metavar="W",
                    help=f"generated worlds (default {DEFAULT_WORLDS})")
     p.add_argument("--starts", type=int, default=DEFAULT_STARTS, metavar="N",
                    help=f"random starts per world (default {DEFAULT_STARTS})")
     p.add_argument("--steps", type=int, default=DEFAULT_STEPS,
                    help=f"steps of 0.3 s per run (default {DEFAULT_STEPS} = 90 s)")
-    p.add_argument("--noise", default=",".join(f"{n:g}" for n in NOISE), metavar="N,N,...",
-                   help="sonar noise ratios (default 0,0.3,0.6)")
-    p.add_argument("--controllers", default=None, metavar="A,B,...",
-                   help="controllers (default: default, paper-initial, supervised, "
-                   "reinforcement, potential-field; a rule-base JSON file works)")
+    sk.add_noise(p, NOISE, "sonar noise ratios (default 0,0.3,0.6)")
+    sk.add_controllers(p)
     p.add_argument("--split", choices=tuple(SPLITS), default="report",
                    help="world seeds: report (default; never used for tuning) or tune")
-    p.add_argument("--no-safety", action="store_true",
-                   help="measure only without the sonar filter and the safety layer")
-    p.add_argument("--seed", type=int, default=0, help="seed of the starts and the noise")
+    sk.add_no_safety(p, "measure only without the sonar filter and the safety layer")
+    sk.add_seed(p, "seed of the starts and the noise")
     p.add_argument("--artifacts", action="store_true",
                    help="measure with the sonar artifacts of real rings on: "
                    f"{MEASURED_ARTIFACTS.describe()} (sim_node.artifacts)")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.set_defaults(func=_run)
+    sk.add_quiet(p)
 
 
 def world_seeds(split: str, count: int) -> list[int]:
     """The world seeds of ``count`` worlds of ``split``."""
     return [SPLITS[split] + i for i in range(count)]
-
-
-def guard_configs(no_safety: bool) -> dict[str, Any]:
-    """Guard name -> GuardConfig measured (``safe`` first unless ``no_safety``)."""
-
-    return {"paper": GUARD_OFF} if no_safety else {"safe": GUARD_ON, "paper": GUARD_OFF}
 
 
 def measure(seeds: list[int], controllers: list[Any], noise: list[float],
@@ -127,8 +112,6 @@ def measure(seeds: list[int], controllers: list[Any], noise: list[float],
     """Run everything; returns the summaries [guard][controller] -> rows per noise level,
     and the recorded runs of the first controller with the first guard.  ``artifacts``:
     sonar artifacts in every run (none when None)."""
-
-
     acc: dict[str, dict[str, dict[float, list[Any]]]] = {
         g: {c.name: {n: [] for n in noise} for c in controllers} for g in guards}
     recorded: list[dict[str, Any]] = []
@@ -164,7 +147,6 @@ def measure(seeds: list[int], controllers: list[Any], noise: list[float],
 
 
 def _summary(noise: float, batches: list[Any]) -> dict[str, Any]:
-
     collided = np.concatenate([b.collided for b in batches])
     dist = np.concatenate([b.path_length for b in batches])
     speed = np.concatenate([b.mean_speed() for b in batches])
@@ -191,7 +173,6 @@ def _summary(noise: float, batches: list[Any]) -> dict[str, Any]:
 
 def markdown(results: dict[str, Any], missing: dict[str, str], params: dict[str, Any],
              guards: dict[str, Any]) -> str:
-
     out = ["# Held-out worlds without a goal — collision-free rate, speed, distance", ""]
     out.append(
         f"{params['worlds']} worlds generated by `sim_node.worldgen` from the "
@@ -263,7 +244,6 @@ def worst_runs(recorded: list[dict[str, Any]], count: int = 8) -> list[dict[str,
 
 
 def plot_worst(worst: list[dict[str, Any]], title: str, path: Path) -> Path:
-
     from fuzzy_avoid.plots import navigation as nvp
 
     plt = nvp.pyplot()
@@ -290,36 +270,22 @@ def plot_worst(worst: list[dict[str, Any]], title: str, path: Path) -> Path:
 
 
 def _run(args: argparse.Namespace) -> int:
-
-
     if args.worlds < 1 or args.starts < 1 or args.steps < 1:
         raise CliError("--worlds, --starts and --steps must be >= 1", 2)
-    try:
-        noise = [float(s) for s in args.noise.split(",") if s.strip()]
-    except ValueError:
-        raise CliError(f"--noise: not a list of numbers: {args.noise!r}", 2) from None
-    if not noise or any(not 0 <= n < 10 for n in noise):
-        raise CliError("--noise: give ratios >= 0, e.g. 0,0.3,0.6", 2)
-    names = [s.strip() for s in args.controllers.split(",")] if args.controllers else None
-    controllers, missing = available(names)
-    if not controllers:
-        raise CliError("no controller to measure: " + "; ".join(missing.values()))
-    for why in missing.values():
-        print(f"generalize: skipping: {why}", file=sys.stderr)
-    guards = guard_configs(args.no_safety)
+    noise = sk.parse_noise(args.noise, "0,0.3,0.6")
+    controllers, missing = sk.load_controllers(args.controllers, "generalize")
+    guards = sk.guards(args.no_safety)
     seeds = world_seeds(args.split, args.worlds)
-    out: Path = args.output
-    out.mkdir(parents=True, exist_ok=True)
+    out = sk.output_dir(args)
     total = len(seeds) * len(guards) * len(controllers) * len(noise) * args.starts
-    bar = Progress(total, "generalize", enabled=not args.quiet)
+    bar = sk.progress(total, "generalize", args.quiet)
     artifacts = MEASURED_ARTIFACTS if args.artifacts else None
     results, recorded = measure(seeds, controllers, noise, guards, starts=args.starts,
                                 steps=args.steps, seed=args.seed,
                                 progress=lambda d: bar.update(d), artifacts=artifacts)
     bar.close(total)
-    first_guard = next(iter(guards))
     worst = worst_runs(recorded)
-    pic = plot_worst(worst, f"worst runs of {controllers[0].name}, guard {first_guard}",
+    pic = plot_worst(worst, f"worst runs of {controllers[0].name}, guard {next(iter(guards))}",
                      out / "generalize_worst.png")
     params = {"split": args.split, "worlds": args.worlds, "world_seeds": seeds,
               "starts": args.starts, "steps": args.steps, "noise": noise, "seed": args.seed,
@@ -331,11 +297,6 @@ def _run(args: argparse.Namespace) -> int:
             "guards": {g: cfg.describe() for g, cfg in guards.items()},
             "guard_parameters": {g: guard_parameters(cfg) for g, cfg in guards.items()},
             "worst_runs": worst, "pictures": [pic.name],
-            "controller_provenance": {c.name: getattr(getattr(c, "rule_base", None),
-                                                      "provenance", {"method": c.name})
-                                      for c in controllers}}
-    _, md = write_results(out, "generalize", data, markdown(results, missing, params, guards),
-                          params)
-    print(md)
+            "controller_provenance": sk.controller_provenance(controllers)}
+    sk.finish(out, "generalize", data, markdown(results, missing, params, guards), params)
     return 0
-

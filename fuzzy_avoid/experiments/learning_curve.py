@@ -28,7 +28,6 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from fuzzy_avoid.core.reinforcement import RLParams
@@ -36,11 +35,11 @@ from fuzzy_avoid.core.rl_params import recipe_params
 from fuzzy_avoid.core.rulebase import RuleBase
 from fuzzy_avoid.core.safety import GUARD_ON
 from fuzzy_avoid.errors import CliError
+from fuzzy_avoid.experiments import skeleton as sk
 from fuzzy_avoid.experiments.baselines import controller
-from fuzzy_avoid.experiments.common import markdown_table, write_results
+from fuzzy_avoid.experiments.common import markdown_table
 from fuzzy_avoid.experiments.validation import score_alone
 from fuzzy_avoid.files.rulebase_json import load_rulebase
-from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.training.in_process import Relocation, RLTraining
 from fuzzy_avoid.training.shared import SharedSetup, SharedTraining
 from sim_node.world import load_world
@@ -95,14 +94,13 @@ REPORT_ARGS = {
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser(
-        "learning-curve",
+    p = sk.add_experiment(
+        sub, "learning-curve", run=_run,
         help="the rule base alone on held-out worlds against RL steps, per start and variant",
         description="Train each learner variant from each start and measure its current "
         "rule base, unguarded (and guarded with --guarded), on the held-out tune split at "
         "the given learning steps; writes DIR/learning_curve.{md,json,png}.",
     )
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
     p.add_argument("--variants", default=",".join(DEFAULT_VARIANTS), metavar="A,B,...",
                    help="learner variants (default: all; known: "
                    + ", ".join(VARIANTS) + ")")
@@ -114,16 +112,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--worlds", type=int, default=20, help="tune-split worlds (default 20)")
     p.add_argument("--starts", type=int, default=10, help="random starts per world (10)")
     p.add_argument("--eval-steps", type=int, default=300, help="steps per run (300 = 90 s)")
-    p.add_argument("--noise", default="0", metavar="N,N", help="sonar noise of the "
-                   "measurement runs (default 0)")
+    sk.add_noise(p, (0.0,), "sonar noise of the measurement runs (default 0)", "N,N")
     p.add_argument("--setup-worlds", type=int, default=None, metavar="W",
                    help="training worlds of the shared variants (default: the recipe's)")
     p.add_argument("--guarded", action="store_true",
                    help="also measure inside the guard (sonar filter + safety layer)")
-    p.add_argument("--seed", type=int, default=0, help="seed of training and measuring")
+    sk.add_seed(p, "seed of training and measuring")
     p.add_argument("--jobs", type=int, default=1, help="runs trained at once (default 1)")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.set_defaults(func=_run)
+    sk.add_quiet(p)
 
 
 def _ints(text: str, what: str) -> list[int]:
@@ -310,18 +306,17 @@ def _run(args: argparse.Namespace) -> int:
     for s in starts:
         start_rulebase(s)  # a missing or bad start fails here, before any training
     steps = tuple(_ints(args.steps, "--steps"))
-    noise = [float(v) for v in _ints_or_floats(args.noise)]
+    noise = sk.parse_noise(args.noise, "0,0.3")
     if args.worlds < 1 or args.starts < 1 or args.eval_steps < 1 or args.jobs < 1:
         raise CliError("--worlds, --starts, --eval-steps and --jobs must be >= 1", 2)
     m = {"worlds": args.worlds, "starts": args.starts, "eval_steps": args.eval_steps,
          "noise": noise, "seed": args.seed, "guarded": bool(args.guarded)}
     tasks = [Task(VARIANTS[v], s, steps, args.seed, m, args.setup_worlds)
              for s in starts for v in names]
-    bar = Progress(len(tasks), "learning-curve", enabled=not args.quiet)
+    bar = sk.progress(len(tasks), "learning-curve", args.quiet)
     results = measure(tasks, args.jobs, progress=lambda k: bar.update(k, force=True))
     bar.close(len(tasks))
-    out: Path = args.output
-    out.mkdir(parents=True, exist_ok=True)
+    out = sk.output_dir(args)
     from fuzzy_avoid.plots.rl import plot_learning_curve
 
     pic = plot_learning_curve(results, out / "learning_curve.png",
@@ -332,19 +327,8 @@ def _run(args: argparse.Namespace) -> int:
             "variants": {n: {"what": VARIANTS[n].what,
                              "rl_parameters": VARIANTS[n].rl_params().to_dict(),
                              "setup": dict(VARIANTS[n].setup)} for n in names}}
-    _, md = write_results(out, "learning_curve", data, markdown(results, params), params)
-    print(md)
+    sk.finish(out, "learning_curve", data, markdown(results, params), params)
     return 0
-
-
-def _ints_or_floats(text: str) -> list[float]:
-    try:
-        values = [float(s) for s in text.split(",") if s.strip()]
-    except ValueError:
-        raise CliError(f"--noise: not a list of numbers: {text!r}", 2) from None
-    if not values or any(not 0 <= v < 10 for v in values):
-        raise CliError("--noise: give ratios >= 0, e.g. 0,0.3", 2)
-    return values
 
 
 __all__ = ["DEFAULT_STEPS", "VARIANTS", "Variant", "measure", "register", "run_task"]

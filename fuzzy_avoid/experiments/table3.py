@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from fuzzy_avoid.bag.pairs import read_pairs
+from fuzzy_avoid.core.rulebase import RuleBase
 from fuzzy_avoid.core.supervised import (
     Settings,
     ese_to_degrees,
@@ -27,9 +28,10 @@ from fuzzy_avoid.core.supervised import (
     train_online,
 )
 from fuzzy_avoid.errors import CliError
-from fuzzy_avoid.experiments.common import markdown_table, write_results
+from fuzzy_avoid.experiments import shipped
+from fuzzy_avoid.experiments import skeleton as sk
+from fuzzy_avoid.experiments.common import markdown_table
 from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
-from fuzzy_avoid.progress import Progress
 
 #: Table III as printed: x_ri in cm, rows i = 1..5, columns r = 1..7.
 PAPER_TABLE3_CM = (
@@ -43,27 +45,9 @@ PAPER_ESE = 0.002335
 REPORT_ARGS = {"tiny": ["--max-samples", "1500"], "small": ["--max-samples", "4000"]}
 
 
-def shipped_bags() -> list[Path]:
-    """The demonstration bags shipped with the package: ``bags/`` of a checkout, or
-    ``share/fuzzy_avoid/bags`` of an installation (directories with metadata.yaml or
-    .mcap files, and bare .mcap files)."""
-    here = Path(__file__).resolve().parents[2]
-    for root in (here / "bags", Path(sys.prefix) / "share" / "fuzzy_avoid" / "bags"):
-        if not root.is_dir():
-            continue
-        found = sorted(
-            p for p in root.iterdir()
-            if (p.is_dir() and ((p / "metadata.yaml").exists() or any(p.glob("*.mcap"))))
-            or (p.is_file() and p.suffix == ".mcap")
-        )
-        if found:
-            return found
-    return []
-
-
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser(
-        "table3",
+    p = sk.add_experiment(
+        sub, "table3", run=_run,
         help="Table III: breakpoints after on-line supervised training, final ESE",
         description="On-line supervised training (GDRFPA by default) on the bags' first "
         "8000 training pairs; writes DIR/table3.md and DIR/table3.json (breakpoints beside "
@@ -72,7 +56,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("bags", nargs="*", metavar="BAG",
                    help="demonstration bags (default: the shipped ones)")
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
     p.add_argument("--init", default="paper-initial", metavar="FILE",
                    help="initial rule base (default paper-initial: Table II)")
     p.add_argument("--algorithm", choices=("gdrfpa", "gdr", "dr"), default="gdrfpa")
@@ -84,14 +67,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="train on the first N training pairs (default 8000, the paper's)")
     p.add_argument("--holdout", type=float, default=0.2, metavar="FRACTION",
                    help="fraction of pairs held out, in blocks of 50 (default 0.2)")
-    p.add_argument("--seed", type=int, default=0, help="seed for the held-out blocks")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.set_defaults(func=_run)
+    sk.add_seed(p, "seed for the held-out blocks")
+    sk.add_quiet(p)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from fuzzy_avoid.plots.supervised import plot_learning_curve
-
     if args.max_samples < 1:
         raise CliError("--max-samples must be >= 1", 2)
     if not 0.0 <= args.holdout < 1.0:
@@ -101,24 +81,43 @@ def _run(args: argparse.Namespace) -> int:
                             max_iterations=args.iterations)
     except ValueError as exc:
         raise CliError(str(exc), 2) from None
-    bags = [Path(b) for b in args.bags] or shipped_bags()
+    bags = [Path(b) for b in args.bags] or shipped.shipped_bags()
     if not bags:
         raise CliError("no bags given and no shipped demonstration bags found (bags/ of the "
                        "checkout or share/fuzzy_avoid/bags of the installation)")
-    init = load_rulebase(args.init)
+    params = {"bags": [str(b) for b in bags], "init": str(args.init),
+              "algorithm": args.algorithm, "eta": args.eta, "alpha": args.alpha,
+              "max_iterations": args.iterations, "max_samples": args.max_samples,
+              "holdout": args.holdout, "seed": args.seed}
+    data, result = measure(bags, load_rulebase(args.init), settings, params, args.output,
+                           quiet=args.quiet)
+    sk.finish(args.output, "table3", data, markdown(data, bags, params), params,
+              show="none")
+    plot(args.output / "table3.png", result, data, args.algorithm)
+    print(f"table3: {data['pairs_trained']} pairs, final ESE {result.final_ese:.5f} "
+          f"({result.final_error_deg:.2f} deg; paper {PAPER_ESE}); wrote "
+          f"{args.output / 'table3.md'}", file=sys.stderr)
+    return 0
+
+
+def measure(bags: list[Path], init: RuleBase, settings: Settings, params: dict[str, Any],
+            out: Path, *, quiet: bool = False) -> tuple[dict[str, Any], Any]:
+    """Train on-line on the bags' first ``max_samples`` training pairs; the JSON-able
+    figures (the trained rule base goes to ``out/table3_rulebase.json``) and the result."""
     pairs = read_pairs(bags)
     for warning in pairs.warnings:
         print(f"table3: warning: {warning}", file=sys.stderr)
     if len(pairs) == 0:
         raise CliError(f"no training pairs in the bags: {pairs.summary()}")
-    held = held_out_mask(len(pairs), args.holdout, seed=args.seed, groups=pairs.source)
-    train = np.flatnonzero(~held)[: args.max_samples]
-    progress = Progress(len(train), "table3", enabled=not args.quiet)
+    held = held_out_mask(len(pairs), params["holdout"], seed=params["seed"],
+                         groups=pairs.source)
+    train = np.flatnonzero(~held)[: params["max_samples"]]
+    bar = sk.progress(len(train), "table3", quiet)
     result = train_online(
         init, pairs.d[train], pairs.y2d[train], settings=settings, report_every=100,
-        progress=lambda n, e: progress.update(n, ESE=e, error_deg=ese_to_degrees(e)),
+        progress=lambda n, e: bar.update(n, ESE=e, error_deg=ese_to_degrees(e)),
     )
-    progress.close(len(train), ESE=result.final_ese, error_deg=result.final_error_deg)
+    bar.close(len(train), ESE=result.final_ese, error_deg=result.final_error_deg)
     held_out: dict[str, Any] | None = None
     if held.any():
         held_out = {
@@ -126,22 +125,17 @@ def _run(args: argparse.Namespace) -> int:
             "initial_deg": steering_error_deg(init, pairs.d[held], pairs.y2d[held]),
             "trained_deg": steering_error_deg(result.rulebase, pairs.d[held], pairs.y2d[held]),
         }
-    x_cm = (100.0 * np.asarray(result.rulebase.breakpoints)).T  # rows i, columns r
-    params = {"bags": [str(b) for b in bags], "init": str(args.init),
-              "algorithm": args.algorithm, "eta": args.eta, "alpha": args.alpha,
-              "max_iterations": args.iterations, "max_samples": args.max_samples,
-              "holdout": args.holdout, "seed": args.seed}
     rb_path = save_rulebase(
         result.rulebase.replace(provenance={
             "made_by": "fuzzy-avoid experiment table3", **params,
             "pairs_trained": len(train), "final_ese": result.final_ese,
         }),
-        args.output / "table3_rulebase.json",
+        out / "table3_rulebase.json",
     )
     data = {
         "pairs_read": len(pairs), "pairs_summary": pairs.summary(), "skipped": pairs.skipped,
         "warnings": list(pairs.warnings), "pairs_trained": len(train),
-        "breakpoints_cm": x_cm.round(2).tolist(),
+        "breakpoints_cm": (100.0 * np.asarray(result.rulebase.breakpoints)).T.round(2).tolist(),
         "breakpoints_m": np.asarray(result.rulebase.breakpoints).T.tolist(),
         "paper_table3_cm": [list(r) for r in PAPER_TABLE3_CM],
         "final_ese": result.final_ese, "final_error_deg": result.final_error_deg,
@@ -150,34 +144,45 @@ def _run(args: argparse.Namespace) -> int:
         "learning_curve": {"pairs": result.ese_at.tolist(), "ese": result.ese.tolist()},
         "rulebase": str(rb_path),
     }
+    return data, result
+
+
+def markdown(data: dict[str, Any], bags: list[Path], params: dict[str, Any]) -> str:
+    """The report: our breakpoints beside Table III, the ESE, the held-out error."""
+    x_cm = (100.0 * np.asarray(data["breakpoints_m"]))  # rows i, columns r
     head = ["i \\ r"] + [f"x{r}" for r in range(1, 8)]
     ours = [[f"d{i + 1}"] + [f"{v:.1f}" for v in x_cm[i]] for i in range(5)]
     paper = [[f"d{i + 1}"] + [f"{v:.1f}" for v in PAPER_TABLE3_CM[i]] for i in range(5)]
-    md = [f"# Table III: breakpoints after on-line training ({len(train)} pairs)", "",
-          f"{args.algorithm.upper()}, η = {args.eta:g}, α = {args.alpha:g}, up to "
-          f"{args.iterations} iterations per pair, from `{args.init}`; bags: "
-          f"{', '.join(b.name for b in bags)} ({pairs.summary()}).", "",
+    n, held_out = data["pairs_trained"], data["held_out"]
+    md = [f"# Table III: breakpoints after on-line training ({n} pairs)", "",
+          f"{params['algorithm'].upper()}, η = {params['eta']:g}, α = {params['alpha']:g}, "
+          f"up to {params['max_iterations']} iterations per pair, from `{params['init']}`; "
+          f"bags: {', '.join(b.name for b in bags)} ({data['pairs_summary']}).", "",
           "## Ours (cm)", "", markdown_table(head, ours),
           "", "## The paper's Table III (cm, 8000 pairs)", "", markdown_table(head, paper), "",
           "## Ensemble square error", "",
           markdown_table(["", "pairs", "ESE", "RMS steering error (deg)"], [
-              ["ours", len(train), f"{result.final_ese:.6f}", f"{result.final_error_deg:.2f}"],
+              ["ours", n, f"{data['final_ese']:.6f}", f"{data['final_error_deg']:.2f}"],
               ["paper", 8000, f"{PAPER_ESE:.6f}", f"{ese_to_degrees(PAPER_ESE):.2f}"],
           ])]
     if held_out:
-        md += ["", f"## Held-out pairs ({held_out['pairs']}, blocks of 50, seed {args.seed})",
+        md += ["", f"## Held-out pairs ({held_out['pairs']}, blocks of 50, "
+               f"seed {params['seed']})",
                "", markdown_table(["rule base", "RMS steering error (deg)"], [
-                   [f"initial ({args.init})", f"{held_out['initial_deg']:.2f}"],
+                   [f"initial ({params['init']})", f"{held_out['initial_deg']:.2f}"],
                    ["trained", f"{held_out['trained_deg']:.2f}"]])]
     md += ["", "![learning curve](table3.png)"]
-    write_results(args.output, "table3", data, "\n".join(md), parameters=params)
+    return "\n".join(md)
+
+
+def plot(path: Path, result: Any, data: dict[str, Any], algorithm: str) -> None:
+    """The learning curve, with the held-out errors before and after."""
+    from fuzzy_avoid.plots.supervised import plot_learning_curve
+
+    held_out = data["held_out"]
     plot_learning_curve(
-        args.output / "table3.png", result.ese_at, result.ese,
-        title=f"on-line {args.algorithm.upper()} on {len(train)} pairs",
+        path, result.ese_at, result.ese,
+        title=f"on-line {algorithm.upper()} on {data['pairs_trained']} pairs",
         held_out=({"initial": held_out["initial_deg"], "trained": held_out["trained_deg"]}
                   if held_out else None),
     )
-    print(f"table3: {len(train)} pairs, final ESE {result.final_ese:.5f} "
-          f"({result.final_error_deg:.2f} deg; paper {PAPER_ESE}); wrote "
-          f"{args.output / 'table3.md'}", file=sys.stderr)
-    return 0

@@ -26,7 +26,6 @@ directly.  Both are reported.
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -34,10 +33,10 @@ from typing import Any
 import numpy as np
 
 from fuzzy_avoid.core.reinforcement import RLParams
-from fuzzy_avoid.errors import CliError
 from fuzzy_avoid.experiments import _rl_common as rc
+from fuzzy_avoid.experiments import skeleton as sk
 from fuzzy_avoid.experiments._rl_common import spearman
-from fuzzy_avoid.experiments.common import markdown_table, write_results
+from fuzzy_avoid.experiments.common import markdown_table
 from sim_node.world import load_world
 
 TAUS = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
@@ -53,8 +52,8 @@ OTHER = {"printed": "gradient", "gradient": "printed", "contact": "zone", "zone"
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser(
-        "table5",
+    p = sk.add_experiment(
+        sub, "table5", run=_run,
         help="Table V: exploration strength (collisions, SE1, SE2) under different tau",
         description="Reinforcement learning in the 1 m corridor for each tau in "
         "{0, 0.2, ..., 1.0}, R runs each, 6000 steps per run, under the headline reading of "
@@ -63,7 +62,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "DIR/table5.json and PNGs (Table V as a picture, reinforcement over learning, "
         "trajectories).",
     )
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
     p.add_argument("--runs", type=int, default=DEFAULT_RUNS, metavar="R",
                    help=f"runs per tau (default {DEFAULT_RUNS}; the paper: 600)")
     p.add_argument("--steps", type=int, default=6000, help="learning steps per run (6000)")
@@ -82,9 +80,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "rule (default both)")
     p.add_argument("--eligibility", choices=("printed", "perturbation"), default="printed")
     p.add_argument("--psi", type=float, default=1.0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.set_defaults(func=_run)
+    sk.add_seed(p)
+    sk.add_quiet(p)
 
 
 def variants(critic: str, failure: str, beside: str) -> list[tuple[str, str]]:
@@ -111,10 +108,8 @@ def trend(values: Sequence[float]) -> dict[str, float]:
             "ratio_tau1_tau0": last / first if first > 0 else float("nan")}
 
 
-def measure(tr: Any, runs: int, tail: int) -> list[dict[str, Any]]:
+def per_tau(tr: Any, runs: int, tail: int) -> list[dict[str, Any]]:
     """Per-tau figures of one batch of 6 R runs (run k*R..(k+1)*R-1 has tau TAUS[k])."""
-
-
     coll = tr.collisions()
     fails = tr.failures()
     se = tr.learner.state.se
@@ -148,7 +143,6 @@ def measure(tr: Any, runs: int, tail: int) -> list[dict[str, Any]]:
 
 
 def _table(per_tau: list[dict[str, Any]], tail: int) -> str:
-
     rows: list[list[object]] = [
         ["collisions: contacts", *(rc.fmt_ms(p["collisions_mean"], p["collisions_sd"])
                                    for p in per_tau)],
@@ -169,21 +163,10 @@ def _table(per_tau: list[dict[str, Any]], tail: int) -> str:
     return markdown_table(["", *(f"τ={t:g}" for t in TAUS)], rows)
 
 
-def _run(args: argparse.Namespace) -> int:
-
-    from fuzzy_avoid.plots.rl import plot_curves, plot_table5, plot_trajectory
-
-    if args.runs < 1 or args.steps < 1:
-        raise CliError("--runs and --steps must be >= 1", 2)
-    out: Path = args.output
-    out.mkdir(parents=True, exist_ok=True)
-
-    def log(text: str) -> None:
-        if not args.quiet:
-            print(f"table5: {text}", file=sys.stderr)
-
-    init, init_desc = rc.resolve_init(args.init, out, log)
-    world = load_world(args.world)
+def measure(setup: rc.Setup, world: Any, args: argparse.Namespace
+            ) -> tuple[list[dict[str, Any]], Any]:
+    """Learn every reading (headline first) with 6 R runs in one batch: the figures per
+    reading, and the headline's training (for its pictures)."""
     runs = args.runs
     taus = np.repeat(np.array(TAUS), runs).tolist()
     tail = min(1000, args.steps)
@@ -192,32 +175,39 @@ def _run(args: argparse.Namespace) -> int:
     for critic, failure in variants(args.critic, args.failure, args.beside):
         params = RLParams(eligibility=args.eligibility, psi=args.psi,
                           critic_update=critic, failure=failure)  # type: ignore[arg-type]
-        log(f"{label(critic, failure)}: {len(taus)} runs ({runs} per tau) x {args.steps} "
-            f"steps in {world.name}")
-        tr = rc.run_batch(init, world, n=len(taus), steps=args.steps, params=params,
+        setup.log(f"{label(critic, failure)}: {len(taus)} runs ({runs} per tau) x "
+                  f"{args.steps} steps in {world.name}")
+        tr = rc.run_batch(setup.init, world, n=len(taus), steps=args.steps, params=params,
                           seed=args.seed, taus=taus, label=f"table5 {critic}/{failure}",
                           quiet=args.quiet)
-        per_tau = measure(tr, runs, tail)
+        figures = per_tau(tr, runs, tail)
         results.append({
             "critic_update": critic, "failure": failure, "label": label(critic, failure),
-            "rl_parameters": params.to_dict(), "per_tau": per_tau,
+            "rl_parameters": params.to_dict(), "per_tau": figures,
             "trend": {
-                "collisions": trend([p["collisions_mean"] for p in per_tau]),
-                "eq9_failures": trend([p["eq9_failures_mean"] for p in per_tau]),
-                "se1": trend([p["se1_si_mean"] for p in per_tau]),
-                "se2": trend([p["se2_mean"] for p in per_tau]),
+                "collisions": trend([p["collisions_mean"] for p in figures]),
+                "eq9_failures": trend([p["eq9_failures_mean"] for p in figures]),
+                "se1": trend([p["se1_si_mean"] for p in figures]),
+                "se2": trend([p["se2_mean"] for p in figures]),
             },
         })
         if headline_tr is None:
             headline_tr = tr
-            curves_r = tr.trace.r.astype(float)
-    assert headline_tr is not None
-    head = results[0]
+    return results, headline_tr
 
+
+def plots(results: list[dict[str, Any]], tr: Any, world: Any, out: Path,
+          args: argparse.Namespace) -> list[str]:
+    """Table V as a picture, the reinforcement over learning and two trajectories of the
+    headline reading; returns the file names."""
+    from fuzzy_avoid.plots.rl import plot_curves, plot_table5, plot_trajectory
+
+    runs, head = args.runs, results[0]
     # reinforcement over learning (moving average, mean over the runs of each tau)
     width = max(1, min(200, args.steps // 20))
     kernel = np.ones(width) / width
-    curves = {f"tau {tau:g}": np.convolve(curves_r[:, k * runs:(k + 1) * runs].mean(axis=1),
+    r = tr.trace.r.astype(float)
+    curves = {f"tau {tau:g}": np.convolve(r[:, k * runs:(k + 1) * runs].mean(axis=1),
                                           kernel, mode="valid")
               for k, tau in enumerate(TAUS)}
     plot_curves(curves, out / "table5_reinforcement.png",
@@ -231,11 +221,18 @@ def _run(args: argparse.Namespace) -> int:
     for k in (0, len(TAUS) - 1):
         name = f"table5_trajectory_tau{TAUS[k]:g}.png"
         i = k * runs
-        plot_trajectory(world, headline_tr.trace.poses[:, i], headline_tr.trace.collided[:, i],
-                        out / name, failed=headline_tr.trace.failed[:, i], panels=2,
+        plot_trajectory(world, tr.trace.poses[:, i], tr.trace.collided[:, i],
+                        out / name, failed=tr.trace.failed[:, i], panels=2,
                         title=f"Table V run 1 at tau {TAUS[k]:g} in {world.name} "
                         f"({head['label']})")
         pngs.append(name)
+    return pngs
+
+
+def markdown(results: list[dict[str, Any]], pngs: list[str], world: str, init_desc: str,
+             args: argparse.Namespace) -> str:
+    """The report: the headline reading's table, those beside it, the trends over τ."""
+    head, tail = results[0], min(1000, args.steps)
 
     def t(x: dict[str, float]) -> str:
         return f"ρ = {x['spearman_rho']:+.2f}, τ=1/τ=0 = {x['ratio_tau1_tau0']:.2f}"
@@ -243,8 +240,8 @@ def _run(args: argparse.Namespace) -> int:
     md = [
         "# Table V: exploration strength under different τ",
         "",
-        f"{runs} runs per τ (the paper: 600), {args.steps} learning steps each, world "
-        f"`{world.name}`, initial rule base: {init_desc}; eq. (16) `{args.eligibility}`, "
+        f"{args.runs} runs per τ (the paper: 600), {args.steps} learning steps each, world "
+        f"`{world}`, initial rule base: {init_desc}; eq. (16) `{args.eligibility}`, "
         f"ψ = {args.psi:g}, seed {args.seed}, other parameters Table IV.  Mean ± standard "
         "deviation over the runs.  Collisions are counted two ways: physical contacts, "
         "and eq. (9) failures (entries into the r = -1 zone, min d_i < d_min + V_max ΔT; "
@@ -273,13 +270,22 @@ def _run(args: argparse.Namespace) -> int:
            "Paper: collisions ρ = -1.00, τ=1/τ=0 = 0.10; SE1 0.39; SE2 0.41.",
            "",
            "Pictures: " + ", ".join(f"`{n}`" for n in pngs) + "."]
-    data = {"readings": results, "headline": 0, "runs_per_tau": runs, "steps": args.steps,
-            "world": world.name, "init": init_desc, "pngs": pngs,
-            "per_tau": head["per_tau"]}
-    params_doc = {"runs": runs, "steps": args.steps, "world": args.world, "init": args.init,
-                  "seed": args.seed, "critic": args.critic, "failure": args.failure,
-                  "beside": args.beside, "eligibility": args.eligibility, "psi": args.psi}
-    write_results(out, "table5", data, "\n".join(md), params_doc)
-    if not args.quiet:
-        print((out / "table5.md").read_text())
+    return "\n".join(md)
+
+
+def _run(args: argparse.Namespace) -> int:
+    setup = rc.setup(args, "table5")
+    world = load_world(args.world)
+    results, headline_tr = measure(setup, world, args)
+    pngs = plots(results, headline_tr, world, setup.out, args)
+    data = {"readings": results, "headline": 0, "runs_per_tau": args.runs,
+            "steps": args.steps, "world": world.name, "init": setup.init_desc, "pngs": pngs,
+            "per_tau": results[0]["per_tau"]}
+    params_doc = {"runs": args.runs, "steps": args.steps, "world": args.world,
+                  "init": args.init, "seed": args.seed, "critic": args.critic,
+                  "failure": args.failure, "beside": args.beside,
+                  "eligibility": args.eligibility, "psi": args.psi}
+    sk.finish(setup.out, "table5", data,
+              markdown(results, pngs, world.name, setup.init_desc, args), params_doc,
+              show="none" if args.quiet else "text")
     return 0

@@ -30,17 +30,16 @@ course_0 ... course_9 (course_1 has no paper row).  Every controller of
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from fuzzy_avoid.core.navigator import GOAL_TOLERANCE, NavigatorParams
-from fuzzy_avoid.core.safety import GUARD_OFF, GUARD_ON
 from fuzzy_avoid.errors import CliError
-from fuzzy_avoid.experiments.baselines import BASELINES, available
-from fuzzy_avoid.experiments.common import guard_parameters, markdown_table, write_results
+from fuzzy_avoid.experiments import skeleton as sk
+from fuzzy_avoid.experiments.baselines import BASELINES
+from fuzzy_avoid.experiments.common import guard_parameters, markdown_table
 from fuzzy_avoid.experiments.evaluation import path_metrics, run_navigation
 from fuzzy_avoid.experiments.visibility import (
     DEFAULT_MARGIN,
@@ -48,7 +47,6 @@ from fuzzy_avoid.experiments.visibility import (
     ShortestPath,
     shortest_path,
 )
-from fuzzy_avoid.progress import Progress
 from sim_node.world import load_world
 
 #: Table VI as printed, by number of obstacles: p_a (cm), p_e (cm), E_r (%), ave d_ae (cm),
@@ -69,27 +67,22 @@ DEFAULT_MAX_STEPS = 2000
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser(
-        "table6",
+    p = sk.add_experiment(
+        sub, "table6", run=_run,
         help="Table VI: path length vs the shortest path on the obstacle courses",
         description="Navigate course_9 ... course_0 once each (no noise) with every "
         "controller; p_a, p_e (visibility-graph shortest path of the disc robot), E_r, "
         "mean/max d_ae, time. Writes DIR/table6.md, DIR/table6.json and PNGs.",
     )
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
-    p.add_argument("--controllers", default=None, metavar="A,B,...",
-                   help="controllers to measure (default: default, paper-initial, "
-                   "supervised, reinforcement, potential-field; a rule-base JSON file works)")
+    sk.add_controllers(p)
     p.add_argument("--courses", default=",".join(COURSES), metavar="W,W,...",
                    help="worlds to run (default course_9 ... course_0)")
     p.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS,
                    help=f"time limit per run in steps of 0.3 s (default {DEFAULT_MAX_STEPS})")
     p.add_argument("--margin", type=float, default=None,
                    help="clearance margin beyond R_v for the shortest path (m, default 0.02)")
-    p.add_argument("--no-safety", action="store_true",
-                   help="paper-faithful only: raw readings, no sonar filter, no safety layer")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.set_defaults(func=_run)
+    sk.add_no_safety(p)
+    sk.add_quiet(p)
 
 
 def _cm(v: float) -> str:
@@ -162,7 +155,6 @@ def _cells(r: dict[str, Any]) -> list[str]:
 
 
 def _summary_rows(rows: list[dict[str, Any]], names: list[str], key: str) -> list[list[Any]]:
-
     summary = []
     for name in names:
         res = [row[key][name] for row in rows]
@@ -184,7 +176,6 @@ def _summary_rows(rows: list[dict[str, Any]], names: list[str], key: str) -> lis
 def markdown(rows: list[dict[str, Any]], names: list[str], missing: dict[str, str],
              margin: float, max_steps: int, guard: str = "off (raw readings, no safety "
              "layer)") -> str:
-
     out = ["# Table VI — navigation under various obstacle courses", ""]
     out.append(
         "One run per course and controller, no sensor noise, navigator of "
@@ -293,25 +284,17 @@ def plots(rows: list[dict[str, Any]], names: list[str], out: Path) -> list[Path]
 
 
 def _run(args: argparse.Namespace) -> int:
-
-
     if args.max_steps < 1:
         raise CliError("--max-steps must be >= 1", 2)
     margin = DEFAULT_MARGIN if args.margin is None else args.margin
     if margin < 0:
         raise CliError("--margin must be >= 0", 2)
-    names = [s.strip() for s in args.controllers.split(",")] if args.controllers else None
     courses = [s.strip() for s in args.courses.split(",") if s.strip()]
-    controllers, missing = available(names)
-    if not controllers:
-        raise CliError("no controller to measure: " + "; ".join(missing.values()))
-    for why in missing.values():
-        print(f"table6: skipping: {why}", file=sys.stderr)
-
-    guard, compare = (GUARD_OFF, None) if args.no_safety else (GUARD_ON, GUARD_OFF)
-    out: Path = args.output
-    out.mkdir(parents=True, exist_ok=True)
-    bar = Progress(len(courses) * len(controllers), "table6", enabled=not args.quiet)
+    controllers, missing = sk.load_controllers(args.controllers, "table6")
+    configs = list(sk.guards(args.no_safety).values())  # the guarded first, if any
+    guard, compare = configs[0], (configs[1] if len(configs) > 1 else None)
+    out = sk.output_dir(args)
+    bar = sk.progress(len(courses) * len(controllers), "table6", args.quiet)
     rows = measure(controllers, courses, max_steps=args.max_steps, margin=margin,
                    progress=lambda d: bar.update(d), guard=guard, compare=compare)
     bar.close(len(courses) * len(controllers))
@@ -322,12 +305,8 @@ def _run(args: argparse.Namespace) -> int:
               "no_safety": bool(args.no_safety)}
     data = {"rows": rows, "missing": missing, "pictures": [p.name for p in pics],
             "guard": guard.describe(), "guard_parameters": guard_parameters(guard),
-            "controller_provenance": {c.name: getattr(getattr(c, "rule_base", None),
-                                                      "provenance", {"method": c.name})
-                                      for c in controllers},
+            "controller_provenance": sk.controller_provenance(controllers),
             "paper": {str(k): v for k, v in PAPER.items()}}
-    _, md = write_results(out, "table6", data, markdown(rows, cnames, missing, margin,
-                                                        args.max_steps, guard.describe()),
-                          params)
-    print(md)
+    sk.finish(out, "table6", data,
+              markdown(rows, cnames, missing, margin, args.max_steps, guard.describe()), params)
     return 0

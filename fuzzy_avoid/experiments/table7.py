@@ -33,17 +33,16 @@ angular velocity and angular acceleration over time).
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from fuzzy_avoid.core.navigator import GOAL_TOLERANCE
-from fuzzy_avoid.core.safety import GUARD_OFF, GUARD_ON
 from fuzzy_avoid.errors import CliError
-from fuzzy_avoid.experiments.baselines import BASELINES, available
-from fuzzy_avoid.experiments.common import guard_parameters, markdown_table, write_results
+from fuzzy_avoid.experiments import skeleton as sk
+from fuzzy_avoid.experiments.baselines import BASELINES
+from fuzzy_avoid.experiments.common import guard_parameters, markdown_table
 from fuzzy_avoid.experiments.evaluation import (
     FuzzyController,
     InputNoise,
@@ -52,7 +51,6 @@ from fuzzy_avoid.experiments.evaluation import (
     run_navigation,
 )
 from fuzzy_avoid.experiments.visibility import Obstacles, shortest_path
-from fuzzy_avoid.progress import Progress
 from sim_node.world import load_world
 
 NOISE = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
@@ -83,21 +81,17 @@ DEFAULT_MAX_STEPS = 2000
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser(
-        "table7",
+    p = sk.add_experiment(
+        sub, "table7", run=_run,
         help="Table VII: SI, SSI, VSI of the s1 -> g1 task in lab_l4 under sensor noise",
         description="R runs of s1 -> g1 in lab_l4 for each noise ratio n = 0 ... 0.6 on the "
         "batch simulator, for every controller; writes DIR/table7.md, DIR/table7.json, "
         "DIR/table7_fig12.png and DIR/table7_fig11.png.",
     )
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
     p.add_argument("--runs", type=int, default=DEFAULT_RUNS, metavar="R",
                    help=f"runs per noise level and controller (default {DEFAULT_RUNS})")
-    p.add_argument("--controllers", default=None, metavar="A,B,...",
-                   help="controllers to measure (default: default, paper-initial, "
-                   "supervised, reinforcement, potential-field; a rule-base JSON file works)")
-    p.add_argument("--noise", default=",".join(f"{n:g}" for n in NOISE), metavar="N,N,...",
-                   help="noise ratios (default 0,0.1,...,0.6)")
+    sk.add_controllers(p)
+    sk.add_noise(p, NOISE, "noise ratios (default 0,0.1,...,0.6)")
     p.add_argument("--world", default="lab_l4")
     p.add_argument("--start", default="s1")
     p.add_argument("--goal", default="g1")
@@ -107,11 +101,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="readings (default): sigma = n l on every sonar reading; inputs: "
                    "exact readings, sigma = n d_i on the five inputs of eq. (1) (rule bases "
                    "only)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--no-safety", action="store_true",
-                   help="paper-faithful only: raw readings, no sonar filter, no safety layer")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
-    p.set_defaults(func=_run)
+    sk.add_seed(p)
+    sk.add_no_safety(p)
+    sk.add_quiet(p)
 
 
 def measure(world: Any, controllers: list[Any], noise: list[float], *, runs: int,
@@ -175,7 +167,6 @@ def markdown(results: dict[str, list[dict[str, Any]]], missing: dict[str, str], 
              fig11: dict[str, Any] | None = None, noise_model: str = "readings",
              guard: str = "off (raw readings, no safety layer)",
              no_safety: dict[str, list[dict[str, Any]]] | None = None) -> str:
-
     out = ["# Table VII — robustness to sensor noise", ""]
     out.append(
         f"Task {start} -> {goal} in `{world}`, {runs} runs per noise level and controller "
@@ -283,48 +274,30 @@ def fig11(world: Any, controller: Any, start: str, goal: str, max_steps: int,
 
 
 def _run(args: argparse.Namespace) -> int:
-
-
     if args.runs < 1 or args.max_steps < 1:
         raise CliError("--runs and --max-steps must be >= 1", 2)
-    try:
-        noise = [float(s) for s in args.noise.split(",") if s.strip()]
-    except ValueError:
-        raise CliError(f"--noise: not a list of numbers: {args.noise!r}", 2) from None
-    if not noise or any(not 0 <= n < 10 for n in noise):
-        raise CliError("--noise: give ratios >= 0, e.g. 0,0.1,0.2", 2)
-    names = [s.strip() for s in args.controllers.split(",")] if args.controllers else None
-    controllers, missing = available(names)
-    if args.noise_model == "inputs":
-        for c in [c for c in controllers if not isinstance(c, FuzzyController)]:
-            missing[c.name] = "the inputs noise model needs the five inputs of a rule base"
-        controllers = [c for c in controllers if isinstance(c, FuzzyController)]
-    if not controllers:
-        raise CliError("no controller to measure: " + "; ".join(missing.values()))
-    for name, why in missing.items():
-        print(f"table7: skipping {name}: {why}", file=sys.stderr)
+    noise = sk.parse_noise(args.noise, "0,0.1,0.2")
+    controllers, missing = sk.load_controllers(
+        args.controllers, "table7",
+        keep=(lambda c: isinstance(c, FuzzyController)) if args.noise_model == "inputs"
+        else None, why_not="the inputs noise model needs the five inputs of a rule base")
     world = load_world(args.world)
     world.start(args.start)
     world.goal(args.goal)
-    out: Path = args.output
-    out.mkdir(parents=True, exist_ok=True)
-
-    guard, compare = (GUARD_OFF, None) if args.no_safety else (GUARD_ON, GUARD_OFF)
-    batches = 1 if compare is None else 2
-    total = batches * len(controllers) * len(noise) * args.runs
-    bar = Progress(total, "table7", enabled=not args.quiet)
-    results = measure(world, controllers, noise, runs=args.runs, start=args.start,
-                      goal=args.goal, max_steps=args.max_steps, seed=args.seed,
-                      noise_model=args.noise_model, progress=lambda d: bar.update(d),
-                      guard=guard)
-    no_safety = None
-    if compare is not None:
-        base = total // 2
-        no_safety = measure(world, controllers, noise, runs=args.runs, start=args.start,
-                            goal=args.goal, max_steps=args.max_steps, seed=args.seed,
-                            noise_model=args.noise_model,
-                            progress=lambda d: bar.update(base + d), guard=compare)
+    out = sk.output_dir(args)
+    configs = list(sk.guards(args.no_safety).values())  # the guarded first, if any
+    guard = configs[0]
+    total = len(configs) * len(controllers) * len(noise) * args.runs
+    bar = sk.progress(total, "table7", args.quiet)
+    batches = []
+    for k, cfg in enumerate(configs):
+        base = k * (total // len(configs))
+        batches.append(measure(world, controllers, noise, runs=args.runs, start=args.start,
+                               goal=args.goal, max_steps=args.max_steps, seed=args.seed,
+                               noise_model=args.noise_model,
+                               progress=lambda d, base=base: bar.update(base + d), guard=cfg))
     bar.close(total)
+    results, no_safety = batches[0], (batches[1] if len(batches) > 1 else None)
     f12 = plot_fig12(results, out / "table7_fig12.png")
     f11 = fig11(world, controllers[0], args.start, args.goal, args.max_steps,
                 out / "table7_fig11.png", guard)
@@ -334,15 +307,12 @@ def _run(args: argparse.Namespace) -> int:
               "noise_model": args.noise_model, "no_safety": bool(args.no_safety)}
     data = {"results": results, "fig11": f11, "missing": missing,
             "guard": guard.describe(), "guard_parameters": guard_parameters(guard),
-            "controller_provenance": {c.name: getattr(getattr(c, "rule_base", None),
-                                                      "provenance", {"method": c.name})
-                                      for c in controllers},
+            "controller_provenance": sk.controller_provenance(controllers),
             "pictures": [f12.name, "table7_fig11.png"],
             "paper": {f"{k:.1f}": v for k, v in PAPER.items()}}
     if no_safety is not None:
         data["results_no_safety"] = no_safety
     md_text = markdown(results, missing, args.runs, args.world, args.start, args.goal,
                        args.max_steps, f11, args.noise_model, guard.describe(), no_safety)
-    _, md = write_results(out, "table7", data, md_text, params)
-    print(md)
+    sk.finish(out, "table7", data, md_text, params)
     return 0

@@ -12,6 +12,7 @@ import pytest
 
 from fuzzy_avoid.cli.app import main
 from fuzzy_avoid.experiments import _rl_common as rc
+from fuzzy_avoid.experiments import shipped
 
 
 def test_quiet_start() -> None:
@@ -138,7 +139,7 @@ def test_supervised_start_is_trained_once_and_cached(tmp_path: Path,
     bags = tmp_path / "bags"
     bags.mkdir()
     write_rosbag(bags / "demo_a", messages_of(recording(120, seed=1)))
-    monkeypatch.setattr(rc, "shipped_bags", lambda: [bags / "demo_a"])
+    monkeypatch.setattr(shipped, "shipped_bags", lambda: [bags / "demo_a"])
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     calls = []
     real = rc.supervised_from_bags
@@ -157,13 +158,13 @@ def test_supervised_start_is_trained_once_and_cached(tmp_path: Path,
     assert "demo_a" in desc and rb1.provenance["supervised"]["pairs"] == 120
     # a changed bag set is trained anew
     write_rosbag(bags / "demo_b", messages_of(recording(80, seed=2)))
-    monkeypatch.setattr(rc, "shipped_bags", lambda: [bags / "demo_a", bags / "demo_b"])
+    monkeypatch.setattr(shipped, "shipped_bags", lambda: [bags / "demo_a", bags / "demo_b"])
     rb3, _ = rc.resolve_init("supervised", tmp_path / "out3")
     assert len(calls) == 2 and rb3.provenance["supervised"]["pairs"] == 200
 
 
 def test_supervised_start_without_bags_says_so(monkeypatch: pytest.MonkeyPatch,
                                                tmp_path: Path) -> None:
-    monkeypatch.setattr(rc, "shipped_bags", lambda: [])
+    monkeypatch.setattr(shipped, "shipped_bags", lambda: [])
     with pytest.raises(FileNotFoundError, match="--init FILE"):
         rc.resolve_init("supervised", tmp_path)

@@ -11,7 +11,7 @@ from support.bags import messages_of, recording_of, write_rosbag
 from support.drive import drive
 
 from fuzzy_avoid.cli.app import main
-from fuzzy_avoid.experiments import table3
+from fuzzy_avoid.experiments import shipped
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 
 
@@ -40,6 +40,6 @@ def test_table3_on_a_bag(tmp_path: Path) -> None:
 
 def test_table3_without_bags(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                              capsys: pytest.CaptureFixture[str]) -> None:
-    monkeypatch.setattr(table3, "shipped_bags", lambda: [])
+    monkeypatch.setattr(shipped, "shipped_bags", lambda: [])
     assert main(["experiment", "table3", "-o", str(tmp_path)]) == 1
     assert "no shipped demonstration bags" in capsys.readouterr().err

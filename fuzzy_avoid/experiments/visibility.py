@@ -321,7 +321,28 @@ def shortest_path(obstacles: Obstacles, start: Sequence[float], goal: Sequence[f
                             (float(g[0]), float(g[1])), 2, 1, meta)
 
     discs = _discs(obstacles, rho)
-    # Candidate tangent segments: (disc_a or -1 start/-2 goal, point a, disc_b, point b).
+    a, b, da, db = _free_tangents(chk, discs, s, g)
+    graph = _Graph(s, g)
+    for pa, pb, ia, ib in zip(a, b, da, db, strict=True):
+        u = 0 if ia == -1 else 1 if ia == -2 else graph.node(pa, int(ia))
+        v = graph.node(pb, int(ib))
+        graph.link(u, v, float(np.hypot(*(pb - pa))))
+    graph.add_arcs(chk, discs)
+    dist, prev = _dijkstra(graph.adj, 0)
+    if not math.isfinite(dist.get(1, math.inf)):
+        raise PlanningError(
+            f"no collision-free path from ({s[0]:.3f}, {s[1]:.3f}) to ({g[0]:.3f}, {g[1]:.3f}) "
+            f"with clearance {rho:.3f} m"
+        )
+    return ShortestPath(float(dist[1]), graph.polyline(prev, discs), rho,
+                        (float(s[0]), float(s[1])), (float(g[0]), float(g[1])),
+                        len(graph.xy), len(graph.edges), meta)
+
+
+def _free_tangents(chk: _Checker, discs: FloatArray, s: FloatArray, g: FloatArray
+                   ) -> tuple[FloatArray, FloatArray, NDArray[np.int64], NDArray[np.int64]]:
+    """The free tangent segments: end points a, b (K, 2) and the disc of each end (-1 for
+    the start, -2 for the goal)."""
     cand_a: list[FloatArray] = []
     cand_b: list[FloatArray] = []
     cand_da: list[int] = []
@@ -349,82 +370,79 @@ def shortest_path(obstacles: Obstacles, start: Sequence[float], goal: Sequence[f
     # Tangent points must themselves be free (a point on one grown disc may lie in another).
     ok = chk.points_free(b) & ((da < 0) | chk.points_free(a))
     ok[ok] = chk.segments_free(a[ok], b[ok])
-    a, b, da, db = a[ok], b[ok], da[ok], db[ok]
+    return a[ok], b[ok], da[ok], db[ok]
 
-    # Nodes: 0 = start, 1 = goal, then one per tangent point on a disc.  Edges are kept in
-    # a table so that the path can be rebuilt with its arcs.
-    node_xy: list[FloatArray] = [s, g]
-    node_disc: list[int] = [-1, -2]
-    adj: list[list[tuple[int, float, int]]] = [[], []]
-    edges: list[tuple[int, int, float, tuple[int, float, float] | None]] = []
 
-    def new_node(xy: FloatArray, disc: int) -> int:
-        node_xy.append(xy)
-        node_disc.append(disc)
-        adj.append([])
-        return len(node_xy) - 1
+class _Graph:
+    """The tangent graph: node 0 = start, 1 = goal, then one per tangent point on a disc.
+    Edges are kept in a table so that the path can be rebuilt with its arcs."""
 
-    def link(u: int, v: int, w: float, arc: tuple[int, float, float] | None = None) -> None:
-        e = len(edges)
-        edges.append((u, v, w, arc))
-        adj[u].append((v, w, e))
-        adj[v].append((u, w, e))
+    def __init__(self, s: FloatArray, g: FloatArray) -> None:
+        self.xy: list[FloatArray] = [s, g]
+        self.disc: list[int] = [-1, -2]
+        self.adj: list[list[tuple[int, float, int]]] = [[], []]
+        self.edges: list[tuple[int, int, float, tuple[int, float, float] | None]] = []
 
-    for pa, pb, ia, ib in zip(a, b, da, db, strict=True):
-        u = 0 if ia == -1 else 1 if ia == -2 else new_node(pa, int(ia))
-        v = new_node(pb, int(ib))
-        link(u, v, float(np.hypot(*(pb - pa))))
+    def node(self, xy: FloatArray, disc: int) -> int:
+        self.xy.append(xy)
+        self.disc.append(disc)
+        self.adj.append([])
+        return len(self.xy) - 1
 
-    # Arcs between consecutive tangent points on each disc (counter-clockwise from u to v).
-    disc_arr = np.array(node_disc)
-    xy_arr = np.array(node_xy)
-    for k in range(len(discs)):
-        members = np.nonzero(disc_arr == k)[0]
-        if len(members) < 2:
-            continue
-        c, r = discs[k, :2], float(discs[k, 2])
-        ang = np.arctan2(xy_arr[members, 1] - c[1], xy_arr[members, 0] - c[0])
-        order = np.argsort(ang)
-        members, ang = members[order], ang[order]
-        m = len(members)
-        for t in range(m):
-            u, v = int(members[t]), int(members[(t + 1) % m])
-            a0 = float(ang[t])
-            span = (float(ang[(t + 1) % m]) - a0) % (2.0 * math.pi)
-            if span < 1e-12:
-                link(u, v, 0.0)
+    def link(self, u: int, v: int, w: float,
+             arc: tuple[int, float, float] | None = None) -> None:
+        e = len(self.edges)
+        self.edges.append((u, v, w, arc))
+        self.adj[u].append((v, w, e))
+        self.adj[v].append((u, w, e))
+
+    def add_arcs(self, chk: _Checker, discs: FloatArray) -> None:
+        """Free arcs between consecutive tangent points on each disc (ccw from u to v)."""
+        disc_arr = np.array(self.disc)
+        xy_arr = np.array(self.xy)
+        for k in range(len(discs)):
+            members = np.nonzero(disc_arr == k)[0]
+            if len(members) < 2:
                 continue
-            pts = _arc_points(c, r, a0, span)
-            if chk.points_free(pts[1:-1]).all():
-                link(u, v, r * span, (k, a0, span))
+            c, r = discs[k, :2], float(discs[k, 2])
+            ang = np.arctan2(xy_arr[members, 1] - c[1], xy_arr[members, 0] - c[0])
+            order = np.argsort(ang)
+            members, ang = members[order], ang[order]
+            m = len(members)
+            for t in range(m):
+                u, v = int(members[t]), int(members[(t + 1) % m])
+                a0 = float(ang[t])
+                span = (float(ang[(t + 1) % m]) - a0) % (2.0 * math.pi)
+                if span < 1e-12:
+                    self.link(u, v, 0.0)
+                    continue
+                pts = _arc_points(c, r, a0, span)
+                if chk.points_free(pts[1:-1]).all():
+                    self.link(u, v, r * span, (k, a0, span))
 
-    dist, prev = _dijkstra(adj, 0)
-    if not math.isfinite(dist.get(1, math.inf)):
-        raise PlanningError(
-            f"no collision-free path from ({s[0]:.3f}, {s[1]:.3f}) to ({g[0]:.3f}, {g[1]:.3f}) "
-            f"with clearance {rho:.3f} m"
-        )
-    chain: list[tuple[int, int]] = []  # (node, edge that reached it)
-    node = 1
-    while node != 0:
-        e = prev[node]
-        chain.append((node, e))
-        eu, ev, _, _ = edges[e]
-        node = eu if ev == node else ev
-    chain.reverse()
-    pts_out: list[FloatArray] = [xy_arr[0][None]]
-    for node, e in chain:
-        eu, _, _, arc = edges[e]
-        if arc is not None:
-            k, a0, span = arc
-            pts = _arc_points(discs[k, :2], float(discs[k, 2]), a0, span)
-            if node == eu:  # travelled from v back to u: clockwise
-                pts = pts[::-1]
-            pts_out.append(pts[1:])
-        else:
-            pts_out.append(xy_arr[node][None])
-    return ShortestPath(float(dist[1]), np.vstack(pts_out), rho, (float(s[0]), float(s[1])),
-                        (float(g[0]), float(g[1])), len(node_xy), len(edges), meta)
+    def polyline(self, prev: dict[int, int], discs: FloatArray) -> FloatArray:
+        """The path from the start to the goal along the edges ``prev`` reached them by."""
+        xy_arr = np.array(self.xy)
+        chain: list[tuple[int, int]] = []  # (node, edge that reached it)
+        node = 1
+        while node != 0:
+            e = prev[node]
+            chain.append((node, e))
+            eu, ev, _, _ = self.edges[e]
+            node = eu if ev == node else ev
+        chain.reverse()
+        pts_out: list[FloatArray] = [xy_arr[0][None]]
+        for node, e in chain:
+            eu, _, _, arc = self.edges[e]
+            if arc is not None:
+                k, a0, span = arc
+                pts = _arc_points(discs[k, :2], float(discs[k, 2]), a0, span)
+                if node == eu:  # travelled from v back to u: clockwise
+                    pts = pts[::-1]
+                pts_out.append(pts[1:])
+            else:
+                pts_out.append(xy_arr[node][None])
+        return np.vstack(pts_out)
 
 
 def _arc_points(c: FloatArray, r: float, a0: float, span: float) -> FloatArray:

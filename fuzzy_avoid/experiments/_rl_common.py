@@ -40,11 +40,11 @@ from fuzzy_avoid.core.sensing import group_distances
 from fuzzy_avoid.errors import BaselineMissingError, CliError
 from fuzzy_avoid.experiments import shipped
 from fuzzy_avoid.experiments import skeleton as sk
+from fuzzy_avoid.experiments.evaluation import run_navigation
 from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
 from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.training.in_process import Relocation, RLTraining, revisit_fraction
 from fuzzy_avoid.training.online import supervised_from_bags
-from sim_node.sim import BatchSimulator
 
 FloatArray = NDArray[np.float64]
 
@@ -267,29 +267,36 @@ def zigzag(steer: FloatArray) -> tuple[FloatArray, FloatArray]:
     return mean_abs, flips.mean(axis=0)
 
 
+class LearnedRuleBases:
+    """N learned rule bases as one controller: robot i steers with centres ``centres[i]``
+    (N, 2, 243) on the shared frozen breakpoints ``x`` (eq. 3, no perturbation)."""
+
+    name = "learned"
+
+    def __init__(self, x: FloatArray, centres: FloatArray) -> None:
+        self.x = x
+        self.centres = centres
+
+    def act(self, ranges: FloatArray) -> tuple[FloatArray, FloatArray]:
+        d, _ = group_distances(ranges)
+        y = recommended_action(firing_strengths(self.x, d), self.centres)
+        return y[:, 0], y[:, 1]
+
+
 def greedy_replay(world: Any, x: FloatArray, centres: FloatArray, starts: FloatArray,
                   steps: int, time_step: float = 0.3) -> dict[str, Any]:
-    """Drive N robots with N learned rule bases, no perturbation, no learning.
+    """Drive N robots with N learned rule bases, no perturbation, no learning, no goal.
 
     ``centres`` (N, 2, 243) with the shared frozen breakpoints ``x``.  Collisions are
-    backtracked as in training.  Returns poses (T, N, 3), collided (T, N), steer (T, N).
+    backtracked as in training.  Returns poses (T, N, 3), contacts (N,), and the
+    commands the rule bases gave: steer (T, N), speed (T, N).
     """
-
-    n = len(centres)
-    sim = BatchSimulator(world, n, time_step=time_step, starts=starts,
-                         collision_policy="backtrack")
-    poses = np.empty((steps, n, 3))
-    hits = np.zeros((steps, n), dtype=bool)
-    steer = np.empty((steps, n))
-    speed = np.empty((steps, n))
-    for t in range(steps):
-        d, _ = group_distances(sim.scan())
-        y = recommended_action(firing_strengths(x, d), centres)
-        hits[t] = sim.step(y[:, 0], y[:, 1])
-        poses[t] = sim.poses
-        steer[t] = y[:, 1]
-        speed[t] = y[:, 0]
-    return {"poses": poses, "collided": hits, "steer": steer, "speed": speed}
+    runs = run_navigation(world, LearnedRuleBases(x, centres), starts=starts, goal=None,
+                          max_steps=steps, record=True, time_step=time_step,
+                          collisions="backtrack")
+    asked = np.stack(runs.requested, axis=1)  # (T, N, 2)
+    return {"poses": np.stack([t[1:] for t in runs.trajectories], axis=1),
+            "contacts": runs.contacts, "steer": asked[:, :, 1], "speed": asked[:, :, 0]}
 
 
 def spearman(x: Sequence[float] | FloatArray, y: Sequence[float] | FloatArray) -> float:

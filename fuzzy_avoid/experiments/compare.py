@@ -137,7 +137,7 @@ def _figures(tr: Any, replay: dict[str, Any], world: Any, mname: str, init_desc:
         "collisions_per_quarter": per_quarter,
         "trapped": trapped,
         "steps_until_2000_collision_free": quiet_from,
-        "replay_collisions": replay["collided"].sum(axis=0).tolist(),
+        "replay_collisions": replay["contacts"].tolist(),
         "replay_mean_speed": replay["speed"].mean(axis=0).tolist(),
         "zigzag_mean_abs_dsteer_deg": zz_mean.tolist(),
         "zigzag_flip_rate": zz_flips.tolist(),
@@ -151,7 +151,7 @@ def _figures(tr: Any, replay: dict[str, Any], world: Any, mname: str, init_desc:
     w_m, w_s = rc.mean_sd(100 * zz_flips)
     row = [world.name, mname, rc.fmt_ms(c_m, c_s), rc.fmt_ms(f_m, f_s), q_txt,
            f"{sum(trapped)}/{args.runs}", reach_txt,
-           f"{float(np.mean(replay['collided'].sum(axis=0))):.1f}",
+           f"{float(np.mean(replay['contacts'])):.1f}",
            rc.fmt_ms(z_m, z_s), rc.fmt_ms(w_m, w_s), f"{float(np.mean(replay['speed'])):.3f}"]
     return entry, row
 

@@ -12,7 +12,9 @@ each run driven by the decision step of :mod:`fuzzy_avoid.core.decision` -- the 
 evaluates with the scalar kernel of ``RuleBase.infer``; a batch uses the batch kernel
 (they agree to 1e-15).  A run ends at the first of: arrival (within the goal tolerance),
 collision (the robot disc touches an obstacle: a failure), or ``max_steps`` (a timeout:
-also a failure).
+also a failure).  With ``collisions="backtrack"`` a collision does not end the run: the
+robot goes back as in training and drives on (the greedy replays of the RL experiments),
+and ``contacts`` counts the collisions.
 
 Per run it records: steps, time (steps x dT), path length p_a (sum of the step lengths
 actually travelled), arrival / collision / timeout, smallest clearance, and the sums that
@@ -69,6 +71,7 @@ from numpy.typing import NDArray
 
 from fuzzy_avoid.core.constants import D_MAX, D_MIN, ROBOT_RADIUS, TIME_STEP
 from fuzzy_avoid.core.decision import Controller, DecisionStep, FuzzyController
+from fuzzy_avoid.core.guard_decision import GuardDecision
 from fuzzy_avoid.core.navigator import NavigatorParams
 from fuzzy_avoid.core.safety import GUARD_OFF, GuardConfig
 from fuzzy_avoid.errors import InputError
@@ -144,6 +147,10 @@ class NavigationRuns:
     turning_steps: NDArray[np.int64] | None = None
     #: per run, steps in which the guard changed the command (guard_decision.INTERVENTIONS)
     intervention_steps: NDArray[np.int64] | None = None
+    #: per run, contacts with an obstacle (a run that backtracks goes on after each)
+    contacts: NDArray[np.int64] | None = None
+    #: per run, (T_i, 2) commands as requested before the robot's limits, when recorded
+    requested: list[FloatArray] = field(default_factory=list)
 
     @property
     def runs(self) -> int:
@@ -199,14 +206,117 @@ class NavigationRuns:
         }
 
 
+class _Tally:
+    """The per-run sums of N runs while they drive (the fields of :class:`NavigationRuns`)."""
+
+    def __init__(self, start_poses: FloatArray, record: bool) -> None:
+        n = len(start_poses)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.arrived = np.zeros(n, dtype=bool)
+        self.collided = np.zeros(n, dtype=bool)
+        self.path = np.zeros(n)
+        self.sum_steer = np.zeros(n)
+        self.sum_dv = np.zeros(n)
+        self.n_dv = np.zeros(n, dtype=np.int64)
+        self.last_v = np.full(n, np.nan)
+        self.min_clear = np.full(n, np.inf)
+        self.turning = np.zeros(n, dtype=np.int64)
+        self.intervened = np.zeros(n, dtype=np.int64)
+        self.contacts = np.zeros(n, dtype=np.int64)
+        self.record = record
+        self.traj: list[list[FloatArray]] = [[p.copy()] for p in start_poses] if record else []
+        self.cmds: list[list[tuple[float, float]]] = [[] for _ in range(n)] if record else []
+        self.asked: list[list[tuple[float, float]]] = [[] for _ in range(n)] if record else []
+
+    def moved(self, ids: NDArray[np.intp], active: NDArray[np.bool_], v: FloatArray,
+              s: FloatArray, before: FloatArray, after: FloatArray,
+              decision: GuardDecision, guarded: bool) -> None:
+        """One step of the ``active`` robots of the batch (run index ``ids``): commands
+        ``v``, ``s`` (``decision``'s, zero for the others) took them from poses ``before``
+        to ``after``; ``guarded``: count what the safety layer did."""
+        mi = ids[active]
+        if guarded:
+            self.turning[mi] += decision.turning[active]
+            self.intervened[mi] += decision.intervened[active]
+        va_, sa_ = v[active], s[active]
+        self.steps[mi] += 1
+        self.sum_steer[mi] += np.abs(sa_)
+        prev = self.last_v[mi]
+        has_prev = ~np.isnan(prev)
+        self.sum_dv[mi[has_prev]] += np.abs(va_[has_prev] - prev[has_prev])
+        self.n_dv[mi[has_prev]] += 1
+        self.last_v[mi] = va_
+        self.path[mi] += np.hypot(after[active, 0] - before[active, 0],
+                                  after[active, 1] - before[active, 1])
+        if self.record:
+            for j in np.flatnonzero(active):
+                self.traj[ids[j]].append(after[j].copy())
+                self.cmds[ids[j]].append((float(v[j]), float(s[j])))
+                self.asked[ids[j]].append((float(decision.requested_speed[j]),
+                                           float(decision.requested_steer[j])))
+
+    def runs(self, controller: str, world: str, start_poses: FloatArray,
+             goal: FloatArray | None, *, noise: float, seed: int | None, time_step: float,
+             max_steps: int, own_starts: bool, config: GuardConfig, guarded: bool
+             ) -> NavigationRuns:
+        """The results of the runs so far."""
+        pose0 = start_poses[0]
+        return NavigationRuns(
+            controller=controller, world=world,
+            start=(float(pose0[0]), float(pose0[1]), float(pose0[2])),
+            goal=None if goal is None else (float(goal[0]), float(goal[1])),
+            noise=float(noise), seed=seed, time_step=time_step, max_steps=max_steps,
+            steps=self.steps, arrived=self.arrived, collided=self.collided,
+            path_length=self.path, min_clearance=self.min_clear,
+            mean_abs_steer=np.where(self.steps > 0,
+                                    self.sum_steer / np.maximum(self.steps, 1), 0.0),
+            mean_abs_dv=np.where(self.n_dv > 0, self.sum_dv / np.maximum(self.n_dv, 1), 0.0),
+            trajectories=[np.array(t) for t in self.traj] if self.record else [],
+            commands=[np.array(c, dtype=float).reshape(-1, 2) for c in self.cmds],
+            requested=[np.array(c, dtype=float).reshape(-1, 2) for c in self.asked],
+            starts=start_poses.copy() if own_starts else None,
+            guard=config.describe(), turning_steps=self.turning if guarded else None,
+            intervention_steps=self.intervened if guarded else None,
+            contacts=self.contacts,
+        )
+
+
+def _start_poses(world: Any, start: str | tuple[float, float, float], starts: Any,
+                 runs: int) -> FloatArray:
+    """The start pose of every run: ``starts`` (one per run) or ``start`` for all."""
+    if starts is not None:
+        return np.asarray(starts, dtype=float).reshape(-1, 3)
+    pose = np.asarray(world.start(start) if isinstance(start, str) else start, dtype=float)
+    return np.tile(pose, (int(runs), 1))
+
+
+def _simulators(world: Any, *, time_step: float, noise: float, seed: int | None,
+                artifacts: SonarArtifacts | None, collisions: str
+                ) -> Callable[[FloatArray], BatchSimulator]:
+    """``make(starts)``: a batch simulator of the runs from poses ``starts`` (N, 3), each
+    new one seeded from one generator seeded with ``seed``."""
+    if collisions not in ("end", "backtrack"):
+        raise InputError(f"collisions must be 'end' or 'backtrack', got {collisions!r}")
+    rng = np.random.default_rng(seed)
+
+    def make(starts: FloatArray) -> BatchSimulator:
+        return BatchSimulator(world, len(starts), time_step=time_step, noise=noise,
+                              seed=int(rng.integers(2**63 - 1)), starts=starts,
+                              collision_policy="stop" if collisions == "end" else "backtrack",
+                              artifacts=artifacts)
+
+    return make
+
+
 def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
                    start: str | tuple[float, float, float] = "start",
                    goal: str | tuple[float, float] | None = "goal", noise: float = 0.0,
                    seed: int | None = 0, max_steps: int = 1000,
                    params: NavigatorParams | None = None, record: bool = False,
                    time_step: float = TIME_STEP, progress: Any = None,
-                   guard: GuardConfig | None = None,
-                   starts: Any = None, artifacts: SonarArtifacts | None = None) -> NavigationRuns:
+                   guard: GuardConfig | None = None, starts: Any = None,
+                   artifacts: SonarArtifacts | None = None,
+                   collisions: str = "end") -> NavigationRuns:
     """Run ``runs`` independent navigations from ``start`` to ``goal`` in ``world``.
 
     ``start``/``goal`` are names in the world file or explicit (x, y, theta) / (x, y);
@@ -217,42 +327,20 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
     None: raw readings, commands as the controller and navigator give them.
     ``progress(done_runs)`` is called now and then if given.  ``artifacts``: sonar
     artifacts of real rings in the simulator (:mod:`sim_node.artifacts`), none when None.
+    ``collisions``: ``end`` (a collision ends the run) or ``backtrack`` (the robot goes
+    back as in training and the run goes on; ``contacts`` counts them).
     """
 
     params = params or NavigatorParams(time_step=time_step)
     config = guard or GUARD_OFF
-    if starts is not None:
-        start_poses = np.asarray(starts, dtype=float).reshape(-1, 3)
-        runs = len(start_poses)
-    else:
-        pose = np.asarray(world.start(start) if isinstance(start, str) else start, dtype=float)
-        start_poses = np.tile(pose, (int(runs), 1))
-    pose0 = start_poses[0]
+    start_poses = _start_poses(world, start, starts, runs)
     g = None if goal is None else np.asarray(world.goal(goal) if isinstance(goal, str)
                                              else goal, dtype=float)
     perturb: Callable[[FloatArray], FloatArray] | None = getattr(controller, "perturb", None)
-    rng = np.random.default_rng(seed)
-
-    def make(starts: FloatArray) -> Any:
-        return BatchSimulator(world, len(starts), time_step=time_step, noise=noise,
-                              seed=int(rng.integers(2**63 - 1)), starts=starts,
-                              collision_policy="stop", artifacts=artifacts)
-
-    n = int(runs)
-    steps = np.zeros(n, dtype=np.int64)
-    arrived = np.zeros(n, dtype=bool)
-    collided = np.zeros(n, dtype=bool)
-    path = np.zeros(n)
-    sum_steer = np.zeros(n)
-    sum_dv = np.zeros(n)
-    n_dv = np.zeros(n, dtype=np.int64)
-    last_v = np.full(n, np.nan)
-    min_clear = np.full(n, np.inf)
-    turning = np.zeros(n, dtype=np.int64)
-    intervened = np.zeros(n, dtype=np.int64)
-    traj: list[list[FloatArray]] = [[p.copy()] for p in start_poses] if record else []
-    cmds: list[list[tuple[float, float]]] = [[] for _ in range(n)] if record else []
-
+    make = _simulators(world, time_step=time_step, noise=noise, seed=seed,
+                       artifacts=artifacts, collisions=collisions)
+    n = len(start_poses)
+    tally = _Tally(start_poses, record)
     ids = np.arange(n)  # run index of each robot in the current batch
     active = np.ones(n, dtype=bool)  # per batch robot: still running
     sim = make(start_poses)
@@ -263,38 +351,23 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
             break
         poses = sim.poses
         ai = ids[active]
-        min_clear[ai] = np.minimum(min_clear[ai], sim.clearance()[active])
+        tally.min_clear[ai] = np.minimum(tally.min_clear[ai], sim.clearance()[active])
         result = step.decide(sim.scan(), poses, g)
         if g is not None:
             arrive = active & result.arrived
-            arrived[ids[arrive]] = True
+            tally.arrived[ids[arrive]] = True
             active &= ~arrive
         decision = result.decision
-        if guarded:
-            turning[ids[active]] += decision.turning[active]
-            intervened[ids[active]] += decision.intervened[active]
-        v, s = decision.speed, decision.steer
-        v = np.where(active, v, 0.0)
-        s = np.where(active, s, 0.0)
+        v = np.where(active, decision.speed, 0.0)
+        s = np.where(active, decision.steer, 0.0)
         hit = sim.step(v, s)
         new = sim.poses
-        mi = ids[active]
-        va_, sa_ = v[active], s[active]
-        steps[mi] += 1
-        sum_steer[mi] += np.abs(sa_)
-        prev = last_v[mi]
-        has_prev = ~np.isnan(prev)
-        sum_dv[mi[has_prev]] += np.abs(va_[has_prev] - prev[has_prev])
-        n_dv[mi[has_prev]] += 1
-        last_v[mi] = va_
-        path[mi] += np.hypot(new[active, 0] - poses[active, 0], new[active, 1] - poses[active, 1])
-        if record:
-            for j in np.flatnonzero(active):
-                traj[ids[j]].append(new[j].copy())
-                cmds[ids[j]].append((float(v[j]), float(s[j])))
+        tally.moved(ids, active, v, s, poses, new, decision, guarded)
         crashed = active & hit
-        collided[ids[crashed]] = True
-        active &= ~crashed
+        tally.collided[ids[crashed]] = True
+        tally.contacts[ids[crashed]] += 1
+        if collisions == "end":
+            active &= ~crashed
         if len(ids) >= 64 and active.sum() < 0.5 * len(ids):
             # Drop finished robots: a new batch of the running ones at their poses.
             ids = ids[active]
@@ -305,22 +378,9 @@ def run_navigation(world: Any, controller: Controller, *, runs: int = 1,
         if progress is not None:
             progress(int(n - active.sum()))
     # whatever is left has timed out
-    n_dv_safe = np.maximum(n_dv, 1)
-    mean_dv = np.where(n_dv > 0, sum_dv / n_dv_safe, 0.0)
-    mean_steer = np.where(steps > 0, sum_steer / np.maximum(steps, 1), 0.0)
-    return NavigationRuns(
-        controller=controller.name, world=str(getattr(world, "name", "?")),
-        start=(float(pose0[0]), float(pose0[1]), float(pose0[2])),
-        goal=None if g is None else (float(g[0]), float(g[1])), noise=float(noise),
-        seed=seed, time_step=time_step, max_steps=max_steps, steps=steps, arrived=arrived,
-        collided=collided, path_length=path, min_clearance=min_clear,
-        mean_abs_steer=mean_steer, mean_abs_dv=mean_dv,
-        trajectories=[np.array(t) for t in traj] if record else [],
-        commands=[np.array(c, dtype=float).reshape(-1, 2) for c in cmds] if record else [],
-        starts=start_poses.copy() if starts is not None else None,
-        guard=config.describe(), turning_steps=turning if guarded else None,
-        intervention_steps=intervened if guarded else None,
-    )
+    return tally.runs(controller.name, str(getattr(world, "name", "?")), start_poses, g,
+                      noise=noise, seed=seed, time_step=time_step, max_steps=max_steps,
+                      own_starts=starts is not None, config=config, guarded=guarded)
 
 
 @dataclass(frozen=True)

@@ -11,9 +11,10 @@ seed (mixed method: supervised start, SPG with tau = 0.25).  Measured during lea
 collisions (total and in the last quarter), SE_1 and SE_2, and what the SPG did (mean
 sigma_2, share of steps with sigma > 0).  Measured on the result -- each learned rule base
 replayed greedily (no perturbation, no learning) for 2000 steps from R *other* start poses
--- collisions, trapped runs (a small loop at the end, :func:`._rl_common.trapped`), mean |y2| (a robot that
-spins in open space turns hard all the time) and mean speed.  "Learns better" = fewer
-replay collisions, then fewer trapped replays, then fewer late learning collisions.
+-- collisions, trapped runs (a small loop at the end, :func:`._rl_common.trapped`), mean
+|y2| (a robot that spins in open space turns hard all the time) and mean speed.  "Learns
+better" = fewer replay collisions, then fewer trapped replays, then fewer late learning
+collisions.
 """
 
 from __future__ import annotations
@@ -90,7 +91,7 @@ def _figures(tr: Any, replay: dict[str, Any], world: Any, elig: str, psi: float,
     quarter = max(1, args.steps // 4)
     hits = tr.trace.collided
     sigma2 = tr.trace.sigma[:, :, 1].astype(float)
-    rep_hits = replay["collided"].sum(axis=0)
+    rep_hits = replay["contacts"]
     rep_trapped = rc.trapped(replay["poses"], world, window=args.replay_steps // 2)
     entry = {
         "eligibility": elig, "psi": psi,

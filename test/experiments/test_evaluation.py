@@ -101,6 +101,24 @@ def test_collision_ends_a_run_and_counts_against_si(tmp_path: Path) -> None:
     assert (runs.min_clearance >= 0).all()
 
 
+def test_backtracking_runs_go_on_after_a_collision_and_count_them(tmp_path: Path) -> None:
+    w = world(tmp_path, WALLED)
+    runs = run_navigation(w, Constant(0.3, 0.0), runs=2, goal=None, max_steps=200,
+                          collisions="backtrack")
+    # straight into the wall at x = 3, again and again: every run drives all its steps
+    assert (runs.steps == 200).all() and runs.collided.all()
+    assert runs.contacts is not None and (runs.contacts > 1).all()
+    ended = run_navigation(w, Constant(0.3, 0.0), runs=2, goal=None, max_steps=200)
+    assert ended.contacts is not None and (ended.contacts == 1).all()
+    assert (ended.steps < 200).all()
+    # the robot's limits clip the 0.9 rad asked for; both are kept
+    spin = run_navigation(w, Constant(0.1, 0.9), goal=None, max_steps=5, record=True)
+    assert np.allclose(spin.requested[0][:, 1], 0.9)
+    assert np.allclose(spin.commands[0][:, 1], math.radians(30.0))
+    with pytest.raises(ValueError, match="collisions"):
+        run_navigation(w, Constant(0.3, 0.0), collisions="bounce")
+
+
 def test_timeout(tmp_path: Path) -> None:
     w = world(tmp_path, EMPTY)
     runs = run_navigation(w, Constant(0.05, 0.0), runs=1, max_steps=10)

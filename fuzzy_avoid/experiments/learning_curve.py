@@ -95,7 +95,7 @@ REPORT_ARGS = {
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sk.add_experiment(
-        sub, "learning-curve", run=_run,
+        sub, "learning-curve", aliases=["learning_curve"], run=_run,
         help="the rule base alone on held-out worlds against RL steps, per start and variant",
         description="Train each learner variant from each start and measure its current "
         "rule base, unguarded (and guarded with --guarded), on the held-out tune split at "

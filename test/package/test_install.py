@@ -90,7 +90,7 @@ def _check_prefix(prefix_path: Path, env_extra: dict[str, str] | None = None) ->
 _DATA_PROBE = """
 from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.experiments.baselines import BASELINES, available
-from fuzzy_avoid.experiments.table3 import shipped_bags
+from fuzzy_avoid.experiments.shipped import shipped_bags
 from sim_node.world import world_names
 import fuzzy_avoid, sim_node
 controllers, missing = available()

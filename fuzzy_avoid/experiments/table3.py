@@ -85,7 +85,9 @@ def _run(args: argparse.Namespace) -> int:
     if not bags:
         raise CliError("no bags given and no shipped demonstration bags found (bags/ of the "
                        "checkout or share/fuzzy_avoid/bags of the installation)")
-    params = {"bags": [str(b) for b in bags], "init": str(args.init),
+    # The shipped bags by name: their place is the machine's, not the result's.
+    params = {"bags": [str(b) for b in args.bags] or [f"shipped:{b.name}" for b in bags],
+              "init": str(args.init),
               "algorithm": args.algorithm, "eta": args.eta, "alpha": args.alpha,
               "max_iterations": args.iterations, "max_samples": args.max_samples,
               "holdout": args.holdout, "seed": args.seed}

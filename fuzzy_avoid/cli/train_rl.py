@@ -8,24 +8,28 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
 from pathlib import Path
-from types import FrameType
+from typing import Any
 
 import numpy as np
 
 from fuzzy_avoid.cli.rl_resume import load_run, name_ignored, png_of, resumed_paths, where
+from fuzzy_avoid.cli.rl_run import (
+    save_checkpoint,
+    say_interrupted,
+    stop_on_signals,
+    write_rulebase,
+)
 from fuzzy_avoid.cli.train_rl_shared import add_arguments as add_shared_arguments
 from fuzzy_avoid.cli.train_rl_shared import run_shared
 from fuzzy_avoid.core.rl_params import recipe_params
 from fuzzy_avoid.errors import (
     CliError,
-    RuleBaseFileError,
 )
 from fuzzy_avoid.experiments.common import provenance
 from fuzzy_avoid.files.checkpoint import checkpoint_paths
-from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
+from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.training.in_process import Relocation, RLTraining
 from fuzzy_avoid.training.shared import SHARED_KIND
@@ -129,9 +133,6 @@ def _is_shared_checkpoint(path: Path) -> bool:
 
 
 def _run(args: argparse.Namespace) -> int:
-
-    from fuzzy_avoid.plots.rl import plot_trajectory
-
     if args.steps < 1:
         raise CliError("--steps must be >= 1", 2)
     if args.checkpoint_every < 0:
@@ -147,6 +148,14 @@ def _run(args: argparse.Namespace) -> int:
     if shared:
         return run_shared(args, changes)
     prov = provenance()
+    training, out, ckpt, png = _start(args, changes, prov)
+    return _train(args, training, prov, out, ckpt, png)
+
+
+def _start(args: argparse.Namespace, changes: dict[str, object], prov: dict[str, Any]
+           ) -> tuple[RLTraining, Path, Path, Path | None]:
+    """The run of the paper's recipe: resumed from ``--resume``, or created from the flags;
+    with where it writes (rule base, checkpoint, picture)."""
     if args.resume:
         training = load_run(args.resume, RLTraining.resume)
         training.meta.setdefault("commands", []).append(prov["command"])
@@ -175,17 +184,19 @@ def _run(args: argparse.Namespace) -> int:
                   **({"why": args.why} if args.why else {})},
         )
     training.meta.update(where(out, ckpt, png))
+    return training, out, ckpt, png
+
+
+def _train(args: argparse.Namespace, training: RLTraining, prov: dict[str, Any], out: Path,
+           ckpt: Path, png: Path | None) -> int:
+    """Train up to ``--steps``, then write the checkpoint, the rule base and the picture."""
+    from fuzzy_avoid.plots.rl import plot_trajectory
+
     remaining = args.steps - training.steps
     if remaining < 0:
         raise CliError(f"{args.resume}: the checkpoint is already at step {training.steps}, "
                        f"beyond --steps {args.steps}", 2)
 
-    stop = {"signal": 0}
-
-    def _on_signal(signum: int, _frame: FrameType | None) -> None:
-        stop["signal"] = signum
-
-    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     progress = Progress(args.steps, "train-rl", enabled=not args.quiet, start=training.steps)
     window = 500
     warned: dict[str, bool] = {}
@@ -208,19 +219,12 @@ def _run(args: argparse.Namespace) -> int:
             progress.update(t, collisions=int(tr.collisions()[0]),
                             mean_r=float(recent.mean()), dw=dw)
 
-    try:
-        training.run(remaining, on_step=on_step, stop=lambda: bool(stop["signal"]))
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+    with stop_on_signals() as stop:
+        training.run(remaining, on_step=on_step, stop=lambda: bool(stop))
     summary = {**training.summary(), "relocations": int(training.relocations[0])}
     progress.close(training.steps, collisions=summary["collisions"])
-    ckpt_error: OSError | None = None
-    try:
-        training.save(ckpt)  # first: whatever happens to the rule base, the run is kept
-    except OSError as exc:
-        ckpt_error = exc
-
+    # first: whatever happens to the rule base, the run is kept
+    ckpt_error = save_checkpoint(training.save, ckpt)
     rb = training.learner.rulebase(0, provenance={
         "made_by": "fuzzy-avoid train-rl",
         "command": prov["command"],
@@ -237,24 +241,8 @@ def _run(args: argparse.Namespace) -> int:
         "checkpoint": str(ckpt),
         **({"why": training.meta["why"]} if training.meta.get("why") else {}),
     })
-    try:
-        save_rulebase(rb, out)
-    except (RuleBaseFileError, OSError) as exc:
-        why = exc if isinstance(exc, RuleBaseFileError) else (exc.strerror or exc)
-        if ckpt_error is not None:
-            print(f"train-rl: could not write {out} ({why}) nor the checkpoint {ckpt} "
-                  f"({ckpt_error.strerror or ckpt_error}): the run is lost", file=sys.stderr)
-        else:
-            print(f"train-rl: could not write {out}: {why}\n"
-                  f"train-rl: the run is kept in the checkpoint {ckpt} (step "
-                  f"{training.steps}); write its rule base elsewhere with: fuzzy-avoid "
-                  f"train-rl --resume {ckpt} --steps {training.steps} -o NEW.json",
-                  file=sys.stderr)
+    if not write_rulebase(rb, out, ckpt, training.steps, ckpt_error):
         return 1
-    if ckpt_error is not None:
-        print(f"train-rl: wrote {out}, but could not write the checkpoint {ckpt} "
-              f"({ckpt_error.strerror or ckpt_error}): this run cannot be resumed",
-              file=sys.stderr)
     if png is not None:
         plot_trajectory(training.world, training.trace.poses[:, 0],
                         training.trace.collided[:, 0], png, moved=training.trace.moved[:, 0],
@@ -262,7 +250,7 @@ def _run(args: argparse.Namespace) -> int:
                         title=f"train-rl in {training.meta.get('world')}: {training.steps} "
                         f"steps, {summary['collisions']} collisions, tau "
                         f"{float(training.learner.tau[0]):g}")
-    interrupted = bool(stop["signal"])
+    interrupted = bool(stop)
     if args.json:
         print(json.dumps({**summary, "output": str(out), "checkpoint": str(ckpt),
                           "png": str(png) if png else None, "interrupted": interrupted}))
@@ -270,7 +258,5 @@ def _run(args: argparse.Namespace) -> int:
     print(f"train-rl: wrote {wrote} ({training.steps} steps, {summary['collisions']} "
           "collisions)", file=sys.stderr)
     if interrupted:
-        print(f"train-rl: interrupted at step {training.steps}; continue with: fuzzy-avoid "
-              f"train-rl --resume {ckpt} --steps {args.steps}", file=sys.stderr)
-        return 128 + int(stop["signal"])  # 130 after SIGINT, 143 after SIGTERM
+        return say_interrupted(stop, training.steps, ckpt, args.steps)
     return 1 if ckpt_error is not None else 0

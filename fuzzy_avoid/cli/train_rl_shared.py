@@ -12,18 +12,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 from fuzzy_avoid.cli.rl_resume import load_run, name_ignored, png_of, resumed_paths, where
+from fuzzy_avoid.cli.rl_run import (
+    save_checkpoint,
+    say_interrupted,
+    stop_on_signals,
+    write_rulebase,
+)
 from fuzzy_avoid.core.rl_params import recipe_params
-from fuzzy_avoid.errors import CliError, InputError, RuleBaseFileError
+from fuzzy_avoid.errors import CliError, InputError
 from fuzzy_avoid.experiments.common import provenance
 from fuzzy_avoid.experiments.validation import tune_validator
-from fuzzy_avoid.files.rulebase_json import load_rulebase, save_rulebase
+from fuzzy_avoid.files.rulebase_json import load_rulebase
 from fuzzy_avoid.progress import Progress
 from fuzzy_avoid.training.shared import SharedSetup, SharedTraining
 
@@ -131,12 +135,6 @@ def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
         raise CliError(f"{args.resume}: the checkpoint is already at step {training.steps}, "
                        f"beyond --steps {args.steps}", 2)
 
-    stop = {"signal": 0}
-
-    def _on_signal(signum: int, _frame: FrameType | None) -> None:
-        stop["signal"] = signum
-
-    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     bar = Progress(args.steps, "train-rl", enabled=not args.quiet, start=training.steps)
     next_ckpt = {"at": (training.steps // args.checkpoint_every + 1) * args.checkpoint_every
                  if args.checkpoint_every else None}
@@ -157,18 +155,11 @@ def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
         else:
             bar.update(tr.steps, collisions=contacts)
 
-    try:
-        training.run(args.steps, on_step=on_step, stop=lambda: bool(stop["signal"]))
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+    with stop_on_signals() as stop:
+        training.run(args.steps, on_step=on_step, stop=lambda: bool(stop))
     summary = training.summary()
     bar.close(training.steps, collisions=summary["collisions"])
-    ckpt_error: OSError | None = None
-    try:
-        training.save(ckpt)
-    except OSError as exc:
-        ckpt_error = exc
+    ckpt_error = save_checkpoint(training.save, ckpt)  # first: the run is kept
     which = keep if training.validation.best_step >= 0 else "last"
     rb = training.rulebase(which, provenance={
         "made_by": "fuzzy-avoid train-rl", "command": prov["command"],
@@ -178,20 +169,13 @@ def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
         "fuzzy_avoid_version": prov["fuzzy_avoid_version"], "git_commit": prov["git_commit"],
         "date": prov["date"], "checkpoint": str(ckpt),
         **({"why": meta["why"]} if meta.get("why") else {})})
-    try:
-        save_rulebase(rb, out)
-    except (RuleBaseFileError, OSError) as exc:
-        why = exc if isinstance(exc, RuleBaseFileError) else (exc.strerror or exc)
-        print(f"train-rl: could not write {out}: {why}" + (
-            "" if ckpt_error else f"\ntrain-rl: the run is kept in {ckpt}; write its rule "
-            f"base elsewhere with: fuzzy-avoid train-rl --resume {ckpt} --steps "
-            f"{training.steps} -o NEW.json"), file=sys.stderr)
+    if not write_rulebase(rb, out, ckpt, training.steps, ckpt_error):
         return 1
     png = _picture(training, png)
     if args.json:
         print(json.dumps({**summary, "kept": which, "output": str(out),
                           "checkpoint": str(ckpt), "png": str(png) if png else None,
-                          "interrupted": bool(stop["signal"])}))
+                          "interrupted": bool(stop)}))
     wrote = ", ".join(str(p) for p in (out, None if ckpt_error else ckpt, png) if p)
     best = training.validation.best_score
     print(f"train-rl: wrote {wrote} ({training.steps} learning steps of {training.batch.n} "
@@ -199,10 +183,8 @@ def run_shared(args: argparse.Namespace, changes: dict[str, Any]) -> int:
           + (f"kept the {which} rule base: step {training.validation.best_step}, "
              f"collision-free {best['collision_free']:.3f} on the tune split)"
              if which == "best" else "kept the last rule base)"), file=sys.stderr)
-    if stop["signal"]:
-        print(f"train-rl: interrupted at step {training.steps}; continue with: fuzzy-avoid "
-              f"train-rl --resume {ckpt} --steps {args.steps}", file=sys.stderr)
-        return 128 + int(stop["signal"])
+    if stop:
+        return say_interrupted(stop, training.steps, ckpt, args.steps)
     return 1 if ckpt_error is not None else 0
 
 

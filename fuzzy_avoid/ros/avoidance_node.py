@@ -376,7 +376,7 @@ class AvoidanceNode:
                                 f"stopped: no usable {data} ({reason}; older than "
                                 f"sensor_timeout: {names})",
                                 {"why": reason})
-        self.log.warning(f"no usable {data} within sensor_timeout {self.sensor_timeout} s "
+        self.log.warning(f"{data} older than sensor_timeout {self.sensor_timeout} s or unusable "
                          f"(stale: {names}; {reason}): publishing zero cmd_vel",
                          throttle_duration_sec=WARN_PERIOD)
 

@@ -84,6 +84,15 @@ def test_a_rerun_of_a_cheap_result_reproduces_its_committed_json(name: str,
                                                                  tmp_path: Path) -> None:
     """The committed command, re-run from this tree, gives the committed JSON exactly
     (measured times and the provenance's date, commit and cost aside): the experiment is
-    deterministic for its seed, and the README's numbers are the tree's."""
+    deterministic for its seed, and the README's numbers are the tree's.  Plain loops
+    differ between numpy versions (the README says so), so the re-run needs the numpy the
+    committed JSON names: the one a plain ``pip install .`` gives, as in CI."""
+    import numpy
+
+    made_with = json.loads((figures.RESULTS / f"{name}.json").read_text())["provenance"].get(
+        "numpy")
+    if made_with != numpy.__version__:
+        pytest.skip(f"docs/results/{name}.json was made with numpy {made_with}, this is "
+                    f"numpy {numpy.__version__}")
     found = figures.reproduce([name])
     assert found == {name: []}, "\n".join(found[name][:20])

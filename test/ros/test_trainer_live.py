@@ -34,8 +34,6 @@ def test_a_live_session_learns_what_train_sl_learns_from_its_bag(
     from fuzzy_avoid.files.rulebase_json import load_rulebase
 
     flag = "true" if stamped else "false"
-    procs.start([*exe("sim_node"), "--ros-args", "-p", "world:=rooms", "-p", "lockstep:=true",
-                 "-p", "markers:=false", "-p", f"stamped:={flag}"], name="sim_node")
     out = tmp_path / "live.json"
     record = tmp_path / "demos"
     trainer = procs.start([*exe("trainer"), "--ros-args", "-p", "demonstrations:=live",
@@ -46,6 +44,13 @@ def test_a_live_session_learns_what_train_sl_learns_from_its_bag(
     teleop = procs.start([*exe("teleop"), "--ros-args", "-p", "source:=demonstrator", "-p",
                           f"max_steps:={COMMANDS}", "-p", "world:=rooms", "-p",
                           f"stamped:={flag}"], name="teleop")
+    # The simulator last, once the trainer has found the demonstrator's cmd_vel: the
+    # demonstrator drives from the first scan on, and under load DDS discovery can take
+    # longer than the first commands, which the trainer would then never hear.
+    _wait(trainer, "the trainer to find the demonstrator",
+          lambda: "on /cmd_vel (teleop)" in trainer.output()[1], 60)
+    procs.start([*exe("sim_node"), "--ros-args", "-p", "world:=rooms", "-p", "lockstep:=true",
+                 "-p", "markers:=false", "-p", f"stamped:={flag}"], name="sim_node")
     assert teleop.wait(180) == 0, teleop.output()[1][-3000:]
     kind = "TwistStamped" if stamped else "Twist"
     assert f"learning from geometry_msgs/msg/{kind} on /cmd_vel (teleop)" in trainer.output()[1]

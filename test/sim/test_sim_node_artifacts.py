@@ -32,10 +32,21 @@ def test_late_front_sonars_carry_the_stamps_of_their_measurements(
     commands = [(0.2, 0.1), (0.3, 0.0), (0.2, -0.2), (0.1, 0.3), (0.3, 0.0), (0.2, 0.1)]
     latest: list[dict[int, float]] = []  # per scan: the stamp of each sonar's newest message
     for linear, angular in commands:
-        before, seen = len(probe.odom), len(probe.arrivals)
+        before, seen = max(probe.odom), len(probe.arrivals)
         probe.send(linear, angular)
-        ros.spin_until(lambda b=before, n=seen: len(probe.odom) > b and
-                       len({k for _, k in probe.arrivals[n:]}) == 24, what="the next scan")
+
+        def next_scan(b: float = before, n: int = seen) -> bool:
+            # the step's own scan: a new odom stamp and every on-time sonar at it (under
+            # load lockstep re-publishes the waiting scan, whose 24 readings are no answer)
+            if max(probe.odom) <= b:
+                return False
+            new = max(probe.odom)
+            arrived = probe.arrivals[n:]
+            on_time = {k for s, k in arrived if s == new}
+            return len({k for _, k in arrived}) == 24 and \
+                all(k in on_time for k in range(24) if k not in FRONT)
+
+        ros.spin_until(next_scan, what="the next scan")
         latest.append({k: s for s, k in probe.arrivals})
     stamps = sorted(probe.odom)
     dt = 0.3
